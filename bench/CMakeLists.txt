@@ -1,0 +1,6 @@
+# clps-bench: one executable, one subcommand per bench/*.cpp that registers itself (see harness.hpp).
+file(GLOB CLPS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(clps-bench ${CLPS_BENCH_SOURCES})
+target_link_libraries(clps-bench PRIVATE clps CLI11::CLI11)
+target_include_directories(clps-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+install(TARGETS clps-bench RUNTIME DESTINATION bin)

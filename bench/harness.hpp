@@ -1,0 +1,61 @@
+// The benchmark harness of clps-bench. Each bench/*.cpp registers one subcommand with
+// CLPS_BENCH_COMMAND; results are JSON on stdout (human notes go to stderr). Kernel benchmarks
+// report time, GFLOP/s, GB/s and the fraction of the FMA peak measured in the same run.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "clps/runtime/context.hpp"
+
+namespace clps::bench {
+
+struct Command {
+  std::string name, description;
+  // Adds the subcommand's options to `sub` and returns the function to run after parsing.
+  std::function<std::function<int()>(CLI::App& sub)> setup;
+};
+std::vector<Command>& commands();
+struct Registrar {
+  explicit Registrar(Command c) { commands().push_back(std::move(c)); }
+};
+#define CLPS_BENCH_COMMAND(id, ...) static ::clps::bench::Registrar clps_bench_registrar_##id{::clps::bench::Command{__VA_ARGS__}}
+
+// Timing statistics over repetitions, in seconds.
+struct Timing {
+  double min = 0, median = 0, mean = 0;
+  int reps = 0;
+};
+// Runs fn() once to warm up, then repeatedly until both minReps and minSeconds are reached
+// (maxReps caps it). fn must block until its work is done (call ctx.finish()).
+Timing timeIt(const std::function<void()>& fn, int minReps = 3, double minSeconds = 0.5, int maxReps = 1000);
+
+// Measured peaks of the chosen device and of the host, in one run (bench/peak.cpp).
+struct Peak {
+  double deviceFmaGflops = 0;   // OpenCL fma_peak kernel
+  double hostFmaGflops = 0;     // native vectorised C++ loop on all host threads
+  double deviceTriadGBs = 0;    // OpenCL triad kernel
+  double deviceCopyGBs = 0;     // OpenCL copy kernel
+  int hostThreads = 0;
+  nlohmann::json toJson() const;
+};
+Peak measurePeak(cl::Context& ctx, double secondsPerProbe = 0.5);
+
+// One kernel measurement. `flop` and `bytes` are per call (bytes: compulsory traffic, each
+// input read once and each output written once).
+struct KernelRecord {
+  std::string name;
+  nlohmann::json shape;
+  double flop = 0, bytes = 0;
+  Timing timing;
+  nlohmann::json toJson(const Peak& peak) const;
+};
+
+nlohmann::json deviceJson(const cl::DeviceInfo& d);
+
+}  // namespace clps::bench

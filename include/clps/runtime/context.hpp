@@ -1,0 +1,51 @@
+// A Context binds one device: its OpenCL context, one in-order command queue with profiling
+// enabled, and an in-memory cache of built programs. Everything that runs on a device takes a
+// Context&. Programs are built from kernels/<family>.cl (embedded at build time, or read from
+// $CLPS_KERNEL_DIR when set) with the device-class defines and the common header prepended.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "clps/runtime/device.hpp"
+#include "clps/runtime/opencl.hpp"
+
+namespace clps::cl {
+
+class Context {
+ public:
+  explicit Context(const DeviceInfo& device);
+  // Selects a device with the documented precedence (see device.hpp) and opens it.
+  static std::unique_ptr<Context> open(const std::string& cliSelector = {});
+
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  const DeviceInfo& device() const { return device_; }
+  cl_device_id deviceId() const { return device_.id; }
+  cl_context get() const { return context_.get(); }
+  cl_command_queue queue() const { return queue_.get(); }
+
+  // The program of kernel family `family` ("conv2d" for kernels/conv2d.cl), built with the
+  // device-class defines plus `extraOptions` (e.g. "-DCLPS_TILE=8"). Cached per (source, options):
+  // building is expensive (about 1 s on PoCL without its disk cache). Throws BuildError with the
+  // build log and the kernel file's name.
+  cl_program program(const std::string& family, const std::string& extraOptions = {});
+  Kernel kernel(const std::string& family, const std::string& kernelName, const std::string& extraOptions = {});
+
+  // The full option string a program of this context is built with (device defines + extra).
+  std::string buildOptions(const std::string& extraOptions = {}) const;
+
+  void finish() const;
+
+ private:
+  DeviceInfo device_;
+  ContextHandle context_;
+  QueueHandle queue_;
+  std::mutex cacheMutex_;
+  std::map<std::string, ProgramHandle> programs_;  // key: source hash + options
+};
+
+}  // namespace clps::cl

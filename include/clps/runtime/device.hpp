@@ -1,0 +1,62 @@
+// Platform and device enumeration and selection.
+//
+// Selection precedence (documented in docs/architecture.md and printed by clps-info):
+//   1. an explicit selector, e.g. a tool's --device option;
+//   2. the environment variable CLPS_DEVICE;
+//   3. the default: the first GPU found, else the first device of any type.
+// A selector is either a device index as listed by clps-info ("0", "1", ...) or a case-insensitive
+// substring of "<platform name> / <device name>" (e.g. "pthread", "nvidia").
+#pragma once
+
+#include <CL/cl.h>
+
+#include <string>
+#include <vector>
+
+namespace clps::cl {
+
+enum class DeviceClass { Cpu, NvidiaGpu, AmdGpu, IntelGpu, OtherGpu, Other };
+const char* deviceClassName(DeviceClass c);
+
+struct DeviceInfo {
+  int index = -1;  // position in listDevices(), across all platforms
+  cl_platform_id platform = nullptr;
+  cl_device_id id = nullptr;
+  std::string platformName, platformVersion;
+  std::string name, vendor, version, driverVersion, openclCVersion;
+  cl_device_type type = 0;
+  DeviceClass deviceClass = DeviceClass::Other;
+  cl_uint computeUnits = 0, maxClockMHz = 0;
+  cl_ulong globalMemBytes = 0, localMemBytes = 0, maxAllocBytes = 0;
+  size_t maxWorkGroupSize = 0;
+  std::vector<size_t> maxWorkItemSizes;
+  cl_uint preferredVectorWidthFloat = 0, nativeVectorWidthFloat = 0;
+  bool fp64 = false;
+  bool profiling = false;
+
+  std::string typeName() const;  // "CPU", "GPU", "ACCELERATOR", ...
+  std::string label() const;     // "<platform> / <device>", what substring selectors match
+};
+
+// Every device of every platform. Throws DeviceError (with how to install PoCL) when there is no
+// platform at all. Sets POCL_CACHE_DIR first (see ensurePoclCacheDir).
+std::vector<DeviceInfo> listDevices();
+
+struct DeviceChoice {
+  DeviceInfo device;
+  std::string reason;  // "--device 1", "CLPS_DEVICE=nvidia", "default (first GPU)", ...
+};
+
+// Applies the precedence above. `cliSelector` empty means "not given on the command line".
+// Throws DeviceError naming the selector and listing the devices found when nothing matches.
+DeviceChoice selectDevice(const std::string& cliSelector = {});
+DeviceChoice selectDevice(const std::vector<DeviceInfo>& devices, const std::string& cliSelector,
+                          const std::string& envSelector);
+
+// PoCL compiles kernels with LLVM at run time (about 1 s a program cold); its on-disk cache makes
+// the second run start in milliseconds. When the user has not set POCL_CACHE_DIR, point it at
+// $XDG_CACHE_HOME/clps/pocl (or ~/.cache/clps/pocl, or a per-user folder under /tmp). Returns the
+// folder in force. Must run before the first OpenCL call of the process; listDevices() calls it.
+std::string ensurePoclCacheDir();
+
+}  // namespace clps::cl

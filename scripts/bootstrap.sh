@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs the Debian packages clps needs to build, test and run (docs/dependencies.md says why
+# each is there). Prints what it installs; installs nothing that is already present.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  g++ cmake make pkg-config git
+  # OpenCL: headers, ICD loader, PoCL (the CPU driver), clinfo for diagnosis
+  opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
+  # numerics, images, MAT files, JSON, command lines
+  libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libmatio-dev
+  nlohmann-json3-dev libcli11-dev
+  # tests: GoogleTest; clang + its runtime for the libFuzzer targets
+  libgtest-dev clang libclang-rt-14-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "bootstrap: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+echo "bootstrap: installing ${#missing[@]} Debian packages: ${missing[*]}"
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "bootstrap: not root and no sudo; install as root: apt-get install ${missing[*]}" >&2; exit 1; }
+  sudo="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -q
+$sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "bootstrap: done"

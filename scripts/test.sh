@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The README's test command: installs what is missing, builds, and runs every test.
+#   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device);
+#   2. an AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/: the host-side tests
+#      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
+#   3. the libFuzzer targets for a bounded time (build-fuzz/, clang).
+# Exits non-zero when anything fails. Tests that cannot run here (e.g. no DiLiGenT data) are
+# reported as skipped by ctest, never dropped silently.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+start=$(date +%s)
+jobs=$(nproc)
+
+scripts/bootstrap.sh
+
+echo "== build (Release, -Werror) =="
+scripts/build.sh
+echo "== tests (all) =="
+(cd build && ctest --output-on-failure -j"$jobs")
+
+echo "== sanitizer build (ASan + UBSan), host-side tests =="
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON \
+  -DCLPS_BUILD_BENCH=OFF >/dev/null
+cmake --build build-asan -j"$jobs"
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j"$jobs" -L host)
+
+if ls tests/fuzz_*.cpp >/dev/null 2>&1; then
+  echo "== fuzz targets (libFuzzer, bounded time) =="
+  CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_FUZZ=ON \
+    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON >/dev/null
+  cmake --build build-fuzz -j"$jobs" --target $(cd tests && ls fuzz_*.cpp | sed 's/\.cpp$//')
+  (cd build-fuzz && ctest --output-on-failure -L fuzz)
+fi
+
+echo "== all tests passed in $(( $(date +%s) - start )) s =="

@@ -1,0 +1,91 @@
+#include "clps/runtime/error.hpp"
+
+namespace clps::cl {
+
+std::string errorName(cl_int code) {
+  switch (code) {
+#define CLPS_ERR(name) \
+  case name:           \
+    return #name;
+    CLPS_ERR(CL_SUCCESS)
+    CLPS_ERR(CL_DEVICE_NOT_FOUND)
+    CLPS_ERR(CL_DEVICE_NOT_AVAILABLE)
+    CLPS_ERR(CL_COMPILER_NOT_AVAILABLE)
+    CLPS_ERR(CL_MEM_OBJECT_ALLOCATION_FAILURE)
+    CLPS_ERR(CL_OUT_OF_RESOURCES)
+    CLPS_ERR(CL_OUT_OF_HOST_MEMORY)
+    CLPS_ERR(CL_PROFILING_INFO_NOT_AVAILABLE)
+    CLPS_ERR(CL_MEM_COPY_OVERLAP)
+    CLPS_ERR(CL_IMAGE_FORMAT_MISMATCH)
+    CLPS_ERR(CL_IMAGE_FORMAT_NOT_SUPPORTED)
+    CLPS_ERR(CL_BUILD_PROGRAM_FAILURE)
+    CLPS_ERR(CL_MAP_FAILURE)
+    CLPS_ERR(CL_MISALIGNED_SUB_BUFFER_OFFSET)
+    CLPS_ERR(CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST)
+    CLPS_ERR(CL_COMPILE_PROGRAM_FAILURE)
+    CLPS_ERR(CL_LINKER_NOT_AVAILABLE)
+    CLPS_ERR(CL_LINK_PROGRAM_FAILURE)
+    CLPS_ERR(CL_DEVICE_PARTITION_FAILED)
+    CLPS_ERR(CL_KERNEL_ARG_INFO_NOT_AVAILABLE)
+    CLPS_ERR(CL_INVALID_VALUE)
+    CLPS_ERR(CL_INVALID_DEVICE_TYPE)
+    CLPS_ERR(CL_INVALID_PLATFORM)
+    CLPS_ERR(CL_INVALID_DEVICE)
+    CLPS_ERR(CL_INVALID_CONTEXT)
+    CLPS_ERR(CL_INVALID_QUEUE_PROPERTIES)
+    CLPS_ERR(CL_INVALID_COMMAND_QUEUE)
+    CLPS_ERR(CL_INVALID_HOST_PTR)
+    CLPS_ERR(CL_INVALID_MEM_OBJECT)
+    CLPS_ERR(CL_INVALID_IMAGE_FORMAT_DESCRIPTOR)
+    CLPS_ERR(CL_INVALID_IMAGE_SIZE)
+    CLPS_ERR(CL_INVALID_SAMPLER)
+    CLPS_ERR(CL_INVALID_BINARY)
+    CLPS_ERR(CL_INVALID_BUILD_OPTIONS)
+    CLPS_ERR(CL_INVALID_PROGRAM)
+    CLPS_ERR(CL_INVALID_PROGRAM_EXECUTABLE)
+    CLPS_ERR(CL_INVALID_KERNEL_NAME)
+    CLPS_ERR(CL_INVALID_KERNEL_DEFINITION)
+    CLPS_ERR(CL_INVALID_KERNEL)
+    CLPS_ERR(CL_INVALID_ARG_INDEX)
+    CLPS_ERR(CL_INVALID_ARG_VALUE)
+    CLPS_ERR(CL_INVALID_ARG_SIZE)
+    CLPS_ERR(CL_INVALID_KERNEL_ARGS)
+    CLPS_ERR(CL_INVALID_WORK_DIMENSION)
+    CLPS_ERR(CL_INVALID_WORK_GROUP_SIZE)
+    CLPS_ERR(CL_INVALID_WORK_ITEM_SIZE)
+    CLPS_ERR(CL_INVALID_GLOBAL_OFFSET)
+    CLPS_ERR(CL_INVALID_EVENT_WAIT_LIST)
+    CLPS_ERR(CL_INVALID_EVENT)
+    CLPS_ERR(CL_INVALID_OPERATION)
+    CLPS_ERR(CL_INVALID_GL_OBJECT)
+    CLPS_ERR(CL_INVALID_BUFFER_SIZE)
+    CLPS_ERR(CL_INVALID_MIP_LEVEL)
+    CLPS_ERR(CL_INVALID_GLOBAL_WORK_SIZE)
+    CLPS_ERR(CL_INVALID_PROPERTY)
+    CLPS_ERR(CL_INVALID_IMAGE_DESCRIPTOR)
+    CLPS_ERR(CL_INVALID_COMPILER_OPTIONS)
+    CLPS_ERR(CL_INVALID_LINKER_OPTIONS)
+    CLPS_ERR(CL_INVALID_DEVICE_PARTITION_COUNT)
+#undef CLPS_ERR
+    case -1001:
+      return "CL_PLATFORM_NOT_FOUND_KHR";
+    default:
+      return "CL_UNKNOWN_ERROR(" + std::to_string(code) + ")";
+  }
+}
+
+Error::Error(cl_int code, std::string call, std::string file, int line, std::string detail)
+    : clps::Error(call + " failed with " + errorName(code) + " at " + file + ":" + std::to_string(line) +
+                  (detail.empty() ? std::string() : "\n" + detail)),
+      code_(code),
+      call_(std::move(call)),
+      file_(std::move(file)),
+      line_(line) {}
+
+BuildError::BuildError(cl_int code, std::string kernelFile, std::string options, std::string log)
+    : Error(code, "clBuildProgram(" + kernelFile + ")", __FILE__, __LINE__,
+            "kernel file: " + kernelFile + "\noptions: " + options + "\nbuild log:\n" + log),
+      kernelFile_(std::move(kernelFile)),
+      log_(std::move(log)) {}
+
+}  // namespace clps::cl

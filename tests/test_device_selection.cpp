@@ -1,0 +1,54 @@
+// Device selection precedence and its error messages, on synthetic device lists (no OpenCL calls).
+#include <gtest/gtest.h>
+
+#include "clps/runtime/device.hpp"
+#include "clps/runtime/error.hpp"
+
+using namespace clps::cl;
+
+namespace {
+std::vector<DeviceInfo> fakeDevices() {
+  std::vector<DeviceInfo> v(3);
+  v[0].index = 0, v[0].platformName = "Portable Computing Language", v[0].name = "pthread-skylake", v[0].type = CL_DEVICE_TYPE_CPU;
+  v[1].index = 1, v[1].platformName = "NVIDIA CUDA", v[1].name = "NVIDIA H100", v[1].type = CL_DEVICE_TYPE_GPU;
+  v[2].index = 2, v[2].platformName = "Other", v[2].name = "Accel", v[2].type = CL_DEVICE_TYPE_ACCELERATOR;
+  return v;
+}
+}  // namespace
+
+TEST(DeviceSelection, DefaultIsTheFirstGpu) {
+  auto c = selectDevice(fakeDevices(), "", "");
+  EXPECT_EQ(c.device.index, 1);
+  EXPECT_NE(c.reason.find("default"), std::string::npos);
+}
+
+TEST(DeviceSelection, DefaultWithoutGpuIsTheFirstDevice) {
+  auto v = fakeDevices();
+  v.erase(v.begin() + 1);
+  EXPECT_EQ(selectDevice(v, "", "").device.index, 0);
+}
+
+TEST(DeviceSelection, CommandLineBeatsEnvironmentBeatsDefault) {
+  EXPECT_EQ(selectDevice(fakeDevices(), "", "pthread").device.index, 0);
+  EXPECT_EQ(selectDevice(fakeDevices(), "2", "pthread").device.index, 2);
+  EXPECT_EQ(selectDevice(fakeDevices(), "", "2").device.index, 2);
+}
+
+TEST(DeviceSelection, SubstringMatchesPlatformOrDeviceCaseInsensitively) {
+  EXPECT_EQ(selectDevice(fakeDevices(), "h100", "").device.index, 1);
+  EXPECT_EQ(selectDevice(fakeDevices(), "portable", "").device.index, 0);
+}
+
+TEST(DeviceSelection, NoMatchNamesTheSelectorAndListsTheDevices) {
+  try {
+    selectDevice(fakeDevices(), "radeon", "");
+    FAIL();
+  } catch (const DeviceError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("--device radeon"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("NVIDIA H100"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("pthread-skylake"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(selectDevice(fakeDevices(), "7", ""), DeviceError);       // index out of range
+  EXPECT_THROW(selectDevice(fakeDevices(), "", "nothing"), DeviceError);  // from the environment
+}
