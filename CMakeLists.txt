@@ -51,25 +51,46 @@ file(GLOB CLPS_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kern
 clps_embed_kernels(CLPS_EMBEDDED_CPP ${CLPS_KERNEL_SOURCES})
 
 # ---------------------------------------------------------------------------------------------
-# The library: every .cpp under src/ except the command-line tools (src/cli).
-file(GLOB_RECURSE CLPS_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER CLPS_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
-add_library(clps STATIC ${CLPS_LIB_SOURCES} ${CLPS_EMBEDDED_CPP})
-target_include_directories(clps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_definitions(clps PUBLIC CL_TARGET_OPENCL_VERSION=120
+# The library, one static library per area so that an area's tests build without the others:
+#   clps_core    src/runtime, src/util and the embedded kernels: the OpenCL layer everything uses
+#   clps_nn      src/nn       network ops: kernel launchers, scalar references, the model
+#   clps_ps      src/ps       photometric stereo inputs, observation maps, classical solvers, evaluation
+#   clps_render  src/render   synthetic training data: renderer, augmentation, batch pipeline
+# `clps` links them all. Public headers live in include/clps/<area>/.
+function(clps_area name)
+  cmake_parse_arguments(A "" "" "DIRS;DEPS" ${ARGN})
+  set(sources "")
+  foreach(dir ${A_DIRS})
+    file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+    list(APPEND sources ${found})
+  endforeach()
+  if(name STREQUAL "core")
+    list(APPEND sources ${CLPS_EMBEDDED_CPP})
+  endif()
+  if(NOT sources)  # an area with no code yet
+    add_library(clps_${name} INTERFACE)
+    target_link_libraries(clps_${name} INTERFACE ${A_DEPS})
+    return()
+  endif()
+  add_library(clps_${name} STATIC ${sources})
+  target_include_directories(clps_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(clps_${name} PUBLIC ${A_DEPS})
+endfunction()
+
+clps_area(core DIRS runtime util
+          DEPS OpenCL::OpenCL Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(clps_core PUBLIC CL_TARGET_OPENCL_VERSION=120
                            CLPS_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(clps PUBLIC OpenCL::OpenCL Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-                      OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
+clps_area(nn DIRS nn DEPS clps_core)
+clps_area(ps DIRS ps DEPS clps_core OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
+clps_area(render DIRS render DEPS clps_ps clps_core)
+add_library(clps INTERFACE)
+target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render)
 
 # ---------------------------------------------------------------------------------------------
-# Command-line tools: one src/cli/<name>.cpp per executable, thin layers over the library.
-file(GLOB CLPS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
-foreach(src ${CLPS_CLI_SOURCES})
-  get_filename_component(tool ${src} NAME_WE)
-  add_executable(${tool} ${src})
-  target_link_libraries(${tool} PRIVATE clps CLI11::CLI11)
-  install(TARGETS ${tool} RUNTIME DESTINATION bin)
-endforeach()
+# Command-line tools (src/cli): thin layers over the library; src/cli/CMakeLists.txt lists them.
+add_subdirectory(src/cli)
 
 if(CLPS_BUILD_BENCH)
   add_subdirectory(bench)

@@ -9,4 +9,4 @@ scripts/build.sh
 echo "== clps-info =="
 build/clps-info
 echo "== clps-bench peak =="
-build/bench/clps-bench peak
+build/clps-bench peak

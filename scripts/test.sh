@@ -24,11 +24,11 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_WERROR=ON -DCL
 cmake --build build-asan -j"$jobs"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j"$jobs" -L host)
 
-if ls tests/fuzz_*.cpp >/dev/null 2>&1; then
+if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   echo "== fuzz targets (libFuzzer, bounded time) =="
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_FUZZ=ON \
     -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON >/dev/null
-  cmake --build build-fuzz -j"$jobs" --target $(cd tests && ls fuzz_*.cpp | sed 's/\.cpp$//')
+  cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -L fuzz)
 fi
 

@@ -1,33 +1,41 @@
-# One GoogleTest executable per tests/test_*.cpp, each linked with the shared harness in
-# tests/support; every test case is registered with CTest by gtest_discover_tests.
+# Tests live in one folder per library area: tests/<area>/test_*.cpp becomes one GoogleTest
+# executable linked with clps_<area> and the shared harness in tests/support; tests/tools/ runs
+# the built executables. Every test case is registered with CTest by gtest_discover_tests.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB CLPS_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(clps_testing STATIC ${CLPS_TEST_SUPPORT})
 target_include_directories(clps_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(clps_testing PUBLIC clps GTest::gtest)
+target_link_libraries(clps_testing PUBLIC clps_core GTest::gtest)
 target_compile_definitions(clps_testing PUBLIC CLPS_BIN_DIR="${CMAKE_BINARY_DIR}")
 
-file(GLOB CLPS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${CLPS_TESTS})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE clps_testing GTest::gtest_main)
-  # The "device" label marks tests that run OpenCL; "host" ones are what the sanitizer build runs.
-  set(label host)
-  file(STRINGS ${src} uses_device REGEX "CLPS_TEST_LABEL_DEVICE")
-  if(uses_device)
-    set(label device)
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label} TIMEOUT 600)
+foreach(area core nn ps render tools)
+  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
+  foreach(src ${tests})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    if(area STREQUAL "tools")
+      target_link_libraries(${name} PRIVATE clps_testing GTest::gtest_main)
+    else()
+      target_link_libraries(${name} PRIVATE clps_${area} clps_testing GTest::gtest_main)
+    endif()
+    # "device": the test runs OpenCL (marker CLPS_TEST_LABEL_DEVICE in the file); "host": it does
+    # not, and the sanitizer build runs it.
+    set(label host)
+    file(STRINGS ${src} uses_device REGEX "CLPS_TEST_LABEL_DEVICE")
+    if(uses_device)
+      set(label device)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label};${area}" TIMEOUT 900)
+  endforeach()
 endforeach()
 
-# Fuzz targets (tests/fuzz_*.cpp), built with clang's libFuzzer when CLPS_FUZZ is on; each is run
-# for a bounded time as a CTest case.
+# Fuzz targets (tests/fuzz/fuzz_*.cpp), built with clang's libFuzzer when CLPS_FUZZ is on (a
+# separate build dir configured with CXX=clang++); each runs for a bounded time as a CTest case.
 option(CLPS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 if(CLPS_FUZZ)
-  file(GLOB CLPS_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+  file(GLOB CLPS_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
   foreach(src ${CLPS_FUZZERS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
