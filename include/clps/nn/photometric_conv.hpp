@@ -1,0 +1,73 @@
+// Photometric convolution (conv_obs, the first half of a separable 4D convolution): a 3x3 'same'
+// convolution (zero padding) over the two observation-map axes (v, u) of a 4D tensor, with the
+// weights shared over all spatial positions. No bias. Kernels: kernels/photometric_conv.cl.
+//
+//   x  [n][bh][bw][w][w][cin]    (docs/kernels.md: channel-last)
+//   y  [n][bh][bw][w][w][cout]
+//   weights [3][3][cin][cout]
+#pragma once
+
+#include <vector>
+
+#include "clps/runtime/context.hpp"
+
+namespace clps::nn {
+
+struct PhotometricConvShape {
+  int n = 1;    // batch (the largest a PhotometricConv built for this shape accepts)
+  int bh = 1;   // spatial rows
+  int bw = 1;   // spatial columns
+  int w = 48;   // observation-map width (maps are w x w)
+  int cin = 1;
+  int cout = 16;
+
+  size_t maps() const { return static_cast<size_t>(n) * bh * bw; }
+  size_t inputCount() const { return maps() * w * w * cin; }
+  size_t outputCount() const { return maps() * w * w * cout; }
+  size_t weightCount() const { return 9u * cin * cout; }
+  // Multiply-adds x 2 of one pass (forward, backwardData and backwardWeights all do the same
+  // count; taps on the zero padding are counted).
+  double flops() const { return 2.0 * maps() * w * w * 9 * cin * cout; }
+  // Compulsory traffic of one pass: input, output and weights once each (same for every pass).
+  double bytes() const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  void validate() const;  // throws clps::Error naming the bad field
+};
+
+class PhotometricConv {
+ public:
+  using Shape = PhotometricConvShape;
+  // Builds the kernels (forward, backwardData, backwardWeights) and the scratch buffers.
+  PhotometricConv(cl::Context& ctx, const Shape& shape);
+
+  const Shape& shape() const { return shape_; }
+
+  // Every call enqueues on ctx.queue() and returns without waiting; `n` (default: the
+  // constructed batch) may be any batch from 1 up to the constructed one. Outputs are overwritten.
+  // y = conv(x, weights).
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = -1);
+  // dx = gradient w.r.t. x given dy (layout of y).
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = -1);
+  // dweights = gradient w.r.t. the weights given the forward input x and dy.
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = -1);
+
+ private:
+  int batch(int n) const;
+  cl::Context& ctx_;
+  Shape shape_;
+  int vecForward_ = 16, vecBackward_ = 16;  // output-channel vector widths of the two convolutions
+  cl::Kernel packForward_, convForward_, packTransposed_, convBackward_, gradPartial_, gradReduce_;
+  cl::Buffer packedForward_, packedBackward_, partial_;
+  int maxSlabs_ = 1;
+};
+
+// Scalar references (double accumulation), for tests and benchmarks.
+namespace ref {
+std::vector<double> photometricConvForward(const PhotometricConvShape& s, const std::vector<double>& x,
+                                           const std::vector<double>& weights);
+std::vector<double> photometricConvBackwardData(const PhotometricConvShape& s, const std::vector<double>& dy,
+                                                const std::vector<double>& weights);
+std::vector<double> photometricConvBackwardWeights(const PhotometricConvShape& s, const std::vector<double>& x,
+                                                   const std::vector<double>& dy);
+}  // namespace ref
+
+}  // namespace clps::nn

@@ -1,0 +1,78 @@
+// Spatial convolution (conv_spatial, the second half of a separable 4D convolution): a 3x3
+// 'valid' convolution over the two spatial axes of a 4D tensor (bh x bw -> (bh-2) x (bw-2)), with
+// the weights shared over the w x w observation-map cells, and an optional fused ReLU on the
+// forward output. No bias. Kernels: kernels/spatial_conv.cl.
+//
+//   x  [n][bh][bw][w][w][cin]          (docs/kernels.md: channel-last)
+//   y  [n][bh-2][bw-2][w][w][cout]
+//   weights [3][3][cin][cout]
+// The backward passes take the gradient w.r.t. the pre-ReLU output (the model applies ReLU's
+// backward itself).
+#pragma once
+
+#include <vector>
+
+#include "clps/runtime/context.hpp"
+
+namespace clps::nn {
+
+struct SpatialConvShape {
+  int n = 1;    // batch (the largest a SpatialConv built for this shape accepts)
+  int bh = 3;   // input spatial rows (>= 3)
+  int bw = 3;   // input spatial columns (>= 3)
+  int w = 48;   // observation-map width
+  int cin = 16;
+  int cout = 16;
+  bool relu = false;  // forward output max(0, .)
+
+  int oh() const { return bh - 2; }
+  int ow() const { return bw - 2; }
+  size_t cells() const { return static_cast<size_t>(w) * w; }
+  size_t inputCount() const { return static_cast<size_t>(n) * bh * bw * cells() * cin; }
+  size_t outputCount() const { return static_cast<size_t>(n) * oh() * ow() * cells() * cout; }
+  size_t weightCount() const { return 9u * cin * cout; }
+  // Multiply-adds x 2 of one pass (the same count for forward, backwardData, backwardWeights).
+  double flops() const { return 2.0 * n * oh() * ow() * cells() * 9 * cin * cout; }
+  // Compulsory traffic of one pass: input, output and weights once each.
+  double bytes() const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  void validate() const;  // throws clps::Error naming the bad field
+};
+
+class SpatialConv {
+ public:
+  using Shape = SpatialConvShape;
+  SpatialConv(cl::Context& ctx, const Shape& shape);
+
+  const Shape& shape() const { return shape_; }
+
+  // Enqueue on ctx.queue() without waiting; `n` (default: the constructed batch) may be any batch
+  // from 1 up to the constructed one. Outputs are overwritten.
+  // y = [relu](conv(x, weights)).
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = -1);
+  // dx = gradient w.r.t. x given dy, the gradient w.r.t. the pre-ReLU output.
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = -1);
+  // dweights = gradient w.r.t. the weights given the forward input x and the pre-ReLU dy.
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = -1);
+
+ private:
+  int batch(int n) const;
+  cl::Context& ctx_;
+  Shape shape_;
+  int vecForward_ = 16, vecBackward_ = 16;
+  int unitsPerSample_ = 1, maxSlabs_ = 1;
+  cl::Kernel packForward_, convForward_, packTransposed_, convBackward_, gradPartial_, gradReduce_;
+  cl::Buffer packedForward_, packedBackward_, partial_;
+};
+
+namespace ref {
+// y = [relu](conv(x, weights)) (relu as in the shape).
+std::vector<double> spatialConvForward(const SpatialConvShape& s, const std::vector<double>& x,
+                                       const std::vector<double>& weights);
+// Gradients given dy w.r.t. the pre-ReLU output.
+std::vector<double> spatialConvBackwardData(const SpatialConvShape& s, const std::vector<double>& dy,
+                                            const std::vector<double>& weights);
+std::vector<double> spatialConvBackwardWeights(const SpatialConvShape& s, const std::vector<double>& x,
+                                               const std::vector<double>& dy);
+}  // namespace ref
+
+}  // namespace clps::nn

@@ -1,0 +1,241 @@
+// Photometric convolution (conv_obs of the separable 4D convolution): a 3x3 'same' convolution
+// (zero padding 1) over the two observation-map axes (v, u), weights shared over all spatial
+// positions. No bias. Host side: src/nn/photometric_conv.cpp; section in docs/kernels.md.
+//
+// Layouts (docs/kernels.md):
+//   x  [M][W][W][PC_CIN]    M = N * bh * bw maps (an image row index `row` = m * W + v)
+//   y  [M][W][W][PC_COUT]
+//   wp [3][3][PC_CIN][PC_COUTP]  packed weights: output channels zero-padded to a multiple of PC_VEC
+//   weights as the model stores them: [3][3][Cin][Cout]
+//
+// backwardData is this same 'same' convolution of dy with the flipped, channel-transposed weights
+// (packed by photometric_pack_transposed), so one kernel serves both; the program is then built
+// with PC_CIN = the layer's Cout and PC_COUT = the layer's Cin.
+//
+// Kernels and launch geometry:
+//   photometric_pack_forward    (w[3][3][CIN][COUT] -> wp)           global 9*CIN*COUTP, any local
+//   photometric_pack_transposed (w[3][3][COUT][CIN] -> wp, flipped)  global 9*CIN*COUTP, any local
+//   photometric_conv            global (PC_UBLOCKS, rows, PC_NCB); work-item = PC_R consecutive
+//       cells of one map row, PC_VEC output channels, PC_R float-vector accumulators in registers.
+//       Input values are broadcast scalars, weights are vectors over output channels; the halo of
+//       'same' padding is handled in registers (clamped loads, zeroed), interior blocks take a
+//       branch-free path.
+//   photometric_grad_weights_partial  global (slabs, PC_NCB); work-item = one slab of dy rows,
+//       writes partial[slab][3][3][CIN][COUTP]. It walks the slab in blocks of PC_RB rows and,
+//       inside a block, every group of PC_CG input channels (9*PC_CG accumulators), so the rows of
+//       a block are re-read from L1/L2, not memory. Along u, dy sits in a 3-vector sliding window
+//       and each x value feeds three FMAs (ku = 0, 1, 2).
+//   photometric_grad_weights_reduce   global 9*CIN*COUT: dw = sum over slabs (no float atomics).
+//
+// Macros (every one has a default so the file builds alone):
+//   PC_W      map width w                      PC_CIN, PC_COUT  channels of this convolution
+//   PC_VEC    output-channel vector width (4, 8 or 16)
+//   PC_R      cells per work-item along u       PC_CG   input channels per weight-gradient group
+//   PC_RB     rows per weight-gradient block
+
+#ifndef PC_W
+#define PC_W 8
+#endif
+#ifndef PC_CIN
+#define PC_CIN 1
+#endif
+#ifndef PC_COUT
+#define PC_COUT 16
+#endif
+#ifndef PC_VEC
+#define PC_VEC 16
+#endif
+#ifndef PC_R
+#define PC_R 8
+#endif
+#ifndef PC_CG
+#define PC_CG 2
+#endif
+#ifndef PC_RB
+#define PC_RB 4
+#endif
+
+#define PC_CAT_(a, b) a##b
+#define PC_CAT(a, b) PC_CAT_(a, b)
+#define floatV PC_CAT(float, PC_VEC)
+#define vloadV PC_CAT(vload, PC_VEC)
+#define vstoreV PC_CAT(vstore, PC_VEC)
+
+#define PC_COUTP (CLPS_DIV_UP(PC_COUT, PC_VEC) * PC_VEC)
+#define PC_NCB (PC_COUTP / PC_VEC)                   // output-channel blocks
+#define PC_UBLOCKS CLPS_DIV_UP(PC_W, PC_R)            // cell blocks per map row
+#define PC_NCG CLPS_DIV_UP(PC_CIN, PC_CG)             // input-channel groups (weight gradient)
+#define PC_TAIL (PC_COUT - (PC_NCB - 1) * PC_VEC)     // channels in the last output block
+
+// PC_VEC channels starting at p, of which only `valid` exist (the rest read as zero).
+inline floatV pc_load_channels(__global const float* p, const int valid) {
+  if (valid >= PC_VEC) return vloadV(0, p);
+  float t[PC_VEC];
+  for (int l = 0; l < PC_VEC; ++l) t[l] = l < valid ? p[l] : 0.0f;
+  return vloadV(0, t);
+}
+
+inline void pc_store_channels(floatV v, __global float* p, const int valid) {
+  if (valid >= PC_VEC) {
+    vstoreV(v, 0, p);
+    return;
+  }
+  float t[PC_VEC];
+  vstoreV(v, 0, t);
+  for (int l = 0; l < valid; ++l) p[l] = t[l];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weight packing.
+
+__kernel void photometric_pack_forward(__global const float* restrict w, __global float* restrict wp) {
+  const int i = get_global_id(0);
+  if (i >= 9 * PC_CIN * PC_COUTP) return;
+  const int co = i % PC_COUTP, k = i / PC_COUTP;  // k = (kv * 3 + ku) * CIN + ci
+  wp[i] = co < PC_COUT ? w[k * PC_COUT + co] : 0.0f;
+}
+
+// wp[kv][ku][ci][co] = w[2-kv][2-ku][co][ci] where w is the layer's [3][3][COUT][CIN].
+__kernel void photometric_pack_transposed(__global const float* restrict w, __global float* restrict wp) {
+  const int i = get_global_id(0);
+  if (i >= 9 * PC_CIN * PC_COUTP) return;
+  const int co = i % PC_COUTP, ci = (i / PC_COUTP) % PC_CIN, tap = i / (PC_COUTP * PC_CIN);
+  wp[i] = co < PC_COUT ? w[((8 - tap) * PC_COUT + co) * PC_CIN + ci] : 0.0f;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Forward ('same' 3x3 over v, u).
+
+// Adds one input row's contribution (all ci, ku = 0..2) to the PC_R accumulators. `xrow` is the
+// input row, `wk` the packed weights of tap row kv at this output-channel block. The compiler
+// specialises the interior call (edge = 0): no clamping there.
+inline void pc_row(floatV acc[PC_R], __global const float* restrict xrow, __global const float* restrict wk,
+                   const int u0, const int edge) {
+  for (int ci = 0; ci < PC_CIN; ++ci) {
+    const floatV w0 = vloadV(0, wk + (0 * PC_CIN + ci) * PC_COUTP);
+    const floatV w1 = vloadV(0, wk + (1 * PC_CIN + ci) * PC_COUTP);
+    const floatV w2 = vloadV(0, wk + (2 * PC_CIN + ci) * PC_COUTP);
+    float xs[PC_R + 2];
+#pragma unroll
+    for (int t = 0; t < PC_R + 2; ++t) {
+      const int u = u0 - 1 + t;
+      if (edge) {
+        const float val = xrow[clamp(u, 0, PC_W - 1) * PC_CIN + ci];
+        xs[t] = (u >= 0 && u < PC_W) ? val : 0.0f;
+      } else {
+        xs[t] = xrow[u * PC_CIN + ci];
+      }
+    }
+#pragma unroll
+    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
+#pragma unroll
+    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
+#pragma unroll
+    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+  }
+}
+
+__kernel void photometric_conv(__global const float* restrict x, __global const float* restrict wp,
+                               __global float* restrict y, const int rows) {
+  const int ub = get_global_id(0), row = get_global_id(1), cb = get_global_id(2);
+  if (ub >= PC_UBLOCKS || row >= rows || cb >= PC_NCB) return;
+  const int v = row % PC_W;
+  const int u0 = ub * PC_R;
+  const size_t mapCell = (size_t)(row - v) * PC_W;  // first cell of this map
+  floatV acc[PC_R];
+#pragma unroll
+  for (int r = 0; r < PC_R; ++r) acc[r] = (floatV)(0.0f);
+  const int interior = u0 >= 1 && u0 + PC_R < PC_W;
+  __global const float* wcb = wp + cb * PC_VEC;
+#pragma unroll
+  for (int kv = 0; kv < 3; ++kv) {
+    const int vv = v + kv - 1;
+    if (vv < 0 || vv >= PC_W) continue;
+    __global const float* xrow = x + (mapCell + (size_t)vv * PC_W) * PC_CIN;
+    __global const float* wk = wcb + kv * 3 * PC_CIN * PC_COUTP;
+    if (interior) pc_row(acc, xrow, wk, u0, 0);
+    else pc_row(acc, xrow, wk, u0, 1);
+  }
+  __global float* yrow = y + (mapCell + (size_t)v * PC_W + u0) * PC_COUT + cb * PC_VEC;
+  const int valid = cb == PC_NCB - 1 ? PC_TAIL : PC_VEC;
+#pragma unroll
+  for (int r = 0; r < PC_R; ++r)
+    if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_channels(acc[r], yrow + r * PC_COUT, valid);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weight gradient: dw[kv][ku][ci][co] = sum_{m,v,u} x[m][v+kv-1][u+ku-1][ci] * dy[m][v][u][co].
+
+// One dy row against input rows kv in [kvlo, kvhi) (the others are padding) for input channels
+// [ci0, ci0 + PC_CG). x position u' pairs with dy at u'+1 (ku = 0), u' (ku = 1), u'-1 (ku = 2).
+inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xrow0,
+                        __global const float* restrict dyrow, const int ci0, const int valid, const int kvlo,
+                        const int kvhi) {
+  floatV dPrev = (floatV)(0.0f);
+  floatV dCur = pc_load_channels(dyrow, valid);
+  for (int u = 0; u < PC_W; ++u) {
+    const floatV dNext = u + 1 < PC_W ? pc_load_channels(dyrow + (u + 1) * PC_COUT, valid) : (floatV)(0.0f);
+#pragma unroll
+    for (int kv = 0; kv < 3; ++kv) {
+      if (kv < kvlo || kv >= kvhi) continue;
+      __global const float* xp = xrow0 + ((kv - 1) * PC_W + u) * PC_CIN + ci0;
+#pragma unroll
+      for (int c = 0; c < PC_CG; ++c) {
+        if (PC_CIN % PC_CG != 0 && ci0 + c >= PC_CIN) continue;
+        const floatV xv = (floatV)(xp[c]);
+        acc[(kv * 3 + 0) * PC_CG + c] = fma(xv, dNext, acc[(kv * 3 + 0) * PC_CG + c]);
+        acc[(kv * 3 + 1) * PC_CG + c] = fma(xv, dCur, acc[(kv * 3 + 1) * PC_CG + c]);
+        acc[(kv * 3 + 2) * PC_CG + c] = fma(xv, dPrev, acc[(kv * 3 + 2) * PC_CG + c]);
+      }
+    }
+    dPrev = dCur;
+    dCur = dNext;
+  }
+}
+
+__kernel void photometric_grad_weights_partial(__global const float* restrict x, __global const float* restrict dy,
+                                               __global float* restrict partial, const int rows,
+                                               const int rowsPerSlab, const int slabs) {
+  const int s = get_global_id(0), cb = get_global_id(1);
+  if (s >= slabs || cb >= PC_NCB) return;
+  const int rowBegin = s * rowsPerSlab, rowEnd = min(rows, rowBegin + rowsPerSlab);
+  const int valid = cb == PC_NCB - 1 ? PC_TAIL : PC_VEC;
+  __global float* part = partial + (size_t)s * 9 * PC_CIN * PC_COUTP + cb * PC_VEC;
+  for (int rb = rowBegin; rb < rowEnd; rb += PC_RB) {
+    const int rbEnd = min(rb + PC_RB, rowEnd);
+    for (int g = 0; g < PC_NCG; ++g) {
+      const int ci0 = g * PC_CG;
+      floatV acc[9 * PC_CG];
+#pragma unroll
+      for (int k = 0; k < 9 * PC_CG; ++k) acc[k] = (floatV)(0.0f);
+      for (int row = rb; row < rbEnd; ++row) {
+        const int v = row % PC_W;
+        __global const float* xrow0 = x + (size_t)row * PC_W * PC_CIN;  // input row v (kv = 1)
+        __global const float* dyrow = dy + (size_t)row * PC_W * PC_COUT + cb * PC_VEC;
+        if (v > 0 && v < PC_W - 1) pc_grad_row(acc, xrow0, dyrow, ci0, valid, 0, 3);
+        else pc_grad_row(acc, xrow0, dyrow, ci0, valid, v == 0 ? 1 : 0, v == PC_W - 1 ? 2 : 3);
+      }
+#pragma unroll
+      for (int k = 0; k < 9; ++k) {
+#pragma unroll
+        for (int c = 0; c < PC_CG; ++c) {
+          if (PC_CIN % PC_CG != 0 && ci0 + c >= PC_CIN) continue;
+          __global float* p = part + (k * PC_CIN + ci0 + c) * PC_COUTP;
+          const floatV prev = rb == rowBegin ? (floatV)(0.0f) : vloadV(0, p);
+          vstoreV(prev + acc[k * PC_CG + c], 0, p);
+        }
+      }
+    }
+  }
+}
+
+__kernel void photometric_grad_weights_reduce(__global const float* restrict partial, __global float* restrict dw,
+                                              const int slabs) {
+  const int i = get_global_id(0);
+  if (i >= 9 * PC_CIN * PC_COUT) return;
+  const int co = i % PC_COUT, k = i / PC_COUT;
+  __global const float* p = partial + k * PC_COUTP + co;
+  float s = 0.0f;
+  for (int t = 0; t < slabs; ++t) s += p[(size_t)t * 9 * PC_CIN * PC_COUTP];
+  dw[i] = s;
+}

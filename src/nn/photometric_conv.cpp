@@ -1,0 +1,134 @@
+// Host side of the photometric convolution (kernels/photometric_conv.cl): builds the specialised
+// programs once, packs weights, launches. Layout and tiling: docs/kernels.md.
+#include "clps/nn/photometric_conv.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn {
+namespace {
+
+// Tile sizes (see the kernel's header comment); what measured best on PoCL/AVX-512.
+constexpr int kCellsPerItem = 8;      // PC_R: cells along u per work-item
+constexpr int kRowsPerGroup = 8;      // map rows per work-group of the convolution
+constexpr int kGradChannelGroup = 2;  // PC_CG
+constexpr int kGradRowBlock = 4;      // PC_RB
+constexpr int kMaxSlabs = 64;         // weight-gradient partial sums (scratch = slabs x weights)
+constexpr size_t kReduceLocal = 16;
+
+// Output-channel vector width: the smallest of 4, 8, 16 that holds `cout`, else 16 (blocks).
+int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
+int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
+
+std::string options(int w, int cin, int cout, int vec) {
+  return "-DPC_W=" + std::to_string(w) + " -DPC_CIN=" + std::to_string(cin) + " -DPC_COUT=" + std::to_string(cout) +
+         " -DPC_VEC=" + std::to_string(vec) + " -DPC_R=" + std::to_string(kCellsPerItem) +
+         " -DPC_CG=" + std::to_string(kGradChannelGroup) + " -DPC_RB=" + std::to_string(kGradRowBlock);
+}
+
+void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
+  if (b.bytes() < floats * sizeof(float))
+    throw clps::Error(std::string("PhotometricConv: buffer ") + what + " holds " + std::to_string(b.bytes()) +
+                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
+}
+
+}  // namespace
+
+void PhotometricConvShape::validate() const {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw clps::Error("PhotometricConvShape: " + what);
+  };
+  need(n >= 1, "n must be >= 1, got " + std::to_string(n));
+  need(bh >= 1 && bw >= 1, "bh and bw must be >= 1, got " + std::to_string(bh) + "x" + std::to_string(bw));
+  need(w >= 1, "w must be >= 1, got " + std::to_string(w));
+  need(cin >= 1 && cout >= 1, "cin and cout must be >= 1, got " + std::to_string(cin) + ", " + std::to_string(cout));
+  need(static_cast<double>(maps()) * w * w * std::max(cin, cout) < 2147483647.0,
+       "tensor too large for 32-bit row indexing");
+}
+
+PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+  shape_.validate();
+  vecForward_ = vectorWidthFor(shape_.cout);
+  vecBackward_ = vectorWidthFor(shape_.cin);
+  const std::string fwd = options(shape_.w, shape_.cin, shape_.cout, vecForward_);
+  const std::string bwd = options(shape_.w, shape_.cout, shape_.cin, vecBackward_);
+  packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);
+  convForward_ = ctx.kernel("photometric_conv", "photometric_conv", fwd);
+  gradPartial_ = ctx.kernel("photometric_conv", "photometric_grad_weights_partial", fwd);
+  gradReduce_ = ctx.kernel("photometric_conv", "photometric_grad_weights_reduce", fwd);
+  packTransposed_ = ctx.kernel("photometric_conv", "photometric_pack_transposed", bwd);
+  convBackward_ = ctx.kernel("photometric_conv", "photometric_conv", bwd);
+  const size_t padForward = 9u * shape_.cin * paddedChannels(shape_.cout, vecForward_);
+  packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
+  packedBackward_ = cl::Buffer(ctx, 9u * shape_.cout * paddedChannels(shape_.cin, vecBackward_) * sizeof(float));
+  const int rows = static_cast<int>(shape_.maps() * shape_.w);
+  maxSlabs_ = std::min(kMaxSlabs, rows);
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
+}
+
+int PhotometricConv::batch(int n) const {
+  if (n < 0) return shape_.n;
+  if (n < 1 || n > shape_.n)
+    throw clps::Error("PhotometricConv: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
+                      " (the batch it was built for)");
+  return n;
+}
+
+namespace {
+// The 'same' convolution of `in` with packed weights: shared by forward and backwardData.
+void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
+                int w, int rows, int outChannels, int vec) {
+  const size_t ublocks = (w + kCellsPerItem - 1) / kCellsPerItem;
+  const size_t cblocks = (outChannels + vec - 1) / vec;
+  conv.setArgs(in, packed, out, rows);
+  cl::launch(ctx, conv, cl::NDRange(ublocks, cl::roundUp(rows, kRowsPerGroup), cblocks),
+             cl::NDRange(ublocks, kRowsPerGroup, 1));
+}
+}  // namespace
+
+void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(x, s.inputCount(), "x");
+  requireBytes(weights, s.weightCount(), "weights");
+  requireBytes(y, s.outputCount(), "y");
+  const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  packForward_.setArgs(weights, packedForward_);
+  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
+}
+
+void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(dy, s.outputCount(), "dy");
+  requireBytes(weights, s.weightCount(), "weights");
+  requireBytes(dx, s.inputCount(), "dx");
+  const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
+  packTransposed_.setArgs(weights, packedBackward_);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin,
+             vecBackward_);
+}
+
+void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(x, s.inputCount(), "x");
+  requireBytes(dy, s.outputCount(), "dy");
+  requireBytes(dweights, s.weightCount(), "dweights");
+  const int rows = static_cast<int>(s.maps() * s.w);
+  // Slabs of whole row blocks, at most maxSlabs_ of them.
+  int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;
+  rowsPerSlab = (rowsPerSlab + kGradRowBlock - 1) / kGradRowBlock * kGradRowBlock;
+  const int slabs = (rows + rowsPerSlab - 1) / rowsPerSlab;
+  const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
+  gradPartial_.setArgs(x, dy, partial_, rows, rowsPerSlab, slabs);
+  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
+  gradReduce_.setArgs(partial_, dweights, slabs);
+  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+}
+
+}  // namespace clps::nn

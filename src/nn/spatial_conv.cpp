@@ -1,0 +1,131 @@
+// Host side of the spatial convolution (kernels/spatial_conv.cl): builds the specialised programs
+// once, packs weights, launches. Layout and tiling: docs/kernels.md.
+#include "clps/nn/spatial_conv.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn {
+namespace {
+
+// Tile sizes (see the kernel's header comment); what measured best on PoCL/AVX-512.
+constexpr int kCellsPerItem = 8;       // SC_R
+constexpr size_t kItemsPerGroup = 16;  // work-items (cell blocks) per work-group of the convolution
+constexpr int kGradChannelGroup = 2;   // SC_CG
+constexpr int kGradCellBlock = 16;     // SC_CB
+constexpr int kMaxSlabs = 64;
+constexpr size_t kReduceLocal = 16;
+
+int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
+int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
+
+std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
+  auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
+  return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_CIN", cin) + d("SC_COUT", cout) +
+         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", kCellsPerItem) + d("SC_CG", kGradChannelGroup) +
+         d("SC_CB", kGradCellBlock);
+}
+
+void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
+  if (b.bytes() < floats * sizeof(float))
+    throw clps::Error(std::string("SpatialConv: buffer ") + what + " holds " + std::to_string(b.bytes()) +
+                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
+}
+
+}  // namespace
+
+void SpatialConvShape::validate() const {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw clps::Error("SpatialConvShape: " + what);
+  };
+  need(n >= 1, "n must be >= 1, got " + std::to_string(n));
+  need(bh >= 3 && bw >= 3, "bh and bw must be >= 3 for a 3x3 'valid' convolution, got " + std::to_string(bh) + "x" +
+                               std::to_string(bw));
+  need(w >= 1, "w must be >= 1, got " + std::to_string(w));
+  need(cin >= 1 && cout >= 1, "cin and cout must be >= 1, got " + std::to_string(cin) + ", " + std::to_string(cout));
+  need(static_cast<double>(n) * bh * bw < 2147483647.0, "tensor too large for 32-bit position indexing");
+}
+
+SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+  shape_.validate();
+  vecForward_ = vectorWidthFor(shape_.cout);
+  vecBackward_ = vectorWidthFor(shape_.cin);
+  const auto& s = shape_;
+  const std::string fwd = options(s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
+  const std::string bwd = options(s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
+  packForward_ = ctx.kernel("spatial_conv", "spatial_pack_forward", fwd);
+  convForward_ = ctx.kernel("spatial_conv", "spatial_conv", fwd);
+  gradPartial_ = ctx.kernel("spatial_conv", "spatial_grad_weights_partial", fwd);
+  gradReduce_ = ctx.kernel("spatial_conv", "spatial_grad_weights_reduce", fwd);
+  packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed", bwd);
+  convBackward_ = ctx.kernel("spatial_conv", "spatial_conv", bwd);
+  const size_t padForward = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
+  packedBackward_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.cin, vecBackward_) * sizeof(float));
+  unitsPerSample_ = static_cast<int>((s.cells() + kGradCellBlock - 1) / kGradCellBlock);
+  maxSlabs_ = std::min(kMaxSlabs, s.n * unitsPerSample_);
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
+}
+
+int SpatialConv::batch(int n) const {
+  if (n < 0) return shape_.n;
+  if (n < 1 || n > shape_.n)
+    throw clps::Error("SpatialConv: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
+                      " (the batch it was built for)");
+  return n;
+}
+
+namespace {
+void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
+                size_t cells, int positions, int outChannels, int vec) {
+  const size_t cblocks = (cells + kCellsPerItem - 1) / kCellsPerItem;
+  const size_t local = std::min(kItemsPerGroup, cblocks);
+  conv.setArgs(in, packed, out, positions);
+  cl::launch(ctx, conv, cl::NDRange(cl::roundUp(cblocks, local), positions, (outChannels + vec - 1) / vec),
+             cl::NDRange(local, 1, 1));
+}
+}  // namespace
+
+void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(x, s.inputCount(), "x");
+  requireBytes(weights, s.weightCount(), "weights");
+  requireBytes(y, s.outputCount(), "y");
+  const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  packForward_.setArgs(weights, packedForward_);
+  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.n * s.oh() * s.ow(), s.cout, vecForward_);
+}
+
+void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(dy, s.outputCount(), "dy");
+  requireBytes(weights, s.weightCount(), "weights");
+  requireBytes(dx, s.inputCount(), "dx");
+  const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
+  packTransposed_.setArgs(weights, packedBackward_);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.n * s.bh * s.bw, s.cin, vecBackward_);
+}
+
+void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
+  Shape s = shape_;
+  s.n = batch(n);
+  requireBytes(x, s.inputCount(), "x");
+  requireBytes(dy, s.outputCount(), "dy");
+  requireBytes(dweights, s.weightCount(), "dweights");
+  const int units = s.n * unitsPerSample_;
+  const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
+  const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;
+  const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
+  gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
+  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
+  gradReduce_.setArgs(partial_, dweights, slabs);
+  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+}
+
+}  // namespace clps::nn

@@ -1,0 +1,142 @@
+// The spatial convolution (3x3 'valid' over the spatial axes, fused ReLU) on the device against
+// its scalar reference, and the reference's backward against central finite differences.
+// CLPS_TEST_LABEL_DEVICE
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "clps/nn/spatial_conv.hpp"
+#include "support/harness.hpp"
+
+using namespace clps;
+using clps::nn::SpatialConv;
+using clps::nn::SpatialConvShape;
+using clps::testing::CanaryBuffer;
+using clps::testing::compareNear;
+using clps::testing::kBackwardTol;
+using clps::testing::kForwardTol;
+using clps::testing::testContext;
+using clps::testing::TestRng;
+
+namespace {
+
+std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+
+std::string describe(const SpatialConvShape& s) {
+  return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
+         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
+         (s.relu ? " relu" : "");
+}
+
+void checkAgainstReference(const SpatialConvShape& built, int n) {
+  SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
+  auto& ctx = testContext();
+  TestRng rng;
+  SpatialConv conv(ctx, built);
+  SpatialConvShape s = built;
+  s.n = n;
+  const auto x = rng.uniformVector(s.inputCount());
+  const auto w = rng.uniformVector(s.weightCount());
+  const auto dy = rng.uniformVector(s.outputCount());
+  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
+  bx.write(x);
+  bw.write(w);
+  bdy.write(dy);
+
+  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
+  conv.forward(bx, bw, by.buffer(), n);
+  conv.backwardData(bdy, bw, bdx.buffer(), n);
+  conv.backwardWeights(bx, bdy, bdw.buffer(), n);
+  ctx.finish();
+
+  const auto yRef = nn::ref::spatialConvForward(s, toDouble(x), toDouble(w));
+  EXPECT_TRUE(compareNear("forward", by.read(), yRef, kForwardTol));
+  if (s.relu) {  // the reference really clamps (else the check above proves nothing about ReLU)
+    size_t zeros = 0;
+    for (double v : yRef) zeros += v == 0.0;
+    EXPECT_GT(zeros, yRef.size() / 4);
+  }
+  EXPECT_TRUE(compareNear("backwardData", bdx.read(), nn::ref::spatialConvBackwardData(s, toDouble(dy), toDouble(w)),
+                          kBackwardTol));
+  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(),
+                          nn::ref::spatialConvBackwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
+  EXPECT_TRUE(by.canaryIntact("forward y"));
+  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
+  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
+  EXPECT_TRUE(bx.canaryIntact("x"));
+  EXPECT_TRUE(bdy.canaryIntact("dy"));
+  EXPECT_EQ(bx.read(), x);
+}
+
+}  // namespace
+
+// The model's two spatial convolutions (5x5 -> 3x3 and 3x3 -> 1x1) at odd map widths, batch 1.
+TEST(SpatialConv, ModelShapesMatchReference) {
+  checkAgainstReference({1, 5, 5, 7, 16, 16, true}, 1);
+  checkAgainstReference({1, 3, 3, 9, 16, 16, true}, 1);
+  checkAgainstReference({2, 5, 5, 13, 16, 16, false}, 2);
+  checkAgainstReference({1, 3, 3, 48, 16, 16, true}, 1);
+}
+
+// Non-square spatial extents (the fully-convolutional tiles of issue 6) and odd channel counts.
+TEST(SpatialConv, NonSquareAndOddChannelsMatchReference) {
+  checkAgainstReference({1, 4, 6, 7, 3, 5, false}, 1);
+  checkAgainstReference({2, 6, 4, 9, 5, 3, true}, 2);
+  checkAgainstReference({1, 3, 5, 13, 17, 17, false}, 1);
+  checkAgainstReference({1, 3, 3, 7, 1, 16, true}, 1);
+  checkAgainstReference({1, 3, 3, 9, 16, 1, false}, 1);
+}
+
+TEST(SpatialConv, SmallerBatchThanBuilt) {
+  checkAgainstReference({3, 5, 5, 7, 16, 16, true}, 1);
+  checkAgainstReference({3, 5, 5, 7, 16, 16, true}, 2);
+}
+
+// The reference backward (w.r.t. the pre-ReLU output, so without ReLU) against central finite
+// differences of L = <conv(x, w), g> in double.
+TEST(SpatialConvReference, BackwardMatchesFiniteDifferences) {
+  TestRng rng;
+  const SpatialConvShape s{2, 4, 5, 2, 2, 3, false};
+  std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
+  std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
+  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
+  auto loss = [&] {
+    const auto y = nn::ref::spatialConvForward(s, x, w);
+    double l = 0;
+    for (size_t i = 0; i < y.size(); ++i) l += y[i] * g[i];
+    return l;
+  };
+  const auto dx = nn::ref::spatialConvBackwardData(s, g, w);
+  const auto dw = nn::ref::spatialConvBackwardWeights(s, x, g);
+  const double eps = 1e-4;
+  auto fd = [&](std::vector<double>& p, size_t i) {
+    const double keep = p[i];
+    p[i] = keep + eps;
+    const double up = loss();
+    p[i] = keep - eps;
+    const double down = loss();
+    p[i] = keep;
+    return (up - down) / (2 * eps);
+  };
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], fd(x, i), 1e-8) << "dx[" << i << "]";
+  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], fd(w, i), 1e-8) << "dw[" << i << "]";
+}
+
+TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {
+  auto& ctx = testContext();
+  EXPECT_THROW(SpatialConv(ctx, {1, 2, 5, 8, 16, 16, false}), clps::Error);  // 'valid' 3x3 needs >= 3
+  EXPECT_THROW(SpatialConv(ctx, {1, 5, 5, 8, 16, 0, false}), clps::Error);
+  const SpatialConvShape s{2, 3, 3, 8, 16, 16, true};
+  SpatialConv conv(ctx, s);
+  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
+  cl::Buffer small(ctx, 16);
+  EXPECT_THROW(conv.forward(x, w, y, 3), clps::Error);
+  EXPECT_THROW(conv.forward(x, w, small), clps::Error);
+  EXPECT_THROW(conv.backwardData(y, w, small), clps::Error);
+  try {
+    conv.backwardWeights(x, y, small);
+    FAIL() << "a too small weight gradient was accepted";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dweights"), std::string::npos) << e.what();
+  }
+}
