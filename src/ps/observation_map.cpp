@@ -130,37 +130,65 @@ SamplePosition patchSamplePosition(int py, int px, int i, int k, int b, const Vi
   return {px + r.c * dc - r.s * dr, py + r.s * dc + r.c * dr};
 }
 
+namespace {
+
+// Builds maps at image positions with a fixed set of active lights (all, or a subset).
+class MapWriter {
+ public:
+  MapWriter(const PhotometricData& data, const MapGeometry& g, const ViewRotation& r, const std::vector<int>& subset)
+      : data_(data), g_(g), values_(data.numLights()) {
+    const int n = data.numLights();
+    const std::vector<int> all = lightCells(data.lights, g.w, r);
+    if (subset.empty()) {
+      active_.resize(n);
+      for (int j = 0; j < n; ++j) active_[j] = j;
+    } else {
+      active_ = subset;
+    }
+    for (int j : active_) {
+      if (j < 0 || j >= n) throw Error("observation map: light index " + std::to_string(j) + " out of range");
+      cells_.push_back(all[j]);
+    }
+    activeValues_.resize(active_.size());
+  }
+  void write(double col, double row, float* map) {
+    if (!sampleLightValues(data_, col, row, values_.data())) {
+      std::fill(map, map + g_.mapFloats(), 0.0f);
+      return;
+    }
+    for (size_t s = 0; s < active_.size(); ++s) activeValues_[s] = values_[active_[s]];
+    buildObservationMap(activeValues_.data(), cells_.data(), static_cast<int>(cells_.size()), g_.w, map);
+  }
+
+ private:
+  const PhotometricData& data_;
+  MapGeometry g_;
+  std::vector<int> active_, cells_;
+  std::vector<float> values_, activeValues_;
+};
+
+}  // namespace
+
 void buildPatch(const PhotometricData& data, int row, int col, const MapGeometry& g, const ViewRotation& r, float* out,
                 const std::vector<int>& lightSubset) {
-  const int n = data.numLights();
-  std::vector<int> allCells = lightCells(data.lights, g.w, r);
-  std::vector<float> values(n);
-  std::vector<int> cells;
-  std::vector<float> subsetValues;
-  if (!lightSubset.empty()) {
-    cells.reserve(lightSubset.size());
-    for (int j : lightSubset) {
-      if (j < 0 || j >= n) throw Error("buildPatch: light index " + std::to_string(j) + " out of range");
-      cells.push_back(allCells[j]);
-    }
-    subsetValues.resize(lightSubset.size());
-  }
-  for (int i = 0; i < g.b; ++i) {
+  MapWriter writer(data, g, r, lightSubset);
+  for (int i = 0; i < g.b; ++i)
     for (int k = 0; k < g.b; ++k) {
-      float* map = out + (static_cast<size_t>(i) * g.b + k) * g.mapFloats();
       const SamplePosition p = patchSamplePosition(row, col, i, k, g.b, r);
-      if (!sampleLightValues(data, p.col, p.row, values.data())) {
-        std::fill(map, map + g.mapFloats(), 0.0f);
-        continue;
-      }
-      if (lightSubset.empty()) {
-        buildObservationMap(values.data(), allCells.data(), n, g.w, map);
-      } else {
-        for (size_t s = 0; s < lightSubset.size(); ++s) subsetValues[s] = values[lightSubset[s]];
-        buildObservationMap(subsetValues.data(), cells.data(), static_cast<int>(cells.size()), g.w, map);
-      }
+      writer.write(p.col, p.row, out + (static_cast<size_t>(i) * g.b + k) * g.mapFloats());
     }
-  }
+}
+
+void tileObservationMaps(const PhotometricData& data, int y0, int x0, int tileH, int tileW, double centreRow,
+                         double centreCol, const MapGeometry& g, const ViewRotation& r, float* out,
+                         const std::vector<int>& lightSubset) {
+  MapWriter writer(data, g, r, lightSubset);
+  for (int ty = 0; ty < tileH; ++ty)
+    for (int tx = 0; tx < tileW; ++tx) {
+      const double dr = y0 + ty - centreRow, dc = x0 + tx - centreCol;
+      writer.write(centreCol + r.c * dc - r.s * dr, centreRow + r.s * dc + r.c * dr,
+                   out + (static_cast<size_t>(ty) * tileW + tx) * g.mapFloats());
+    }
 }
 
 std::vector<std::array<int, 2>> maskedPixelList(const PhotometricData& data) {

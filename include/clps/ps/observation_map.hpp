@@ -118,6 +118,15 @@ SamplePosition patchSamplePosition(int py, int px, int i, int k, int b, const Vi
 void buildPatch(const PhotometricData& data, int row, int col, const MapGeometry& g, const ViewRotation& r,
                 float* out, const std::vector<int>& lightSubset = {});
 
+// Dense tile of per-pixel maps, [tileH][tileW][w][w]: map (ty, tx) is that of pixel
+// (y0 + ty, x0 + tx) of the image rotated by `r` about the point (centreRow, centreCol), i.e. it
+// samples the original at centre + R(-t) (pixel - centre) (the patch formula with the offset
+// taken from the centre); lights rotated by `r`. Zero maps outside the image or the mask. With
+// the identity rotation, map (ty, tx) = pixelObservationMap(y0 + ty, x0 + tx).
+void tileObservationMaps(const PhotometricData& data, int y0, int x0, int tileH, int tileW, double centreRow,
+                         double centreCol, const MapGeometry& g, const ViewRotation& r, float* out,
+                         const std::vector<int>& lightSubset = {});
+
 // Pixels inside the mask, in row-major order, as (row, col) pairs.
 std::vector<std::array<int, 2>> maskedPixelList(const PhotometricData& data);
 
