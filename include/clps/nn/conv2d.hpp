@@ -1,0 +1,127 @@
+// 2D convolution of the U-Net on the device (kernels/conv2d.cl) and its scalar references.
+//   3x3 'same' (zero padding 1) or 1x1, stride 1, no bias, optional fused ReLU in the forward pass.
+//   Layouts (docs/kernels.md): activations [N][H][W][C], weights [K][K][Cin][Cout], float32.
+//   forward:          y[n][y][x][co]  = sum_{ky,kx,ci} x[n][y+ky-P][x+kx-P][ci] * w[ky][kx][ci][co]  (P = K/2)
+//                     (then max(., 0) when shape.relu)
+//   backwardData:     dx[n][y][x][ci] = sum_{ky,kx,co} dy[n][y-ky+P][x-kx+P][co] * w[ky][kx][ci][co]
+//   backwardWeights:  dw[ky][kx][ci][co] = sum_{n,y,x} x[n][y+ky-P][x+kx-P][ci] * dy[n][y][x][co]
+//   dy is the gradient w.r.t. the convolution's pre-ReLU output (the model applies ReLU's backward
+//   separately). Backward passes overwrite their outputs.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "clps/runtime/context.hpp"
+
+namespace clps::nn {
+
+enum class ConvPass { Forward, BackwardData, BackwardWeights };
+const char* convPassName(ConvPass pass);  // "forward", "backward_data", "backward_weights"
+
+struct Conv2dShape {
+  int n = 1, h = 1, w = 1;    // batch, image height, image width
+  int cin = 1, cout = 1;      // channels, 1..256 (any count; the U-Net uses 16..256 and 16 -> 1)
+  int kernel = 3;             // 3 ('same') or 1
+  bool relu = false;          // forward output is max(conv, 0)
+
+  size_t inputCount() const { return size_t(n) * h * w * cin; }
+  size_t outputCount() const { return size_t(n) * h * w * cout; }
+  size_t weightCount() const { return size_t(kernel) * kernel * cin * cout; }
+  // Nominal FLOP of one pass: 2 * N*H*W * K*K * Cin*Cout (zero-padding taps counted, as is usual;
+  // the same for the three passes).
+  double flops(ConvPass pass = ConvPass::Forward) const;
+  // Compulsory traffic of one pass: its two inputs read once and its output written once.
+  double bytes(ConvPass pass = ConvPass::Forward) const;
+  std::string describe() const;  // "n64 48x48 16->16 k3 relu"
+  void validate() const;         // throws clps::Error naming what is wrong
+};
+
+namespace detail {
+// Tile choice shared by the conv2d and transposed_conv2d launchers: the vector width over an
+// output-channel count, and whether its lanes must be masked (count < width).
+struct ChannelVector {
+  int width;    // 4, 8 or 16
+  int partial;  // 0, or the number of valid lanes (count < width)
+};
+ChannelVector channelVector(const cl::Context& ctx, int channels);
+// Local size of the 1-D launches (PoCL runs a work-group's items as a loop on one core).
+size_t convLocalSize(const cl::Context& ctx);
+
+// The weight gradient as a split reduction over pixels (kernels/conv2d.cl, conv2d_weight_grad +
+// conv2d_reduce_splits; index map documented there), shared by Conv2d and TransposedConv2d.
+class ConvWeightGradient {
+ public:
+  struct Map {
+    int ha, wa, cin;      // A = the forward input [n][ha][wa][cin]
+    int hb, wb, cout;     // B = the output gradient [n][hb][wb][cout]
+    int r, c;             // summation grid per image
+    int k;                // kernel size
+    int aTap, aPad, bStride, bTap;
+  };
+  ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch);
+  void run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& gradWeights, int n);
+  const std::string& options() const { return options_; }
+  int splitsFor(int n) const;
+
+ private:
+  cl::Context& ctx_;
+  Map map_;
+  int ciBlock_, coTiles_, ciBlocks_, maxSplits_;
+  size_t local_;
+  cl::Kernel grad_, reduce_;
+  cl::Buffer partials_;  // [maxSplits][k][k][cin][cout], only when maxSplits > 1
+  std::string options_;
+};
+}  // namespace detail
+
+// A convolution of one shape, built once: the constructor compiles (or fetches from the program
+// cache) its kernels and allocates its scratch buffers (transformed weights for backwardData,
+// partial sums for backwardWeights). The passes only set arguments and enqueue on ctx.queue():
+// they neither block nor allocate. Each pass takes the batch size of the call, `n` in
+// 1..shape().n (0 means shape().n), so one object serves every batch up to the one it was built
+// for; buffers must hold at least that batch. Buffers may be larger than needed (e.g. a conv4d
+// batch of N*b*b images with H = W = 48, C = 16 is just a Conv2d with n = N*b*b).
+// Not thread-safe (kernel arguments are state): one object per thread.
+class Conv2d {
+ public:
+  using Shape = Conv2dShape;
+  Conv2d(cl::Context& ctx, const Shape& shape);
+
+  const Shape& shape() const { return shape_; }
+
+  // output [n][h][w][cout] = conv(input [n][h][w][cin], weights [k][k][cin][cout])
+  void forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n = 0);
+  // gradInput [n][h][w][cin] from gradOutput [n][h][w][cout]
+  void backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n = 0);
+  // gradWeights [k][k][cin][cout] from input and gradOutput
+  void backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n = 0);
+
+  // The -D options each kernel was built with (for benchmark records and docs).
+  const std::string& forwardOptions() const { return forwardOptions_; }
+  const std::string& backwardDataOptions() const { return backwardDataOptions_; }
+  const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+
+ private:
+  int batch(int n) const;
+  cl::Context& ctx_;
+  Shape shape_;
+  size_t local_;
+  cl::Kernel forward_, backwardData_, transform_;
+  std::string forwardOptions_, backwardDataOptions_;
+  cl::Buffer transposedWeights_;  // [k][k][cout][cin], flipped
+  detail::ConvWeightGradient weightGradient_;
+  int forwardPx_, forwardGroups_, backwardPx_, backwardGroups_;
+};
+
+// Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.
+namespace ref {
+std::vector<double> conv2dForward(const Conv2dShape& s, const std::vector<double>& input,
+                                  const std::vector<double>& weights);
+std::vector<double> conv2dBackwardData(const Conv2dShape& s, const std::vector<double>& gradOutput,
+                                       const std::vector<double>& weights);
+std::vector<double> conv2dBackwardWeights(const Conv2dShape& s, const std::vector<double>& input,
+                                          const std::vector<double>& gradOutput);
+}  // namespace ref
+
+}  // namespace clps::nn

@@ -1,0 +1,85 @@
+// Transposed 2D convolution of the U-Net's decoder on the device (kernels/transposed_conv2d.cl)
+// and its scalar references: 3x3, stride 2, Keras Conv2DTranspose padding='same' (output exactly
+// 2H x 2W), no bias, optional fused ReLU in the forward pass.
+//   Layouts: input [N][H][W][Cin], output [N][2H][2W][Cout], weights [3][3][Cin][Cout].
+//   forward:          out[n][2i+ky][2j+kx][co] += in[n][i][j][ci] * w[ky][kx][ci][co]
+//                     for every (i, j, ky, kx) with 2i+ky < 2H and 2j+kx < 2W (then max(., 0) when relu)
+//   backwardData:     din[n][i][j][ci] = sum_{ky,kx,co, inside} dout[n][2i+ky][2j+kx][co] * w[ky][kx][ci][co]
+//   backwardWeights:  dw[ky][kx][ci][co] = sum_{n,i,j, inside} in[n][i][j][ci] * dout[n][2i+ky][2j+kx][co]
+// Equivalents elsewhere (derivation in kernels/transposed_conv2d.cl):
+//   TensorFlow/Keras: Conv2DTranspose(kernel 3, strides 2, padding='same') with Keras' kernel
+//     kk[ky][kx][co][ci] = w[ky][kx][ci][co].
+//   PyTorch: ConvTranspose2d(Cin, Cout, 3, stride=2, padding=0, output_padding=0) followed by
+//     cropping the (2H+1) x (2W+1) output to its first 2H rows and 2W columns, with weight
+//     wt[ci][co][ky][kx] = w[ky][kx][ci][co] (axes permuted, no flip). NOT ConvTranspose2d(padding=1,
+//     output_padding=1): that one crops the first row/column instead (out[2i+ky-1][2j+kx-1]).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "clps/nn/conv2d.hpp"
+#include "clps/runtime/context.hpp"
+
+namespace clps::nn {
+
+struct TransposedConv2dShape {
+  int n = 1, h = 1, w = 1;  // batch and INPUT height/width; the output is 2h x 2w
+  int cin = 1, cout = 1;    // channels, 1..256
+  bool relu = false;        // forward output is max(tconv, 0)
+
+  size_t inputCount() const { return size_t(n) * h * w * cin; }
+  size_t outputCount() const { return size_t(n) * 4 * h * w * cout; }
+  size_t weightCount() const { return size_t(9) * cin * cout; }
+  // Nominal FLOP of one pass: 2 * N*H*W * 9 * Cin*Cout (every input pixel meets all 9 taps; the
+  // few cropped at the bottom/right edge are counted too). The same for the three passes.
+  double flops(ConvPass pass = ConvPass::Forward) const;
+  double bytes(ConvPass pass = ConvPass::Forward) const;
+  std::string describe() const;  // "n64 6x6->12x12 128->64 relu"
+  void validate() const;
+};
+
+// Built once per shape; same contract as Conv2d (no allocation or blocking per call; `n` per call
+// in 1..shape().n, 0 = shape().n).
+class TransposedConv2d {
+ public:
+  using Shape = TransposedConv2dShape;
+  TransposedConv2d(cl::Context& ctx, const Shape& shape);
+
+  const Shape& shape() const { return shape_; }
+
+  // output [n][2h][2w][cout] from input [n][h][w][cin] and weights [3][3][cin][cout]
+  void forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n = 0);
+  // gradInput [n][h][w][cin] from gradOutput [n][2h][2w][cout]
+  void backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n = 0);
+  // gradWeights [3][3][cin][cout]
+  void backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n = 0);
+
+  const std::string& forwardOptions() const { return forwardOptions_; }
+  const std::string& backwardDataOptions() const { return backwardDataOptions_; }
+  const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+
+ private:
+  int batch(int n) const;
+  cl::Context& ctx_;
+  Shape shape_;
+  size_t local_;
+  cl::Kernel forward_, backwardData_, transform_;
+  std::string forwardOptions_, backwardDataOptions_;
+  cl::Buffer transposedWeights_;  // [3][3][cout][cin]
+  detail::ConvWeightGradient weightGradient_;
+  int forwardPx_, forwardTiles_, backwardPx_, backwardGroups_;
+};
+
+namespace ref {
+std::vector<double> transposedConv2dForward(const TransposedConv2dShape& s, const std::vector<double>& input,
+                                            const std::vector<double>& weights);
+std::vector<double> transposedConv2dBackwardData(const TransposedConv2dShape& s,
+                                                 const std::vector<double>& gradOutput,
+                                                 const std::vector<double>& weights);
+std::vector<double> transposedConv2dBackwardWeights(const TransposedConv2dShape& s,
+                                                    const std::vector<double>& input,
+                                                    const std::vector<double>& gradOutput);
+}  // namespace ref
+
+}  // namespace clps::nn

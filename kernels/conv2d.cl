@@ -1,0 +1,259 @@
+// 2D convolution of the U-Net (3x3 'same' with zero padding 1, or 1x1; stride 1; no bias):
+// forward (optionally fused ReLU), gradient w.r.t. the input (backwardData = this forward kernel
+// run on transformed weights) and gradient w.r.t. the weights (split reduction + reduce kernel).
+// Host side: src/nn/conv2d.cpp (and src/nn/transposed_conv2d.cpp, which reuses the weight
+// transform, the weight-gradient and the reduce kernels). Docs: docs/kernels.md, "conv2d".
+//
+// Layouts (docs/kernels.md): activations [N][H][W][C], weights [K][K][Cin][Cout], float32.
+//   forward:          out[n][y][x][co] = sum_{ky,kx,ci} in[n][y+ky-P][x+kx-P][ci] * w[ky][kx][ci][co]
+//                     (P = K/2; taps outside the image read zero), then max(.,0) when CONV_RELU.
+//   backwardData:     dIn = forward(dOut, w') with w'[ky][kx][co][ci] = w[K-1-ky][K-1-kx][ci][co]
+//                     (conv2d_weight_transform with flip = 1), i.e. Cin and Cout swap roles.
+//   backwardWeights:  dW[ky][kx][ci][co] = sum_{n,y,x} in[n][y+ky-P][x+kx-P][ci] * dOut[n][y][x][co]
+//
+// Vectorisation: output channels are innermost, so one CONV_VEC-wide vector holds CONV_VEC output
+// channels; input values are broadcast scalars. Tiles that would run past the channel or pixel
+// count are shifted back to end at the last one ("overlapping tiles": they recompute, and write
+// again, identical values), so no tile needs a tail loop. Only when Cout < CONV_VEC are lanes
+// masked (CONV_CO_PARTIAL = the number of valid lanes, a compile-time constant).
+//
+// Macros (all have defaults below; the host sets them per shape, src/nn/conv2d.cpp):
+//   CONV_VEC         4, 8 or 16: output channels per vector
+//   CONV_CO_PARTIAL  0, or the number of valid lanes when Cout < CONV_VEC
+//   CONV_KSIZE       3 ('same', padding 1) or 1                      (conv2d_forward)
+//   CONV_PX          output pixels along W per work-item (register blocking; host makes PX <= W)
+//   CONV_CT          output-channel vectors per work-item (host makes CT*VEC <= Cout or CT = 1)
+//   CONV_RELU        1: the forward output is max(acc, 0)
+//   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
+#ifndef CONV_VEC
+#define CONV_VEC 16
+#endif
+#ifndef CONV_CO_PARTIAL
+#define CONV_CO_PARTIAL 0
+#endif
+#ifndef CONV_KSIZE
+#define CONV_KSIZE 3
+#endif
+#ifndef CONV_PX
+#define CONV_PX 12
+#endif
+#ifndef CONV_CT
+#define CONV_CT 1
+#endif
+#ifndef CONV_RELU
+#define CONV_RELU 0
+#endif
+#ifndef CONV_CI_BLK
+#define CONV_CI_BLK 8
+#endif
+
+#define CONV_CAT_(a, b) a##b
+#define CONV_CAT(a, b) CONV_CAT_(a, b)
+#define vec_t CONV_CAT(float, CONV_VEC)
+#define VLOAD CONV_CAT(vload, CONV_VEC)
+#define VSTORE CONV_CAT(vstore, CONV_VEC)
+
+// CONV_VEC consecutive channels at p (lanes past CONV_CO_PARTIAL read as zero and touch nothing).
+inline vec_t conv_load_channels(__global const float* p) {
+#if CONV_CO_PARTIAL
+  float t[CONV_VEC];
+  for (int j = 0; j < CONV_VEC; ++j) t[j] = j < CONV_CO_PARTIAL ? p[j] : 0.0f;
+  return VLOAD(0, t);
+#else
+  return VLOAD(0, p);
+#endif
+}
+
+inline void conv_store_channels(vec_t v, __global float* p) {
+#if CONV_CO_PARTIAL
+  float t[CONV_VEC];
+  VSTORE(v, 0, t);
+  for (int j = 0; j < CONV_CO_PARTIAL; ++j) p[j] = t[j];
+#else
+  VSTORE(v, 0, p);
+#endif
+}
+
+// First channel of channel tile `tile` of width `width`, shifted back so that it ends at `count`.
+inline int conv_tile_start(int tile, int width, int count) {
+#if CONV_CO_PARTIAL
+  return 0;
+#else
+  return min(tile * width, count - width);
+#endif
+}
+
+// Forward convolution (also backwardData on transformed weights).
+// Launch: 1-D, global >= coGroups * xTiles * N * H (guarded), any local size; work-item order:
+// channel group fastest, then pixel tile along W, then image row (n*H + y).
+// Each work-item: CONV_PX consecutive output pixels of one row x CONV_CT*CONV_VEC output channels,
+// CONV_CT*CONV_PX vector accumulators. Per input channel and kernel row it loads CONV_PX + 2
+// broadcast inputs and 3*CONV_CT weight vectors for 3*CONV_CT*CONV_PX FMAs. Zero padding: rows
+// outside the image are skipped; the two columns outside it are zero registers.
+__kernel void conv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
+                             __global float* restrict out, const int N, const int H, const int W, const int Cin,
+                             const int Cout) {
+  const int coGroups = CLPS_DIV_UP(Cout, CONV_CT * CONV_VEC);
+  const int xTiles = CLPS_DIV_UP(W, CONV_PX);
+  const int gid = (int)get_global_id(0);
+  if (gid >= coGroups * xTiles * N * H) return;
+  const int group = gid % coGroups;
+  const int xTile = (gid / coGroups) % xTiles;
+  const int row = gid / (coGroups * xTiles);  // n * H + y
+  const int y = row % H;
+  const int co0 = conv_tile_start(group, CONV_CT * CONV_VEC, Cout);
+  const int x0 = min(xTile * CONV_PX, W - CONV_PX);
+
+  vec_t acc[CONV_CT][CONV_PX];
+#pragma unroll
+  for (int t = 0; t < CONV_CT; ++t)
+#pragma unroll
+    for (int p = 0; p < CONV_PX; ++p) acc[t][p] = (vec_t)(0.0f);
+
+#if CONV_KSIZE == 3
+  const bool hasLeft = x0 > 0;
+  const bool hasRight = x0 + CONV_PX < W;
+  for (int ky = 0; ky < 3; ++ky) {
+    const int yy = y + ky - 1;
+    if (yy < 0 || yy >= H) continue;
+    __global const float* src = in + ((size_t)(row + ky - 1) * W + x0) * Cin;
+    __global const float* wrow = wgt + (size_t)ky * 3 * Cin * Cout + co0;
+    for (int ci = 0; ci < Cin; ++ci) {
+      float xv[CONV_PX + 2];
+      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
+#pragma unroll
+      for (int p = 0; p < CONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
+      xv[CONV_PX + 1] = hasRight ? src[CONV_PX * Cin + ci] : 0.0f;
+#pragma unroll
+      for (int kx = 0; kx < 3; ++kx) {
+#pragma unroll
+        for (int t = 0; t < CONV_CT; ++t) {
+          const vec_t wv = conv_load_channels(wrow + (size_t)(kx * Cin + ci) * Cout + t * CONV_VEC);
+#pragma unroll
+          for (int p = 0; p < CONV_PX; ++p) acc[t][p] = fma((vec_t)(xv[p + kx]), wv, acc[t][p]);
+        }
+      }
+    }
+  }
+#else  // 1x1
+  __global const float* src = in + ((size_t)row * W + x0) * Cin;
+  for (int ci = 0; ci < Cin; ++ci) {
+#pragma unroll
+    for (int t = 0; t < CONV_CT; ++t) {
+      const vec_t wv = conv_load_channels(wgt + (size_t)ci * Cout + co0 + t * CONV_VEC);
+#pragma unroll
+      for (int p = 0; p < CONV_PX; ++p) acc[t][p] = fma((vec_t)(src[p * Cin + ci]), wv, acc[t][p]);
+    }
+  }
+#endif
+
+  __global float* dst = out + ((size_t)row * W + x0) * Cout + co0;
+#pragma unroll
+  for (int p = 0; p < CONV_PX; ++p)
+#pragma unroll
+    for (int t = 0; t < CONV_CT; ++t) {
+#if CONV_RELU
+      conv_store_channels(fmax(acc[t][p], (vec_t)(0.0f)), dst + p * Cout + t * CONV_VEC);
+#else
+      conv_store_channels(acc[t][p], dst + p * Cout + t * CONV_VEC);
+#endif
+    }
+}
+
+// dst[t][b][a] = src[flip ? taps-1-t : t][a][b] for t < taps, a < A, b < B: with flip = 1 the
+// backwardData weights of conv2d_forward, with flip = 0 those of the transposed convolution.
+// Launch: 1-D, global >= taps * A * B (guarded); work-item = one destination element.
+__kernel void conv2d_weight_transform(__global const float* restrict src, __global float* restrict dst,
+                                      const int taps, const int A, const int B, const int flip) {
+  const int gid = (int)get_global_id(0);
+  if (gid >= taps * A * B) return;
+  const int a = gid % A;
+  const int b = (gid / A) % B;
+  const int t = gid / (A * B);
+  const int st = flip ? taps - 1 - t : t;
+  dst[gid] = src[((size_t)st * A + a) * B + b];
+}
+
+// Weight gradient as a reduction over pixels, split into `splits` chunks of image rows; chunk s
+// writes partial[s][ky][kx][ci][co] (the reduce kernel below sums the chunks; with splits = 1
+// `partial` is the gradient itself). One kernel serves both convolutions through the index map
+//   A row = r + ky*aTap - aPad,   B row = r*bStride + ky*bTap   (columns alike, with kx),
+// summed over the R x C grid of (r, c) where both rows/columns are inside their images:
+//   conv2d:             A = input, B = dOut, R x C = H x W, aTap = 1, aPad = K/2, bStride = 1, bTap = 0
+//   transposed conv2d:  A = input, B = dOut (2H x 2W), R x C = H x W, aTap = 0, aPad = 0, bStride = 2, bTap = 1
+// Launch: 1-D, global >= splits * K*K * ciBlocks * coTiles (guarded); order: channel tile fastest,
+// then input-channel block, tap, chunk (work-items of one chunk share its rows in cache).
+// Each work-item: CONV_CI_BLK input channels x CONV_VEC output channels of one tap, CONV_CI_BLK
+// vector accumulators; per pixel one vector load of B and CONV_CI_BLK broadcasts of A.
+__kernel void conv2d_weight_grad(__global const float* restrict a, __global const float* restrict b,
+                                 __global float* restrict partial, const int N, const int Ha, const int Wa,
+                                 const int Cin, const int Hb, const int Wb, const int Cout, const int R, const int C,
+                                 const int K, const int aTap, const int aPad, const int bStride, const int bTap,
+                                 const int splits) {
+  const int coTiles = CLPS_DIV_UP(Cout, CONV_VEC);
+  const int ciBlocks = CLPS_DIV_UP(Cin, CONV_CI_BLK);
+  const int taps = K * K;
+  const int gid = (int)get_global_id(0);
+  if (gid >= splits * taps * ciBlocks * coTiles) return;
+  const int coTile = gid % coTiles;
+  const int ciBlock = (gid / coTiles) % ciBlocks;
+  const int tap = (gid / (coTiles * ciBlocks)) % taps;
+  const int split = gid / (coTiles * ciBlocks * taps);
+  const int co0 = conv_tile_start(coTile, CONV_VEC, Cout);
+  const int ci0 = min(ciBlock * CONV_CI_BLK, Cin - CONV_CI_BLK);
+  const int ky = tap / K, kx = tap % K;
+
+  // Offsets of A and B rows/columns for this tap, and the (r, c) ranges where both are inside.
+  const int aOffY = ky * aTap - aPad, aOffX = kx * aTap - aPad;
+  const int bOffY = ky * bTap, bOffX = kx * bTap;
+  const int rLo = max(0, -aOffY), cLo = max(0, -aOffX);
+  const int rHi = min(min(R, Ha - aOffY), bOffY < Hb ? (Hb - 1 - bOffY) / bStride + 1 : 0);
+  const int cHi = min(min(C, Wa - aOffX), bOffX < Wb ? (Wb - 1 - bOffX) / bStride + 1 : 0);
+
+  const int rows = N * R;
+  const int rowsPerSplit = CLPS_DIV_UP(rows, splits);
+  const int rowBegin = split * rowsPerSplit;
+  const int rowEnd = min(rows, rowBegin + rowsPerSplit);
+
+  vec_t acc[CONV_CI_BLK];
+#pragma unroll
+  for (int i = 0; i < CONV_CI_BLK; ++i) acc[i] = (vec_t)(0.0f);
+
+  for (int nr = rowBegin; nr < rowEnd; ++nr) {
+    const int n = nr / R, r = nr % R;
+    if (r < rLo || r >= rHi) continue;
+    __global const float* pa = a + ((size_t)(n * Ha + r + aOffY) * Wa + cLo + aOffX) * Cin + ci0;
+    __global const float* pb = b + ((size_t)(n * Hb + r * bStride + bOffY) * Wb + cLo * bStride + bOffX) * Cout + co0;
+    const int bStep = bStride * Cout;
+    for (int c = cLo; c < cHi; ++c) {
+      const vec_t bv = conv_load_channels(pb);
+#pragma unroll
+      for (int i = 0; i < CONV_CI_BLK; ++i) acc[i] = fma((vec_t)(pa[i]), bv, acc[i]);
+      pa += Cin;
+      pb += bStep;
+    }
+  }
+
+  __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
+#pragma unroll
+  for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[i], dst + (size_t)i * Cout);
+}
+
+// out[i] = sum_{s < splits} partial[s * count + i], i < count (overwrites out).
+// Launch: 1-D, global >= ceil(count / 16) (guarded); work-item = 16 consecutive elements.
+__kernel void conv2d_reduce_splits(__global const float* restrict partial, __global float* restrict out,
+                                   const int count, const int splits) {
+  const int i0 = (int)get_global_id(0) * 16;
+  if (i0 >= count) return;
+  if (i0 + 16 <= count) {
+    float16 s = vload16(0, partial + i0);
+    for (int k = 1; k < splits; ++k) s += vload16(0, partial + (size_t)k * count + i0);
+    vstore16(s, 0, out + i0);
+  } else {
+    for (int i = i0; i < count; ++i) {
+      float s = partial[i];
+      for (int k = 1; k < splits; ++k) s += partial[(size_t)k * count + i];
+      out[i] = s;
+    }
+  }
+}

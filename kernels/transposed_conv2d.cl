@@ -1,0 +1,235 @@
+// Transposed 2D convolution of the U-Net's decoder: 3x3, stride 2, Keras Conv2DTranspose
+// padding='same', output exactly 2H x 2W; no bias. Forward and backwardData here; the weight
+// gradient uses conv2d_weight_grad and conv2d_reduce_splits of kernels/conv2d.cl (index map
+// documented there), the backwardData weight transform conv2d_weight_transform (flip = 0).
+// Host side: src/nn/transposed_conv2d.cpp. Docs: docs/kernels.md, "transposed_conv2d".
+//
+// Layouts: in [N][H][W][Cin], out [N][2H][2W][Cout], w [3][3][Cin][Cout] (our layout; note that
+// Keras stores Conv2DTranspose kernels as [3][3][Cout][Cin]).
+//
+// Exact index map (scatter form; no flip of the kernel):
+//   out[n][2i+ky][2j+kx][co] += in[n][i][j][ci] * w[ky][kx][ci][co],  ky, kx in {0, 1, 2},
+//   keeping only 2i+ky < 2H and 2j+kx < 2W (the contributions of ky = 2 at i = H-1 and of
+//   kx = 2 at j = W-1 fall off the bottom/right edge). Keras/TensorFlow define 'same' conv2d_transpose
+//   as the input gradient of conv2d(stride 2, 'same') on a 2H input, whose padding is
+//   pad_total = (H-1)*2 + 3 - 2H = 1, pad_top = pad_total / 2 = 0, pad_bottom = 1: hence
+//   "out = 2i + ky" with nothing cropped at the top/left and one row/column cropped at the bottom/right.
+// Gather form (what the forward kernel computes), a = input row, b = input column:
+//   out[2a  ][2b  ] = in[a][b] w00 + in[a][b-1] w02 + in[a-1][b] w20 + in[a-1][b-1] w22
+//   out[2a  ][2b+1] = in[a][b] w01 + in[a-1][b] w21
+//   out[2a+1][2b  ] = in[a][b] w10 + in[a][b-1] w12
+//   out[2a+1][2b+1] = in[a][b] w11                   (in[-1][.] and in[.][-1] read zero)
+// PyTorch: ConvTranspose2d(k=3, s=2, padding=1, output_padding=1) computes
+//   out[2i+ky-1][2j+kx-1] += in[i][j] * wt[ci][co][ky][kx], i.e. the full (2H+1)-sized result
+//   cropped by one at the TOP/LEFT, whereas Keras crops at the BOTTOM/RIGHT: the two are NOT equal
+//   (PyTorch's output is Keras' shifted by one pixel, and uses different taps at the edges).
+//   The exact PyTorch equivalent of this op is ConvTranspose2d(k=3, s=2, padding=0,
+//   output_padding=0) followed by out[:, :, :2H, :2W], with wt[ci][co][ky][kx] = w[ky][kx][ci][co]
+//   (a permutation of axes, no flip). The tests check this op is the adjoint of a stride-2 'same'
+//   conv2d with TensorFlow's padding (tests/nn/test_transposed_conv2d.cpp).
+//
+// backwardData: dIn[n][i][j][ci] = sum_{ky,kx,co} dOut[n][2i+ky][2j+kx][co] * w[ky][kx][ci][co]
+// (inside dOut only): a stride-2 convolution, run on wT[ky][kx][co][ci] = w[ky][kx][ci][co].
+//
+// Macros (defaults below; the host sets them per shape, src/nn/transposed_conv2d.cpp):
+//   TCONV_VEC         4, 8 or 16: output channels per vector (Cout forward, Cin backwardData)
+//   TCONV_CO_PARTIAL  0, or the number of valid lanes when that channel count < TCONV_VEC
+//   TCONV_PX          input columns per work-item (host makes PX <= W)
+//   TCONV_CT          channel vectors per work-item of tconv2d_backward_data
+//   TCONV_RELU        1: the forward output is max(acc, 0)
+#ifndef TCONV_VEC
+#define TCONV_VEC 16
+#endif
+#ifndef TCONV_CO_PARTIAL
+#define TCONV_CO_PARTIAL 0
+#endif
+#ifndef TCONV_PX
+#define TCONV_PX 3
+#endif
+#ifndef TCONV_CT
+#define TCONV_CT 1
+#endif
+#ifndef TCONV_RELU
+#define TCONV_RELU 0
+#endif
+
+#define TCONV_CAT_(a, b) a##b
+#define TCONV_CAT(a, b) TCONV_CAT_(a, b)
+#define vec_t TCONV_CAT(float, TCONV_VEC)
+#define VLOAD TCONV_CAT(vload, TCONV_VEC)
+#define VSTORE TCONV_CAT(vstore, TCONV_VEC)
+
+inline vec_t tconv_load_channels(__global const float* p) {
+#if TCONV_CO_PARTIAL
+  float t[TCONV_VEC];
+  for (int j = 0; j < TCONV_VEC; ++j) t[j] = j < TCONV_CO_PARTIAL ? p[j] : 0.0f;
+  return VLOAD(0, t);
+#else
+  return VLOAD(0, p);
+#endif
+}
+
+inline void tconv_store_channels(vec_t v, __global float* p) {
+#if TCONV_CO_PARTIAL
+  float t[TCONV_VEC];
+  VSTORE(v, 0, t);
+  for (int j = 0; j < TCONV_CO_PARTIAL; ++j) p[j] = t[j];
+#else
+  VSTORE(v, 0, p);
+#endif
+}
+
+inline int tconv_tile_start(int tile, int width, int count) {
+#if TCONV_CO_PARTIAL
+  return 0;
+#else
+  return min(tile * width, count - width);
+#endif
+}
+
+// Forward. Launch: 1-D, global >= coTiles * bTiles * N * H (guarded); order: channel tile fastest,
+// then column tile, then input row (n*H + a). Each work-item: input row a, input columns
+// b0..b0+PX-1 (tiles shifted back to end at W), one TCONV_VEC channel tile: the 2 x 2*PX output
+// pixels rows 2a, 2a+1, columns 2b0 .. 2b0+2PX-1, 4*PX vector accumulators. Two passes over
+// Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
+__kernel void tconv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
+                              __global float* restrict out, const int N, const int H, const int W, const int Cin,
+                              const int Cout) {
+  const int coTiles = CLPS_DIV_UP(Cout, TCONV_VEC);
+  const int bTiles = CLPS_DIV_UP(W, TCONV_PX);
+  const int gid = (int)get_global_id(0);
+  if (gid >= coTiles * bTiles * N * H) return;
+  const int coTile = gid % coTiles;
+  const int bTile = (gid / coTiles) % bTiles;
+  const int row = gid / (coTiles * bTiles);  // n * H + a
+  const int a = row % H;
+  const int co0 = tconv_tile_start(coTile, TCONV_VEC, Cout);
+  const int b0 = min(bTile * TCONV_PX, W - TCONV_PX);
+  const bool hasLeft = b0 > 0;
+  const size_t tapStride = (size_t)Cin * Cout;  // distance between w[ky][kx] and the next tap
+
+  vec_t ee[TCONV_PX], eo[TCONV_PX], oe[TCONV_PX], oo[TCONV_PX];  // (out row parity, out column parity)
+#pragma unroll
+  for (int p = 0; p < TCONV_PX; ++p) ee[p] = eo[p] = oe[p] = oo[p] = (vec_t)(0.0f);
+
+  {  // input row a: taps (0,0) (0,1) (0,2) (1,0) (1,1) (1,2)
+    __global const float* src = in + ((size_t)row * W + b0) * Cin;
+    __global const float* w = wgt + co0;
+    for (int ci = 0; ci < Cin; ++ci) {
+      float xv[TCONV_PX + 1];  // xv[p + 1] = in[a][b0 + p]
+      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
+#pragma unroll
+      for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
+      const size_t wi = (size_t)ci * Cout;
+      const vec_t w00 = tconv_load_channels(w + wi), w01 = tconv_load_channels(w + tapStride + wi);
+      const vec_t w02 = tconv_load_channels(w + 2 * tapStride + wi);
+      const vec_t w10 = tconv_load_channels(w + 3 * tapStride + wi), w11 = tconv_load_channels(w + 4 * tapStride + wi);
+      const vec_t w12 = tconv_load_channels(w + 5 * tapStride + wi);
+#pragma unroll
+      for (int p = 0; p < TCONV_PX; ++p) {
+        const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
+        ee[p] = fma(left, w02, fma(cur, w00, ee[p]));
+        eo[p] = fma(cur, w01, eo[p]);
+        oe[p] = fma(left, w12, fma(cur, w10, oe[p]));
+        oo[p] = fma(cur, w11, oo[p]);
+      }
+    }
+  }
+  if (a > 0) {  // input row a-1: taps (2,0) (2,1) (2,2), into the even output row only
+    __global const float* src = in + ((size_t)(row - 1) * W + b0) * Cin;
+    __global const float* w = wgt + 6 * tapStride + co0;
+    for (int ci = 0; ci < Cin; ++ci) {
+      float xv[TCONV_PX + 1];
+      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
+#pragma unroll
+      for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
+      const size_t wi = (size_t)ci * Cout;
+      const vec_t w20 = tconv_load_channels(w + wi), w21 = tconv_load_channels(w + tapStride + wi);
+      const vec_t w22 = tconv_load_channels(w + 2 * tapStride + wi);
+#pragma unroll
+      for (int p = 0; p < TCONV_PX; ++p) {
+        const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
+        ee[p] = fma(left, w22, fma(cur, w20, ee[p]));
+        eo[p] = fma(cur, w21, eo[p]);
+      }
+    }
+  }
+
+  const int Wo = 2 * W;
+  __global float* even = out + ((size_t)(2 * row) * Wo + 2 * b0) * Cout + co0;  // row 2a of image n
+  __global float* odd = even + (size_t)Wo * Cout;                              // row 2a+1
+#if TCONV_RELU
+#pragma unroll
+  for (int p = 0; p < TCONV_PX; ++p) {
+    ee[p] = fmax(ee[p], (vec_t)(0.0f));
+    eo[p] = fmax(eo[p], (vec_t)(0.0f));
+    oe[p] = fmax(oe[p], (vec_t)(0.0f));
+    oo[p] = fmax(oo[p], (vec_t)(0.0f));
+  }
+#endif
+#pragma unroll
+  for (int p = 0; p < TCONV_PX; ++p) {
+    tconv_store_channels(ee[p], even + (size_t)(2 * p) * Cout);
+    tconv_store_channels(eo[p], even + (size_t)(2 * p + 1) * Cout);
+    tconv_store_channels(oe[p], odd + (size_t)(2 * p) * Cout);
+    tconv_store_channels(oo[p], odd + (size_t)(2 * p + 1) * Cout);
+  }
+}
+
+// backwardData: a stride-2 convolution of dOut [N][2H][2W][Cout] with wT [3][3][Cout][Cin] giving
+// dIn [N][H][W][Cin] (here the vector runs over Cin, so TCONV_VEC/TCONV_CO_PARTIAL refer to Cin).
+// Launch: 1-D, global >= ciGroups * jTiles * N * H (guarded); order: channel group fastest, then
+// column tile, then row (n*H + i). Each work-item: TCONV_PX pixels i, j0..j0+PX-1 x TCONV_CT
+// channel vectors; per dOut channel and kernel row 2*PX+1 broadcasts and 3*CT weight vectors for
+// 3*CT*PX FMAs. dOut row 2i+2 is skipped past the bottom; column 2W (right of the last) is zero.
+__kernel void tconv2d_backward_data(__global const float* restrict dOut, __global const float* restrict wT,
+                                    __global float* restrict dIn, const int N, const int H, const int W,
+                                    const int Cin, const int Cout) {
+  const int ciGroups = CLPS_DIV_UP(Cin, TCONV_CT * TCONV_VEC);
+  const int jTiles = CLPS_DIV_UP(W, TCONV_PX);
+  const int gid = (int)get_global_id(0);
+  if (gid >= ciGroups * jTiles * N * H) return;
+  const int group = gid % ciGroups;
+  const int jTile = (gid / ciGroups) % jTiles;
+  const int row = gid / (ciGroups * jTiles);  // n * H + i
+  const int i = row % H;
+  const int n = row / H;
+  const int ci0 = tconv_tile_start(group, TCONV_CT * TCONV_VEC, Cin);
+  const int j0 = min(jTile * TCONV_PX, W - TCONV_PX);
+  const bool hasRight = j0 + TCONV_PX < W;
+  const int Ho = 2 * H, Wo = 2 * W;
+
+  vec_t acc[TCONV_CT][TCONV_PX];
+#pragma unroll
+  for (int t = 0; t < TCONV_CT; ++t)
+#pragma unroll
+    for (int p = 0; p < TCONV_PX; ++p) acc[t][p] = (vec_t)(0.0f);
+
+  for (int ky = 0; ky < 3; ++ky) {
+    const int oy = 2 * i + ky;
+    if (oy >= Ho) continue;
+    __global const float* src = dOut + ((size_t)(n * Ho + oy) * Wo + 2 * j0) * Cout;
+    __global const float* wrow = wT + (size_t)ky * 3 * Cout * Cin + ci0;
+    for (int co = 0; co < Cout; ++co) {
+      float xv[2 * TCONV_PX + 1];  // xv[q] = dOut[oy][2*j0 + q]
+#pragma unroll
+      for (int q = 0; q < 2 * TCONV_PX; ++q) xv[q] = src[q * Cout + co];
+      xv[2 * TCONV_PX] = hasRight ? src[2 * TCONV_PX * Cout + co] : 0.0f;
+#pragma unroll
+      for (int kx = 0; kx < 3; ++kx) {
+#pragma unroll
+        for (int t = 0; t < TCONV_CT; ++t) {
+          const vec_t wv = tconv_load_channels(wrow + (size_t)(kx * Cout + co) * Cin + t * TCONV_VEC);
+#pragma unroll
+          for (int p = 0; p < TCONV_PX; ++p) acc[t][p] = fma((vec_t)(xv[2 * p + kx]), wv, acc[t][p]);
+        }
+      }
+    }
+  }
+
+  __global float* dst = dIn + ((size_t)row * W + j0) * Cin + ci0;
+#pragma unroll
+  for (int p = 0; p < TCONV_PX; ++p)
+#pragma unroll
+    for (int t = 0; t < TCONV_CT; ++t) tconv_store_channels(acc[t][p], dst + (size_t)p * Cin + t * TCONV_VEC);
+}

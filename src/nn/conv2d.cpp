@@ -1,0 +1,206 @@
+// Host side of kernels/conv2d.cl: tile choice, kernel construction and launches of Conv2d, and
+// the split weight-gradient reduction shared with TransposedConv2d.
+#include "clps/nn/conv2d.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "nn/conv2d_launch.hpp"
+
+namespace clps::nn {
+
+const char* convPassName(ConvPass pass) {
+  switch (pass) {
+    case ConvPass::Forward: return "forward";
+    case ConvPass::BackwardData: return "backward_data";
+    case ConvPass::BackwardWeights: return "backward_weights";
+  }
+  return "?";
+}
+
+double Conv2dShape::flops(ConvPass) const {
+  return 2.0 * n * h * w * kernel * kernel * double(cin) * cout;
+}
+
+double Conv2dShape::bytes(ConvPass pass) const {
+  const double in = double(inputCount()), out = double(outputCount()), wt = double(weightCount());
+  switch (pass) {
+    case ConvPass::Forward: return 4.0 * (in + wt + out);
+    case ConvPass::BackwardData: return 4.0 * (out + wt + in);
+    case ConvPass::BackwardWeights: return 4.0 * (in + out + wt);
+  }
+  return 0;
+}
+
+std::string Conv2dShape::describe() const {
+  std::ostringstream s;
+  s << "n" << n << " " << h << "x" << w << " " << cin << "->" << cout << " k" << kernel << (relu ? " relu" : "");
+  return s.str();
+}
+
+void Conv2dShape::validate() const {
+  auto fail = [&](const std::string& what) { throw Error("conv2d shape " + describe() + ": " + what); };
+  if (n < 1 || h < 1 || w < 1) fail("batch, height and width must be >= 1");
+  if (cin < 1 || cin > 256 || cout < 1 || cout > 256) fail("channel counts must be in 1..256");
+  if (kernel != 1 && kernel != 3) fail("kernel size must be 1 or 3");
+  if (inputCount() > (1u << 30) || outputCount() > (1u << 30)) fail("tensor too large for 32-bit indexing");
+}
+
+namespace detail {
+
+ChannelVector channelVector(const cl::Context& ctx, int channels) {
+  const int widest = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 16 : 4;
+  int width = 4;
+  if (widest >= 16 && channels >= 16) width = 16;
+  else if (widest >= 8 && channels >= 8) width = 8;
+  return {width, channels < width ? channels : 0};
+}
+
+size_t convLocalSize(const cl::Context& ctx) {
+  return ctx.device().deviceClass == cl::DeviceClass::Cpu ? 8 : 64;
+}
+
+void requireFloats(const cl::Buffer& b, size_t count, const char* what, const std::string& op) {
+  if (!b) throw Error(op + ": " + what + " buffer is empty");
+  if (b.bytes() < count * sizeof(float))
+    throw Error(op + ": " + what + " buffer holds " + std::to_string(b.bytes() / sizeof(float)) + " floats, " +
+                std::to_string(count) + " needed");
+}
+
+PixelTiling choosePixelTiling(int width, int channels, const ChannelVector& v, int accumulators) {
+  PixelTiling t;
+  t.vec = v;
+  // Two channel vectors per item when a row is too short to give enough accumulators by itself.
+  t.ct = (v.partial == 0 && channels >= 2 * v.width && width < accumulators) ? 2 : 1;
+  const int most = std::max(1, std::min(width, accumulators / t.ct));
+  t.px = most;
+  // Prefer a tile that divides the width (no overlapping last tile), if one is not much smaller.
+  for (int px = most; px * 3 >= most * 2; --px)
+    if (width % px == 0) {
+      t.px = px;
+      break;
+    }
+  return t;
+}
+
+int ConvWeightGradient::splitsFor(int n) const {
+  // Enough work-items for every core to take many work-groups; each split at least one row.
+  const int base = map_.k * map_.k * ciBlocks_ * coTiles_;
+  const int wanted = CLPS_DIV_UP_HOST(512, base);
+  return std::max(1, std::min({wanted, maxSplits_, n * map_.r}));
+}
+
+ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch)
+    : ctx_(ctx), map_(map), local_(convLocalSize(ctx)) {
+  const ChannelVector v = channelVector(ctx, map.cout);
+  ciBlock_ = std::min(map.cin, 16);
+  coTiles_ = CLPS_DIV_UP_HOST(map.cout, v.width);
+  ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock_);
+  maxSplits_ = 512;
+  std::ostringstream o;
+  o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock_;
+  options_ = o.str();
+  grad_ = ctx.kernel("conv2d", "conv2d_weight_grad", options_);
+  reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
+  maxSplits_ = splitsFor(maxBatch);  // the most any batch up to maxBatch uses
+  if (maxSplits_ > 1)
+    partials_ = cl::Buffer(ctx, size_t(maxSplits_) * map.k * map.k * map.cin * map.cout * sizeof(float));
+}
+
+void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& gradWeights, int n) {
+  const int splits = splitsFor(n);
+  cl::Buffer& target = splits > 1 ? partials_ : gradWeights;
+  grad_.setArgs(a, b, target, n, map_.ha, map_.wa, map_.cin, map_.hb, map_.wb, map_.cout, map_.r, map_.c, map_.k,
+                map_.aTap, map_.aPad, map_.bStride, map_.bTap, splits);
+  const size_t items = size_t(splits) * map_.k * map_.k * ciBlocks_ * coTiles_;
+  cl::launch(ctx_, grad_, cl::roundUp(items, 1), 1);
+  if (splits > 1) {
+    const int count = map_.k * map_.k * map_.cin * map_.cout;
+    reduce_.setArgs(partials_, gradWeights, count, splits);
+    cl::launch(ctx_, reduce_, cl::roundUp(CLPS_DIV_UP_HOST(size_t(count), 16), local_), local_);
+  }
+}
+
+}  // namespace detail
+
+namespace {
+
+std::string kernelOptions(const detail::PixelTiling& t, int kernel, bool relu) {
+  std::ostringstream o;
+  o << "-DCONV_KSIZE=" << kernel << " -DCONV_VEC=" << t.vec.width << " -DCONV_CO_PARTIAL=" << t.vec.partial
+    << " -DCONV_PX=" << t.px << " -DCONV_CT=" << t.ct << " -DCONV_RELU=" << (relu ? 1 : 0);
+  return o.str();
+}
+
+detail::ConvWeightGradient::Map weightGradMap(const Conv2dShape& s) {
+  return {s.h, s.w, s.cin, s.h, s.w, s.cout, s.h, s.w, s.kernel, 1, s.kernel / 2, 1, 0};
+}
+
+}  // namespace
+
+Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
+    : ctx_(ctx),
+      shape_((shape.validate(), shape)),
+      local_(detail::convLocalSize(ctx)),
+      weightGradient_(ctx, weightGradMap(shape), shape.n) {
+  const auto fwd = detail::choosePixelTiling(shape.w, shape.cout, detail::channelVector(ctx, shape.cout), 12);
+  const auto bwd = detail::choosePixelTiling(shape.w, shape.cin, detail::channelVector(ctx, shape.cin), 12);
+  forwardOptions_ = kernelOptions(fwd, shape.kernel, shape.relu);
+  backwardDataOptions_ = kernelOptions(bwd, shape.kernel, false);
+  forward_ = ctx.kernel("conv2d", "conv2d_forward", forwardOptions_);
+  backwardData_ = ctx.kernel("conv2d", "conv2d_forward", backwardDataOptions_);
+  transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
+  forwardPx_ = fwd.px;
+  forwardGroups_ = CLPS_DIV_UP_HOST(shape.cout, fwd.ct * fwd.vec.width);
+  backwardPx_ = bwd.px;
+  backwardGroups_ = CLPS_DIV_UP_HOST(shape.cin, bwd.ct * bwd.vec.width);
+  transposedWeights_ = cl::Buffer(ctx, shape.weightCount() * sizeof(float));
+}
+
+int Conv2d::batch(int n) const {
+  if (n == 0) return shape_.n;
+  if (n < 0 || n > shape_.n)
+    throw Error("conv2d " + shape_.describe() + ": batch " + std::to_string(n) + " outside 1.." +
+                std::to_string(shape_.n));
+  return n;
+}
+
+void Conv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(input, s.inputCount(), "input", "conv2d forward");
+  detail::requireFloats(weights, s.weightCount(), "weights", "conv2d forward");
+  detail::requireFloats(output, s.outputCount(), "output", "conv2d forward");
+  forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
+  const size_t items = size_t(forwardGroups_) * CLPS_DIV_UP_HOST(s.w, forwardPx_) * n * s.h;
+  cl::launch(ctx_, forward_, cl::roundUp(items, local_), local_);
+}
+
+void Conv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "conv2d backwardData");
+  detail::requireFloats(weights, s.weightCount(), "weights", "conv2d backwardData");
+  detail::requireFloats(gradInput, s.inputCount(), "gradInput", "conv2d backwardData");
+  const int taps = s.kernel * s.kernel;
+  transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
+  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
+  // The forward kernel with the roles of the channel counts swapped.
+  backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cout, s.cin);
+  const size_t items = size_t(backwardGroups_) * CLPS_DIV_UP_HOST(s.w, backwardPx_) * n * s.h;
+  cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
+}
+
+void Conv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(input, s.inputCount(), "input", "conv2d backwardWeights");
+  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "conv2d backwardWeights");
+  detail::requireFloats(gradWeights, s.weightCount(), "gradWeights", "conv2d backwardWeights");
+  weightGradient_.run(input, gradOutput, gradWeights, n);
+}
+
+}  // namespace clps::nn

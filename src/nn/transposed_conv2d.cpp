@@ -1,0 +1,121 @@
+// Host side of kernels/transposed_conv2d.cl (forward, backwardData) and of its weight gradient,
+// which runs conv2d_weight_grad of kernels/conv2d.cl with the stride-2 index map.
+#include "clps/nn/transposed_conv2d.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "nn/conv2d_launch.hpp"
+
+namespace clps::nn {
+
+double TransposedConv2dShape::flops(ConvPass) const { return 2.0 * n * h * w * 9 * double(cin) * cout; }
+
+double TransposedConv2dShape::bytes(ConvPass) const {
+  return 4.0 * (double(inputCount()) + double(outputCount()) + double(weightCount()));
+}
+
+std::string TransposedConv2dShape::describe() const {
+  std::ostringstream s;
+  s << "n" << n << " " << h << "x" << w << "->" << 2 * h << "x" << 2 * w << " " << cin << "->" << cout
+    << (relu ? " relu" : "");
+  return s.str();
+}
+
+void TransposedConv2dShape::validate() const {
+  auto fail = [&](const std::string& what) { throw Error("transposed conv2d shape " + describe() + ": " + what); };
+  if (n < 1 || h < 1 || w < 1) fail("batch, height and width must be >= 1");
+  if (cin < 1 || cin > 256 || cout < 1 || cout > 256) fail("channel counts must be in 1..256");
+  if (inputCount() > (1u << 30) || outputCount() > (1u << 30)) fail("tensor too large for 32-bit indexing");
+}
+
+namespace {
+
+detail::ConvWeightGradient::Map weightGradMap(const TransposedConv2dShape& s) {
+  // A = input (H x W), B = dOut (2H x 2W) at (2r + ky, 2c + kx), summed over the input grid.
+  return {s.h, s.w, s.cin, 2 * s.h, 2 * s.w, s.cout, s.h, s.w, 3, 0, 0, 2, 1};
+}
+
+std::string options(const detail::ChannelVector& v, int px, int ct, bool relu) {
+  std::ostringstream o;
+  o << "-DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
+    << " -DTCONV_CT=" << ct << " -DTCONV_RELU=" << (relu ? 1 : 0);
+  return o.str();
+}
+
+// Input columns per forward work-item (4 * px accumulators): 4 when it divides W, else 3 when that
+// does, else the most up to 4 (the last tile then overlaps its neighbour).
+int forwardColumns(int w) {
+  if (w % 4 == 0) return 4;
+  if (w % 3 == 0) return 3;
+  return std::min(w, 4);
+}
+
+}  // namespace
+
+TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
+    : ctx_(ctx),
+      shape_((shape.validate(), shape)),
+      local_(detail::convLocalSize(ctx)),
+      weightGradient_(ctx, weightGradMap(shape), shape.n) {
+  const auto fv = detail::channelVector(ctx, shape.cout);
+  forwardPx_ = forwardColumns(shape.w);
+  forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
+  forwardOptions_ = options(fv, forwardPx_, 1, shape.relu);
+  const auto bwd = detail::choosePixelTiling(shape.w, shape.cin, detail::channelVector(ctx, shape.cin), 12);
+  backwardPx_ = bwd.px;
+  backwardGroups_ = CLPS_DIV_UP_HOST(shape.cin, bwd.ct * bwd.vec.width);
+  backwardDataOptions_ = options(bwd.vec, bwd.px, bwd.ct, false);
+  forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
+  backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
+  transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
+  transposedWeights_ = cl::Buffer(ctx, shape.weightCount() * sizeof(float));
+}
+
+int TransposedConv2d::batch(int n) const {
+  if (n == 0) return shape_.n;
+  if (n < 0 || n > shape_.n)
+    throw Error("transposed conv2d " + shape_.describe() + ": batch " + std::to_string(n) + " outside 1.." +
+                std::to_string(shape_.n));
+  return n;
+}
+
+void TransposedConv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(input, s.inputCount(), "input", "transposed conv2d forward");
+  detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d forward");
+  detail::requireFloats(output, s.outputCount(), "output", "transposed conv2d forward");
+  forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
+  const size_t items = size_t(forwardTiles_) * CLPS_DIV_UP_HOST(s.w, forwardPx_) * n * s.h;
+  cl::launch(ctx_, forward_, cl::roundUp(items, local_), local_);
+}
+
+void TransposedConv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput,
+                                    int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "transposed conv2d backwardData");
+  detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d backwardData");
+  detail::requireFloats(gradInput, s.inputCount(), "gradInput", "transposed conv2d backwardData");
+  transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
+  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
+  backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cin, s.cout);
+  const size_t items = size_t(backwardGroups_) * CLPS_DIV_UP_HOST(s.w, backwardPx_) * n * s.h;
+  cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
+}
+
+void TransposedConv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput,
+                                       cl::Buffer& gradWeights, int n) {
+  n = batch(n);
+  Shape s = shape_;
+  s.n = n;
+  detail::requireFloats(input, s.inputCount(), "input", "transposed conv2d backwardWeights");
+  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "transposed conv2d backwardWeights");
+  detail::requireFloats(gradWeights, s.weightCount(), "gradWeights", "transposed conv2d backwardWeights");
+  weightGradient_.run(input, gradOutput, gradWeights, n);
+}
+
+}  // namespace clps::nn

@@ -1,0 +1,167 @@
+// The U-Net's 2D convolution (kernels/conv2d.cl via clps::nn::Conv2d): the reference backward
+// against central finite differences, then forward / backwardData / backwardWeights on the device
+// against the reference, on sizes that are not multiples of any tile or vector width, batch 1,
+// Cout = 1, with canaries after every output.
+// CLPS_TEST_LABEL_DEVICE
+#include <cmath>
+#include <vector>
+
+#include "clps/nn/conv2d.hpp"
+#include "support/harness.hpp"
+
+using namespace clps;
+using namespace clps::nn;
+using clps::testing::CanaryBuffer;
+using clps::testing::compareNear;
+using clps::testing::kBackwardTol;
+using clps::testing::kForwardTol;
+using clps::testing::testContext;
+using clps::testing::TestRng;
+
+namespace {
+
+std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+// Central finite differences of L(v) = <g, f(v)> at v, in double.
+template <typename F>
+std::vector<double> numericGradient(std::vector<double> v, const std::vector<double>& g, F f) {
+  const double h = 1e-5;
+  std::vector<double> grad(v.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    const double keep = v[i];
+    v[i] = keep + h;
+    const double up = dot(g, f(v));
+    v[i] = keep - h;
+    const double down = dot(g, f(v));
+    v[i] = keep;
+    grad[i] = (up - down) / (2 * h);
+  }
+  return grad;
+}
+
+void expectClose(const std::vector<double>& a, const std::vector<double>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-7 + 1e-7 * std::abs(b[i])) << what << " at " << i;
+}
+
+}  // namespace
+
+TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
+  TestRng rng;
+  for (int kernel : {3, 1}) {
+    SCOPED_TRACE("kernel " + std::to_string(kernel));
+    const Conv2dShape s{2, 4, 3, 3, 2, kernel, false};
+    const auto x = toDouble(rng.uniformVector(s.inputCount()));
+    const auto w = toDouble(rng.uniformVector(s.weightCount()));
+    const auto g = toDouble(rng.uniformVector(s.outputCount()));
+    expectClose(ref::conv2dBackwardData(s, g, w),
+                numericGradient(x, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }),
+                "d/dx");
+    expectClose(ref::conv2dBackwardWeights(s, x, g),
+                numericGradient(w, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }),
+                "d/dw");
+  }
+}
+
+TEST(Conv2dReference, ZeroPaddingAndReluOnAKnownCase) {
+  // 1 x 3 x 3 x 1 image of ones, all-ones 3x3 kernel: each output counts its in-image neighbours.
+  const Conv2dShape s{1, 3, 3, 1, 1, 3, false};
+  const auto y = ref::conv2dForward(s, std::vector<double>(9, 1.0), std::vector<double>(9, 1.0));
+  EXPECT_EQ(y, (std::vector<double>{4, 6, 4, 6, 9, 6, 4, 6, 4}));
+  Conv2dShape r = s;
+  r.relu = true;
+  EXPECT_EQ(ref::conv2dForward(r, std::vector<double>(9, 1.0), std::vector<double>(9, -1.0)),
+            std::vector<double>(9, 0.0));
+}
+
+namespace {
+
+// Runs the three passes on the device for shape `s` (batch `callN` <= s.n) and compares them with
+// the reference, with a canary after each output.
+void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
+  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
+  auto& ctx = testContext();
+  Conv2d conv(ctx, built);
+  Conv2dShape s = built;
+  s.n = callN;
+  const auto x = rng.uniformVector(s.inputCount());
+  const auto w = rng.uniformVector(s.weightCount(), -0.5f, 0.5f);
+  const auto g = rng.uniformVector(s.outputCount());
+  CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
+  CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());
+  dx.write(x);
+  dw.write(w);
+  dy.write(g);
+  // Outputs start as garbage: the passes must overwrite, not accumulate.
+  y.write(std::vector<float>(s.outputCount(), 123.f));
+  dxOut.write(std::vector<float>(s.inputCount(), 123.f));
+  dwOut.write(std::vector<float>(s.weightCount(), 123.f));
+
+  conv.forward(dx, dw, y.buffer(), callN);
+  conv.backwardData(dy, dw, dxOut.buffer(), callN);
+  conv.backwardWeights(dx, dy, dwOut.buffer(), callN);
+  ctx.finish();
+
+  EXPECT_TRUE(compareNear("forward", y.read(), ref::conv2dForward(s, toDouble(x), toDouble(w)), kForwardTol));
+  EXPECT_TRUE(compareNear("backwardData", dxOut.read(), ref::conv2dBackwardData(s, toDouble(g), toDouble(w)),
+                          kBackwardTol));
+  EXPECT_TRUE(compareNear("backwardWeights", dwOut.read(), ref::conv2dBackwardWeights(s, toDouble(x), toDouble(g)),
+                          kBackwardTol));
+  EXPECT_TRUE(y.canaryIntact("forward output"));
+  EXPECT_TRUE(dxOut.canaryIntact("backwardData output"));
+  EXPECT_TRUE(dwOut.canaryIntact("backwardWeights output"));
+}
+
+}  // namespace
+
+TEST(Conv2dDevice, OddSizesAndChannelCounts) {
+  TestRng rng;
+  for (const Conv2dShape& s : {Conv2dShape{1, 7, 5, 3, 17, 3, true}, Conv2dShape{2, 13, 11, 17, 33, 3, false},
+                               Conv2dShape{1, 5, 7, 33, 1, 3, false}, Conv2dShape{1, 3, 2, 5, 9, 3, true},
+                               Conv2dShape{1, 1, 1, 2, 3, 3, false}, Conv2dShape{2, 3, 29, 4, 20, 3, false}})
+    checkDevice(s, s.n, rng);
+}
+
+TEST(Conv2dDevice, UNetLikeShapes) {
+  TestRng rng;
+  for (const Conv2dShape& s : {Conv2dShape{2, 6, 6, 128, 128, 3, true}, Conv2dShape{3, 12, 12, 64, 32, 3, true},
+                               Conv2dShape{2, 8, 24, 16, 16, 3, false}, Conv2dShape{1, 6, 6, 256, 128, 3, false}})
+    checkDevice(s, s.n, rng);
+}
+
+TEST(Conv2dDevice, OneByOne) {
+  TestRng rng;
+  for (const Conv2dShape& s : {Conv2dShape{2, 9, 7, 16, 1, 1, false}, Conv2dShape{1, 5, 5, 20, 19, 1, true}})
+    checkDevice(s, s.n, rng);
+}
+
+TEST(Conv2dDevice, SmallerBatchThanBuiltFor) {
+  TestRng rng;
+  checkDevice(Conv2dShape{5, 7, 9, 16, 16, 3, false}, 2, rng);
+  checkDevice(Conv2dShape{4, 6, 6, 32, 16, 3, false}, 1, rng);
+}
+
+TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
+  auto& ctx = testContext();
+  EXPECT_THROW(Conv2d(ctx, Conv2dShape{1, 4, 4, 0, 4, 3, false}), Error);
+  EXPECT_THROW(Conv2d(ctx, Conv2dShape{1, 4, 4, 4, 300, 3, false}), Error);
+  EXPECT_THROW(Conv2d(ctx, Conv2dShape{1, 4, 4, 4, 4, 5, false}), Error);
+  const Conv2dShape s{2, 4, 4, 4, 4, 3, false};
+  Conv2d conv(ctx, s);
+  cl::Buffer x(ctx, s.inputCount() * sizeof(float)), w(ctx, s.weightCount() * sizeof(float));
+  cl::Buffer small(ctx, (s.outputCount() - 1) * sizeof(float));
+  try {
+    conv.forward(x, w, small);
+    FAIL() << "a too small output buffer was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("output"), std::string::npos) << e.what();
+  }
+  cl::Buffer y(ctx, s.outputCount() * sizeof(float));
+  EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for
+}
