@@ -12,3 +12,5 @@ function(clps_tool name)
 endfunction()
 
 clps_tool(clps-info core)
+clps_tool(clps-infer ps core)
+clps_tool(clps-eval ps core)

@@ -1,0 +1,33 @@
+// Result files of the tools (docs/inputs.md, "Outputs"). Every file is written atomically
+// (temporary name in the same folder, then rename): a failed run leaves no half-written file.
+//
+// Normal-map pictures: RGB = (n + 1) / 2 with n in camera coordinates (x right, y up, z toward the
+// camera), each pixel at its own image position (row 0 at the top): a normal facing up (+y) is
+// green-bright, facing right (+x) red-bright, facing the camera blue-bright. Outside the mask black.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace clps::ps {
+
+// bits: 8 or 16. normals [height][width][3].
+void writeNormalPng(const std::filesystem::path& path, const std::vector<float>& normals, const std::vector<uint8_t>& mask,
+                    int width, int height, int bits);
+
+// NumPy .npy, little-endian float32, C order, the given shape (e.g. {height, width, 3}).
+void writeNpy(const std::filesystem::path& path, const std::vector<float>& data, const std::vector<size_t>& shape);
+// Reads what writeNpy writes (tests, tools); throws clps::Error for anything else.
+std::vector<float> readNpy(const std::filesystem::path& path, std::vector<size_t>& shape);
+
+// Angular-error picture: errors in degrees ([height][width], negative = not evaluated, drawn dark
+// grey) on a colour scale from 0 (blue) to maxDegrees and above (red), with a legend bar to the
+// right labelled in degrees. 8-bit RGB PNG, (width + legend) x max(height, legend height).
+void writeErrorMapPng(const std::filesystem::path& path, const std::vector<float>& errors, int width, int height,
+                      double maxDegrees = 45.0);
+
+// The colour of the error scale at t in [0, 1] (RGB in [0, 1]); exposed for tests.
+void errorColour(double t, float rgb[3]);
+
+}  // namespace clps::ps

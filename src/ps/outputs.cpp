@@ -1,0 +1,133 @@
+#include "clps/ps/outputs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "clps/ps/dataset_io.hpp"
+#include "clps/runtime/error.hpp"
+#include "clps/util/atomic_file.hpp"
+
+namespace clps::ps {
+namespace fs = std::filesystem;
+
+void writeNormalPng(const fs::path& path, const std::vector<float>& normals, const std::vector<uint8_t>& mask, int width,
+                    int height, int bits) {
+  const size_t px = static_cast<size_t>(width) * height;
+  if (normals.size() != 3 * px || mask.size() != px) throw Error("writeNormalPng: sizes differ for " + path.string());
+  std::vector<float> rgb(3 * px, 0.0f);
+  for (size_t p = 0; p < px; ++p)
+    if (mask[p])
+      for (int k = 0; k < 3; ++k) rgb[3 * p + k] = 0.5f * (normals[3 * p + k] + 1.0f);
+  if (bits == 16) writePng16(path, rgb.data(), width, height, 3);
+  else if (bits == 8) writePng8(path, rgb.data(), width, height, 3);
+  else throw Error("writeNormalPng: bits must be 8 or 16");
+}
+
+void writeNpy(const fs::path& path, const std::vector<float>& data, const std::vector<size_t>& shape) {
+  size_t count = 1;
+  std::string dims;
+  for (size_t d : shape) {
+    count *= d;
+    dims += std::to_string(d) + ", ";
+  }
+  if (count != data.size()) throw Error("writeNpy: shape does not match the data for " + path.string());
+  if (shape.size() == 1) dims.pop_back();  // "(n,)"
+  else if (!dims.empty()) dims.resize(dims.size() - 2);
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
+  const size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header += '\n';
+  std::string out = "\x93NUMPY";
+  out += '\x01';
+  out += '\x00';
+  const uint16_t len = static_cast<uint16_t>(header.size());
+  out += static_cast<char>(len & 0xff);
+  out += static_cast<char>(len >> 8);
+  out += header;
+  out.append(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));  // x86: little-endian
+  writeFileAtomically(path, out);
+}
+
+std::vector<float> readNpy(const fs::path& path, std::vector<size_t>& shape) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path.string() + ": cannot read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  const std::string b = s.str();
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) throw Error(path.string() + ": not a .npy file");
+  const size_t len = static_cast<uint8_t>(b[8]) | (static_cast<size_t>(static_cast<uint8_t>(b[9])) << 8);
+  if (b.size() < 10 + len) throw Error(path.string() + ": truncated header");
+  const std::string header = b.substr(10, len);
+  if (header.find("'<f4'") == std::string::npos || header.find("'fortran_order': False") == std::string::npos)
+    throw Error(path.string() + ": only little-endian float32 C-order arrays are read");
+  const size_t open = header.find("'shape': ("), close = header.find(')', open);
+  if (open == std::string::npos || close == std::string::npos) throw Error(path.string() + ": no shape");
+  shape.clear();
+  std::string dims = header.substr(open + 10, close - open - 10);
+  std::replace(dims.begin(), dims.end(), ',', ' ');
+  std::istringstream ds(dims);
+  size_t d, count = 1;
+  while (ds >> d) shape.push_back(d), count *= d;
+  if (b.size() != 10 + len + count * sizeof(float)) throw Error(path.string() + ": data size does not match the shape");
+  std::vector<float> out(count);
+  std::memcpy(out.data(), b.data() + 10 + len, count * sizeof(float));
+  return out;
+}
+
+void errorColour(double t, float rgb[3]) {
+  // A "jet"-like ramp: blue -> cyan -> green -> yellow -> red; monotone in hue, readable in print.
+  t = std::clamp(t, 0.0, 1.0);
+  const double r = std::clamp(1.5 - std::fabs(4 * t - 3), 0.0, 1.0);
+  const double g = std::clamp(1.5 - std::fabs(4 * t - 2), 0.0, 1.0);
+  const double bl = std::clamp(1.5 - std::fabs(4 * t - 1), 0.0, 1.0);
+  rgb[0] = static_cast<float>(r), rgb[1] = static_cast<float>(g), rgb[2] = static_cast<float>(bl);
+}
+
+void writeErrorMapPng(const fs::path& path, const std::vector<float>& errors, int width, int height, double maxDegrees) {
+  if (errors.size() != static_cast<size_t>(width) * height) throw Error("writeErrorMapPng: size mismatch for " + path.string());
+  if (!(maxDegrees > 0)) throw Error("writeErrorMapPng: the scale maximum must be positive");
+  const int legendW = 90, legendH = 200;
+  const int outW = width + legendW, outH = std::max(height, legendH + 20);
+  cv::Mat img(outH, outW, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto put = [&](int r, int c, const float rgb[3]) {
+    img.at<cv::Vec3b>(r, c) = cv::Vec3b(static_cast<uint8_t>(std::lround(255 * rgb[2])),
+                                        static_cast<uint8_t>(std::lround(255 * rgb[1])),
+                                        static_cast<uint8_t>(std::lround(255 * rgb[0])));
+  };
+  const float grey[3] = {0.25f, 0.25f, 0.25f};
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c) {
+      const float e = errors[static_cast<size_t>(r) * width + c];
+      float rgb[3];
+      if (e < 0) std::copy(grey, grey + 3, rgb);
+      else errorColour(e / maxDegrees, rgb);
+      put(r, c, rgb);
+    }
+  // Legend: a vertical bar (top = maxDegrees) with three labels.
+  const int x0 = width + 10, y0 = 10, barW = 18;
+  for (int y = 0; y < legendH; ++y) {
+    float rgb[3];
+    errorColour(1.0 - static_cast<double>(y) / (legendH - 1), rgb);
+    for (int x = 0; x < barW; ++x) put(y0 + y, x0 + x, rgb);
+  }
+  auto label = [&](const std::string& text, int y) {
+    cv::putText(img, text, cv::Point(x0 + barW + 4, y), cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  };
+  char buf[32];
+  std::snprintf(buf, sizeof buf, ">=%g deg", maxDegrees);
+  label(buf, y0 + 8);
+  std::snprintf(buf, sizeof buf, "%g", maxDegrees / 2);
+  label(buf, y0 + legendH / 2 + 4);
+  label("0 deg", y0 + legendH);
+  writeFileAtomically(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), img)) throw Error("cannot write " + path.string());
+  });
+}
+
+}  // namespace clps::ps
