@@ -1,0 +1,116 @@
+// Heat-map target, MSE loss and decoding (docs/method.md "Heat-map target and decoding").
+//
+// Layouts: heat-maps [N][w][w] (row y = the v axis, column x = the u axis); normals [N][3] (x, y, z).
+// Target of normal n: u = (n_x + 1)(w - 1)/2, v = (n_y + 1)(w - 1)/2 (unrounded),
+//   T(y, x) = scale * exp(-((x - u)^2 + (y - v)^2) / (2 sigma^2)) / (2 pi sigma^2),
+// scale = 100, sigma = 2 in the model.
+// Loss = mean over the N*w*w cells of (pred - T)^2; its gradient 2 (pred - T) / (N w w).
+// The loss is reduced on the device in two deterministic passes (no atomics): heatmap_mse_grad
+// writes one partial sum per map row, heatmap_mse_reduce sums them in one work-group.
+//
+// Launch geometry:
+//   heatmap_target, heatmap_mse_grad: 1-D, one work-item per map row (global N*w rounded up to the
+//     local size, guarded), looping over the w cells of the row.
+//   heatmap_mse_reduce: exactly one work-group of LOSS_WG work-items (global = local = LOSS_WG).
+//   heatmap_decode: 1-D, one work-item per map (global N rounded up, guarded).
+// Macros: LOSS_WG (power of two, the reduction's work-group size).
+#ifndef LOSS_WG
+#define LOSS_WG 64
+#endif
+
+#define HEATMAP_PI 3.14159265358979323846f
+
+inline float target_cell(const float u, const float v, const int x, const int y, const float inv2s2,
+                         const float peak) {
+  const float dx = (float)x - u, dy = (float)y - v;
+  return peak * exp(-(dx * dx + dy * dy) * inv2s2);
+}
+
+__kernel void heatmap_target(__global const float* normals, __global float* target, const int n, const int w,
+                             const float sigma, const float scale) {
+  const int row = (int)get_global_id(0);
+  if (row >= n * w) return;
+  const int s = row / w, y = row % w;
+  const float halfExtent = 0.5f * (float)(w - 1);
+  const float u = (normals[3 * s] + 1.0f) * halfExtent, v = (normals[3 * s + 1] + 1.0f) * halfExtent;
+  const float inv2s2 = 1.0f / (2.0f * sigma * sigma);
+  const float peak = scale / (2.0f * HEATMAP_PI * sigma * sigma);
+  for (int x = 0; x < w; ++x) target[row * w + x] = target_cell(u, v, x, y, inv2s2, peak);
+}
+
+// grad = 2 (pred - T) / (N w w); partial[row] = sum over the row of (pred - T)^2.
+__kernel void heatmap_mse_grad(__global const float* pred, __global const float* normals, __global float* grad,
+                               __global float* partial, const int n, const int w, const float sigma,
+                               const float scale) {
+  const int row = (int)get_global_id(0);
+  if (row >= n * w) return;
+  const int s = row / w, y = row % w;
+  const float halfExtent = 0.5f * (float)(w - 1);
+  const float u = (normals[3 * s] + 1.0f) * halfExtent, v = (normals[3 * s + 1] + 1.0f) * halfExtent;
+  const float inv2s2 = 1.0f / (2.0f * sigma * sigma);
+  const float peak = scale / (2.0f * HEATMAP_PI * sigma * sigma);
+  const float gscale = 2.0f / ((float)n * (float)w * (float)w);
+  float sum = 0.0f;
+  for (int x = 0; x < w; ++x) {
+    const float d = pred[row * w + x] - target_cell(u, v, x, y, inv2s2, peak);
+    grad[row * w + x] = gscale * d;
+    sum += d * d;
+  }
+  partial[row] = sum;
+}
+
+// loss[0] = (sum of partial[0 .. rows)) * invCount.
+__kernel void heatmap_mse_reduce(__global const float* partial, __global float* loss, const int rows,
+                                 const float invCount) {
+  __local float scratch[LOSS_WG];
+  const int l = (int)get_local_id(0);
+  float sum = 0.0f;
+  for (int i = l; i < rows; i += LOSS_WG) sum += partial[i];
+  scratch[l] = sum;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (int stride = LOSS_WG / 2; stride > 0; stride /= 2) {
+    if (l < stride) scratch[l] += scratch[l + stride];
+    barrier(CLK_LOCAL_MEM_FENCE);
+  }
+  if (l == 0) loss[0] = scratch[0] * invCount;
+}
+
+// Heat-map -> unit normal: the argmax cell (first in row-major order on ties); the centre of mass
+// of the 5x5 window around it, values reflected at the map border (cell -k reads cell k, cell
+// w-1+k reads cell w-1-k) and negative values counted as 0, gives the sub-cell (u, v) (the argmax
+// cell itself when the window holds no positive mass); n_x = 2u/(w-1) - 1, n_y = 2v/(w-1) - 1,
+// n_z = sqrt(max(0, 1 - n_x^2 - n_y^2)), normalised. Needs w >= 3.
+inline int reflect_index(int p, const int w) {
+  if (p < 0) p = -p;
+  if (p > w - 1) p = 2 * (w - 1) - p;
+  return p;
+}
+
+__kernel void heatmap_decode(__global const float* maps, __global float* normals, const int n, const int w) {
+  const int s = (int)get_global_id(0);
+  if (s >= n) return;
+  __global const float* m = maps + (size_t)s * w * w;
+  int best = 0;
+  float bestValue = m[0];
+  for (int i = 1; i < w * w; ++i)
+    if (m[i] > bestValue) bestValue = m[i], best = i;
+  const int by = best / w, bx = best % w;
+  float mass = 0.0f, mu = 0.0f, mv = 0.0f;
+  for (int dy = -2; dy <= 2; ++dy) {
+    const int ry = reflect_index(by + dy, w);
+    for (int dx = -2; dx <= 2; ++dx) {
+      const float value = fmax(m[ry * w + reflect_index(bx + dx, w)], 0.0f);
+      mass += value;
+      mu += value * (float)(bx + dx);
+      mv += value * (float)(by + dy);
+    }
+  }
+  const float u = mass > 0.0f ? mu / mass : (float)bx;
+  const float v = mass > 0.0f ? mv / mass : (float)by;
+  const float nx = 2.0f * u / (float)(w - 1) - 1.0f, ny = 2.0f * v / (float)(w - 1) - 1.0f;
+  const float nz = sqrt(fmax(0.0f, 1.0f - nx * nx - ny * ny));
+  const float inv = 1.0f / sqrt(nx * nx + ny * ny + nz * nz);
+  normals[3 * s] = nx * inv;
+  normals[3 * s + 1] = ny * inv;
+  normals[3 * s + 2] = nz * inv;
+}

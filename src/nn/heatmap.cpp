@@ -1,0 +1,123 @@
+#include "clps/nn/heatmap.hpp"
+
+#include <cmath>
+
+#include "nn/ops_common.hpp"
+
+namespace clps::nn {
+namespace {
+constexpr int kReduceGroup = 64;  // LOSS_WG of kernels/heatmap_loss.cl
+const std::string kReduceOptions = "-DLOSS_WG=" + std::to_string(kReduceGroup);
+}  // namespace
+
+HeatmapLoss::HeatmapLoss(cl::Context& ctx, int batch, int w, HeatmapSettings settings)
+    : ctx_(ctx), n_(batch), w_(w), settings_(settings) {
+  if (batch < 1 || w < 1) throw clps::Error("heat-map loss: bad batch " + std::to_string(batch) + " or w " + std::to_string(w));
+  detail::checkedInt(static_cast<size_t>(batch) * w * w, "heat-map loss");
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(batch) * w * sizeof(float));
+  loss_ = cl::Buffer(ctx, sizeof(float));
+  grad_ = ctx.kernel("heatmap_loss", "heatmap_mse_grad", kReduceOptions);
+  reduce_ = ctx.kernel("heatmap_loss", "heatmap_mse_reduce", kReduceOptions);
+  target_ = ctx.kernel("heatmap_loss", "heatmap_target", kReduceOptions);
+}
+
+void HeatmapLoss::forwardBackward(const cl::Buffer& pred, const cl::Buffer& normals, cl::Buffer& grad) {
+  const size_t cells = static_cast<size_t>(n_) * w_ * w_;
+  detail::requireBytes(pred, cells * 4, "heat-map loss", "pred");
+  detail::requireBytes(normals, static_cast<size_t>(n_) * 3 * 4, "heat-map loss", "normals");
+  detail::requireBytes(grad, cells * 4, "heat-map loss", "grad");
+  const int rows = n_ * w_;
+  grad_.setArgs(pred, normals, grad, partial_, n_, w_, settings_.sigma, settings_.scale);
+  cl::launch(ctx_, grad_, static_cast<size_t>(rows), detail::kOpsLocalSize);
+  reduce_.setArgs(partial_, loss_, rows, static_cast<float>(1.0 / static_cast<double>(cells)));
+  cl::launch(ctx_, reduce_, kReduceGroup, kReduceGroup);
+}
+
+float HeatmapLoss::readLoss() const {
+  float v = 0;
+  loss_.read(&v, sizeof(float));
+  return v;
+}
+
+void HeatmapLoss::target(const cl::Buffer& normals, cl::Buffer& out) {
+  detail::requireBytes(normals, static_cast<size_t>(n_) * 3 * 4, "heat-map target", "normals");
+  detail::requireBytes(out, static_cast<size_t>(n_) * w_ * w_ * 4, "heat-map target", "out");
+  target_.setArgs(normals, out, n_, w_, settings_.sigma, settings_.scale);
+  cl::launch(ctx_, target_, static_cast<size_t>(n_) * w_, detail::kOpsLocalSize);
+}
+
+HeatmapDecoder::HeatmapDecoder(cl::Context& ctx, int batch, int w)
+    : ctx_(ctx), n_(batch), w_(w), kernel_(ctx.kernel("heatmap_loss", "heatmap_decode", kReduceOptions)) {
+  if (batch < 1 || w < 3) throw clps::Error("heat-map decoder: needs batch >= 1 and w >= 3, got " + std::to_string(batch) +
+                                            ", " + std::to_string(w));
+  detail::checkedInt(static_cast<size_t>(batch) * w * w, "heat-map decoder");
+}
+
+void HeatmapDecoder::decode(const cl::Buffer& maps, cl::Buffer& normals) {
+  detail::requireBytes(maps, static_cast<size_t>(n_) * w_ * w_ * 4, "heat-map decoder", "maps");
+  detail::requireBytes(normals, static_cast<size_t>(n_) * 3 * 4, "heat-map decoder", "normals");
+  kernel_.setArgs(maps, normals, n_, w_);
+  // Few, long work-items (one per map): a small group keeps both CPU cores busy for small batches.
+  cl::launch(ctx_, kernel_, static_cast<size_t>(n_), 8);
+}
+
+namespace ref {
+
+std::array<double, 2> normalToCell(const std::array<double, 3>& n, int w) {
+  return {(n[0] + 1) * (w - 1) / 2.0, (n[1] + 1) * (w - 1) / 2.0};
+}
+
+std::vector<double> heatmapTarget(const std::vector<double>& normals, int n, int w, HeatmapSettings s) {
+  std::vector<double> t(static_cast<size_t>(n) * w * w);
+  const double sigma = s.sigma, peak = s.scale / (2 * M_PI * sigma * sigma);
+  for (int k = 0; k < n; ++k) {
+    const auto [u, v] = normalToCell({normals[3 * k], normals[3 * k + 1], normals[3 * k + 2]}, w);
+    for (int y = 0; y < w; ++y)
+      for (int x = 0; x < w; ++x)
+        t[(static_cast<size_t>(k) * w + y) * w + x] =
+            peak * std::exp(-((x - u) * (x - u) + (y - v) * (y - v)) / (2 * sigma * sigma));
+  }
+  return t;
+}
+
+double heatmapLoss(const std::vector<double>& pred, const std::vector<double>& normals, int n, int w,
+                   std::vector<double>* grad, HeatmapSettings s) {
+  const auto t = heatmapTarget(normals, n, w, s);
+  const double count = static_cast<double>(t.size());
+  if (grad) grad->resize(t.size());
+  double sum = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const double d = pred[i] - t[i];
+    sum += d * d;
+    if (grad) (*grad)[i] = 2 * d / count;
+  }
+  return sum / count;
+}
+
+std::array<double, 3> decodeHeatmap(const double* map, int w) {
+  int best = 0;
+  for (int i = 1; i < w * w; ++i)
+    if (map[i] > map[best]) best = i;
+  const int by = best / w, bx = best % w;
+  auto reflect = [w](int p) {
+    if (p < 0) p = -p;
+    if (p > w - 1) p = 2 * (w - 1) - p;
+    return p;
+  };
+  double mass = 0, mu = 0, mv = 0;
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx) {
+      const double value = std::max(map[reflect(by + dy) * w + reflect(bx + dx)], 0.0);
+      mass += value;
+      mu += value * (bx + dx);
+      mv += value * (by + dy);
+    }
+  const double u = mass > 0 ? mu / mass : bx, v = mass > 0 ? mv / mass : by;
+  const double nx = 2 * u / (w - 1) - 1, ny = 2 * v / (w - 1) - 1;
+  const double nz = std::sqrt(std::max(0.0, 1 - nx * nx - ny * ny));
+  const double norm = std::sqrt(nx * nx + ny * ny + nz * nz);
+  return {nx / norm, ny / norm, nz / norm};
+}
+
+}  // namespace ref
+}  // namespace clps::nn

@@ -1,0 +1,75 @@
+#include "clps/nn/maxpool.hpp"
+
+#include "nn/ops_common.hpp"
+
+namespace clps::nn {
+
+MaxPool2x2::MaxPool2x2(cl::Context& ctx, ImageShape in) : ctx_(ctx), in_(in) {
+  if (in.n < 1 || in.h < 2 || in.w < 2 || in.c < 1) throw clps::Error("maxpool 2x2: input shape " + in.str() + " too small");
+  detail::checkedInt(in.count(), "maxpool 2x2");
+  out_ = {in.n, in.h / 2, in.w / 2, in.c};
+  const std::string options = "-DPOOL_VW=" + std::to_string(channelVectorWidth({in.c}));
+  forward_ = ctx.kernel("pool", "maxpool2x2_forward", options);
+  backward_ = ctx.kernel("pool", "maxpool2x2_backward", options);
+}
+
+void MaxPool2x2::forward(const cl::Buffer& x, cl::Buffer& y) {
+  detail::requireBytes(x, in_.bytes(), "maxpool 2x2 forward", "x");
+  detail::requireBytes(y, out_.bytes(), "maxpool 2x2 forward", "y");
+  forward_.setArgs(x, y, in_.n, in_.h, in_.w, in_.c);
+  cl::launch(ctx_, forward_, out_.pixels(), detail::kOpsLocalSize);
+}
+
+void MaxPool2x2::backward(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dx, bool accumulate) {
+  detail::requireBytes(x, in_.bytes(), "maxpool 2x2 backward", "x");
+  detail::requireBytes(dy, out_.bytes(), "maxpool 2x2 backward", "dy");
+  detail::requireBytes(dx, in_.bytes(), "maxpool 2x2 backward", "dx");
+  backward_.setArgs(x, dy, dx, in_.n, in_.h, in_.w, in_.c, accumulate ? 1 : 0);
+  const size_t windows = static_cast<size_t>(in_.n) * ((in_.h + 1) / 2) * ((in_.w + 1) / 2);
+  cl::launch(ctx_, backward_, windows, detail::kOpsLocalSize);
+}
+
+namespace ref {
+
+namespace {
+// Index (0..3, row-major) of the window element the forward pass picks: first on ties.
+int windowArgmax(const std::vector<double>& x, const ImageShape& in, int s, int oy, int ox, int ch) {
+  int best = 0;
+  double m = x[in.at(s, 2 * oy, 2 * ox, ch)];
+  for (int k = 1; k < 4; ++k) {
+    const double v = x[in.at(s, 2 * oy + k / 2, 2 * ox + k % 2, ch)];
+    if (v > m) m = v, best = k;
+  }
+  return best;
+}
+}  // namespace
+
+std::vector<double> maxPool2x2Forward(const std::vector<double>& x, const ImageShape& in) {
+  const ImageShape out{in.n, in.h / 2, in.w / 2, in.c};
+  std::vector<double> y(out.count());
+  for (int s = 0; s < in.n; ++s)
+    for (int oy = 0; oy < out.h; ++oy)
+      for (int ox = 0; ox < out.w; ++ox)
+        for (int ch = 0; ch < in.c; ++ch) {
+          const int k = windowArgmax(x, in, s, oy, ox, ch);
+          y[out.at(s, oy, ox, ch)] = x[in.at(s, 2 * oy + k / 2, 2 * ox + k % 2, ch)];
+        }
+  return y;
+}
+
+void maxPool2x2Backward(const std::vector<double>& x, const std::vector<double>& dy, const ImageShape& in,
+                        std::vector<double>& dx, bool accumulate) {
+  const ImageShape out{in.n, in.h / 2, in.w / 2, in.c};
+  if (!accumulate) dx.assign(in.count(), 0.0);
+  dx.resize(in.count(), 0.0);
+  for (int s = 0; s < in.n; ++s)
+    for (int oy = 0; oy < out.h; ++oy)
+      for (int ox = 0; ox < out.w; ++ox)
+        for (int ch = 0; ch < in.c; ++ch) {
+          const int k = windowArgmax(x, in, s, oy, ox, ch);
+          dx[in.at(s, 2 * oy + k / 2, 2 * ox + k % 2, ch)] += dy[out.at(s, oy, ox, ch)];
+        }
+}
+
+}  // namespace ref
+}  // namespace clps::nn

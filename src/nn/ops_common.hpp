@@ -1,0 +1,31 @@
+// Shared by the element-wise and data-movement ops of src/nn (pool, concat, activation, axpy,
+// heat-map, rmsprop): their local size and argument checks.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <string>
+
+#include "clps/runtime/context.hpp"
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn::detail {
+
+// These ops are memory-bound loops with no local memory: 64 work-items per group suit GPUs and
+// give PoCL's CPU work-group loops enough iterations.
+constexpr size_t kOpsLocalSize = 64;
+
+inline void requireBytes(const cl::Buffer& b, size_t bytes, const char* op, const char* what) {
+  if (b.bytes() < bytes)
+    throw clps::Error(std::string(op) + ": buffer " + what + " holds " + std::to_string(b.bytes()) + " bytes, needs " +
+                      std::to_string(bytes));
+}
+
+// Kernels index with int: every tensor must stay below 2^31 elements.
+inline int checkedInt(size_t n, const char* op) {
+  if (n > static_cast<size_t>(std::numeric_limits<int>::max()))
+    throw clps::Error(std::string(op) + ": " + std::to_string(n) + " elements exceed the 32-bit index range");
+  return static_cast<int>(n);
+}
+
+}  // namespace clps::nn::detail

@@ -1,0 +1,36 @@
+#include "clps/nn/rmsprop.hpp"
+
+#include <cmath>
+
+#include "nn/ops_common.hpp"
+
+namespace clps::nn {
+
+RmsProp::RmsProp(cl::Context& ctx, size_t count, RmsPropSettings settings)
+    : ctx_(ctx), count_(count), settings_(settings), ms_(ctx, count * sizeof(float)),
+      kernel_(ctx.kernel("rmsprop", "rmsprop_update")) {
+  detail::checkedInt(count, "rmsprop");
+  resetState();
+}
+
+void RmsProp::resetState() { ms_.fillZero(); }
+
+void RmsProp::step(cl::Buffer& params, const cl::Buffer& grads, float learningRate) {
+  detail::requireBytes(params, count_ * 4, "rmsprop", "params");
+  detail::requireBytes(grads, count_ * 4, "rmsprop", "grads");
+  kernel_.setArgs(params, grads, ms_, learningRate, settings_.rho, settings_.epsilon, static_cast<int>(count_));
+  cl::launch(ctx_, kernel_, (count_ + 15) / 16, detail::kOpsLocalSize);
+}
+
+namespace ref {
+
+void rmsPropStep(std::vector<double>& params, const std::vector<double>& grads, std::vector<double>& ms,
+                 double learningRate, double rho, double epsilon) {
+  for (size_t i = 0; i < params.size(); ++i) {
+    ms[i] = rho * ms[i] + (1 - rho) * grads[i] * grads[i];
+    params[i] -= learningRate * grads[i] / (std::sqrt(ms[i]) + epsilon);
+  }
+}
+
+}  // namespace ref
+}  // namespace clps::nn

@@ -1,0 +1,53 @@
+// Helpers shared by the tests of the element-wise and data-movement ops (tests/nn/test_{maxpool,
+// concat,activation,heatmap,rmsprop}.cpp): float/double conversion, device upload, and central
+// finite differences in double for checking the reference backward passes.
+#pragma once
+
+#include <algorithm>
+#include <functional>
+#include <random>
+#include <vector>
+
+#include "clps/runtime/context.hpp"
+
+namespace clps::testing {
+
+inline std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+inline std::vector<float> toFloat(const std::vector<double>& v) {
+  std::vector<float> out(v.size());
+  for (size_t i = 0; i < v.size(); ++i) out[i] = static_cast<float>(v[i]);
+  return out;
+}
+
+inline cl::Buffer upload(cl::Context& ctx, const std::vector<float>& v) {
+  cl::Buffer b(ctx, v.size() * sizeof(float));
+  b.write(v);
+  return b;
+}
+
+// d f / d x_i by central differences, for every i.
+inline std::vector<double> finiteDifferenceGradient(const std::function<double(const std::vector<double>&)>& f,
+                                                    std::vector<double> x, double h) {
+  std::vector<double> g(x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double keep = x[i];
+    x[i] = keep + h;
+    const double up = f(x);
+    x[i] = keep - h;
+    const double down = f(x);
+    x[i] = keep;
+    g[i] = (up - down) / (2 * h);
+  }
+  return g;
+}
+
+// Distinct values: a shuffled grid of `n` values spaced `step` apart, never 0. Inputs to max-pool
+// and ReLU finite-difference checks, so that no perturbation of size < step/2 crosses a tie or a kink.
+inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64& rng) {
+  std::vector<double> v(n);
+  for (size_t i = 0; i < n; ++i) v[i] = (static_cast<double>(i) - n / 2.0 + 0.25) * step;
+  std::shuffle(v.begin(), v.end(), rng);
+  return v;
+}
+
+}  // namespace clps::testing
