@@ -43,6 +43,18 @@ void Buffer::fillZero() {
   CLPS_CHECK(clEnqueueFillBuffer(queue_, mem_.get(), &zero, 1, 0, bytes_, 0, nullptr, nullptr));
 }
 
+Buffer Buffer::view(size_t offset, size_t bytes) const {
+  if (offset + bytes > bytes_ || bytes == 0) throw clps::Error("Buffer::view outside the buffer");
+  cl_buffer_region region{offset, bytes};
+  cl_int err = CL_SUCCESS;
+  Buffer v;
+  v.mem_ = MemHandle(clCreateSubBuffer(mem_.get(), 0, CL_BUFFER_CREATE_TYPE_REGION, &region, &err));
+  CLPS_CHECK_ERR(err, ("clCreateSubBuffer(offset " + std::to_string(offset) + ", " + std::to_string(bytes) + " bytes)").c_str());
+  v.queue_ = queue_;
+  v.bytes_ = bytes;
+  return v;
+}
+
 void Buffer::copyFrom(const Buffer& src, size_t bytes, size_t srcOffset, size_t dstOffset) {
   if (srcOffset + bytes > src.bytes_ || dstOffset + bytes > bytes_)
     throw clps::Error("Buffer::copyFrom past the end of a buffer");

@@ -128,3 +128,20 @@ TEST(Runtime, PoclCacheDirIsSetToAWritableFolder) {
   ASSERT_NE(dir, nullptr);
   EXPECT_TRUE(std::filesystem::is_directory(dir)) << dir;
 }
+
+TEST(Runtime, BufferViewsShareMemoryAtAlignedOffsets) {
+  auto& ctx = testContext();
+  const size_t align = ctx.device().memBaseAddrAlignBytes;
+  ASSERT_GE(align, 4u);
+  cl::Buffer whole(ctx, 4 * align);
+  whole.fillZero();
+  cl::Buffer view = whole.view(align, align);
+  std::vector<float> ones(align / 4, 1.0f);
+  view.write(ones);
+  const auto all = whole.readAll<float>();
+  EXPECT_EQ(all[align / 4 - 1], 0.0f);
+  EXPECT_EQ(all[align / 4], 1.0f);
+  EXPECT_EQ(all[2 * align / 4 - 1], 1.0f);
+  EXPECT_EQ(all[2 * align / 4], 0.0f);
+  EXPECT_THROW(whole.view(3 * align, 2 * align), clps::Error);
+}

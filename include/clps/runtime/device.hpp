@@ -29,6 +29,7 @@ struct DeviceInfo {
   cl_uint computeUnits = 0, maxClockMHz = 0;
   cl_ulong globalMemBytes = 0, localMemBytes = 0, maxAllocBytes = 0;
   size_t maxWorkGroupSize = 0;
+  size_t memBaseAddrAlignBytes = 128;  // sub-buffer offsets must be multiples of this
   std::vector<size_t> maxWorkItemSizes;
   cl_uint preferredVectorWidthFloat = 0, nativeVectorWidthFloat = 0;
   bool fp64 = false;

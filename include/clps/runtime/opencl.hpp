@@ -73,6 +73,10 @@ class Buffer {
   void write(const void* src, size_t bytes, size_t offset = 0);
   void read(void* dst, size_t bytes, size_t offset = 0) const;
   void fillZero();
+  // A view of bytes [offset, offset + bytes) sharing this buffer's memory (clCreateSubBuffer).
+  // `offset` must be a multiple of the device's base-address alignment
+  // (DeviceInfo::memBaseAddrAlignBytes); kernels see the view as a buffer of its own.
+  Buffer view(size_t offset, size_t bytes) const;
   void copyFrom(const Buffer& src, size_t bytes, size_t srcOffset = 0, size_t dstOffset = 0);
 
   template <typename T>
