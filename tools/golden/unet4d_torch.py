@@ -42,7 +42,7 @@ class Config:
 
     def as_dict(self):
         return {"w": self.w, "b": self.b, "f": self.f, "levels": self.levels,
-                "convsPerLevel": self.convs_per_level}
+                "convs_per_level": self.convs_per_level}  # ModelConfig::toJson
 
     def layers(self):
         """[(name, kind, kernel, cin, cout)] in forward order (as clps::nn::ModelConfig::layers)."""
