@@ -107,33 +107,26 @@ __kernel void photometric_pack_transposed(__global const float* restrict w, __gl
 // Forward ('same' 3x3 over v, u).
 
 // Adds one input row's contribution (all ci, ku = 0..2) to the PC_R accumulators. `xrow` is the
-// input row, `wk` the packed weights of tap row kv at this output-channel block. The compiler
-// specialises the interior call (edge = 0): no clamping there.
-inline void pc_row(floatV acc[PC_R], __global const float* restrict xrow, __global const float* restrict wk,
-                   const int u0, const int edge) {
-  for (int ci = 0; ci < PC_CIN; ++ci) {
-    const floatV w0 = vloadV(0, wk + (0 * PC_CIN + ci) * PC_COUTP);
-    const floatV w1 = vloadV(0, wk + (1 * PC_CIN + ci) * PC_COUTP);
-    const floatV w2 = vloadV(0, wk + (2 * PC_CIN + ci) * PC_COUTP);
-    float xs[PC_R + 2];
-#pragma unroll
-    for (int t = 0; t < PC_R + 2; ++t) {
-      const int u = u0 - 1 + t;
-      if (edge) {
-        const float val = xrow[clamp(u, 0, PC_W - 1) * PC_CIN + ci];
-        xs[t] = (u >= 0 && u < PC_W) ? val : 0.0f;
-      } else {
-        xs[t] = xrow[u * PC_CIN + ci];
-      }
-    }
-#pragma unroll
-    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
-#pragma unroll
-    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
-#pragma unroll
-    for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+// input row, `wk` the packed weights of tap row kv at this output-channel block, xp[t] the
+// (clamped) pointers to the PC_R + 2 input cells u0 - 1 + t. `halo` says which of them are zero
+// padding: 0 none (interior block), 1 only t = 0 and/or t = PC_R + 1 (lo/hi), 2 any (partial
+// block). Offsets come through min/max so that LLVM's SLP vectoriser does not turn the strided
+// scalar loads into a gather plus permutes; each value is then one broadcast.
+#define PC_ROW(acc, xrow, wk, xp, halo, lo, hi, u0)                                          \
+  for (int ci = 0; ci < PC_CIN; ++ci) {                                                       \
+    const floatV w0 = vloadV(0, (wk) + (0 * PC_CIN + ci) * PC_COUTP);                         \
+    const floatV w1 = vloadV(0, (wk) + (1 * PC_CIN + ci) * PC_COUTP);                         \
+    const floatV w2 = vloadV(0, (wk) + (2 * PC_CIN + ci) * PC_COUTP);                         \
+    float xs[PC_R + 2];                                                                       \
+    _Pragma("unroll") for (int t = 0; t < PC_R + 2; ++t) {                                    \
+      xs[t] = (xp)[t][ci];                                                                    \
+      if ((halo) == 1 && ((t == 0 && (lo)) || (t == PC_R + 1 && (hi)))) xs[t] = 0.0f;         \
+      if ((halo) == 2 && ((u0) - 1 + t < 0 || (u0) - 1 + t >= PC_W)) xs[t] = 0.0f;           \
+    }                                                                                         \
+    _Pragma("unroll") for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);     \
+    _Pragma("unroll") for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]); \
+    _Pragma("unroll") for (int r = 0; r < PC_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]); \
   }
-}
 
 __kernel void photometric_conv(__global const float* restrict x, __global const float* restrict wp,
                                __global float* restrict y, const int rows) {
@@ -145,7 +138,12 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
   floatV acc[PC_R];
 #pragma unroll
   for (int r = 0; r < PC_R; ++r) acc[r] = (floatV)(0.0f);
-  const int interior = u0 >= 1 && u0 + PC_R < PC_W;
+  const int lo = u0 == 0, hi = u0 + PC_R >= PC_W;  // the block touches the left / right padding
+  const int partial = PC_W % PC_R != 0 && u0 + PC_R > PC_W;
+  int off[PC_R + 2];
+#pragma unroll
+  for (int t = 0; t < PC_R + 2; ++t) off[t] = clamp(u0 - 1 + t, 0, PC_W - 1) * PC_CIN;
+  __global const float* xp[PC_R + 2];
   __global const float* wcb = wp + cb * PC_VEC;
 #pragma unroll
   for (int kv = 0; kv < 3; ++kv) {
@@ -153,11 +151,18 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
     if (vv < 0 || vv >= PC_W) continue;
     __global const float* xrow = x + (mapCell + (size_t)vv * PC_W) * PC_CIN;
     __global const float* wk = wcb + kv * 3 * PC_CIN * PC_COUTP;
-    if (interior) pc_row(acc, xrow, wk, u0, 0);
-    else pc_row(acc, xrow, wk, u0, 1);
+#pragma unroll
+    for (int t = 0; t < PC_R + 2; ++t) xp[t] = xrow + off[t];
+    if (!lo && !hi) {
+      PC_ROW(acc, xrow, wk, xp, 0, 0, 0, u0)
+    } else if (!partial) {
+      PC_ROW(acc, xrow, wk, xp, 1, lo, hi, u0)
+    } else {
+      PC_ROW(acc, xrow, wk, xp, 2, lo, hi, u0)
+    }
   }
   __global float* yrow = y + (mapCell + (size_t)v * PC_W + u0) * PC_COUT + cb * PC_VEC;
-  const int valid = cb == PC_NCB - 1 ? PC_TAIL : PC_VEC;
+  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
 #pragma unroll
   for (int r = 0; r < PC_R; ++r)
     if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_channels(acc[r], yrow + r * PC_COUT, valid);
@@ -168,9 +173,11 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
 
 // One dy row against input rows kv in [kvlo, kvhi) (the others are padding) for input channels
 // [ci0, ci0 + PC_CG). x position u' pairs with dy at u'+1 (ku = 0), u' (ku = 1), u'-1 (ku = 2).
-inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xrow0,
-                        __global const float* restrict dyrow, const int ci0, const int valid, const int kvlo,
-                        const int kvhi) {
+// x rows and channel offsets arrive through clamp/min (xrow[kv], chan[c]): with provably constant
+// strides LLVM's SLP vectoriser merges the scalar loads into vectors and permutes them.
+inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xrow[3],
+                        __global const float* restrict dyrow, const int chan[PC_CG], const int ci0, const int valid,
+                        const int kvlo, const int kvhi) {
   floatV dPrev = (floatV)(0.0f);
   floatV dCur = pc_load_channels(dyrow, valid);
   for (int u = 0; u < PC_W; ++u) {
@@ -178,11 +185,11 @@ inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xr
 #pragma unroll
     for (int kv = 0; kv < 3; ++kv) {
       if (kv < kvlo || kv >= kvhi) continue;
-      __global const float* xp = xrow0 + ((kv - 1) * PC_W + u) * PC_CIN + ci0;
+      __global const float* xp = xrow[kv] + u * PC_CIN;
 #pragma unroll
       for (int c = 0; c < PC_CG; ++c) {
         if (PC_CIN % PC_CG != 0 && ci0 + c >= PC_CIN) continue;
-        const floatV xv = (floatV)(xp[c]);
+        const floatV xv = (floatV)(xp[chan[c]]);
         acc[(kv * 3 + 0) * PC_CG + c] = fma(xv, dNext, acc[(kv * 3 + 0) * PC_CG + c]);
         acc[(kv * 3 + 1) * PC_CG + c] = fma(xv, dCur, acc[(kv * 3 + 1) * PC_CG + c]);
         acc[(kv * 3 + 2) * PC_CG + c] = fma(xv, dPrev, acc[(kv * 3 + 2) * PC_CG + c]);
@@ -199,7 +206,7 @@ __kernel void photometric_grad_weights_partial(__global const float* restrict x,
   const int s = get_global_id(0), cb = get_global_id(1);
   if (s >= slabs || cb >= PC_NCB) return;
   const int rowBegin = s * rowsPerSlab, rowEnd = min(rows, rowBegin + rowsPerSlab);
-  const int valid = cb == PC_NCB - 1 ? PC_TAIL : PC_VEC;
+  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
   __global float* part = partial + (size_t)s * 9 * PC_CIN * PC_COUTP + cb * PC_VEC;
   for (int rb = rowBegin; rb < rowEnd; rb += PC_RB) {
     const int rbEnd = min(rb + PC_RB, rowEnd);
@@ -208,12 +215,17 @@ __kernel void photometric_grad_weights_partial(__global const float* restrict x,
       floatV acc[9 * PC_CG];
 #pragma unroll
       for (int k = 0; k < 9 * PC_CG; ++k) acc[k] = (floatV)(0.0f);
+      int chan[PC_CG];
+#pragma unroll
+      for (int c = 0; c < PC_CG; ++c) chan[c] = min(ci0 + c, PC_CIN - 1);
       for (int row = rb; row < rbEnd; ++row) {
         const int v = row % PC_W;
-        __global const float* xrow0 = x + (size_t)row * PC_W * PC_CIN;  // input row v (kv = 1)
+        __global const float* xrow[3];  // input rows v - 1, v, v + 1 of this map (clamped)
+#pragma unroll
+        for (int kv = 0; kv < 3; ++kv) xrow[kv] = x + ((size_t)(row - v) + clamp(v + kv - 1, 0, PC_W - 1)) * PC_W * PC_CIN;
         __global const float* dyrow = dy + (size_t)row * PC_W * PC_COUT + cb * PC_VEC;
-        if (v > 0 && v < PC_W - 1) pc_grad_row(acc, xrow0, dyrow, ci0, valid, 0, 3);
-        else pc_grad_row(acc, xrow0, dyrow, ci0, valid, v == 0 ? 1 : 0, v == PC_W - 1 ? 2 : 3);
+        if (v > 0 && v < PC_W - 1) pc_grad_row(acc, xrow, dyrow, chan, ci0, valid, 0, 3);
+        else pc_grad_row(acc, xrow, dyrow, chan, ci0, valid, v == 0 ? 1 : 0, v == PC_W - 1 ? 2 : 3);
       }
 #pragma unroll
       for (int k = 0; k < 9; ++k) {

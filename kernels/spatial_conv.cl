@@ -140,15 +140,20 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
       if (jj < 0 || jj >= SC_IW) continue;
       __global const float* xs = x + (((size_t)n * SC_IH + ii) * SC_IW + jj) * SC_CELLS * SC_CIN;
       __global const float* wk = wcb + (ki * 3 + kj) * SC_CIN * SC_COUTP;
+      // One pointer per cell, offsets through min() (cellOff): LLVM's SLP vectoriser then keeps
+      // the loads scalar (one broadcast each) instead of building a vector and permuting it.
+      __global const float* xc[SC_R];
+#pragma unroll
+      for (int r = 0; r < SC_R; ++r) xc[r] = xs + cellOff[r];
       for (int ci = 0; ci < SC_CIN; ++ci) {
         const floatV wv = vloadV(0, wk + ci * SC_COUTP);
 #pragma unroll
-        for (int r = 0; r < SC_R; ++r) acc[r] = fma((floatV)(xs[cellOff[r] + ci]), wv, acc[r]);
+        for (int r = 0; r < SC_R; ++r) acc[r] = fma((floatV)(xc[r][ci]), wv, acc[r]);
       }
     }
   }
   __global float* yp = y + ((size_t)pos * SC_CELLS + c0) * SC_COUT + cb * SC_VEC;
-  const int valid = cb == SC_NCB - 1 ? SC_TAIL : SC_VEC;
+  const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
 #pragma unroll
   for (int r = 0; r < SC_R; ++r) {
     if (SC_CELLS % SC_R != 0 && c0 + r >= SC_CELLS) continue;
@@ -168,7 +173,7 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
   const int s = get_global_id(0), cb = get_global_id(1);
   if (s >= slabs || cb >= SC_NCB) return;
   const int unitBegin = s * unitsPerSlab, unitEnd = min(units, unitBegin + unitsPerSlab);
-  const int valid = cb == SC_NCB - 1 ? SC_TAIL : SC_VEC;
+  const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
   const int blocksPerSample = CLPS_DIV_UP(SC_CELLS, SC_CB);
   __global float* part = partial + (size_t)s * 9 * SC_CIN * SC_COUTP + cb * SC_VEC;
   for (int unit = unitBegin; unit < unitEnd; ++unit) {
@@ -179,23 +184,27 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
       floatV acc[9 * SC_CG];
 #pragma unroll
       for (int k = 0; k < 9 * SC_CG; ++k) acc[k] = (floatV)(0.0f);
+      // Channel offsets and tap pointers go through min(): with provably constant strides LLVM's
+      // SLP vectoriser would merge neighbouring scalar loads into vectors and permute them.
+      int chan[SC_CG];
+#pragma unroll
+      for (int c = 0; c < SC_CG; ++c) chan[c] = min(ci0 + c, SC_CIN - 1);
       for (int i = 0; i < SC_OH; ++i) {
         for (int j = 0; j < SC_OW; ++j) {
           __global const float* dyp = dy + ((((size_t)n * SC_OH + i) * SC_OW + j) * SC_CELLS) * SC_COUT + cb * SC_VEC;
-          __global const float* xp = x + ((((size_t)n * SC_IH + i) * SC_IW + j) * SC_CELLS) * SC_CIN + ci0;
+          __global const float* xt[9];
+#pragma unroll
+          for (int k = 0; k < 9; ++k)
+            xt[k] = x + ((((size_t)n * SC_IH + min(i + k / 3, SC_IH - 1)) * SC_IW + min(j + k % 3, SC_IW - 1)) *
+                         SC_CELLS) * SC_CIN;
           for (int cell = cellBegin; cell < cellEnd; ++cell) {
             const floatV d = sc_load_channels(dyp + cell * SC_COUT, valid);
 #pragma unroll
-            for (int ki = 0; ki < 3; ++ki) {
+            for (int k = 0; k < 9; ++k) {
 #pragma unroll
-              for (int kj = 0; kj < 3; ++kj) {
-                __global const float* xq = xp + ((ki * SC_IW + kj) * SC_CELLS + cell) * SC_CIN;
-#pragma unroll
-                for (int c = 0; c < SC_CG; ++c) {
-                  if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
-                  const int k = (ki * 3 + kj) * SC_CG + c;
-                  acc[k] = fma((floatV)(xq[c]), d, acc[k]);
-                }
+              for (int c = 0; c < SC_CG; ++c) {
+                if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
+                acc[k * SC_CG + c] = fma((floatV)(xt[k][cell * SC_CIN + chan[c]]), d, acc[k * SC_CG + c]);
               }
             }
           }

@@ -1,0 +1,160 @@
+// clps-bench conv4d: the separable 4D convolution's kernels (photometric and spatial
+// convolutions, forward and both backward passes) at the default model's shapes (w = 48, b = 5,
+// f = 16) for each batch asked, and the forward pass of the fully-convolutional tile shape
+// (N = 1, 34 x 34 spatial, w = 48) of issue 6. JSON on stdout with the FMA peak of the same run.
+#include <sys/resource.h>
+
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "clps/cli/app.hpp"
+#include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/spatial_conv.hpp"
+#include "harness.hpp"
+
+namespace clps::bench {
+namespace {
+
+struct Options {
+  std::string device;
+  std::vector<int> batches{64, 256};
+  int w = 48, b = 5, f = 16, tile = 34;
+  double seconds = 0.5;
+  bool backward = true;
+  std::string only;  // run only the layers whose name contains this
+  double peakSeconds = 0.5;
+
+};
+
+// CPU seconds this process has used (all threads, user + system).
+double processCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// Device buffers holding small non-zero values (no denormals, no NaN).
+cl::Buffer filled(cl::Context& ctx, size_t count, float value) {
+  cl::Buffer buf(ctx, count * sizeof(float));
+  std::vector<float> host(count);
+  for (size_t i = 0; i < count; ++i) host[i] = value * static_cast<float>(1 + (i * 7919) % 13) / 13.0f;
+  buf.write(host);
+  return buf;
+}
+
+nlohmann::json shapeJson(const nn::PhotometricConvShape& s) {
+  return {{"op", "photometric_conv"}, {"n", s.n}, {"bh", s.bh}, {"bw", s.bw}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout}};
+}
+nlohmann::json shapeJson(const nn::SpatialConvShape& s) {
+  return {{"op", "spatial_conv"}, {"n", s.n},       {"bh", s.bh},     {"bw", s.bw}, {"w", s.w},
+          {"cin", s.cin},         {"cout", s.cout}, {"relu", s.relu}};
+}
+
+// Times the passes of one layer (Layer: PhotometricConv or SpatialConv) and appends records.
+template <typename Layer>
+void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer::Shape& s, bool backward,
+                double seconds, const std::string& only, std::vector<KernelRecord>& out,
+                std::vector<double>& utilisations) {
+  if (name.find(only) == std::string::npos) return;
+  Layer layer(ctx, s);
+  cl::Buffer x = filled(ctx, s.inputCount(), 0.5f), w = filled(ctx, s.weightCount(), 0.1f);
+  cl::Buffer y(ctx, s.outputCount() * sizeof(float));
+  auto record = [&](const std::string& pass, const std::function<void()>& enqueue) {
+    KernelRecord r;
+    r.name = name + "." + pass;
+    r.shape = shapeJson(s);
+    r.flop = s.flops();
+    r.bytes = s.bytes();
+    const double cpu0 = processCpuSeconds();
+    const auto wall0 = std::chrono::steady_clock::now();
+    r.timing = timeIt(
+        [&] {
+          enqueue();
+          ctx.finish();
+        },
+        3, seconds);
+    // On a shared machine, the share of the cores this process got while it was timed: FLOP per
+    // CPU-second (gflops / utilisation) is then a load-independent figure for tuning.
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    const double utilisation = (processCpuSeconds() - cpu0) / wall;
+    std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
+              << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
+              << "\n";
+    out.push_back(r);
+    utilisations.push_back(utilisation);
+  };
+  record("forward", [&] { layer.forward(x, w, y); });
+  if (!backward) return;
+  cl::Buffer dy = filled(ctx, s.outputCount(), 0.25f), dw(ctx, s.weightCount() * sizeof(float));
+  // y is released before dx is allocated: at batch 256 these tensors are up to 1 GB each.
+  cl::Buffer dx(ctx, s.inputCount() * sizeof(float));
+  y = cl::Buffer();
+  record("backward_data", [&] { layer.backwardData(dy, w, dx); });
+  record("backward_weights", [&] { layer.backwardWeights(x, dy, dw); });
+}
+
+int run(const Options& o) {
+  auto choice = cl::selectDevice(o.device);
+  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  cl::Context ctx(choice.device);
+  const Peak peak = measurePeak(ctx, o.peakSeconds);
+  std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s\n";
+  std::vector<KernelRecord> records;
+  std::vector<double> utilisations;  // per record: CPU cores this process used while timed
+  const int b2 = o.b - 2;
+  for (int n : o.batches) {
+    const std::string tag = "n" + std::to_string(n) + ".";
+    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, records, utilisations);
+    benchLayer<nn::SpatialConv>(ctx, tag + "conv1_spatial", {n, o.b, o.b, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
+                                records, utilisations);
+    benchLayer<nn::PhotometricConv>(ctx, tag + "conv2_obs", {n, b2, b2, o.w, o.f, o.f}, o.backward, o.seconds, o.only,
+                                    records, utilisations);
+    benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
+                                records, utilisations);
+  }
+  if (o.tile >= 5) {  // fully-convolutional tile: forward only
+    const int t = o.tile;
+    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, records, utilisations);
+    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, records, utilisations);
+    benchLayer<nn::PhotometricConv>(ctx, "tile.conv2_obs", {1, t - 2, t - 2, o.w, o.f, o.f}, false, o.seconds, o.only,
+                                    records, utilisations);
+    benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only,
+                                records, utilisations);
+  }
+  nlohmann::json j;
+  j["benchmark"] = "conv4d";
+  j["device"] = deviceJson(choice.device);
+  j["peak"] = peak.toJson();
+  j["kernels"] = nlohmann::json::array();
+  for (size_t i = 0; i < records.size(); ++i) {
+    nlohmann::json k = records[i].toJson(peak);
+    k["process_cpu_utilisation"] = utilisations[i];
+    j["kernels"].push_back(k);
+  }
+  std::cout << j.dump(2) << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+CLPS_BENCH_COMMAND(conv4d, "conv4d",
+                   "photometric and spatial convolutions of the 4D part (fwd, bwd data, bwd weights) at the model's "
+                   "shapes, and the fully-convolutional tile forward",
+                   [](CLI::App& sub) -> std::function<int()> {
+                     auto o = std::make_shared<Options>();
+                     cli::addDeviceOption(sub, o->device);
+                     sub.add_option("--batch", o->batches, "batch sizes (default 64 256)");
+                     sub.add_option("--w", o->w, "observation-map width")->check(CLI::PositiveNumber);
+                     sub.add_option("--b", o->b, "spatial patch size")->check(CLI::Range(5, 64));
+                     sub.add_option("--f", o->f, "channels")->check(CLI::PositiveNumber);
+                     sub.add_option("--tile", o->tile, "spatial extent of the fully-convolutional tile (0: skip)")
+                         ->check(CLI::Range(0, 1024));
+                     sub.add_option("--seconds", o->seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
+                     sub.add_option("--only", o->only, "only the layers whose name contains this (e.g. n64.conv2_obs)");
+                     sub.add_option("--peak-seconds", o->peakSeconds, "time per peak probe")->check(CLI::PositiveNumber);
+                     sub.add_flag("!--no-backward", o->backward, "forward passes only");
+                     return [o] { return run(*o); };
+                   });
+
+}  // namespace clps::bench
