@@ -67,7 +67,8 @@ float parseNumber(const std::string& token, const std::string& file, int line) {
 
 std::string readText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot read (" + (fs::exists(path) ? "unreadable" : "missing") + ")");
+  std::error_code ec;
+  if (!in) throw InputError(path.string() + ": cannot read (" + (fs::exists(path, ec) ? "unreadable" : "missing") + ")");
   std::ostringstream s;
   s << in.rdbuf();
   if (in.bad()) throw InputError(path.string() + ": read error");
@@ -191,7 +192,11 @@ DiligentLights parseDiligentLights(const std::string& filenamesText, const std::
 
 FloatImage readImage(const fs::path& path) {
   ensureOpenExrEnabled();
-  if (!fs::exists(path)) throw InputError(path.string() + ": cannot read (missing)");
+  // error_code forms: a name from a file list may be too long or otherwise invalid for the OS.
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) throw InputError(path.string() + ": cannot read (" + (ec ? ec.message() : "missing") + ")");
+  if (!fs::is_regular_file(status)) throw InputError(path.string() + ": not a regular file");
   cv::Mat m;
   try {
     m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
@@ -250,7 +255,8 @@ std::vector<uint8_t> readMask(const fs::path& path, int expectWidth, int expectH
 }
 
 std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int expectHeight) {
-  if (!fs::exists(path)) throw InputError(path.string() + ": cannot read (missing)");
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path.string() + ": cannot read (missing)");
   mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!mat) throw InputError(path.string() + ": not a readable MAT file");
   matvar_t* var = Mat_VarRead(mat, "Normal_gt");
