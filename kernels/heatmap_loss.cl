@@ -10,7 +10,7 @@
 //
 // Launch geometry:
 //   heatmap_target, heatmap_mse_grad: 1-D, one work-item per map row (global N*w rounded up to the
-//     local size, guarded), looping over the w cells of the row.
+//     local size, guarded), looping over the w cells of the row in float16 chunks.
 //   heatmap_mse_reduce: exactly one work-group of LOSS_WG work-items (global = local = LOSS_WG).
 //   heatmap_decode: 1-D, one work-item per map (global N rounded up, guarded).
 // Macros: LOSS_WG (power of two, the reduction's work-group size).
@@ -20,22 +20,30 @@
 
 #define HEATMAP_PI 3.14159265358979323846f
 
-inline float target_cell(const float u, const float v, const int x, const int y, const float inv2s2,
-                         const float peak) {
-  const float dx = (float)x - u, dy = (float)y - v;
-  return peak * exp(-(dx * dx + dy * dy) * inv2s2);
-}
+// The Gaussian is separable: T(y, x) = peak * gx(x) * gy(y), gx(x) = exp(-(x - u)^2 / (2 sigma^2)).
+// Rows are processed 16 cells at a time (explicit float16: PoCL then vectorises exp), the tail of
+// a row (w not a multiple of 16) with scalar code.
+inline float gauss1(const float d, const float inv2s2) { return exp(-d * d * inv2s2); }
+inline float16 gauss16(const float16 d, const float inv2s2) { return exp(-d * d * inv2s2); }
+
+#define HEATMAP_ROW_SETUP                                                                              \
+  const int s = row / w, y = row % w;                                                                  \
+  const float halfExtent = 0.5f * (float)(w - 1);                                                      \
+  const float u = (normals[3 * s] + 1.0f) * halfExtent, v = (normals[3 * s + 1] + 1.0f) * halfExtent;  \
+  const float inv2s2 = 1.0f / (2.0f * sigma * sigma);                                                  \
+  const float rowPeak = scale / (2.0f * HEATMAP_PI * sigma * sigma) * gauss1((float)y - v, inv2s2);    \
+  const float16 lane = (float16)(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f, 8.0f, 9.0f, 10.0f,     \
+                                 11.0f, 12.0f, 13.0f, 14.0f, 15.0f)
 
 __kernel void heatmap_target(__global const float* normals, __global float* target, const int n, const int w,
                              const float sigma, const float scale) {
   const int row = (int)get_global_id(0);
   if (row >= n * w) return;
-  const int s = row / w, y = row % w;
-  const float halfExtent = 0.5f * (float)(w - 1);
-  const float u = (normals[3 * s] + 1.0f) * halfExtent, v = (normals[3 * s + 1] + 1.0f) * halfExtent;
-  const float inv2s2 = 1.0f / (2.0f * sigma * sigma);
-  const float peak = scale / (2.0f * HEATMAP_PI * sigma * sigma);
-  for (int x = 0; x < w; ++x) target[row * w + x] = target_cell(u, v, x, y, inv2s2, peak);
+  HEATMAP_ROW_SETUP;
+  __global float* t = target + (size_t)row * w;
+  int x = 0;
+  for (; x + 16 <= w; x += 16) vstore16(rowPeak * gauss16(lane + ((float)x - u), inv2s2), 0, t + x);
+  for (; x < w; ++x) t[x] = rowPeak * gauss1((float)x - u, inv2s2);
 }
 
 // grad = 2 (pred - T) / (N w w); partial[row] = sum over the row of (pred - T)^2.
@@ -44,19 +52,26 @@ __kernel void heatmap_mse_grad(__global const float* pred, __global const float*
                                const float scale) {
   const int row = (int)get_global_id(0);
   if (row >= n * w) return;
-  const int s = row / w, y = row % w;
-  const float halfExtent = 0.5f * (float)(w - 1);
-  const float u = (normals[3 * s] + 1.0f) * halfExtent, v = (normals[3 * s + 1] + 1.0f) * halfExtent;
-  const float inv2s2 = 1.0f / (2.0f * sigma * sigma);
-  const float peak = scale / (2.0f * HEATMAP_PI * sigma * sigma);
+  HEATMAP_ROW_SETUP;
   const float gscale = 2.0f / ((float)n * (float)w * (float)w);
+  __global const float* p = pred + (size_t)row * w;
+  __global float* g = grad + (size_t)row * w;
+  float16 sum16 = (float16)(0.0f);
+  int x = 0;
+  for (; x + 16 <= w; x += 16) {
+    const float16 d = vload16(0, p + x) - rowPeak * gauss16(lane + ((float)x - u), inv2s2);
+    vstore16(gscale * d, 0, g + x);
+    sum16 += d * d;
+  }
   float sum = 0.0f;
-  for (int x = 0; x < w; ++x) {
-    const float d = pred[row * w + x] - target_cell(u, v, x, y, inv2s2, peak);
-    grad[row * w + x] = gscale * d;
+  for (; x < w; ++x) {
+    const float d = p[x] - rowPeak * gauss1((float)x - u, inv2s2);
+    g[x] = gscale * d;
     sum += d * d;
   }
-  partial[row] = sum;
+  const float8 s8 = sum16.lo + sum16.hi;
+  const float4 s4 = s8.lo + s8.hi;
+  partial[row] = sum + ((s4.x + s4.y) + (s4.z + s4.w));
 }
 
 // loss[0] = (sum of partial[0 .. rows)) * invCount.

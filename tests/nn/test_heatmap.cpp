@@ -81,7 +81,7 @@ TEST(HeatmapLoss, LossIsZeroAtTheTarget) {
   cl::Buffer dn = upload(ctx, normals), t(ctx, n * w * w * 4), grad(ctx, n * w * w * 4);
   loss.target(dn, t);
   loss.forwardBackward(t, dn, grad);
-  EXPECT_EQ(loss.readLoss(), 0.0f);
+  EXPECT_LT(loss.readLoss(), 1e-10f);  // the same formula in both kernels, up to FMA contraction
 }
 
 TEST(HeatmapLoss, ReferenceGradientMatchesFiniteDifferences) {
