@@ -1,5 +1,7 @@
 #include "clps/nn/unet4d.hpp"
 
+#include <chrono>
+
 #include "clps/nn/activation.hpp"
 #include "clps/nn/concat.hpp"
 #include "clps/nn/conv2d.hpp"
@@ -95,7 +97,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     if (node->spec.relu) node->relu = std::make_unique<Relu>(ctx_, outFloats);
     Node* raw = node.get();
     nodes_.push_back(std::move(node));
-    steps_.push_back({[raw] { raw->forward(); }, [raw] { raw->backward(); }});
+    steps_.push_back({raw->spec.name, [raw] { raw->forward(); }, [raw] { raw->backward(); }});
     return *raw;
   };
 
@@ -147,7 +149,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     cl::Buffer* gradPoolIn = gradSkip[l];
     MaxPool2x2* p = pool.get();
     ops_.push_back(pool);
-    steps_.push_back({[p, poolIn, &pooled] { p->forward(*poolIn, pooled); },
+    steps_.push_back({"pool" + std::to_string(l), [p, poolIn, &pooled] { p->forward(*poolIn, pooled); },
                       [p, poolIn, &gradPooled, gradPoolIn] { p->backward(*poolIn, gradPooled, *gradPoolIn, true); }});
     cur = &pooled;
     gradCur = &gradPooled;
@@ -173,7 +175,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     ChannelConcat* c = concat.get();
     ops_.push_back(concat);
     cl::Buffer *a = up.output, *gradA = up.gradOutput, *b = skip[l], *gradB = gradSkip[l];
-    steps_.push_back({[c, a, b, &joined] { c->forward(*a, *b, joined); },
+    steps_.push_back({"concat" + std::to_string(l), [c, a, b, &joined] { c->forward(*a, *b, joined); },
                       // The decoder's use of skip l comes last in the forward pass, so its backward
                       // runs first and overwrites; the pool's backward then accumulates.
                       [c, &gradJoined, gradA, gradB] { c->backward(gradJoined, *gradA, *gradB, false); }});
@@ -226,14 +228,34 @@ void UNet4d::forward(const cl::Buffer& input) {
     throw clps::Error("UNet4d::forward: input buffer holds " + std::to_string(input.bytes() / 4) + " floats, need " +
                       std::to_string(inputCount()));
   input_ = input;
-  for (auto& s : steps_) s.forward();
+  for (size_t i = 0; i < steps_.size(); ++i) runStep(i, true);
+}
+
+void UNet4d::setProfiling(bool on) {
+  profiling_ = on;
+  times_.clear();
+  for (const auto& s : steps_) {
+    times_.push_back({s.name + " forward", 0});
+    times_.push_back({s.name + " backward", 0});
+  }
+}
+
+void UNet4d::runStep(size_t index, bool forward) {
+  const Step& s = steps_[index];
+  if (!profiling_) return forward ? s.forward() : s.backward();
+  ctx_.finish();
+  const auto t0 = std::chrono::steady_clock::now();
+  forward ? s.forward() : s.backward();
+  ctx_.finish();
+  times_[2 * index + (forward ? 0 : 1)].seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 const cl::Buffer& UNet4d::heatmap() const { return *heatmap_; }
 
 void UNet4d::backward(const cl::Buffer& gradHeatmap) {
   nodes_.back()->gradOutput->copyFrom(gradHeatmap, heatmapCount() * sizeof(float));
-  for (auto it = steps_.rbegin(); it != steps_.rend(); ++it) it->backward();
+  for (size_t i = steps_.size(); i-- > 0;) runStep(i, false);
 }
 
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {

@@ -45,14 +45,27 @@ class UNet4d {
   // (overwritten). Needs the activations of the last forward().
   void backward(const cl::Buffer& gradHeatmap);
 
+  // Per-step wall times (seconds, summed since the last reset) when profiling is on: every op
+  // then waits for its own completion, so the total is slower than an unprofiled run.
+  void setProfiling(bool on);
+  struct StepTime {
+    std::string name;  // "enc1_conv1 forward", "pool2 backward", ...
+    double seconds = 0;
+  };
+  const std::vector<StepTime>& stepTimes() const { return times_; }
+
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging.
   const cl::Buffer& activation(const std::string& layerName) const;
 
  private:
   struct Node;
   struct Step {
+    std::string name;
     std::function<void()> forward, backward;
   };
+  void runStep(size_t index, bool forward);
+  bool profiling_ = false;
+  std::vector<StepTime> times_;  // 2 per step: forward then backward
   cl::Context& ctx_;
   ModelConfig config_;
   int batch_;
