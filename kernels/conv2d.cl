@@ -21,8 +21,9 @@
 //   CONV_VEC         4, 8 or 16: output channels per vector
 //   CONV_CO_PARTIAL  0, or the number of valid lanes when Cout < CONV_VEC
 //   CONV_KSIZE       3 ('same', padding 1) or 1                      (conv2d_forward)
-//   CONV_PX          output pixels along W per work-item (register blocking; host makes PX <= W)
-//   CONV_CT          output-channel vectors per work-item (host makes CT*VEC <= Cout or CT = 1)
+//   CONV_PX          output pixels along W per work-item, CONV_STEP apart (host: STEP*PX <= W)
+//   CONV_STEP        3 (inputs of an item's pixels disjoint; 3x3 with W >= 3) or 1
+//   CONV_NB          images per work-item (register blocking over the batch)
 //   CONV_RELU        1: the forward output is max(acc, 0)
 //   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
 #ifndef CONV_VEC
@@ -35,10 +36,13 @@
 #define CONV_KSIZE 3
 #endif
 #ifndef CONV_PX
-#define CONV_PX 12
+#define CONV_PX 8
 #endif
-#ifndef CONV_CT
-#define CONV_CT 1
+#ifndef CONV_STEP
+#define CONV_STEP 3
+#endif
+#ifndef CONV_NB
+#define CONV_NB 1
 #endif
 #ifndef CONV_RELU
 #define CONV_RELU 0
@@ -84,80 +88,114 @@ inline int conv_tile_start(int tile, int width, int count) {
 }
 
 // Forward convolution (also backwardData on transformed weights).
-// Launch: 1-D, global >= coGroups * xTiles * N * H (guarded), any local size; work-item order:
-// channel group fastest, then pixel tile along W, then image row (n*H + y).
-// Each work-item: CONV_PX consecutive output pixels of one row x CONV_CT*CONV_VEC output channels,
-// CONV_CT*CONV_PX vector accumulators. Per input channel and kernel row it loads CONV_PX + 2
-// broadcast inputs and 3*CONV_CT weight vectors for 3*CONV_CT*CONV_PX FMAs. Zero padding: rows
-// outside the image are skipped; the two columns outside it are zero registers.
+// Launch: 1-D, global >= coTiles * CONV_STEP * xTiles * H * nBlocks (guarded), any local size;
+// work-item order: channel tile fastest, then phase, pixel tile along W, row y, image block.
+// Each work-item: CONV_NB images x CONV_PX pixels of one row, x = x0 + CONV_STEP*m (x0 = tile
+// start + phase), x one CONV_VEC channel tile: CONV_NB*CONV_PX vector accumulators. With
+// CONV_STEP = 3 the 3-pixel input windows of the pixels do not overlap, so every input value is
+// used by exactly one FMA of the item: the compiler folds its load into the FMA as an embedded
+// broadcast ({1to16} on AVX-512) instead of a separate shuffle on an FMA port, which is what
+// limited a contiguous pixel block. Per input channel and kernel row: 3 weight vectors and
+// 3*NB*PX FMAs. Zero padding: rows outside the image are skipped; the two taps that can fall
+// left/right of the image (first pixel kx = 0, last pixel kx = 2) run in their own loops,
+// only for tiles that touch no edge.
 __kernel void conv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
                              __global float* restrict out, const int N, const int H, const int W, const int Cin,
                              const int Cout) {
-  const int coGroups = CLPS_DIV_UP(Cout, CONV_CT * CONV_VEC);
-  const int xTiles = CLPS_DIV_UP(W, CONV_PX);
+  const int coTiles = CLPS_DIV_UP(Cout, CONV_VEC);
+  const int span = CONV_STEP * CONV_PX;  // pixels covered by the CONV_STEP phases of a tile
+  const int xTiles = CLPS_DIV_UP(W, span);
+  const int nBlocks = CLPS_DIV_UP(N, CONV_NB);
   const int gid = (int)get_global_id(0);
-  if (gid >= coGroups * xTiles * N * H) return;
-  const int group = gid % coGroups;
-  const int xTile = (gid / coGroups) % xTiles;
-  const int row = gid / (coGroups * xTiles);  // n * H + y
-  const int y = row % H;
-  const int co0 = conv_tile_start(group, CONV_CT * CONV_VEC, Cout);
-  const int x0 = min(xTile * CONV_PX, W - CONV_PX);
+  if (gid >= coTiles * CONV_STEP * xTiles * H * nBlocks) return;
+  const int coTile = gid % coTiles;
+  int rest = gid / coTiles;
+  const int phase = rest % CONV_STEP;
+  rest /= CONV_STEP;
+  const int xTile = rest % xTiles;
+  rest /= xTiles;
+  const int y = rest % H;
+  const int nBlock = rest / H;
+  const int co0 = conv_tile_start(coTile, CONV_VEC, Cout);
+  const int x0 = min(xTile * span, W - span) + phase;
+  // Images of this item; past the batch, the last image again (identical values written twice).
+  int image[CONV_NB];
+#pragma unroll
+  for (int b = 0; b < CONV_NB; ++b) image[b] = min(nBlock * CONV_NB + b, N - 1);
+  const size_t pixStride = (size_t)CONV_STEP * Cin;  // between the item's pixels
 
-  vec_t acc[CONV_CT][CONV_PX];
+  vec_t acc[CONV_NB][CONV_PX];
 #pragma unroll
-  for (int t = 0; t < CONV_CT; ++t)
+  for (int b = 0; b < CONV_NB; ++b)
 #pragma unroll
-    for (int p = 0; p < CONV_PX; ++p) acc[t][p] = (vec_t)(0.0f);
+    for (int m = 0; m < CONV_PX; ++m) acc[b][m] = (vec_t)(0.0f);
 
 #if CONV_KSIZE == 3
   const bool hasLeft = x0 > 0;
-  const bool hasRight = x0 + CONV_PX < W;
+  const bool hasRight = x0 + CONV_STEP * (CONV_PX - 1) + 1 < W;
   for (int ky = 0; ky < 3; ++ky) {
     const int yy = y + ky - 1;
     if (yy < 0 || yy >= H) continue;
-    __global const float* src = in + ((size_t)(row + ky - 1) * W + x0) * Cin;
+    __global const float* src[CONV_NB];  // pixel x0 of row yy of each image
+#pragma unroll
+    for (int b = 0; b < CONV_NB; ++b) src[b] = in + ((size_t)(image[b] * H + yy) * W + x0) * Cin;
     __global const float* wrow = wgt + (size_t)ky * 3 * Cin * Cout + co0;
     for (int ci = 0; ci < Cin; ++ci) {
-      float xv[CONV_PX + 2];
-      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
+      const vec_t w0 = conv_load_channels(wrow + (size_t)ci * Cout);
+      const vec_t w1 = conv_load_channels(wrow + (size_t)(Cin + ci) * Cout);
+      const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
 #pragma unroll
-      for (int p = 0; p < CONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
-      xv[CONV_PX + 1] = hasRight ? src[CONV_PX * Cin + ci] : 0.0f;
+      for (int b = 0; b < CONV_NB; ++b)
 #pragma unroll
-      for (int kx = 0; kx < 3; ++kx) {
-#pragma unroll
-        for (int t = 0; t < CONV_CT; ++t) {
-          const vec_t wv = conv_load_channels(wrow + (size_t)(kx * Cin + ci) * Cout + t * CONV_VEC);
-#pragma unroll
-          for (int p = 0; p < CONV_PX; ++p) acc[t][p] = fma((vec_t)(xv[p + kx]), wv, acc[t][p]);
+        for (int m = 0; m < CONV_PX; ++m) {
+          __global const float* px = src[b] + m * pixStride + ci;  // input pixel x0 + STEP*m
+          if (m > 0) acc[b][m] = fma((vec_t)(px[-Cin]), w0, acc[b][m]);
+          acc[b][m] = fma((vec_t)(px[0]), w1, acc[b][m]);
+          if (m < CONV_PX - 1) acc[b][m] = fma((vec_t)(px[Cin]), w2, acc[b][m]);
         }
+    }
+    if (hasLeft) {  // first pixel, kx = 0
+      for (int ci = 0; ci < Cin; ++ci) {
+        const vec_t w0 = conv_load_channels(wrow + (size_t)ci * Cout);
+#pragma unroll
+        for (int b = 0; b < CONV_NB; ++b) acc[b][0] = fma((vec_t)(src[b][ci - Cin]), w0, acc[b][0]);
+      }
+    }
+    if (hasRight) {  // last pixel, kx = 2
+      for (int ci = 0; ci < Cin; ++ci) {
+        const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
+#pragma unroll
+        for (int b = 0; b < CONV_NB; ++b)
+          acc[b][CONV_PX - 1] =
+              fma((vec_t)(src[b][(CONV_PX - 1) * pixStride + Cin + ci]), w2, acc[b][CONV_PX - 1]);
       }
     }
   }
 #else  // 1x1
-  __global const float* src = in + ((size_t)row * W + x0) * Cin;
+  __global const float* src[CONV_NB];
+#pragma unroll
+  for (int b = 0; b < CONV_NB; ++b) src[b] = in + ((size_t)(image[b] * H + y) * W + x0) * Cin;
   for (int ci = 0; ci < Cin; ++ci) {
+    const vec_t wv = conv_load_channels(wgt + (size_t)ci * Cout + co0);
 #pragma unroll
-    for (int t = 0; t < CONV_CT; ++t) {
-      const vec_t wv = conv_load_channels(wgt + (size_t)ci * Cout + co0 + t * CONV_VEC);
+    for (int b = 0; b < CONV_NB; ++b)
 #pragma unroll
-      for (int p = 0; p < CONV_PX; ++p) acc[t][p] = fma((vec_t)(src[p * Cin + ci]), wv, acc[t][p]);
-    }
+      for (int m = 0; m < CONV_PX; ++m) acc[b][m] = fma((vec_t)(src[b][m * pixStride + ci]), wv, acc[b][m]);
   }
 #endif
 
-  __global float* dst = out + ((size_t)row * W + x0) * Cout + co0;
 #pragma unroll
-  for (int p = 0; p < CONV_PX; ++p)
+  for (int b = 0; b < CONV_NB; ++b) {
+    __global float* dst = out + ((size_t)(image[b] * H + y) * W + x0) * Cout + co0;
 #pragma unroll
-    for (int t = 0; t < CONV_CT; ++t) {
+    for (int m = 0; m < CONV_PX; ++m) {
 #if CONV_RELU
-      conv_store_channels(fmax(acc[t][p], (vec_t)(0.0f)), dst + p * Cout + t * CONV_VEC);
+      conv_store_channels(fmax(acc[b][m], (vec_t)(0.0f)), dst + (size_t)m * CONV_STEP * Cout);
 #else
-      conv_store_channels(acc[t][p], dst + p * Cout + t * CONV_VEC);
+      conv_store_channels(acc[b][m], dst + (size_t)m * CONV_STEP * Cout);
 #endif
     }
+  }
 }
 
 // dst[t][b][a] = src[flip ? taps-1-t : t][a][b] for t < taps, a < A, b < B: with flip = 1 the

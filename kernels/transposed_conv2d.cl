@@ -34,8 +34,9 @@
 // Macros (defaults below; the host sets them per shape, src/nn/transposed_conv2d.cpp):
 //   TCONV_VEC         4, 8 or 16: output channels per vector (Cout forward, Cin backwardData)
 //   TCONV_CO_PARTIAL  0, or the number of valid lanes when that channel count < TCONV_VEC
-//   TCONV_PX          input columns per work-item (host makes PX <= W)
-//   TCONV_CT          channel vectors per work-item of tconv2d_backward_data
+//   TCONV_PX          input columns per work-item (host: PX <= W forward, 2*PX <= W backwardData
+//                     when W >= 2, pixels then two apart)
+//   TCONV_NB          images per work-item of tconv2d_backward_data
 //   TCONV_RELU        1: the forward output is max(acc, 0)
 #ifndef TCONV_VEC
 #define TCONV_VEC 16
@@ -46,8 +47,8 @@
 #ifndef TCONV_PX
 #define TCONV_PX 3
 #endif
-#ifndef TCONV_CT
-#define TCONV_CT 1
+#ifndef TCONV_NB
+#define TCONV_NB 1
 #endif
 #ifndef TCONV_RELU
 #define TCONV_RELU 0
@@ -178,58 +179,83 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
 
 // backwardData: a stride-2 convolution of dOut [N][2H][2W][Cout] with wT [3][3][Cout][Cin] giving
 // dIn [N][H][W][Cin] (here the vector runs over Cin, so TCONV_VEC/TCONV_CO_PARTIAL refer to Cin).
-// Launch: 1-D, global >= ciGroups * jTiles * N * H (guarded); order: channel group fastest, then
-// column tile, then row (n*H + i). Each work-item: TCONV_PX pixels i, j0..j0+PX-1 x TCONV_CT
-// channel vectors; per dOut channel and kernel row 2*PX+1 broadcasts and 3*CT weight vectors for
-// 3*CT*PX FMAs. dOut row 2i+2 is skipped past the bottom; column 2W (right of the last) is zero.
+// Launch: 1-D, global >= ciTiles * 2 * jTiles * H * nBlocks (guarded); order: channel tile
+// fastest, then phase, column tile, row i, image block. Each work-item: TCONV_NB images x
+// TCONV_PX pixels j = j0 + 2m of row i (j0 = tile start + phase) x one channel vector. Pixels two
+// apart read disjoint dOut columns 2j .. 2j+2, so every dOut value feeds one FMA (an embedded
+// broadcast). dOut row 2i+2 is skipped past the bottom; column 2j+2 of the last pixel of the
+// image (j = W-1) lies past the right edge, so that tap runs in its own loop when it exists.
 __kernel void tconv2d_backward_data(__global const float* restrict dOut, __global const float* restrict wT,
                                     __global float* restrict dIn, const int N, const int H, const int W,
                                     const int Cin, const int Cout) {
-  const int ciGroups = CLPS_DIV_UP(Cin, TCONV_CT * TCONV_VEC);
-  const int jTiles = CLPS_DIV_UP(W, TCONV_PX);
+  const int ciTiles = CLPS_DIV_UP(Cin, TCONV_VEC);
+  const int step = W >= 2 ? 2 : 1;
+  const int span = step * TCONV_PX;
+  const int jTiles = CLPS_DIV_UP(W, span);
+  const int nBlocks = CLPS_DIV_UP(N, TCONV_NB);
   const int gid = (int)get_global_id(0);
-  if (gid >= ciGroups * jTiles * N * H) return;
-  const int group = gid % ciGroups;
-  const int jTile = (gid / ciGroups) % jTiles;
-  const int row = gid / (ciGroups * jTiles);  // n * H + i
-  const int i = row % H;
-  const int n = row / H;
-  const int ci0 = tconv_tile_start(group, TCONV_CT * TCONV_VEC, Cin);
-  const int j0 = min(jTile * TCONV_PX, W - TCONV_PX);
-  const bool hasRight = j0 + TCONV_PX < W;
+  if (gid >= ciTiles * 2 * jTiles * H * nBlocks) return;
+  const int ciTile = gid % ciTiles;
+  int rest = gid / ciTiles;
+  const int phase = rest % 2;
+  rest /= 2;
+  if (phase >= step) return;
+  const int jTile = rest % jTiles;
+  rest /= jTiles;
+  const int i = rest % H;
+  const int nBlock = rest / H;
+  const int ci0 = tconv_tile_start(ciTile, TCONV_VEC, Cin);
+  const int j0 = min(jTile * span, W - span) + phase;
+  const int jLast = j0 + step * (TCONV_PX - 1);
+  const bool hasRight = jLast < W - 1;
   const int Ho = 2 * H, Wo = 2 * W;
+  int image[TCONV_NB];
+#pragma unroll
+  for (int b = 0; b < TCONV_NB; ++b) image[b] = min(nBlock * TCONV_NB + b, N - 1);
+  const size_t pixStride = (size_t)2 * step * Cout;  // dOut distance between the item's pixels
 
-  vec_t acc[TCONV_CT][TCONV_PX];
+  vec_t acc[TCONV_NB][TCONV_PX];
 #pragma unroll
-  for (int t = 0; t < TCONV_CT; ++t)
+  for (int b = 0; b < TCONV_NB; ++b)
 #pragma unroll
-    for (int p = 0; p < TCONV_PX; ++p) acc[t][p] = (vec_t)(0.0f);
+    for (int m = 0; m < TCONV_PX; ++m) acc[b][m] = (vec_t)(0.0f);
 
   for (int ky = 0; ky < 3; ++ky) {
     const int oy = 2 * i + ky;
     if (oy >= Ho) continue;
-    __global const float* src = dOut + ((size_t)(n * Ho + oy) * Wo + 2 * j0) * Cout;
+    __global const float* src[TCONV_NB];  // dOut[image][oy][2*j0]
+#pragma unroll
+    for (int b = 0; b < TCONV_NB; ++b) src[b] = dOut + ((size_t)(image[b] * Ho + oy) * Wo + 2 * j0) * Cout;
     __global const float* wrow = wT + (size_t)ky * 3 * Cout * Cin + ci0;
     for (int co = 0; co < Cout; ++co) {
-      float xv[2 * TCONV_PX + 1];  // xv[q] = dOut[oy][2*j0 + q]
+      const vec_t w0 = tconv_load_channels(wrow + (size_t)co * Cin);
+      const vec_t w1 = tconv_load_channels(wrow + (size_t)(Cout + co) * Cin);
+      const vec_t w2 = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin);
 #pragma unroll
-      for (int q = 0; q < 2 * TCONV_PX; ++q) xv[q] = src[q * Cout + co];
-      xv[2 * TCONV_PX] = hasRight ? src[2 * TCONV_PX * Cout + co] : 0.0f;
+      for (int b = 0; b < TCONV_NB; ++b)
 #pragma unroll
-      for (int kx = 0; kx < 3; ++kx) {
-#pragma unroll
-        for (int t = 0; t < TCONV_CT; ++t) {
-          const vec_t wv = tconv_load_channels(wrow + (size_t)(kx * Cout + co) * Cin + t * TCONV_VEC);
-#pragma unroll
-          for (int p = 0; p < TCONV_PX; ++p) acc[t][p] = fma((vec_t)(xv[2 * p + kx]), wv, acc[t][p]);
+        for (int m = 0; m < TCONV_PX; ++m) {
+          __global const float* px = src[b] + m * pixStride + co;  // dOut column 2j
+          acc[b][m] = fma((vec_t)(px[0]), w0, acc[b][m]);
+          acc[b][m] = fma((vec_t)(px[Cout]), w1, acc[b][m]);
+          if (m < TCONV_PX - 1) acc[b][m] = fma((vec_t)(px[2 * Cout]), w2, acc[b][m]);
         }
+    }
+    if (hasRight) {  // last pixel, kx = 2
+      for (int co = 0; co < Cout; ++co) {
+        const vec_t w2 = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin);
+#pragma unroll
+        for (int b = 0; b < TCONV_NB; ++b)
+          acc[b][TCONV_PX - 1] =
+              fma((vec_t)(src[b][(TCONV_PX - 1) * pixStride + 2 * Cout + co]), w2, acc[b][TCONV_PX - 1]);
       }
     }
   }
 
-  __global float* dst = dIn + ((size_t)row * W + j0) * Cin + ci0;
 #pragma unroll
-  for (int p = 0; p < TCONV_PX; ++p)
+  for (int b = 0; b < TCONV_NB; ++b) {
+    __global float* dst = dIn + ((size_t)(image[b] * H + i) * W + j0) * Cin + ci0;
 #pragma unroll
-    for (int t = 0; t < TCONV_CT; ++t) tconv_store_channels(acc[t][p], dst + (size_t)p * Cin + t * TCONV_VEC);
+    for (int m = 0; m < TCONV_PX; ++m) tconv_store_channels(acc[b][m], dst + (size_t)m * step * Cin);
+  }
 }

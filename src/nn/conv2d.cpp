@@ -125,11 +125,29 @@ void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffe
 
 namespace {
 
-std::string kernelOptions(const detail::PixelTiling& t, int kernel, bool relu) {
+using detail::ConvForwardTiling;
+
+// About 16 vector accumulators per work-item.
+ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, int channelsOut) {
+  ConvForwardTiling t;
+  t.vec = detail::channelVector(ctx, channelsOut);
+  t.step = (s.kernel == 3 && s.w >= 3) ? 3 : 1;
+  t.px = std::max(1, std::min(s.w / t.step, 16));
+  t.nb = std::max(1, std::min(16 / t.px, s.n));
+  return t;
+}
+
+std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu) {
   std::ostringstream o;
   o << "-DCONV_KSIZE=" << kernel << " -DCONV_VEC=" << t.vec.width << " -DCONV_CO_PARTIAL=" << t.vec.partial
-    << " -DCONV_PX=" << t.px << " -DCONV_CT=" << t.ct << " -DCONV_RELU=" << (relu ? 1 : 0);
+    << " -DCONV_PX=" << t.px << " -DCONV_STEP=" << t.step << " -DCONV_NB=" << t.nb
+    << " -DCONV_RELU=" << (relu ? 1 : 0);
   return o.str();
+}
+
+size_t forwardItems(const ConvForwardTiling& t, int channelsOut, int n, int h, int w) {
+  return size_t(CLPS_DIV_UP_HOST(channelsOut, t.vec.width)) * t.step * CLPS_DIV_UP_HOST(w, t.step * t.px) * h *
+         CLPS_DIV_UP_HOST(n, t.nb);
 }
 
 detail::ConvWeightGradient::Map weightGradMap(const Conv2dShape& s) {
@@ -143,17 +161,15 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
       shape_((shape.validate(), shape)),
       local_(detail::convLocalSize(ctx)),
       weightGradient_(ctx, weightGradMap(shape), shape.n) {
-  const auto fwd = detail::choosePixelTiling(shape.w, shape.cout, detail::channelVector(ctx, shape.cout), 12);
-  const auto bwd = detail::choosePixelTiling(shape.w, shape.cin, detail::channelVector(ctx, shape.cin), 12);
+  forwardTiling_ = forwardTiling(ctx, shape, shape.cout);
+  backwardTiling_ = forwardTiling(ctx, shape, shape.cin);
+  const auto& fwd = forwardTiling_;
+  const auto& bwd = backwardTiling_;
   forwardOptions_ = kernelOptions(fwd, shape.kernel, shape.relu);
   backwardDataOptions_ = kernelOptions(bwd, shape.kernel, false);
   forward_ = ctx.kernel("conv2d", "conv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("conv2d", "conv2d_forward", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
-  forwardPx_ = fwd.px;
-  forwardGroups_ = CLPS_DIV_UP_HOST(shape.cout, fwd.ct * fwd.vec.width);
-  backwardPx_ = bwd.px;
-  backwardGroups_ = CLPS_DIV_UP_HOST(shape.cin, bwd.ct * bwd.vec.width);
   transposedWeights_ = cl::Buffer(ctx, shape.weightCount() * sizeof(float));
 }
 
@@ -173,7 +189,7 @@ void Conv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buf
   detail::requireFloats(weights, s.weightCount(), "weights", "conv2d forward");
   detail::requireFloats(output, s.outputCount(), "output", "conv2d forward");
   forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
-  const size_t items = size_t(forwardGroups_) * CLPS_DIV_UP_HOST(s.w, forwardPx_) * n * s.h;
+  const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, local_), local_);
 }
 
@@ -189,7 +205,7 @@ void Conv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weight
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
   // The forward kernel with the roles of the channel counts swapped.
   backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cout, s.cin);
-  const size_t items = size_t(backwardGroups_) * CLPS_DIV_UP_HOST(s.w, backwardPx_) * n * s.h;
+  const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
   cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
 }
 

@@ -36,10 +36,10 @@ detail::ConvWeightGradient::Map weightGradMap(const TransposedConv2dShape& s) {
   return {s.h, s.w, s.cin, 2 * s.h, 2 * s.w, s.cout, s.h, s.w, 3, 0, 0, 2, 1};
 }
 
-std::string options(const detail::ChannelVector& v, int px, int ct, bool relu) {
+std::string options(const detail::ChannelVector& v, int px, int nb, bool relu) {
   std::ostringstream o;
   o << "-DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
-    << " -DTCONV_CT=" << ct << " -DTCONV_RELU=" << (relu ? 1 : 0);
+    << " -DTCONV_NB=" << nb << " -DTCONV_RELU=" << (relu ? 1 : 0);
   return o.str();
 }
 
@@ -62,10 +62,13 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
   forwardOptions_ = options(fv, forwardPx_, 1, shape.relu);
-  const auto bwd = detail::choosePixelTiling(shape.w, shape.cin, detail::channelVector(ctx, shape.cin), 12);
-  backwardPx_ = bwd.px;
-  backwardGroups_ = CLPS_DIV_UP_HOST(shape.cin, bwd.ct * bwd.vec.width);
-  backwardDataOptions_ = options(bwd.vec, bwd.px, bwd.ct, false);
+  // backwardData: pixels two apart (one apart when W = 1), about 16 accumulators over pixels x images.
+  const auto bv = detail::channelVector(ctx, shape.cin);
+  const int step = shape.w >= 2 ? 2 : 1;
+  backwardPx_ = std::max(1, std::min(shape.w / step, 16));
+  backwardNb_ = std::max(1, std::min(16 / backwardPx_, shape.n));
+  backwardTiles_ = CLPS_DIV_UP_HOST(shape.cin, bv.width);
+  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false);
   forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
@@ -103,7 +106,9 @@ void TransposedConv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buff
   transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
   backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cin, s.cout);
-  const size_t items = size_t(backwardGroups_) * CLPS_DIV_UP_HOST(s.w, backwardPx_) * n * s.h;
+  const int step = s.w >= 2 ? 2 : 1;
+  const size_t items = size_t(backwardTiles_) * 2 * CLPS_DIV_UP_HOST(s.w, step * backwardPx_) * s.h *
+                       CLPS_DIV_UP_HOST(n, backwardNb_);
   cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
 }
 

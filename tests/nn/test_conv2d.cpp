@@ -91,7 +91,10 @@ void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
   Conv2dShape s = built;
   s.n = callN;
   const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount(), -0.5f, 0.5f);
+  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
+  // sums of K*K*Cin unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
+  const float scale = 1.f / std::sqrt(float(s.kernel * s.kernel * s.cin));
+  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
   const auto g = rng.uniformVector(s.outputCount());
   CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
   CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());

@@ -134,7 +134,9 @@ void checkDevice(const TransposedConv2dShape& built, int callN, TestRng& rng) {
   TransposedConv2dShape s = built;
   s.n = callN;
   const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount(), -0.5f, 0.5f);
+  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network.
+  const float scale = 1.f / std::sqrt(float(9 * s.cin));
+  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
   const auto g = rng.uniformVector(s.outputCount());
   CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
   CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());

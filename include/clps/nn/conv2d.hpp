@@ -45,6 +45,12 @@ struct ChannelVector {
   int partial;  // 0, or the number of valid lanes (count < width)
 };
 ChannelVector channelVector(const cl::Context& ctx, int channels);
+// Register blocking of conv2d_forward: `px` pixels `step` apart x `nb` images x one channel
+// vector per work-item (src/nn/conv2d.cpp chooses it).
+struct ConvForwardTiling {
+  ChannelVector vec;
+  int px, step, nb;
+};
 // Local size of the 1-D launches (PoCL runs a work-group's items as a loop on one core).
 size_t convLocalSize(const cl::Context& ctx);
 
@@ -111,7 +117,7 @@ class Conv2d {
   std::string forwardOptions_, backwardDataOptions_;
   cl::Buffer transposedWeights_;  // [k][k][cout][cin], flipped
   detail::ConvWeightGradient weightGradient_;
-  int forwardPx_, forwardGroups_, backwardPx_, backwardGroups_;
+  detail::ConvForwardTiling forwardTiling_, backwardTiling_;
 };
 
 // Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.

@@ -1,0 +1,196 @@
+// clps-bench conv2d: every distinct 3x3 convolution, transposed convolution and the final 1x1 of
+// the U-Net (clps::nn::ModelConfig, default w = 48, f = 16), forward / backwardData /
+// backwardWeights, at the chosen batch sizes; JSON records with the fraction of the FMA peak
+// measured in the same run (measurePeak).
+#include <algorithm>
+#include <ctime>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <set>
+#include <tuple>
+
+#include "clps/cli/app.hpp"
+#include "clps/nn/conv2d.hpp"
+#include "clps/nn/model_config.hpp"
+#include "clps/nn/transposed_conv2d.hpp"
+#include "harness.hpp"
+
+namespace clps::bench {
+namespace {
+
+struct Options {
+  std::string device;
+  std::vector<int> batches{64};
+  double seconds = 0.4;
+  std::string filter;  // only layers whose name contains this
+  int f = 16, w = 48;
+  bool cpuTime = true;  // also report cpu_time_fraction_of_fma_peak
+};
+
+// The machine is shared, and wall-clock speed on a loaded machine says more about the neighbours
+// than about the kernel. Process CPU time (PoCL's worker threads are threads of this process) is
+// what the kernel itself consumed: the ratio of the op's FLOP per CPU-second to the FMA-peak
+// kernel's FLOP per CPU-second is a fraction of peak that other processes disturb far less
+// (they still share caches and memory bandwidth). Reported next to the wall-clock fraction.
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// FLOP per CPU-second of fn (which does `flop` FLOP per call and blocks), best of `rounds`.
+double flopPerCpuSecond(const std::function<void()>& fn, double flop, int rounds, double minSeconds) {
+  fn();  // warm-up
+  double best = 0;
+  for (int r = 0; r < rounds; ++r) {
+    int calls = 0;
+    const double c0 = cpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    do {
+      fn();
+      ++calls;
+    } while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < minSeconds);
+    best = std::max(best, flop * calls / (cpuSeconds() - c0));
+  }
+  return best;
+}
+
+struct CpuPeak {
+  double flopPerCpuSecond = 0;
+  explicit CpuPeak(cl::Context& ctx) {
+    cl::Kernel k = ctx.kernel("peak", "fma_peak");
+    const size_t local = 16, global = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local);
+    const int iters = 4000;
+    cl::Buffer out(ctx, global * sizeof(float));
+    k.setArgs(out, iters, 0.999f, 0.001f);
+    flopPerCpuSecond = clps::bench::flopPerCpuSecond([&] { cl::launch(ctx, k, global, local).wait(); },
+                                                     2.0 * 16 * 12 * iters * double(global), 3, 0.2);
+  }
+};
+
+cl::Buffer randomBuffer(cl::Context& ctx, size_t count, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> v(count);
+  for (auto& x : v) x = u(rng);
+  cl::Buffer b(ctx, count * sizeof(float));
+  b.write(v);
+  return b;
+}
+
+// Times the three passes of `op` (Conv2d or TransposedConv2d) on random data.
+template <typename Op>
+void benchOp(cl::Context& ctx, Op& op, const std::string& family, const nn::LayerSpec& layer, const Options& o,
+             const Peak& peak, const CpuPeak& cpuPeak, nlohmann::json& records) {
+  const auto& s = op.shape();
+  std::mt19937 rng(1234);
+  cl::Buffer x = randomBuffer(ctx, s.inputCount(), rng), w = randomBuffer(ctx, s.weightCount(), rng);
+  cl::Buffer dy = randomBuffer(ctx, s.outputCount(), rng);
+  cl::Buffer y(ctx, s.outputCount() * sizeof(float)), dx(ctx, s.inputCount() * sizeof(float));
+  cl::Buffer dw(ctx, s.weightCount() * sizeof(float));
+  for (nn::ConvPass pass : {nn::ConvPass::Forward, nn::ConvPass::BackwardData, nn::ConvPass::BackwardWeights}) {
+    std::function<void()> run;
+    std::string options;
+    switch (pass) {
+      case nn::ConvPass::Forward:
+        run = [&] { op.forward(x, w, y); };
+        options = op.forwardOptions();
+        break;
+      case nn::ConvPass::BackwardData:
+        run = [&] { op.backwardData(dy, w, dx); };
+        options = op.backwardDataOptions();
+        break;
+      case nn::ConvPass::BackwardWeights:
+        run = [&] { op.backwardWeights(x, dy, dw); };
+        options = op.backwardWeightsOptions();
+        break;
+    }
+    KernelRecord r;
+    r.name = family + "_" + nn::convPassName(pass);
+    r.shape = {{"layer", layer.name}, {"n", s.n}, {"h", s.h}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout},
+               {"describe", s.describe()}};
+    r.flop = s.flops(pass);
+    r.bytes = s.bytes(pass);
+    r.timing = timeIt([&] { run(), ctx.finish(); }, 3, o.seconds);
+    auto j = r.toJson(peak);
+    j["options"] = options;
+    if (o.cpuTime)
+      j["cpu_time_fraction_of_fma_peak"] =
+          flopPerCpuSecond([&] { run(), ctx.finish(); }, r.flop, 3, o.seconds / 3) / cpuPeak.flopPerCpuSecond;
+    std::cerr << r.name << " " << s.describe() << ": " << j["gflops"].get<double>() << " GFLOP/s, "
+              << j["fraction_of_fma_peak"].get<double>() << " of peak";
+    if (o.cpuTime) std::cerr << ", by CPU time " << j["cpu_time_fraction_of_fma_peak"].get<double>();
+    std::cerr << "\n";
+    records.push_back(j);
+  }
+}
+
+int run(const Options& o) {
+  auto choice = cl::selectDevice(o.device);
+  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  cl::Context ctx(choice.device);
+  const Peak peak = measurePeak(ctx);
+  std::cerr << "FMA peak " << peak.deviceFmaGflops << " GFLOP/s\n";
+  const CpuPeak cpuPeak(ctx);
+  nn::ModelConfig config;
+  config.f = o.f;
+  config.w = o.w;
+  config.validate();
+
+  nlohmann::json records = nlohmann::json::array();
+  for (int batch : o.batches) {
+    std::set<std::tuple<int, int, int, int, int, bool>> seen;  // kind, cin, cout, size, kernel, relu
+    for (const auto& layer : config.layers()) {
+      const bool conv = layer.kind == nn::LayerKind::Conv3x3 || layer.kind == nn::LayerKind::Conv1x1;
+      if (!conv && layer.kind != nn::LayerKind::TransposedConv3x3) continue;
+      if (!o.filter.empty() && layer.name.find(o.filter) == std::string::npos) continue;
+      if (!seen.insert({int(layer.kind), layer.cin, layer.cout, layer.outSize, layer.kernel, layer.relu}).second)
+        continue;
+      if (conv) {
+        nn::Conv2d op(ctx, {batch, layer.outSize, layer.outSize, layer.cin, layer.cout, layer.kernel, layer.relu});
+        benchOp(ctx, op, layer.kernel == 3 ? "conv2d_3x3" : "conv2d_1x1", layer, o, peak, cpuPeak, records);
+      } else {
+        nn::TransposedConv2d op(ctx,
+                                {batch, layer.outSize / 2, layer.outSize / 2, layer.cin, layer.cout, layer.relu});
+        benchOp(ctx, op, "tconv2d_3x3_s2", layer, o, peak, cpuPeak, records);
+      }
+    }
+  }
+  // Summary: the weakest 3x3 convolution pass, the target of issue 3 being >= 0.5.
+  double worst3x3 = 1e9, worstCpuTime = 1e9;
+  for (const auto& r : records)
+    if (r["name"].get<std::string>().rfind("conv2d_3x3", 0) == 0) {
+      worst3x3 = std::min(worst3x3, r["fraction_of_fma_peak"].get<double>());
+      if (r.contains("cpu_time_fraction_of_fma_peak"))
+        worstCpuTime = std::min(worstCpuTime, r["cpu_time_fraction_of_fma_peak"].get<double>());
+    }
+  nlohmann::json out = {{"benchmark", "conv2d"},
+                        {"device", deviceJson(choice.device)},
+                        {"peak", peak.toJson()},
+                        {"model", config.describe()},
+                        {"flop_counting", "nominal: 2*N*H*W*K*K*Cin*Cout per pass (zero-padding taps included)"},
+                        {"records", records}};
+  if (worst3x3 < 1e9) out["min_fraction_of_fma_peak_3x3"] = worst3x3;
+  if (worstCpuTime < 1e9) out["min_cpu_time_fraction_of_fma_peak_3x3"] = worstCpuTime;
+  std::cout << out.dump(2) << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+CLPS_BENCH_COMMAND(conv2d, "conv2d",
+                   "U-Net 2D convolutions, transposed convolutions and the final 1x1: forward, backward data, "
+                   "backward weights",
+                   [](CLI::App& sub) -> std::function<int()> {
+                     auto o = std::make_shared<Options>();
+                     cli::addDeviceOption(sub, o->device);
+                     sub.add_option("--batch", o->batches, "batch sizes (default 64; e.g. --batch 64 256)");
+                     sub.add_option("--seconds", o->seconds, "time per measurement")->check(CLI::PositiveNumber);
+                     sub.add_option("--filter", o->filter, "only layers whose name contains this (e.g. bott)");
+                     sub.add_flag("!--no-cpu-time", o->cpuTime, "skip the CPU-time fraction of peak");
+                     sub.add_option("--f", o->f, "base channel count of the model");
+                     sub.add_option("--w", o->w, "observation-map size of the model");
+                     return [o] { return run(*o); };
+                   });
+
+}  // namespace clps::bench
