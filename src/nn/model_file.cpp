@@ -1,0 +1,74 @@
+#include "clps/nn/model_file.hpp"
+
+#include "clps/nn/safetensors.hpp"
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn {
+namespace {
+
+std::vector<int64_t> shapeOf(const LayerSpec& l) { return {l.kernel, l.kernel, l.cin, l.cout}; }
+
+}  // namespace
+
+void ModelFile::save(const std::filesystem::path& path) const {
+  if (weights.size() != config.parameterCount())
+    throw clps::Error("cannot save " + path.string() + ": " + std::to_string(weights.size()) +
+                      " weights for a model of " + std::to_string(config.parameterCount()));
+  SafetensorsWriter out;
+  out.setMetadata("format", kFormat);
+  out.setMetadata("version", std::to_string(kVersion));
+  out.setMetadata("config", config.toJson().dump());
+  out.setMetadata("step", std::to_string(step));
+  out.setMetadata("samples_seen", std::to_string(samplesSeen));
+  out.setMetadata("data_recipe", dataRecipe.dump());
+  out.setMetadata("training_state", trainingState.dump());
+  out.setMetadata("created_by", "clps");
+  for (const auto& l : config.layers()) {
+    out.add("weights/" + l.name, shapeOf(l), weights.data() + l.weightOffset, l.weightCount());
+    if (optimiserState) out.add("optimizer/ms/" + l.name, shapeOf(l), optimiserState->data() + l.weightOffset, l.weightCount());
+  }
+  out.write(path);
+}
+
+ModelFile ModelFile::load(const std::filesystem::path& path, const ModelConfig* expected) {
+  const SafetensorsFile file = SafetensorsFile::read(path);
+  const std::string where = "model file " + path.string();
+  auto meta = [&](const std::string& key) -> std::string {
+    if (!file.metadata().count(key)) throw clps::Error(where + ": metadata has no \"" + key + "\" entry");
+    return file.metadata().at(key);
+  };
+  if (meta("format") != kFormat)
+    throw clps::Error(where + ": not a clps model (format \"" + meta("format") + "\", expected \"" + kFormat + "\")");
+  if (meta("version") != std::to_string(kVersion))
+    throw clps::Error(where + ": version " + meta("version") + " is not supported (this build reads version " +
+                      std::to_string(kVersion) + ")");
+  ModelFile m;
+  try {
+    m.config = ModelConfig::fromJson(nlohmann::json::parse(meta("config")));
+    m.step = std::stoll(meta("step"));
+    m.samplesSeen = std::stoll(meta("samples_seen"));
+    m.dataRecipe = nlohmann::json::parse(meta("data_recipe"));
+    m.trainingState = nlohmann::json::parse(meta("training_state"));
+  } catch (const clps::Error& e) {
+    throw clps::Error(where + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw clps::Error(where + ": bad metadata: " + e.what());
+  }
+  if (expected && !(*expected == m.config))
+    throw clps::Error(where + " holds a model with " + m.config.describe() + ", but " + expected->describe() +
+                      " was asked for");
+  m.weights.resize(m.config.parameterCount());
+  const bool hasState = file.contains("optimizer/ms/" + m.config.layers().front().name);
+  if (hasState) m.optimiserState.emplace(m.config.parameterCount());
+  for (const auto& l : m.config.layers()) {
+    const auto w = file.floats("weights/" + l.name, shapeOf(l));
+    std::copy(w.begin(), w.end(), m.weights.begin() + l.weightOffset);
+    if (hasState) {
+      const auto s = file.floats("optimizer/ms/" + l.name, shapeOf(l));
+      std::copy(s.begin(), s.end(), m.optimiserState->begin() + l.weightOffset);
+    }
+  }
+  return m;
+}
+
+}  // namespace clps::nn
