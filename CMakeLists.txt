@@ -56,6 +56,7 @@ clps_embed_kernels(CLPS_EMBEDDED_CPP ${CLPS_KERNEL_SOURCES})
 #   clps_nn      src/nn       network ops: kernel launchers, scalar references, the model
 #   clps_ps      src/ps       photometric stereo inputs, observation maps, classical solvers, evaluation
 #   clps_render  src/render   synthetic training data: renderer, augmentation, batch pipeline
+#   clps_train   src/train    the training scheduler: schedule, validation, checkpoints, logs
 # `clps` links them all. Public headers live in include/clps/<area>/.
 function(clps_area name)
   cmake_parse_arguments(A "" "" "DIRS;DEPS" ${ARGN})
@@ -85,8 +86,9 @@ target_compile_definitions(clps_core PUBLIC CL_TARGET_OPENCL_VERSION=120
 clps_area(nn DIRS nn DEPS clps_core)
 clps_area(ps DIRS ps DEPS clps_core OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
 clps_area(render DIRS render DEPS clps_ps clps_core)
+clps_area(train DIRS train DEPS clps_nn clps_render)
 add_library(clps INTERFACE)
-target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render)
+target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render clps_train)
 
 # ---------------------------------------------------------------------------------------------
 # Command-line tools (src/cli): thin layers over the library; src/cli/CMakeLists.txt lists them.

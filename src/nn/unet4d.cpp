@@ -200,27 +200,31 @@ void UNet4d::setWeights(const std::vector<float>& dense) {
   if (dense.size() != config_.parameterCount())
     throw clps::Error("UNet4d::setWeights: " + std::to_string(dense.size()) + " values for a model of " +
                       std::to_string(config_.parameterCount()) + " parameters (" + config_.describe() + ")");
-  for (size_t i = 0; i < layers_.size(); ++i)
-    weights_.write(dense.data() + layers_[i].weightOffset, layers_[i].weightCount() * sizeof(float),
-                   deviceOffsets_[i] * sizeof(float));
+  weights_.write(deviceFromDense(dense));
 }
 
-namespace {
-std::vector<float> gather(const cl::Buffer& flat, const std::vector<LayerSpec>& layers,
-                          const std::vector<size_t>& offsets, size_t total) {
-  const auto all = flat.readAll<float>();
-  std::vector<float> dense(total);
-  for (size_t i = 0; i < layers.size(); ++i)
-    std::copy_n(all.begin() + offsets[i], layers[i].weightCount(), dense.begin() + layers[i].weightOffset);
+
+std::vector<float> UNet4d::denseFromDevice(const std::vector<float>& deviceLayout) const {
+  if (deviceLayout.size() != deviceCount_) throw clps::Error("UNet4d::denseFromDevice: wrong size");
+  std::vector<float> dense(config_.parameterCount());
+  for (size_t i = 0; i < layers_.size(); ++i)
+    std::copy_n(deviceLayout.begin() + deviceOffsets_[i], layers_[i].weightCount(), dense.begin() + layers_[i].weightOffset);
   return dense;
 }
-}  // namespace
+
+std::vector<float> UNet4d::deviceFromDense(const std::vector<float>& dense) const {
+  if (dense.size() != config_.parameterCount()) throw clps::Error("UNet4d::deviceFromDense: wrong size");
+  std::vector<float> device(deviceCount_, 0.0f);
+  for (size_t i = 0; i < layers_.size(); ++i)
+    std::copy_n(dense.begin() + layers_[i].weightOffset, layers_[i].weightCount(), device.begin() + deviceOffsets_[i]);
+  return device;
+}
 
 std::vector<float> UNet4d::weights() const {
-  return gather(weights_, layers_, deviceOffsets_, config_.parameterCount());
+  return denseFromDevice(weights_.readAll<float>());
 }
 std::vector<float> UNet4d::gradients() const {
-  return gather(gradients_, layers_, deviceOffsets_, config_.parameterCount());
+  return denseFromDevice(gradients_.readAll<float>());
 }
 
 void UNet4d::forward(const cl::Buffer& input) {

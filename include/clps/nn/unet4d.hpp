@@ -33,6 +33,10 @@ class UNet4d {
   void setWeights(const std::vector<float>& dense);
   std::vector<float> weights() const;
   std::vector<float> gradients() const;
+  // Conversions between the dense host order and the aligned device layout of the flat buffers
+  // (e.g. for the optimiser's state, which has the device layout).
+  std::vector<float> denseFromDevice(const std::vector<float>& deviceLayout) const;
+  std::vector<float> deviceFromDense(const std::vector<float>& dense) const;
   // The flat device buffers (aligned layout; padding holds zeros) for the optimiser.
   cl::Buffer& deviceWeights() { return weights_; }
   cl::Buffer& deviceGradients() { return gradients_; }

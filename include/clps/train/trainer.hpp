@@ -1,0 +1,80 @@
+// Training of the network on rendered data: the host-side scheduler. It owns the training step
+// on the device (weights, gradients, optimiser state and activations stay there), the
+// learning-rate schedule, the renderer's batch pipeline (host threads, overlapping the device
+// work), the validation set, checkpoints, the CSV log and the curves plot.
+//
+// Output folder:
+//   checkpoint.safetensors  weights + RMSprop state + training state, every few minutes, on stop
+//   model.safetensors       weights only, at the end (what clps-infer --model reads)
+//   log.csv                 step, samples, elapsed_s, lr, loss, samples_per_s, val_error_deg
+//   curves.png              loss and validation error (on request)
+// Resuming from a checkpoint continues exactly: the same schedule position, the same data stream
+// (the pipeline restarts at the next batch) and the same optimiser state, so the next loss equals
+// that of an uninterrupted run.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "clps/nn/model_config.hpp"
+#include "clps/render/pipeline.hpp"
+#include "clps/runtime/context.hpp"
+#include "clps/train/schedule.hpp"
+
+namespace clps::train {
+
+struct TrainerOptions {
+  nn::ModelConfig model;
+  int batch = 128;
+  LearningRateSchedule schedule;
+  uint64_t seed = 1;         // data stream and initial weights
+  int dataThreads = 2;       // renderer threads
+  int validationSamples = 512;
+  int64_t validateEverySteps = 250;
+  double checkpointEverySeconds = 300;
+  int64_t logEverySteps = 10;
+  // Stop conditions: the first reached ends the run (0 = not set; at least one must be set).
+  int64_t maxSteps = 0, maxSamples = 0;
+  double maxSeconds = 0;
+  std::filesystem::path outDir;
+  std::filesystem::path resumeFrom;  // a checkpoint; empty = start fresh
+  bool plot = false;
+  bool quiet = false;                // no progress lines (tests)
+  render::PipelineConfig data;       // seed, batch and maps are set from the fields above
+};
+
+struct ValidationPoint {
+  int64_t step, samples;
+  double seconds, meanAngularError;
+};
+
+struct TrainerResult {
+  int64_t steps = 0, samples = 0;
+  double lastLoss = 0, seconds = 0;
+  std::vector<double> losses;            // every step of this run, in order
+  std::vector<ValidationPoint> validation;  // all of them, including those before a resume
+  bool interrupted = false;
+};
+
+class Trainer {
+ public:
+  Trainer(cl::Context& ctx, TrainerOptions options);
+  // Trains until a stop condition or until *stop becomes true (SIGINT/SIGTERM in clps-train),
+  // then writes a checkpoint (and model.safetensors when a stop condition was reached).
+  TrainerResult run(const std::atomic<bool>* stop = nullptr);
+
+  // The recipe of the training data, as stored in model files.
+  static nlohmann::json dataRecipe(const render::PipelineConfig& data);
+
+ private:
+  cl::Context& ctx_;
+  TrainerOptions o_;
+};
+
+// Draws the loss (log scale) and validation-error curves into a PNG, written atomically.
+void plotCurves(const std::filesystem::path& png, const std::vector<std::pair<int64_t, double>>& loss,
+                const std::vector<ValidationPoint>& validation);
+
+}  // namespace clps::train

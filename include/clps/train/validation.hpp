@@ -1,0 +1,31 @@
+// A validation set held apart from training: samples from the renderer's validation stream
+// (seeds disjoint from training), kept on the host, evaluated through the network in batches of
+// the network's size and decoded into normals; the figure is the mean angular error in degrees.
+#pragma once
+
+#include <vector>
+
+#include "clps/nn/heatmap.hpp"
+#include "clps/nn/unet4d.hpp"
+#include "clps/render/pipeline.hpp"
+
+namespace clps::train {
+
+class ValidationSet {
+ public:
+  // `count` samples of `config` (its validation stream), computed on `threads` host threads.
+  ValidationSet(const render::PipelineConfig& config, int count);
+  int size() const { return count_; }
+  // Mean angular error (degrees) of `net` on the set. Overwrites the net's activations.
+  double meanAngularError(cl::Context& ctx, nn::UNet4d& net) const;
+
+ private:
+  int count_;
+  size_t patchFloats_;
+  std::vector<float> maps_, normals_;
+};
+
+// Angle in degrees between two 3-vectors (normalised here).
+double angularErrorDegrees(const float* a, const float* b);
+
+}  // namespace clps::train

@@ -1,0 +1,137 @@
+// The training scheduler on a small configuration: outputs, exact resumption, interruption and
+// the errors of a bad resume.
+// CLPS_TEST_LABEL_DEVICE
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "clps/nn/model_file.hpp"
+#include "clps/train/trainer.hpp"
+#include "support/harness.hpp"
+
+using namespace clps;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name)
+      : path(fs::temp_directory_path() / ("clps-trainer-" + name + "-" + std::to_string(getpid()))) {
+    fs::remove_all(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+train::TrainerOptions smallOptions(const fs::path& out) {
+  train::TrainerOptions o;
+  o.model.w = 16;
+  o.model.f = 4;
+  o.batch = 4;
+  o.seed = 11;
+  o.dataThreads = 2;
+  o.validationSamples = 8;
+  o.validateEverySteps = 2;
+  o.logEverySteps = 1;
+  o.checkpointEverySeconds = 1e9;
+  o.quiet = true;
+  o.outDir = out;
+  // Small scenes with few lights keep the renderer quick.
+  o.data.scenes.gridSize = 24;
+  o.data.scenes.minLights = 120;
+  o.data.scenes.maxLights = 160;
+  o.data.augmentation.minLights = 20;
+  o.data.augmentation.maxLights = 100;
+  o.data.scenesPerBlock = 2;
+  o.data.samplesPerScene = 4;
+  return o;
+}
+
+}  // namespace
+
+TEST(Trainer, WritesModelCheckpointLogAndPlot) {
+  TempDir dir("outputs");
+  auto o = smallOptions(dir.path);
+  o.maxSteps = 3;
+  o.plot = true;
+  train::Trainer trainer(clps::testing::testContext(), o);
+  const auto r = trainer.run();
+  EXPECT_EQ(r.steps, 3);
+  EXPECT_EQ(r.samples, 12);
+  ASSERT_EQ(r.losses.size(), 3u);
+  for (double l : r.losses) EXPECT_TRUE(std::isfinite(l) && l > 0);
+  EXPECT_GE(r.validation.size(), 2u);  // before training, at step 2, at the end
+  EXPECT_TRUE(fs::exists(dir.path / "model.safetensors"));
+  EXPECT_TRUE(fs::exists(dir.path / "checkpoint.safetensors"));
+  EXPECT_GT(fs::file_size(dir.path / "curves.png"), 1000u);
+  std::ifstream csv(dir.path / "log.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg");
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+  const auto model = nn::ModelFile::load(dir.path / "model.safetensors", &o.model);
+  EXPECT_EQ(model.step, 3);
+  EXPECT_FALSE(model.optimiserState.has_value());
+  EXPECT_EQ(model.dataRecipe.at("seed"), 11);
+}
+
+TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
+  TempDir a("resume-a"), c("resume-c");
+  auto first = smallOptions(a.path);
+  first.maxSteps = 3;
+  train::Trainer(clps::testing::testContext(), first).run();
+
+  auto resumed = smallOptions(a.path);
+  resumed.maxSteps = 5;
+  resumed.resumeFrom = a.path / "checkpoint.safetensors";
+  const auto tail = train::Trainer(clps::testing::testContext(), resumed).run();
+
+  auto whole = smallOptions(c.path);
+  whole.maxSteps = 5;
+  const auto full = train::Trainer(clps::testing::testContext(), whole).run();
+
+  ASSERT_EQ(tail.losses.size(), 2u);
+  ASSERT_EQ(full.losses.size(), 5u);
+  EXPECT_EQ(tail.losses[0], full.losses[3]);  // bit-identical: same weights, state, data
+  EXPECT_EQ(tail.losses[1], full.losses[4]);
+  EXPECT_EQ(tail.samples, full.samples);
+}
+
+TEST(Trainer, AStopRequestWritesACheckpointAndNoModel) {
+  TempDir dir("stop");
+  auto o = smallOptions(dir.path);
+  o.maxSteps = 100;
+  std::atomic<bool> stop{true};
+  const auto r = train::Trainer(clps::testing::testContext(), o).run(&stop);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_TRUE(fs::exists(dir.path / "checkpoint.safetensors"));
+  EXPECT_FALSE(fs::exists(dir.path / "model.safetensors"));
+}
+
+TEST(Trainer, BadResumeAndOptionsAreClearErrors) {
+  TempDir dir("bad");
+  auto o = smallOptions(dir.path);
+  o.maxSteps = 1;
+  train::Trainer(clps::testing::testContext(), o).run();
+
+  auto fromModel = smallOptions(dir.path);
+  fromModel.maxSteps = 2;
+  fromModel.resumeFrom = dir.path / "model.safetensors";  // weights only
+  EXPECT_THROW(train::Trainer(clps::testing::testContext(), fromModel).run(), clps::Error);
+
+  auto otherBatch = fromModel;
+  otherBatch.resumeFrom = dir.path / "checkpoint.safetensors";
+  otherBatch.batch = 8;
+  EXPECT_THROW(train::Trainer(clps::testing::testContext(), otherBatch).run(), clps::Error);
+
+  auto otherModel = fromModel;
+  otherModel.resumeFrom = dir.path / "checkpoint.safetensors";
+  otherModel.model.f = 8;
+  EXPECT_THROW(train::Trainer(clps::testing::testContext(), otherModel).run(), clps::Error);
+
+  auto noStop = smallOptions(dir.path);
+  EXPECT_THROW(train::Trainer(clps::testing::testContext(), noStop), clps::Error);
+}
