@@ -5,7 +5,8 @@
 //   param <- param - lr * g / (sqrt(ms) + epsilon)  (epsilon OUTSIDE the square root)
 //
 // Defaults rho = 0.9, epsilon = 1e-7. (TensorFlow's ApplyRMSProp kernel, used by tf.keras only
-// when momentum > 0, and Keras 3 put epsilon inside the root: lr * g / sqrt(ms + epsilon).)
+// when momentum > 0, and Keras 3 put epsilon inside the root: lr * g / sqrt(ms + epsilon);
+// torch.optim.RMSprop has the form above with other defaults, alpha 0.99, eps 1e-8.)
 // params, grads and ms are [count] floats; ms is the optimiser state, kept on the device.
 //
 // Launch geometry: 1-D, one work-item per 16 consecutive elements (global ceil(count/16) rounded

@@ -22,7 +22,8 @@ Semantics:
                     unrounded (u, v) = ((n_x + 1)(w - 1)/2, (n_y + 1)(w - 1)/2)
   optimiser         tf.keras 2.x RMSprop, momentum 0, not centred (keras optimizer_v2/rmsprop.py):
                     ms = rho ms + (1 - rho) g^2; w -= lr g / (sqrt(ms) + eps); ms starts at 0;
-                    rho 0.9, eps 1e-7. (torch.optim.RMSprop puts epsilon elsewhere: not used.)
+                    rho 0.9, eps 1e-7. (torch.optim.RMSprop has this form with other
+                    defaults, alpha 0.99, eps 1e-8: written out here so the formula is explicit.)
 Layer names (the lead model's and the weights file's; dec3 is the deepest decoder level):
   conv1_obs conv1_spatial conv2_obs conv2_spatial enc1_conv1 enc1_conv2 enc2_conv1 enc2_conv2
   bott_conv1 bott_conv2 dec3_tconv dec3_conv1 dec3_conv2 dec2_tconv dec2_conv1 dec2_conv2

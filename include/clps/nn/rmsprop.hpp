@@ -6,8 +6,8 @@
 //   param <- param - lr * g / (sqrt(ms) + epsilon)   epsilon OUTSIDE the square root
 //
 // rho = 0.9, epsilon = 1e-7. Not to be confused with TensorFlow's ApplyRMSProp kernel (used by
-// tf.keras only when momentum > 0), Keras 3 and torch.optim.RMSprop, which differ in where
-// epsilon goes (inside the root, or added to it with a different default). One kernel over one
+// tf.keras only when momentum > 0) and Keras 3, which put epsilon inside the root; torch.optim's
+// RMSprop has this form but other defaults (alpha 0.99, eps 1e-8). One kernel over one
 // flat parameter buffer (kernels/rmsprop.cl); the learning rate comes with every call (the
 // schedule lives on the host).
 #pragma once
