@@ -1,0 +1,86 @@
+// clps-train: trains the network on data rendered on the fly (src/render), on the chosen OpenCL
+// device. Checkpoints every few minutes and on SIGINT/SIGTERM; --resume continues exactly.
+#include <csignal>
+#include <iostream>
+
+#include "clps/cli/app.hpp"
+#include "clps/nn/model_file.hpp"
+#include "clps/train/trainer.hpp"
+
+namespace {
+std::atomic<bool> gStop{false};
+extern "C" void onSignal(int) { gStop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data", "clps-train"};
+  clps::train::TrainerOptions o;
+  std::string device, out, resume;
+  double hours = 0, checkpointMinutes = 5;
+  app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png)")->required();
+  app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--steps", o.maxSteps, "stop after this many steps in total");
+  app.add_option("--samples", o.maxSamples, "stop after this many samples in total");
+  app.add_option("--hours", hours, "stop after this many hours of training in total");
+  auto* batchOpt = app.add_option("--batch", o.batch, "batch size (the paper: 768 over 3 GPUs)")->check(CLI::PositiveNumber);
+  auto* wOpt = app.add_option("--w", o.model.w, "observation-map size");
+  auto* bOpt = app.add_option("--b", o.model.b, "spatial patch size (odd)");
+  auto* fOpt = app.add_option("--f", o.model.f, "base channel count");
+  auto* levelsOpt = app.add_option("--levels", o.model.levels, "U-Net poolings (B)");
+  auto* convsOpt = app.add_option("--convs", o.model.convsPerLevel, "3x3 convolutions per U-Net level");
+  app.add_option("--lr", o.schedule.base, "initial learning rate");
+  app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples");
+  app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")->check(CLI::PositiveNumber);
+  auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights");
+  app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(CLI::PositiveNumber);
+  app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--validate-every", o.validateEverySteps, "steps between validations");
+  app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(CLI::PositiveNumber);
+  app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(CLI::PositiveNumber);
+  app.add_flag("--plot", o.plot, "write curves.png");
+  clps::cli::addDeviceOption(app, device);
+
+  return clps::cli::run(app, argc, argv, [&] {
+    o.outDir = out;
+    o.maxSeconds = hours * 3600;
+    o.checkpointEverySeconds = checkpointMinutes * 60;
+    if (!resume.empty()) {
+      // The checkpoint decides what must stay the same for the run to continue exactly.
+      const auto m = clps::nn::ModelFile::load(resume);
+      auto keep = [&](CLI::Option* opt, int fileValue, int& value, const char* name) {
+        if (opt->count() && value != fileValue)
+          throw clps::Error("--" + std::string(name) + " " + std::to_string(value) + " differs from the checkpoint's " +
+                            std::to_string(fileValue) + " (" + resume + ")");
+        value = fileValue;
+      };
+      keep(wOpt, m.config.w, o.model.w, "w");
+      keep(bOpt, m.config.b, o.model.b, "b");
+      keep(fOpt, m.config.f, o.model.f, "f");
+      keep(levelsOpt, m.config.levels, o.model.levels, "levels");
+      keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
+      if (m.trainingState.contains("batch")) keep(batchOpt, m.trainingState["batch"].get<int>(), o.batch, "batch");
+      if (m.trainingState.contains("seed")) {
+        const auto s = m.trainingState["seed"].get<uint64_t>();
+        if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
+        o.seed = s;
+      }
+      o.resumeFrom = resume;
+    }
+    auto choice = clps::cl::selectDevice(device);
+    std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n"
+              << "model: " << o.model.describe() << ", " << o.model.parameterCount() << " parameters; batch " << o.batch
+              << "; output " << out << "\n";
+    clps::cl::Context ctx(choice.device);
+    clps::train::Trainer trainer(ctx, o);
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    const auto r = trainer.run(&gStop);
+    if (!r.validation.empty())
+      std::cout << "validation mean angular error: " << r.validation.front().meanAngularError << " deg at step "
+                << r.validation.front().step << " -> " << r.validation.back().meanAngularError << " deg at step "
+                << r.validation.back().step << "\n";
+    return 0;
+  });
+}
