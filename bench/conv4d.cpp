@@ -1,7 +1,8 @@
 // clps-bench conv4d: the separable 4D convolution's kernels (photometric and spatial
-// convolutions, forward and both backward passes) at the default model's shapes (w = 48, b = 5,
-// f = 16) for each batch asked, and the forward pass of the fully-convolutional tile shape
-// (N = 1, 34 x 34 spatial, w = 48) of issue 6. JSON on stdout with the FMA peak of the same run.
+// convolutions, forward and both backward passes, and the fused forward of the two) at the
+// default model's shapes (w = 48, b = 5, f = 16) for each batch asked, and the forward passes of
+// the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6. JSON on stdout
+// with the FMA peak of the same run.
 #include <sys/resource.h>
 
 #include <iostream>
@@ -94,6 +95,41 @@ void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer:
   record("backward_weights", [&] { layer.backwardWeights(x, dy, dw); });
 }
 
+nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
+  return {{"op", "conv4d_fused"}, {"n", s.n},     {"bh", s.bh},     {"bw", s.bw},     {"w", s.w},
+          {"cin", s.cin},         {"f", s.f},     {"cout", s.cout}, {"relu", s.relu}};
+}
+
+// The fused photometric + spatial forward (inference path).
+void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, double seconds,
+                const std::string& only, std::vector<KernelRecord>& out, std::vector<double>& utilisations) {
+  if (name.find(only) == std::string::npos) return;
+  nn::FusedConv4d fused(ctx, s);
+  cl::Buffer x = filled(ctx, s.photometric().inputCount(), 0.5f);
+  cl::Buffer wo = filled(ctx, s.photometric().weightCount(), 0.1f), ws = filled(ctx, s.spatial().weightCount(), 0.1f);
+  cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
+  KernelRecord r;
+  r.name = name + ".forward";
+  r.shape = shapeJson(s);
+  r.flop = s.flops();
+  r.bytes = s.bytes();
+  const double cpu0 = processCpuSeconds();
+  const auto wall0 = std::chrono::steady_clock::now();
+  r.timing = timeIt(
+      [&] {
+        fused.forward(x, wo, ws, y);
+        ctx.finish();
+      },
+      3, seconds);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double utilisation = (processCpuSeconds() - cpu0) / wall;
+  std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
+            << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
+            << "\n";
+  out.push_back(r);
+  utilisations.push_back(utilisation);
+}
+
 int run(const Options& o) {
   auto choice = cl::selectDevice(o.device);
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
@@ -112,6 +148,10 @@ int run(const Options& o) {
                                     records, utilisations);
     benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
                                 records, utilisations);
+    benchFused(ctx, tag + "conv1_fused", {n, o.b, o.b, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records,
+               utilisations);
+    benchFused(ctx, tag + "conv2_fused", {n, b2, b2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
+               utilisations);
   }
   if (o.tile >= 5) {  // fully-convolutional tile: forward only
     const int t = o.tile;
@@ -121,6 +161,9 @@ int run(const Options& o) {
                                     records, utilisations);
     benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only,
                                 records, utilisations);
+    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records, utilisations);
+    benchFused(ctx, "tile.conv2_fused", {1, t - 2, t - 2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
+               utilisations);
   }
   nlohmann::json j;
   j["benchmark"] = "conv4d";

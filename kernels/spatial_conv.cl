@@ -15,13 +15,16 @@
 //
 // Kernels and launch geometry:
 //   spatial_pack_forward / spatial_pack_transposed   global 9*CIN*COUTP
-//   spatial_conv   global (SC_CBLOCKS, N*OH*OW, SC_NCB); work-item = SC_R consecutive cells at one
+//   spatial_conv   global (OH*OW, SC_CBLOCKS, N*SC_NCB); work-item = SC_R consecutive cells at one
 //       output spatial position, SC_VEC output channels; SC_R vector accumulators; input values
 //       broadcast, weights vectors over output channels. SC_RELU = 1 fuses max(0, .) into the store.
+//       Output positions are the fastest dimension, so the work-items of a group share their
+//       input cells in L1 (each input cell feeds up to 9 outputs).
 //   spatial_grad_weights_partial   global (slabs, SC_NCB); work-item = one slab of (n, block of
-//       SC_CB cells) units; for each unit and each group of SC_CG input channels it accumulates all
-//       9 taps (9*SC_CG accumulators) over the OH*OW output positions and the unit's cells, and
-//       adds into partial[slab][3][3][CIN][COUTP] (a unit's data stays in L1/L2 across groups).
+//       SC_CB cells) units; for each unit, tap row ki and group of SC_CG input channels it
+//       accumulates the three taps kj (3*SC_CG accumulators) over the OH*OW output positions and the
+//       unit's cells, and adds into partial[slab][3][3][CIN][COUTP] (a unit's data stays in L1/L2
+//       across the groups).
 //   spatial_grad_weights_reduce    global 9*CIN*COUT: dw = sum over slabs (no float atomics).
 //
 // Macros (each with a default): SC_W (map width), SC_IH, SC_IW, SC_OH, SC_OW, SC_PAD, SC_CIN,
@@ -61,7 +64,7 @@
 #define SC_RELU 0
 #endif
 #ifndef SC_CG
-#define SC_CG 2
+#define SC_CG 4
 #endif
 #ifndef SC_CB
 #define SC_CB 16
@@ -119,10 +122,12 @@ __kernel void spatial_pack_transposed(__global const float* restrict w, __global
 // Forward (and backwardData with SC_PAD = 2).
 
 __kernel void spatial_conv(__global const float* restrict x, __global const float* restrict wp,
-                           __global float* restrict y, const int positions) {
-  const int blk = get_global_id(0), pos = get_global_id(1), cb = get_global_id(2);
-  if (blk >= SC_CBLOCKS || pos >= positions || cb >= SC_NCB) return;
-  const int j = pos % SC_OW, i = (pos / SC_OW) % SC_OH, n = pos / (SC_OW * SC_OH);
+                           __global float* restrict y, const int batch) {
+  const int p = get_global_id(0), blk = get_global_id(1), n = get_global_id(2) / SC_NCB,
+            cb = get_global_id(2) % SC_NCB;
+  if (p >= SC_OH * SC_OW || blk >= SC_CBLOCKS || n >= batch) return;
+  const int j = p % SC_OW, i = p / SC_OW;
+  const size_t pos = (size_t)n * SC_OH * SC_OW + p;
   const int c0 = blk * SC_R;
   // Cells past the end (last block when CELLS % R != 0) read the last cell and are not stored.
   int cellOff[SC_R];
@@ -179,45 +184,50 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
   for (int unit = unitBegin; unit < unitEnd; ++unit) {
     const int n = unit / blocksPerSample;
     const int cellBegin = (unit % blocksPerSample) * SC_CB, cellEnd = min(SC_CELLS, cellBegin + SC_CB);
-    for (int g = 0; g < SC_NCG; ++g) {
-      const int ci0 = g * SC_CG;
-      floatV acc[9 * SC_CG];
+    // One tap row ki and SC_CG input channels at a time: 3 * SC_CG accumulators, and few enough
+    // pointers to stay in registers. The unit's data is re-read from L1/L2 for each group.
+    for (int ki = 0; ki < 3; ++ki) {
+      for (int g = 0; g < SC_NCG; ++g) {
+        const int ci0 = g * SC_CG;
+        floatV acc[3 * SC_CG];
 #pragma unroll
-      for (int k = 0; k < 9 * SC_CG; ++k) acc[k] = (floatV)(0.0f);
-      // Channel offsets and tap pointers go through min(): with provably constant strides LLVM's
-      // SLP vectoriser would merge neighbouring scalar loads into vectors and permute them.
-      int chan[SC_CG];
+        for (int k = 0; k < 3 * SC_CG; ++k) acc[k] = (floatV)(0.0f);
+        // Channel offsets and tap pointers go through min(): with provably constant strides
+        // LLVM's SLP vectoriser merges neighbouring scalar loads into vectors and permutes them.
+        int chan[SC_CG];
 #pragma unroll
-      for (int c = 0; c < SC_CG; ++c) chan[c] = min(ci0 + c, SC_CIN - 1);
-      for (int i = 0; i < SC_OH; ++i) {
-        for (int j = 0; j < SC_OW; ++j) {
-          __global const float* dyp = dy + ((((size_t)n * SC_OH + i) * SC_OW + j) * SC_CELLS) * SC_COUT + cb * SC_VEC;
-          __global const float* xt[9];
+        for (int c = 0; c < SC_CG; ++c) chan[c] = min(ci0 + c, SC_CIN - 1);
+        for (int i = 0; i < SC_OH; ++i) {
+          for (int j = 0; j < SC_OW; ++j) {
+            __global const float* dyp =
+                dy + ((((size_t)n * SC_OH + i) * SC_OW + j) * SC_CELLS) * SC_COUT + cb * SC_VEC;
+            __global const float* xt[3];
 #pragma unroll
-          for (int k = 0; k < 9; ++k)
-            xt[k] = x + ((((size_t)n * SC_IH + min(i + k / 3, SC_IH - 1)) * SC_IW + min(j + k % 3, SC_IW - 1)) *
-                         SC_CELLS) * SC_CIN;
-          for (int cell = cellBegin; cell < cellEnd; ++cell) {
-            const floatV d = sc_load_channels(dyp + cell * SC_COUT, valid);
+            for (int kj = 0; kj < 3; ++kj)
+              xt[kj] = x + ((((size_t)n * SC_IH + min(i + ki, SC_IH - 1)) * SC_IW + min(j + kj, SC_IW - 1)) *
+                            SC_CELLS) * SC_CIN;
+            for (int cell = cellBegin; cell < cellEnd; ++cell) {
+              const floatV d = sc_load_channels(dyp + cell * SC_COUT, valid);
 #pragma unroll
-            for (int k = 0; k < 9; ++k) {
+              for (int kj = 0; kj < 3; ++kj) {
 #pragma unroll
-              for (int c = 0; c < SC_CG; ++c) {
-                if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
-                acc[k * SC_CG + c] = fma((floatV)(xt[k][cell * SC_CIN + chan[c]]), d, acc[k * SC_CG + c]);
+                for (int c = 0; c < SC_CG; ++c) {
+                  if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
+                  acc[kj * SC_CG + c] = fma((floatV)(xt[kj][cell * SC_CIN + chan[c]]), d, acc[kj * SC_CG + c]);
+                }
               }
             }
           }
         }
-      }
 #pragma unroll
-      for (int k = 0; k < 9; ++k) {
+        for (int kj = 0; kj < 3; ++kj) {
 #pragma unroll
-        for (int c = 0; c < SC_CG; ++c) {
-          if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
-          __global float* p = part + (k * SC_CIN + ci0 + c) * SC_COUTP;
-          const floatV prev = unit == unitBegin ? (floatV)(0.0f) : vloadV(0, p);
-          vstoreV(prev + acc[k * SC_CG + c], 0, p);
+          for (int c = 0; c < SC_CG; ++c) {
+            if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
+            __global float* p = part + ((ki * 3 + kj) * SC_CIN + ci0 + c) * SC_COUTP;
+            const floatV prev = unit == unitBegin ? (floatV)(0.0f) : vloadV(0, p);
+            vstoreV(prev + acc[kj * SC_CG + c], 0, p);
+          }
         }
       }
     }

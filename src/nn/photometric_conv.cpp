@@ -10,11 +10,11 @@
 namespace clps::nn {
 namespace {
 
-// Tile sizes (see the kernel's header comment); what measured best on PoCL/AVX-512.
-constexpr int kCellsPerItem = 8;      // PC_R: cells along u per work-item
+// Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
+constexpr int kCellsPerItem = 8;      // PC_R: 8 accumulators; 12 spill input pointers to the stack
 constexpr int kRowsPerGroup = 8;      // map rows per work-group of the convolution
-constexpr int kGradChannelGroup = 2;  // PC_CG
-constexpr int kGradRowBlock = 4;      // PC_RB
+constexpr int kGradChannelGroup = 2;  // PC_CG: 9 x 2 accumulators
+constexpr int kGradRowBlock = 4;      // PC_RB: rows per block, re-read from L1/L2 per channel group
 constexpr int kMaxSlabs = 64;         // weight-gradient partial sums (scratch = slabs x weights)
 constexpr size_t kReduceLocal = 16;
 

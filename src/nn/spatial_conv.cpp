@@ -10,12 +10,12 @@
 namespace clps::nn {
 namespace {
 
-// Tile sizes (see the kernel's header comment); what measured best on PoCL/AVX-512.
-constexpr int kCellsPerItem = 8;       // SC_R
-constexpr size_t kItemsPerGroup = 16;  // work-items (cell blocks) per work-group of the convolution
-constexpr int kGradChannelGroup = 2;   // SC_CG
-constexpr int kGradCellBlock = 16;     // SC_CB
-constexpr int kMaxSlabs = 64;
+// Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
+constexpr int kCellsPerItem = 12;      // SC_R: 12 accumulators; 16 spill pointers to the stack
+constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convolution
+constexpr int kGradChannelGroup = 4;   // SC_CG: 3 x 4 accumulators per (tap row, channel group)
+constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
+constexpr int kMaxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
 constexpr size_t kReduceLocal = 16;
 
 int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
@@ -79,12 +79,17 @@ int SpatialConv::batch(int n) const {
 
 namespace {
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
-                size_t cells, int positions, int outChannels, int vec) {
+                size_t cells, int outPositions, int batch, int outChannels, int vec) {
   const size_t cblocks = (cells + kCellsPerItem - 1) / kCellsPerItem;
-  const size_t local = std::min(kItemsPerGroup, cblocks);
-  conv.setArgs(in, packed, out, positions);
-  cl::launch(ctx, conv, cl::NDRange(cl::roundUp(cblocks, local), positions, (outChannels + vec - 1) / vec),
-             cl::NDRange(local, 1, 1));
+  // Work-groups of about kItemsPerGroup items: the output positions of a sample first (they
+  // share input cells), then cell blocks.
+  const size_t local0 = std::min<size_t>(outPositions, kItemsPerGroup);
+  const size_t local1 = std::min(cblocks, std::max<size_t>(1, kItemsPerGroup / local0));
+  conv.setArgs(in, packed, out, batch);
+  cl::launch(ctx, conv,
+             cl::NDRange(cl::roundUp(outPositions, local0), cl::roundUp(cblocks, local1),
+                         static_cast<size_t>(batch) * ((outChannels + vec - 1) / vec)),
+             cl::NDRange(local0, local1, 1));
 }
 }  // namespace
 
@@ -97,7 +102,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
   const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
-  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.n * s.oh() * s.ow(), s.cout, vecForward_);
+  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh() * s.ow(), s.n, s.cout, vecForward_);
 }
 
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
@@ -109,7 +114,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
   const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.n * s.bh * s.bw, s.cin, vecBackward_);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh * s.bw, s.n, s.cin, vecBackward_);
 }
 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {

@@ -140,3 +140,53 @@ TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {
     EXPECT_NE(std::string(e.what()).find("dweights"), std::string::npos) << e.what();
   }
 }
+
+// The fused photometric + spatial forward against the two references in sequence: the model's
+// first and second 4D convolutions, a non-square tile wider than the kernel's column block, odd
+// channel counts and map widths.
+TEST(FusedConv4d, MatchesReference) {
+  auto& ctx = testContext();
+  const std::vector<nn::FusedConv4dShape> shapes = {
+      {1, 5, 5, 7, 1, 16, 16, true},   {2, 3, 3, 9, 16, 16, 16, true}, {1, 5, 13, 9, 1, 16, 16, true},
+      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, 48, 1, 16, 16, true},
+  };
+  for (const auto& s : shapes) {
+    SCOPED_TRACE("n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
+                 " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " f=" + std::to_string(s.f) +
+                 " cout=" + std::to_string(s.cout));
+    TestRng rng;
+    nn::FusedConv4d conv(ctx, s);
+    const auto x = rng.uniformVector(s.photometric().inputCount());
+    const auto wo = rng.uniformVector(s.photometric().weightCount());
+    const auto ws = rng.uniformVector(s.spatial().weightCount());
+    CanaryBuffer bx(ctx, x.size()), bwo(ctx, wo.size()), bws(ctx, ws.size()), by(ctx, s.spatial().outputCount());
+    bx.write(x);
+    bwo.write(wo);
+    bws.write(ws);
+    conv.forward(bx, bwo, bws, by.buffer());
+    ctx.finish();
+    EXPECT_TRUE(compareNear("fused forward", by.read(),
+                            nn::ref::fusedConv4dForward(s, toDouble(x), toDouble(wo), toDouble(ws)), kForwardTol));
+    EXPECT_TRUE(by.canaryIntact("fused y"));
+  }
+  // A smaller batch than built leaves the rest alone.
+  const nn::FusedConv4dShape s{3, 5, 5, 9, 1, 16, 16, true};
+  nn::FusedConv4d conv(ctx, s);
+  nn::FusedConv4dShape one = s;
+  one.n = 1;
+  TestRng rng;
+  const auto x = rng.uniformVector(s.photometric().inputCount());
+  const auto wo = rng.uniformVector(s.photometric().weightCount());
+  const auto ws = rng.uniformVector(s.spatial().weightCount());
+  CanaryBuffer bx(ctx, x.size()), bwo(ctx, wo.size()), bws(ctx, ws.size()), by(ctx, one.spatial().outputCount());
+  bx.write(x);
+  bwo.write(wo);
+  bws.write(ws);
+  conv.forward(bx, bwo, bws, by.buffer(), 1);
+  ctx.finish();
+  const std::vector<double> x1(x.begin(), x.begin() + one.photometric().inputCount());
+  EXPECT_TRUE(compareNear("fused forward n=1", by.read(), nn::ref::fusedConv4dForward(one, x1, toDouble(wo), toDouble(ws)),
+                          kForwardTol));
+  EXPECT_TRUE(by.canaryIntact("fused y n=1"));
+  EXPECT_THROW(conv.forward(bx, bwo, bws, by.buffer(), 4), clps::Error);
+}

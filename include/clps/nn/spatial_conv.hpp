@@ -12,6 +12,7 @@
 
 #include <vector>
 
+#include "clps/nn/photometric_conv.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -64,6 +65,45 @@ class SpatialConv {
   cl::Buffer packedForward_, packedBackward_, partial_;
 };
 
+// One separable 4D convolution's forward, fused (kernels/conv4d_fused.cl): the photometric
+// convolution cin -> f followed by the spatial convolution f -> cout (+ ReLU), with the
+// intermediate kept in a private ring of three spatial rows instead of memory. For inference
+// (e.g. the fully-convolutional tiles of issue 6); training runs the two ops separately because
+// their backward passes need the intermediate.
+//   x [n][bh][bw][w][w][cin] -> y [n][bh-2][bw-2][w][w][cout]; weights as the two ops take them.
+struct FusedConv4dShape {
+  int n = 1, bh = 5, bw = 5, w = 48, cin = 1, f = 16, cout = 16;
+  bool relu = true;
+  PhotometricConvShape photometric() const { return {n, bh, bw, w, cin, f}; }
+  SpatialConvShape spatial() const { return {n, bh, bw, w, f, cout, relu}; }
+  // The two ops' FLOP (the kernel recomputes a little of the photometric part: docs/kernels.md).
+  double flops() const { return photometric().flops() + spatial().flops(); }
+  // Compulsory traffic: x, y and both weights once each (the intermediate never leaves cache).
+  double bytes() const {
+    return 4.0 * (photometric().inputCount() + spatial().outputCount() + photometric().weightCount() +
+                  spatial().weightCount());
+  }
+  void validate() const;  // throws clps::Error naming the bad field
+};
+
+class FusedConv4d {
+ public:
+  using Shape = FusedConv4dShape;
+  FusedConv4d(cl::Context& ctx, const Shape& shape);
+  const Shape& shape() const { return shape_; }
+  // y = [relu](spatial(photometric(x, obsWeights), spatialWeights)); enqueued without waiting,
+  // any batch n from 1 up to the constructed one.
+  void forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights, cl::Buffer& y,
+               int n = -1);
+
+ private:
+  cl::Context& ctx_;
+  Shape shape_;
+  int vec_ = 16, columnsPerItem_ = 3;
+  cl::Kernel packObs_, packSpatial_, fused_;
+  cl::Buffer packedObs_, packedSpatial_;
+};
+
 namespace ref {
 // y = [relu](conv(x, weights)) (relu as in the shape).
 std::vector<double> spatialConvForward(const SpatialConvShape& s, const std::vector<double>& x,
@@ -73,6 +113,10 @@ std::vector<double> spatialConvBackwardData(const SpatialConvShape& s, const std
                                             const std::vector<double>& weights);
 std::vector<double> spatialConvBackwardWeights(const SpatialConvShape& s, const std::vector<double>& x,
                                                const std::vector<double>& dy);
+// The fused forward: the two references one after the other.
+std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                       const std::vector<double>& obsWeights,
+                                       const std::vector<double>& spatialWeights);
 }  // namespace ref
 
 }  // namespace clps::nn

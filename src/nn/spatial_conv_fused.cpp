@@ -1,0 +1,85 @@
+// Host side of the fused photometric + spatial convolution forward (kernels/conv4d_fused.cl).
+// Weights are packed with the two ops' own pack kernels, at the fused kernel's vector width.
+#include <algorithm>
+#include <string>
+
+#include "clps/nn/spatial_conv.hpp"
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn {
+namespace {
+
+constexpr int kCellsPerItem = 8;      // FU_R
+constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
+constexpr size_t kRowsPerGroup = 2;
+constexpr size_t kPackLocal = 16;
+
+int vectorWidthFor(int c) { return c <= 4 ? 4 : c <= 8 ? 8 : 16; }
+int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
+std::string d(const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); }
+
+void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
+  if (b.bytes() < floats * sizeof(float))
+    throw clps::Error(std::string("FusedConv4d: buffer ") + what + " holds " + std::to_string(b.bytes()) +
+                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
+}
+
+}  // namespace
+
+void FusedConv4dShape::validate() const {
+  photometric().validate();
+  spatial().validate();
+}
+
+FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+  shape_.validate();
+  const auto& s = shape_;
+  vec_ = vectorWidthFor(std::max(s.f, s.cout));
+  columnsPerItem_ = std::min(s.bw - 2, kMaxColumnsPerItem);
+  packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
+                        d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
+  packSpatial_ = ctx.kernel("spatial_conv", "spatial_pack_forward",
+                            d("SC_W", s.w) + d("SC_CIN", s.f) + d("SC_COUT", s.cout) + d("SC_VEC", vec_));
+  fused_ = ctx.kernel("conv4d_fused", "conv4d_fused_forward",
+                      d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
+                          d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kCellsPerItem) +
+                          d("FU_J", columnsPerItem_) + d("FU_RELU", s.relu ? 1 : 0));
+  packedObs_ = cl::Buffer(ctx, 9u * s.cin * paddedChannels(s.f, vec_) * sizeof(float));
+  packedSpatial_ = cl::Buffer(ctx, 9u * s.f * paddedChannels(s.cout, vec_) * sizeof(float));
+}
+
+void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
+                          cl::Buffer& y, int n) {
+  if (n < 0) n = shape_.n;
+  if (n < 1 || n > shape_.n)
+    throw clps::Error("FusedConv4d: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
+                      " (the batch it was built for)");
+  Shape s = shape_;
+  s.n = n;
+  requireBytes(x, s.photometric().inputCount(), "x");
+  requireBytes(obsWeights, s.photometric().weightCount(), "obsWeights");
+  requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
+  requireBytes(y, s.spatial().outputCount(), "y");
+  const size_t obsPacked = 9u * s.cin * paddedChannels(s.f, vec_);
+  const size_t spatialPacked = 9u * s.f * paddedChannels(s.cout, vec_);
+  packObs_.setArgs(obsWeights, packedObs_);
+  cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, kPackLocal), kPackLocal);
+  packSpatial_.setArgs(spatialWeights, packedSpatial_);
+  cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, kPackLocal), kPackLocal);
+  const size_t ublocks = (s.w + kCellsPerItem - 1) / kCellsPerItem;
+  const size_t jblocks = (s.bw - 2 + columnsPerItem_ - 1) / columnsPerItem_;
+  const size_t rows = static_cast<size_t>(n) * s.w;
+  fused_.setArgs(x, packedObs_, packedSpatial_, y, n);
+  cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, kRowsPerGroup), jblocks),
+             cl::NDRange(ublocks, kRowsPerGroup, 1));
+}
+
+namespace ref {
+std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                       const std::vector<double>& obsWeights,
+                                       const std::vector<double>& spatialWeights) {
+  return spatialConvForward(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), spatialWeights);
+}
+}  // namespace ref
+
+}  // namespace clps::nn
