@@ -3,6 +3,7 @@
 #include "clps/nn/conv2d.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <sstream>
 
 #include "nn/conv2d_launch.hpp"
@@ -56,8 +57,13 @@ ChannelVector channelVector(const cl::Context& ctx, int channels) {
   return {width, channels < width ? channels : 0};
 }
 
-size_t convLocalSize(const cl::Context& ctx) {
-  return ctx.device().deviceClass == cl::DeviceClass::Cpu ? 8 : 64;
+size_t convLocalSize(const cl::Context& ctx, size_t items) {
+  if (ctx.device().deviceClass != cl::DeviceClass::Cpu) return 64;
+  // PoCL runs a work-group's items as a loop on one core and pays a scheduling cost per group:
+  // groups as large as possible while leaving at least 64 of them to balance the cores.
+  size_t local = 64;
+  while (local > 1 && items / local < 64) local /= 2;
+  return local;
 }
 
 void requireFloats(const cl::Buffer& b, size_t count, const char* what, const std::string& op) {
@@ -84,25 +90,33 @@ PixelTiling choosePixelTiling(int width, int channels, const ChannelVector& v, i
 }
 
 int ConvWeightGradient::splitsFor(int n) const {
-  // Enough work-items for every core to take many work-groups; each split at least one row.
+  // Enough work-items for every core to take many work-groups...
   const int base = map_.k * map_.k * ciBlocks_ * coTiles_;
-  const int wanted = CLPS_DIV_UP_HOST(512, base);
-  return std::max(1, std::min({wanted, maxSplits_, n * map_.r}));
+  const int forItems = CLPS_DIV_UP_HOST(512, base);
+  // ...and chunks small enough to stay in a core's L2 cache while all taps and channel blocks of
+  // the chunk (consecutive work-items) read it: about 256 KiB of A and B rows per chunk.
+  const double rowBytes = 4.0 * (double(map_.wa) * map_.cin + double(map_.bStride) * map_.wb * map_.cout);
+  const int rowsPerChunk = std::max(1, int(256.0 * 1024 / rowBytes));
+  const int forCache = CLPS_DIV_UP_HOST(n * map_.r, rowsPerChunk);
+  return std::max(1, std::min({std::max(forItems, forCache), maxSplits_, n * map_.r}));
 }
 
 ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch)
-    : ctx_(ctx), map_(map), local_(convLocalSize(ctx)) {
+    : ctx_(ctx), map_(map) {
   const ChannelVector v = channelVector(ctx, map.cout);
   ciBlock_ = std::min(map.cin, 16);
   coTiles_ = CLPS_DIV_UP_HOST(map.cout, v.width);
   ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock_);
-  maxSplits_ = 512;
+  // At most 512 chunks and 32 MiB of partial sums.
+  const size_t weights = size_t(map.k) * map.k * map.cin * map.cout;
+  maxSplits_ = int(std::max<size_t>(1, std::min<size_t>(512, (size_t(32) << 20) / (weights * sizeof(float)))));
   std::ostringstream o;
   o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock_;
   options_ = o.str();
   grad_ = ctx.kernel("conv2d", "conv2d_weight_grad", options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
   maxSplits_ = splitsFor(maxBatch);  // the most any batch up to maxBatch uses
+  local_ = convLocalSize(ctx, size_t(maxSplits_) * map.k * map.k * ciBlocks_ * coTiles_);
   if (maxSplits_ > 1)
     partials_ = cl::Buffer(ctx, size_t(maxSplits_) * map.k * map.k * map.cin * map.cout * sizeof(float));
 }
@@ -113,11 +127,13 @@ void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffe
   grad_.setArgs(a, b, target, n, map_.ha, map_.wa, map_.cin, map_.hb, map_.wb, map_.cout, map_.r, map_.c, map_.k,
                 map_.aTap, map_.aPad, map_.bStride, map_.bTap, splits);
   const size_t items = size_t(splits) * map_.k * map_.k * ciBlocks_ * coTiles_;
-  cl::launch(ctx_, grad_, cl::roundUp(items, 1), 1);
+  cl::launch(ctx_, grad_, cl::roundUp(items, local_), local_);
   if (splits > 1) {
     const int count = map_.k * map_.k * map_.cin * map_.cout;
     reduce_.setArgs(partials_, gradWeights, count, splits);
-    cl::launch(ctx_, reduce_, cl::roundUp(CLPS_DIV_UP_HOST(size_t(count), 16), local_), local_);
+    const size_t groups16 = CLPS_DIV_UP_HOST(size_t(count), 16);
+    const size_t local = convLocalSize(ctx_, groups16);
+    cl::launch(ctx_, reduce_, cl::roundUp(groups16, local), local);
   }
 }
 
@@ -159,7 +175,6 @@ detail::ConvWeightGradient::Map weightGradMap(const Conv2dShape& s) {
 Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
     : ctx_(ctx),
       shape_((shape.validate(), shape)),
-      local_(detail::convLocalSize(ctx)),
       weightGradient_(ctx, weightGradMap(shape), shape.n) {
   forwardTiling_ = forwardTiling(ctx, shape, shape.cout);
   backwardTiling_ = forwardTiling(ctx, shape, shape.cin);
@@ -171,6 +186,9 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   backwardData_ = ctx.kernel("conv2d", "conv2d_forward", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
   transposedWeights_ = cl::Buffer(ctx, shape.weightCount() * sizeof(float));
+  forwardLocal_ = detail::convLocalSize(ctx, forwardItems(fwd, shape.cout, shape.n, shape.h, shape.w));
+  backwardLocal_ = detail::convLocalSize(ctx, forwardItems(bwd, shape.cin, shape.n, shape.h, shape.w));
+  transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
 }
 
 int Conv2d::batch(int n) const {
@@ -190,7 +208,7 @@ void Conv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buf
   detail::requireFloats(output, s.outputCount(), "output", "conv2d forward");
   forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
-  cl::launch(ctx_, forward_, cl::roundUp(items, local_), local_);
+  cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
 }
 
 void Conv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n) {
@@ -202,11 +220,11 @@ void Conv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weight
   detail::requireFloats(gradInput, s.inputCount(), "gradInput", "conv2d backwardData");
   const int taps = s.kernel * s.kernel;
   transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
-  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
+  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   // The forward kernel with the roles of the channel counts swapped.
   backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cout, s.cin);
   const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
-  cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
+  cl::launch(ctx_, backwardData_, cl::roundUp(items, backwardLocal_), backwardLocal_);
 }
 
 void Conv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n) {

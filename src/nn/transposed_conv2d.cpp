@@ -56,7 +56,6 @@ int forwardColumns(int w) {
 TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
     : ctx_(ctx),
       shape_((shape.validate(), shape)),
-      local_(detail::convLocalSize(ctx)),
       weightGradient_(ctx, weightGradMap(shape), shape.n) {
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
@@ -73,6 +72,19 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
   transposedWeights_ = cl::Buffer(ctx, shape.weightCount() * sizeof(float));
+  forwardLocal_ = detail::convLocalSize(ctx, forwardItems(shape.n));
+  backwardLocal_ = detail::convLocalSize(ctx, backwardItems(shape.n));
+  transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
+}
+
+size_t TransposedConv2d::forwardItems(int n) const {
+  return size_t(forwardTiles_) * CLPS_DIV_UP_HOST(shape_.w, forwardPx_) * n * shape_.h;
+}
+
+size_t TransposedConv2d::backwardItems(int n) const {
+  const int step = shape_.w >= 2 ? 2 : 1;
+  return size_t(backwardTiles_) * 2 * CLPS_DIV_UP_HOST(shape_.w, step * backwardPx_) * shape_.h *
+         CLPS_DIV_UP_HOST(n, backwardNb_);
 }
 
 int TransposedConv2d::batch(int n) const {
@@ -91,8 +103,7 @@ void TransposedConv2d::forward(const cl::Buffer& input, const cl::Buffer& weight
   detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d forward");
   detail::requireFloats(output, s.outputCount(), "output", "transposed conv2d forward");
   forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
-  const size_t items = size_t(forwardTiles_) * CLPS_DIV_UP_HOST(s.w, forwardPx_) * n * s.h;
-  cl::launch(ctx_, forward_, cl::roundUp(items, local_), local_);
+  cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
 }
 
 void TransposedConv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput,
@@ -104,12 +115,9 @@ void TransposedConv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buff
   detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d backwardData");
   detail::requireFloats(gradInput, s.inputCount(), "gradInput", "transposed conv2d backwardData");
   transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
-  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), local_), local_);
+  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cin, s.cout);
-  const int step = s.w >= 2 ? 2 : 1;
-  const size_t items = size_t(backwardTiles_) * 2 * CLPS_DIV_UP_HOST(s.w, step * backwardPx_) * s.h *
-                       CLPS_DIV_UP_HOST(n, backwardNb_);
-  cl::launch(ctx_, backwardData_, cl::roundUp(items, local_), local_);
+  cl::launch(ctx_, backwardData_, cl::roundUp(backwardItems(n), backwardLocal_), backwardLocal_);
 }
 
 void TransposedConv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput,

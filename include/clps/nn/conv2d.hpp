@@ -51,8 +51,9 @@ struct ConvForwardTiling {
   ChannelVector vec;
   int px, step, nb;
 };
-// Local size of the 1-D launches (PoCL runs a work-group's items as a loop on one core).
-size_t convLocalSize(const cl::Context& ctx);
+// Local size of a 1-D launch of `items` work-items (PoCL runs a work-group's items as a loop on
+// one core). Chosen once per object from its largest batch: PoCL compiles per local size.
+size_t convLocalSize(const cl::Context& ctx, size_t items);
 
 // The weight gradient as a split reduction over pixels (kernels/conv2d.cl, conv2d_weight_grad +
 // conv2d_reduce_splits; index map documented there), shared by Conv2d and TransposedConv2d.
@@ -112,7 +113,7 @@ class Conv2d {
   int batch(int n) const;
   cl::Context& ctx_;
   Shape shape_;
-  size_t local_;
+  size_t forwardLocal_, backwardLocal_, transformLocal_;
   cl::Kernel forward_, backwardData_, transform_;
   std::string forwardOptions_, backwardDataOptions_;
   cl::Buffer transposedWeights_;  // [k][k][cout][cin], flipped

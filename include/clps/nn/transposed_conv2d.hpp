@@ -61,9 +61,11 @@ class TransposedConv2d {
 
  private:
   int batch(int n) const;
+  size_t forwardItems(int n) const;
+  size_t backwardItems(int n) const;
   cl::Context& ctx_;
   Shape shape_;
-  size_t local_;
+  size_t forwardLocal_, backwardLocal_, transformLocal_;
   cl::Kernel forward_, backwardData_, transform_;
   std::string forwardOptions_, backwardDataOptions_;
   cl::Buffer transposedWeights_;  // [3][3][cout][cin]
