@@ -14,6 +14,7 @@
 #include "clps/nn/activation.hpp"
 #include "clps/nn/concat.hpp"
 #include "clps/nn/heatmap.hpp"
+#include "clps/nn/layer_tensors.hpp"
 #include "clps/nn/maxpool.hpp"
 #include "clps/nn/model_config.hpp"
 #include "clps/nn/rmsprop.hpp"
@@ -258,4 +259,24 @@ TEST_F(GoldenFixture, ConvolutionSemanticsMatchDocsKernels) {
                           x[at(s, i + ki, j + kj, v, u, ci, b)] * wt[((size_t(ki) * 3 + kj) * ch + ci) * ch + co];
     EXPECT_TRUE(compareNear("conv1_spatial", fl(a + "conv1_spatial"), ref::reluForward(y), kForwardTol));
   }
+}
+
+// The flat-buffer view of the per-layer tensors (what the OpenCL model uses) round-trips.
+TEST_F(GoldenFixture, LayerTensorsMapToTheFlatParameterBuffer) {
+  const ModelConfig c = config();
+  const auto flat = readLayerTensors(f(), c, "weights/");
+  ASSERT_EQ(flat.size(), c.parameterCount());
+  const auto layers = c.layers();
+  const auto& dec2 = *std::find_if(layers.begin(), layers.end(), [](const LayerSpec& l) { return l.name == "dec2_tconv"; });
+  const auto direct = fl("weights/dec2_tconv");
+  EXPECT_TRUE(std::equal(direct.begin(), direct.end(), flat.begin() + static_cast<std::ptrdiff_t>(dec2.weightOffset)));
+  SafetensorsWriter w;
+  addLayerTensors(w, c, "grad/", readLayerTensors(f(), c, "step1/grad/"));
+  const auto back = SafetensorsFile::parse(w.serialize(), "memory");
+  EXPECT_EQ(readLayerTensors(back, c, "grad/"), readLayerTensors(f(), c, "step1/grad/"));
+  EXPECT_THROW(readLayerTensors(f(), c, "no_such_prefix/"), clps::Error);
+  ModelConfig other = c;
+  other.f = 8;
+  EXPECT_THROW(readLayerTensors(f(), other, "weights/"), clps::Error);  // shapes differ
+  EXPECT_THROW(addLayerTensors(w, other, "x/", flat), clps::Error);
 }
