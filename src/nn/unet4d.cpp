@@ -64,12 +64,14 @@ cl::Buffer& UNet4d::allocate(size_t floats) {
 }
 
 size_t UNet4d::inputCount() const {
-  return static_cast<size_t>(batch_) * config_.b * config_.b * config_.w * config_.w;
+  const size_t perSample = mode_ == Mode::FeaturesInference ? static_cast<size_t>(config_.w) * config_.w * config_.f
+                                                             : static_cast<size_t>(config_.b) * config_.b * config_.w * config_.w;
+  return batch_ * perSample;
 }
 size_t UNet4d::heatmapCount() const { return static_cast<size_t>(batch_) * config_.w * config_.w; }
 
-UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
-    : ctx_(ctx), config_(config), batch_(batch), layers_(config.layers()) {
+UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode)
+    : ctx_(ctx), config_(config), batch_(batch), mode_(mode), layers_(config.layers()) {
   if (batch < 1) throw clps::Error("UNet4d: batch must be >= 1");
   const size_t align = std::max<size_t>(ctx.device().memBaseAddrAlignBytes / sizeof(float), 1);
   for (const auto& l : layers_) {
@@ -82,7 +84,10 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
   gradients_.fillZero();
 
   const int n = batch, w = config.w;
+  const bool training = mode == Mode::Training;
   size_t next = 0;  // index into layers_
+  // Gradient buffers exist only when training; in the inference modes every grad pointer is null.
+  auto allocateGrad = [&](size_t floats) -> cl::Buffer* { return training ? &allocate(floats) : nullptr; };
   auto makeNode = [&](const cl::Buffer* input, cl::Buffer* gradInput, size_t outFloats,
                       cl::Buffer* gradOutput) -> Node& {
     auto node = std::make_unique<Node>();
@@ -93,8 +98,8 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     node->input = input;
     node->gradInput = gradInput;
     node->output = &allocate(outFloats);
-    node->gradOutput = gradOutput ? gradOutput : &allocate(outFloats);
-    if (node->spec.relu) node->relu = std::make_unique<Relu>(ctx_, outFloats);
+    node->gradOutput = gradOutput ? gradOutput : allocateGrad(outFloats);
+    if (node->spec.relu && training) node->relu = std::make_unique<Relu>(ctx_, outFloats);
     Node* raw = node.get();
     nodes_.push_back(std::move(node));
     steps_.push_back({raw->spec.name, [raw] { raw->forward(); }, [raw] { raw->backward(); }});
@@ -108,6 +113,12 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
   // The last spatial output is skip 1; its gradient buffer is shared with the decoder's
   // concatenation (written there) and the first pool's backward (accumulated there).
   std::vector<cl::Buffer*> skip(config.levels + 1), gradSkip(config.levels + 1);
+  if (mode == Mode::FeaturesInference) {  // the 4D part runs elsewhere: skip its layers
+    while (next < layers_.size() && (layers_[next].kind == LayerKind::PhotometricConv ||
+                                     layers_[next].kind == LayerKind::SpatialConv))
+      ++next;
+    s = 1;
+  }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
     Node& obs = makeNode(cur, gradCur, mapsOut * config.f, nullptr);
@@ -144,15 +155,15 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     auto pool = std::make_shared<MaxPool2x2>(ctx_, in);
     size /= 2;
     cl::Buffer& pooled = allocate(pool->outShape().count());
-    cl::Buffer& gradPooled = allocate(pool->outShape().count());
+    cl::Buffer* gradPooled = allocateGrad(pool->outShape().count());
     cl::Buffer* poolIn = skip[l];
     cl::Buffer* gradPoolIn = gradSkip[l];
     MaxPool2x2* p = pool.get();
     ops_.push_back(pool);
     steps_.push_back({"pool" + std::to_string(l), [p, poolIn, &pooled] { p->forward(*poolIn, pooled); },
-                      [p, poolIn, &gradPooled, gradPoolIn] { p->backward(*poolIn, gradPooled, *gradPoolIn, true); }});
+                      [p, poolIn, gradPooled, gradPoolIn] { p->backward(*poolIn, *gradPooled, *gradPoolIn, true); }});
     cur = &pooled;
-    gradCur = &gradPooled;
+    gradCur = gradPooled;
     addConvs(config.convsPerLevel, config.f << l);
     if (l < config.levels) {
       skip[l + 1] = cur;
@@ -171,16 +182,16 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch)
     auto concat = std::make_shared<ChannelConcat>(ctx_, ImageShape{n, size, size, outChannels},
                                                   ImageShape{n, size, size, outChannels});
     cl::Buffer& joined = allocate(concat->outShape().count());
-    cl::Buffer& gradJoined = allocate(concat->outShape().count());
+    cl::Buffer* gradJoined = allocateGrad(concat->outShape().count());
     ChannelConcat* c = concat.get();
     ops_.push_back(concat);
     cl::Buffer *a = up.output, *gradA = up.gradOutput, *b = skip[l], *gradB = gradSkip[l];
     steps_.push_back({"concat" + std::to_string(l), [c, a, b, &joined] { c->forward(*a, *b, joined); },
                       // The decoder's use of skip l comes last in the forward pass, so its backward
                       // runs first and overwrites; the pool's backward then accumulates.
-                      [c, &gradJoined, gradA, gradB] { c->backward(gradJoined, *gradA, *gradB, false); }});
+                      [c, gradJoined, gradA, gradB] { c->backward(*gradJoined, *gradA, *gradB, false); }});
     cur = &joined;
-    gradCur = &gradJoined;
+    gradCur = gradJoined;
     channels = 2 * outChannels;
     addConvs(config.convsPerLevel, outChannels);
   }
@@ -258,8 +269,16 @@ void UNet4d::runStep(size_t index, bool forward) {
 const cl::Buffer& UNet4d::heatmap() const { return *heatmap_; }
 
 void UNet4d::backward(const cl::Buffer& gradHeatmap) {
+  if (mode_ != Mode::Training) throw clps::Error("UNet4d::backward: the network was built for inference");
   nodes_.back()->gradOutput->copyFrom(gradHeatmap, heatmapCount() * sizeof(float));
   for (size_t i = steps_.size(); i-- > 0;) runStep(i, false);
+}
+
+cl::Buffer UNet4d::layerWeights(const std::string& layerName) const {
+  for (size_t i = 0; i < layers_.size(); ++i)
+    if (layers_[i].name == layerName)
+      return weights_.view(deviceOffsets_[i] * sizeof(float), layers_[i].weightCount() * sizeof(float));
+  throw clps::Error("UNet4d: no layer named " + layerName);
 }
 
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {

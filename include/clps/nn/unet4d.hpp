@@ -19,14 +19,22 @@ namespace clps::nn {
 
 class UNet4d {
  public:
-  UNet4d(cl::Context& ctx, const ModelConfig& config, int batch);
+  enum class Mode {
+    Training,   // input: patches [batch][b][b][w][w][1]; forward and backward
+    Inference,  // input: patches; forward only (no gradient buffers: half the memory)
+    // input: the 4D part's output [batch][w][w][f], computed elsewhere (fully-convolutional image
+    // inference, nn/image_inference.hpp); forward only; the 4D layers' weights still live here.
+    FeaturesInference,
+  };
+  UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode = Mode::Training);
   ~UNet4d();
   UNet4d(const UNet4d&) = delete;
   UNet4d& operator=(const UNet4d&) = delete;
 
   const ModelConfig& config() const { return config_; }
   int batch() const { return batch_; }
-  size_t inputCount() const;    // batch * b * b * w * w
+  Mode mode() const { return mode_; }
+  size_t inputCount() const;    // batch * b * b * w * w (FeaturesInference: batch * w * w * f)
   size_t heatmapCount() const;  // batch * w * w
 
   // Dense host order (ModelConfig::layers()); sizes are checked.
@@ -58,6 +66,9 @@ class UNet4d {
   };
   const std::vector<StepTime>& stepTimes() const { return times_; }
 
+  // The device weights of one layer (a view into deviceWeights()).
+  cl::Buffer layerWeights(const std::string& layerName) const;
+
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging.
   const cl::Buffer& activation(const std::string& layerName) const;
 
@@ -73,6 +84,7 @@ class UNet4d {
   cl::Context& ctx_;
   ModelConfig config_;
   int batch_;
+  Mode mode_;
   std::vector<LayerSpec> layers_;
   std::vector<size_t> deviceOffsets_;  // per layer, in floats
   size_t deviceCount_ = 0;
