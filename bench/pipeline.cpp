@@ -1,0 +1,88 @@
+// clps-bench pipeline: samples per second of the rendered training-data pipeline
+// (clps::render::BatchPipeline), for each requested number of worker threads, measured as the
+// consumer sees it (batches taken from the queue per second of wall time, after a warm-up batch),
+// and per second of process CPU time (samples_per_cpu_s: robust to other load on the machine).
+#include <sys/resource.h>
+
+#include <chrono>
+#include <iostream>
+#include <thread>
+
+#include "clps/render/pipeline.hpp"
+#include "harness.hpp"
+
+namespace clps::bench {
+namespace {
+
+struct Options {
+  std::vector<int> threads{1, 2};
+  double seconds = 10;
+  int batch = 32, w = 48, b = 5;
+  uint64_t seed = 1;
+};
+
+double processCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+nlohmann::json measure(const Options& o, int threads) {
+  render::PipelineConfig config;
+  config.seed = o.seed;
+  config.threads = threads;
+  config.batchSize = o.batch;
+  config.maps.w = o.w;
+  config.maps.b = o.b;
+  render::BatchPipeline pipeline(config);
+  render::Batch batch;
+  pipeline.next(batch);  // warm-up: the first block
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = processCpuSeconds();
+  int batches = 0;
+  double elapsed = 0;
+  do {
+    pipeline.next(batch);
+    ++batches;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  } while (elapsed < o.seconds);
+  const double samples = static_cast<double>(batches) * o.batch;
+  const double cpu = processCpuSeconds() - cpu0;
+  double load[3] = {0, 0, 0};
+  getloadavg(load, 3);
+  return {{"threads", threads},
+          {"batches", batches},
+          {"samples", samples},
+          {"seconds", elapsed},
+          {"samples_per_s", samples / elapsed},
+          {"cpu_seconds", cpu},
+          {"samples_per_cpu_s", samples / cpu},
+          {"load_average_1min", load[0]},
+          {"mb_per_s", samples * config.maps.patchFloats() * 4 / elapsed / 1e6}};
+}
+
+}  // namespace
+
+CLPS_BENCH_COMMAND(pipeline, "pipeline", "samples/s of the rendered training-data pipeline (host threads)",
+                   [](CLI::App& sub) -> std::function<int()> {
+                     auto o = std::make_shared<Options>();
+                     sub.add_option("--threads", o->threads, "worker thread counts to measure (default 1 2)");
+                     sub.add_option("--seconds", o->seconds, "measuring time per thread count (default 10)");
+                     sub.add_option("--batch", o->batch, "batch size (default 32)");
+                     sub.add_option("--w", o->w, "observation map side (default 48)");
+                     sub.add_option("--b", o->b, "spatial patch side (default 5)");
+                     sub.add_option("--seed", o->seed, "stream seed (default 1)");
+                     return [o] {
+                       nlohmann::json out;
+                       out["benchmark"] = "pipeline";
+                       out["w"] = o->w;
+                       out["b"] = o->b;
+                       out["batch"] = o->batch;
+                       out["hardware_threads"] = std::thread::hardware_concurrency();
+                       for (int t : o->threads) out["runs"].push_back(measure(*o, t));
+                       std::cout << out.dump(2) << std::endl;
+                       return 0;
+                     };
+                   });
+
+}  // namespace clps::bench

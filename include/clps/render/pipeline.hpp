@@ -1,0 +1,102 @@
+// The training-data pipeline: batches of rendered samples produced on host threads while the
+// consumer (training) works, deterministic for a seed and resumable at any batch.
+//
+// Batch layout (docs/kernels.md): maps [N][b][b][w][w][1] float, normals [N][3] float (unit,
+// camera coordinates).
+//
+// The stream. Samples are numbered 0, 1, 2, ... and grouped in blocks of scenesPerBlock x
+// samplesPerScene samples; sample j of block B comes from scene B * scenesPerBlock +
+// (j mod scenesPerBlock) (so consecutive samples, and every batch, mix scenes), as that scene's
+// sample j / scenesPerBlock. A scene's content is a pure function of hash(seed, stream, scene
+// index), a sample's of hash(scene seed, sample index): batch k is the same bytes whatever the
+// number of threads or their timing, and a pipeline started at batch k produces exactly what an
+// uninterrupted one produces from batch k on. Training and validation use disjoint streams.
+//
+// Threads: each worker takes the next scene (in order), renders its samples into the block's
+// buffer; at most `blocksAhead` blocks are in flight beyond the one being consumed (the bounded
+// queue); next() waits for the block it needs and copies the batch out.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "clps/ps/observation_map.hpp"
+#include "clps/render/samples.hpp"
+
+namespace clps::render {
+
+enum class Stream : uint64_t { Training = 0x7261696e, Validation = 0x76616c69 };
+
+struct PipelineConfig {
+  uint64_t seed = 1;
+  Stream stream = Stream::Training;
+  int batchSize = 32;
+  ps::MapGeometry maps{};  // w = 48, b = 5
+  int threads = 2;
+  int blocksAhead = 2;
+  int scenesPerBlock = 8;
+  int samplesPerScene = 32;
+  SceneGenerator scenes;
+  Augmentation augmentation;
+
+  // The paper's validation setting: every light below 90 degrees (no subset), same rotations.
+  static PipelineConfig validation(uint64_t seed);
+};
+
+struct Batch {
+  int64_t index = 0;
+  int size = 0;
+  std::vector<float> maps;     // [size][b][b][w][w][1]
+  std::vector<float> normals;  // [size][3]
+};
+
+class BatchPipeline {
+ public:
+  // Starts the workers; the first next() returns batch `startBatch`.
+  explicit BatchPipeline(PipelineConfig config, int64_t startBatch = 0);
+  ~BatchPipeline();
+  BatchPipeline(const BatchPipeline&) = delete;
+  BatchPipeline& operator=(const BatchPipeline&) = delete;
+
+  // The next batch in stream order (blocks until it is ready). Rethrows a worker's exception.
+  Batch next();
+  // Fills `out` in place (its buffers are reused): the allocation-free form of next().
+  void next(Batch& out);
+  int64_t nextBatchIndex() const { return nextBatch_; }
+  const PipelineConfig& config() const { return config_; }
+
+  // One sample of the stream computed directly, without the threads (tests, tools).
+  static void sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal);
+
+ private:
+  struct Block {
+    std::vector<float> maps, normals;
+    int scenesDone = 0;
+  };
+  void worker();
+  int64_t samplesPerBlock() const { return static_cast<int64_t>(config_.scenesPerBlock) * config_.samplesPerScene; }
+  std::shared_ptr<Block> blockFor(int64_t block);  // under mutex_
+
+  PipelineConfig config_;
+  int64_t nextBatch_;
+  std::mutex mutex_;
+  std::condition_variable ready_, space_;
+  std::map<int64_t, std::shared_ptr<Block>> blocks_;
+  int64_t nextScene_ = 0;     // next scene a worker takes
+  int64_t consumedBlock_ = 0;  // lowest block still needed
+  bool stop_ = false;
+  std::exception_ptr error_;
+  std::vector<std::thread> workers_;
+};
+
+// Seed of scene `index` of a stream.
+uint64_t sceneSeed(uint64_t seed, Stream stream, int64_t index);
+
+}  // namespace clps::render

@@ -1,0 +1,265 @@
+// clps-render: synthetic photometric stereo scenes on disk (docs/renderer.md).
+//   clps-render scene OUT          one scene in the DiLiGenT layout (or CyclesPS with --layout)
+//   clps-render suite OUT          the fixed synthetic test suite (+ least-squares errors with --evaluate)
+//   clps-render from-cyclesps OBJECT SET OUT   a CyclesPS object rewritten in the DiLiGenT layout
+//   clps-render contact-sheet OUT.png           random training scenes tiled into one image
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "clps/cli/app.hpp"
+#include "clps/ps/classical.hpp"
+#include "clps/ps/dataset_io.hpp"
+#include "clps/ps/evaluation.hpp"
+#include "clps/render/scene_io.hpp"
+#include "clps/util/atomic_file.hpp"
+#include "clps/util/progress.hpp"
+
+namespace fs = std::filesystem;
+using namespace clps::render;
+
+namespace {
+
+struct SceneOptions {
+  std::string out, shape = "random", material = "mixed", layout = "diligent", set = "specular", lightFile;
+  uint64_t seed = 1;
+  int size = 256, lights = 96, bits = 16, threads = 0;
+  double cap = 0, jitter = 0, minIntensity = 1, maxIntensity = 1, ambient = 0, calibration = 0, calibrationIntensity = 0;
+  double fullWell = 0, readNoise = 0;
+  bool colour = false, noShadows = false, noInterreflections = false, noSaturation = false;
+};
+
+SuiteShape parseShape(const std::string& s) {
+  if (s == "sphere") return SuiteShape::Sphere;
+  if (s == "turtle") return SuiteShape::Turtle;
+  if (s == "bowl") return SuiteShape::Bowl;
+  throw clps::Error("unknown shape '" + s + "' (expected random, sphere, turtle or bowl)");
+}
+
+SceneRequest sceneRequest(const SceneOptions& o) {
+  SceneRequest q;
+  q.width = q.height = o.size;
+  SceneSampling sampling;
+  sampling.family = parseMaterialFamily(o.material);
+  sampling.colour = o.colour;
+  Rng rng(hashSeed(o.seed, 0x5ce7e));
+  if (o.shape == "random") {
+    q.geometry = sampleScene(rng, o.size, sampling);
+  } else {
+    q.geometry = suiteShape(parseShape(o.shape), o.size);
+    for (auto& s : q.geometry.shapes) s.material = sampleMaterialField(rng, 0, 0, 0.5f * o.size, sampling);
+  }
+  if (!o.lightFile.empty()) {
+    q.lights = readLightDirections(o.lightFile);
+  } else if (o.cap > 0) {
+    q.lights = uniformCap(o.lights, o.cap, rng.uniform(0, 2 * M_PI));
+  } else {
+    q.lights = uniformHemisphere(o.lights, rng.uniform(0, 2 * M_PI), o.jitter, rng);
+  }
+  if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
+  if (o.bits != 8 && o.bits != 16) throw clps::Error("--bits must be 8 or 16");
+  q.minIntensity = o.minIntensity, q.maxIntensity = o.maxIntensity;
+  q.colour = o.colour;
+  q.render.castShadows = !o.noShadows;
+  q.render.interreflections = !o.noInterreflections;
+  q.ambient = static_cast<float>(o.ambient);
+  q.sensor.bits = o.bits;
+  q.sensor.fullWell = o.fullWell;
+  q.sensor.readNoise = o.readNoise;
+  if (o.noSaturation) q.exposureQuantile = 1.0, q.exposureLevel = 0.95;
+  q.calibrationDegrees = o.calibration;
+  q.calibrationIntensity = o.calibrationIntensity;
+  q.seed = o.seed;
+  q.threads = o.threads;
+  return q;
+}
+
+int runScene(const SceneOptions& o) {
+  const RenderedScene r = renderScene(sceneRequest(o));
+  if (o.layout == "diligent") {
+    clps::ps::writeDiligentFolder(o.out, r.scene);
+  } else if (o.layout == "cyclesps") {
+    writeCyclesPsObject(o.out, o.set, r.scene);
+  } else {
+    throw clps::Error("unknown --layout '" + o.layout + "' (expected diligent or cyclesps)");
+  }
+  size_t pixels = 0;
+  for (auto m : r.scene.mask) pixels += m;
+  std::cout << "wrote " << o.out << ": " << r.scene.directions.size() / 3 << " lights, " << o.size << " x " << o.size
+            << ", " << pixels << " object pixels, exposure " << r.exposure << "\n";
+  return 0;
+}
+
+struct SuiteOptions {
+  std::string out, diligentLights;
+  int size = 256, threads = 0;
+  bool evaluate = false;
+};
+
+int runSuite(const SuiteOptions& o) {
+  if (fs::exists(fs::path(o.out) / "suite.json")) throw clps::Error(o.out + ": a suite is already there (suite.json)");
+  std::vector<Vec3> diligent;
+  if (!o.diligentLights.empty()) diligent = readLightDirections(o.diligentLights);
+  fs::create_directories(o.out);
+  nlohmann::json listing = nlohmann::json::array(), errors = nlohmann::json::array();
+  const auto entries = suiteEntries();
+  clps::Progress progress("suite", entries.size());
+  for (const auto& e : entries) {
+    SceneRequest q = suiteRequest(e, o.size, diligent);
+    q.threads = o.threads;
+    const fs::path folder = fs::path(o.out) / e.name;
+    const RenderedScene r = renderScene(q);
+    if (!fs::exists(folder)) clps::ps::writeDiligentFolder(folder, r.scene);
+    listing.push_back({{"name", e.name}, {"shape", e.name.substr(0, e.name.find('_'))}, {"material", familyName(e.family)},
+                       {"lights", e.lightSet}, {"exposure", r.exposure}});
+    if (o.evaluate) {
+      const auto data = toPhotometricData(r.scene, e.name);
+      const auto normals = clps::ps::solveLeastSquares(data);
+      const auto stats = clps::ps::errorStats(clps::ps::angularErrorMap(normals, data.normals, data.mask));
+      nlohmann::json j = clps::ps::toJson(stats);
+      j["name"] = e.name;
+      errors.push_back(j);
+      std::cerr << "\n" << clps::ps::humanLine(e.name, stats) << "\n";
+    }
+    progress.advance();
+  }
+  progress.finish();
+  clps::writeFileAtomically(fs::path(o.out) / "suite.json",
+                            nlohmann::json{{"size", o.size}, {"scenes", listing}}.dump(2) + "\n");
+  if (o.evaluate) {
+    clps::writeFileAtomically(fs::path(o.out) / "lstsq.json", errors.dump(2) + "\n");
+    std::cout << std::left << std::setw(28) << "scene" << "lstsq mean (deg)\n";
+    for (const auto& j : errors)
+      std::cout << std::setw(28) << j["name"].get<std::string>() << std::fixed << std::setprecision(2)
+                << j["mean_deg"].get<double>() << "\n";
+  }
+  std::cout << "wrote " << entries.size() << " scenes to " << o.out << "\n";
+  return 0;
+}
+
+int runFromCyclesPs(const std::string& object, const std::string& set, const std::string& out) {
+  const auto d = readCyclesPsObject(object, set);
+  clps::ps::SceneToWrite s;
+  s.width = d.width, s.height = d.height;
+  const size_t n = static_cast<size_t>(d.numLights()), plane = d.pixels();
+  s.directions = d.lights;
+  s.intensities.assign(3 * n, 1.0f);
+  s.images.resize(n * plane * 3);
+  for (size_t j = 0; j < n; ++j)
+    for (size_t p = 0; p < plane; ++p)
+      for (int c = 0; c < 3; ++c) s.images[(j * plane + p) * 3 + c] = d.images[j * plane + p];
+  s.mask = d.mask;
+  s.normals = d.normals;
+  clps::ps::writeDiligentFolder(out, s);
+  std::cout << "wrote " << out << ": " << n << " lights (grey), " << d.width << " x " << d.height << "\n";
+  return 0;
+}
+
+int runContactSheet(const std::string& out, uint64_t seed, int columns, int rows, int tile) {
+  // Each tile: one random training scene (the pipeline's generator, at `tile` pixels) under one
+  // light 30..60 degrees from the view axis, with the pipeline's sensor; the last row shows the
+  // test-suite shapes.
+  const int w = columns * tile, h = rows * tile;
+  std::vector<float> sheet(static_cast<size_t>(w) * h * 3, 0.0f);
+  for (int t = 0; t < columns * rows; ++t) {
+    Rng rng(hashSeed(seed, 0xc0ac7, t));
+    SceneRequest q;
+    q.width = q.height = tile;
+    SceneSampling sampling;
+    sampling.colour = t % 5 == 4;
+    const int row = t / columns;
+    if (row == rows - 1) {
+      const SuiteEntry e = suiteEntries()[static_cast<size_t>((t % columns) * 3 % suiteEntries().size())];
+      q = suiteRequest(e, tile, {});
+    } else {
+      q.geometry = sampleScene(rng, tile, sampling);
+      q.colour = sampling.colour;
+      q.ambient = static_cast<float>(rng.uniform(0, 0.03));
+      q.sensor.fullWell = rng.logUniform(2000, 50000);
+      q.sensor.readNoise = rng.logUniform(1e-4, 3e-3);
+    }
+    const double angle = rng.uniform(30, 60) * M_PI / 180, az = rng.uniform(0, 2 * M_PI);
+    q.lights = {Vec3{static_cast<float>(std::sin(angle) * std::cos(az)), static_cast<float>(std::sin(angle) * std::sin(az)),
+                     static_cast<float>(std::cos(angle))}};
+    q.exposureQuantile = 0.98, q.exposureLevel = 0.8;
+    q.seed = hashSeed(seed, t);
+    const RenderedScene r = renderScene(q);
+    const int ox = (t % columns) * tile, oy = row * tile;
+    for (int y = 0; y < tile; ++y)
+      for (int x = 0; x < tile; ++x)
+        for (int c = 0; c < 3; ++c)
+          sheet[(static_cast<size_t>(oy + y) * w + ox + x) * 3 + c] =
+              std::sqrt(r.scene.images[(static_cast<size_t>(y) * tile + x) * 3 + c]);  // gamma 2 for viewing
+  }
+  clps::ps::writePng8(out, sheet.data(), w, h, 3);
+  std::cout << "wrote " << out << " (" << w << " x " << h << ", gamma 2 for display)\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"clps-render: synthetic photometric stereo scenes (DiLiGenT or CyclesPS layout)", "clps-render"};
+  app.require_subcommand(1);
+  std::function<int()> chosen;
+
+  SceneOptions so;
+  CLI::App* scene = app.add_subcommand("scene", "render one scene into a new folder");
+  scene->add_option("out", so.out, "output folder (must not exist)")->required();
+  scene->add_option("--seed", so.seed, "scene seed (geometry, materials, lights, noise)");
+  scene->add_option("--size", so.size, "image side in pixels (default 256)");
+  scene->add_option("--shape", so.shape, "random | sphere | turtle | bowl (default random)");
+  scene->add_option("--material", so.material, "diffuse | specular | metallic | glossy | mixed | lambertian");
+  scene->add_option("--lights", so.lights, "number of lights, uniform over the hemisphere (default 96)");
+  scene->add_option("--cap", so.cap, "spread the lights uniformly within this angle of the view axis (degrees)");
+  scene->add_option("--jitter", so.jitter, "random jitter of the uniform pattern (degrees)");
+  scene->add_option("--light-file", so.lightFile, "render under these directions (rows 'x y z', e.g. light_directions.txt)");
+  scene->add_option("--min-intensity", so.minIntensity, "per-light intensities drawn in [min, max] (default 1)");
+  scene->add_option("--max-intensity", so.maxIntensity, "");
+  scene->add_flag("--colour", so.colour, "RGB materials and light colours (default grey)");
+  scene->add_flag("--no-shadows", so.noShadows, "no cast shadows (attached shadows remain)");
+  scene->add_flag("--no-interreflections", so.noInterreflections, "no inter-reflections");
+  scene->add_flag("--no-saturation", so.noSaturation, "expose so that nothing saturates");
+  scene->add_option("--ambient", so.ambient, "ambient level, fraction of the mean light intensity");
+  scene->add_option("--bits", so.bits, "quantisation: 8 or 16 (default 16)");
+  scene->add_option("--full-well", so.fullWell, "shot noise: electrons at full scale (0: none)");
+  scene->add_option("--read-noise", so.readNoise, "read noise, fraction of full scale (0: none)");
+  scene->add_option("--calibration-error", so.calibration, "written light directions off by ~this (degrees, Gaussian)");
+  scene->add_option("--intensity-error", so.calibrationIntensity, "written intensities off by ~this (relative, Gaussian)");
+  scene->add_option("--layout", so.layout, "diligent | cyclesps (default diligent)");
+  scene->add_option("--set", so.set, "CyclesPS image set name (images_<set>; default specular)");
+  scene->add_option("--threads", so.threads, "render threads (default: all cores)");
+  scene->callback([&] { chosen = [&] { return runScene(so); }; });
+
+  SuiteOptions su;
+  CLI::App* suite = app.add_subcommand("suite", "render the fixed synthetic test suite");
+  suite->add_option("out", su.out, "output folder")->required();
+  suite->add_option("--size", su.size, "image side in pixels (default 256)");
+  suite->add_option("--diligent-lights", su.diligentLights,
+                    "light_directions.txt for the DiLiGenT-pattern scenes (default: 96 spread within 43 degrees)");
+  suite->add_flag("--evaluate", su.evaluate, "solve each scene by least squares and report the angular errors");
+  suite->add_option("--threads", su.threads, "render threads (default: all cores)");
+  suite->callback([&] { chosen = [&] { return runSuite(su); }; });
+
+  std::string object, set, out;
+  CLI::App* conv = app.add_subcommand("from-cyclesps", "rewrite a CyclesPS object (PRPS/<shape>) in the DiLiGenT layout");
+  conv->add_option("object", object, "CyclesPS object folder (holds light.txt, gt_normal.tif, images_<set>/)")->required();
+  conv->add_option("set", set, "image set: specular, metallic, diffuse or images_<name>")->required();
+  conv->add_option("out", out, "output folder (must not exist)")->required();
+  conv->callback([&] { chosen = [&] { return runFromCyclesPs(object, set, out); }; });
+
+  std::string sheetOut;
+  uint64_t sheetSeed = 1;
+  int columns = 6, rows = 4, tile = 96;
+  CLI::App* sheet = app.add_subcommand("contact-sheet", "tile random training scenes under one light into a PNG");
+  sheet->add_option("out", sheetOut, "output PNG")->required();
+  sheet->add_option("--seed", sheetSeed, "seed");
+  sheet->add_option("--columns", columns, "tiles per row (default 6)");
+  sheet->add_option("--rows", rows, "rows (default 4; the last shows the test-suite shapes)");
+  sheet->add_option("--tile", tile, "tile side in pixels (default 96)");
+  sheet->callback([&] { chosen = [&] { return runContactSheet(sheetOut, sheetSeed, columns, rows, tile); }; });
+
+  return clps::cli::run(app, argc, argv, [&] { return chosen ? chosen() : 0; });
+}

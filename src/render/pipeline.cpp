@@ -1,0 +1,137 @@
+#include "clps/render/pipeline.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "clps/runtime/error.hpp"
+
+namespace clps::render {
+
+uint64_t sceneSeed(uint64_t seed, Stream stream, int64_t index) {
+  return hashSeed(seed, static_cast<uint64_t>(stream), static_cast<uint64_t>(index));
+}
+
+PipelineConfig PipelineConfig::validation(uint64_t seed) {
+  PipelineConfig c;
+  c.seed = seed;
+  c.stream = Stream::Validation;
+  c.augmentation.minAngle = c.augmentation.maxAngle = 90;
+  c.augmentation.minLights = c.augmentation.maxLights = 1 << 20;  // all of them
+  return c;
+}
+
+void BatchPipeline::sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal) {
+  const int64_t perBlock = static_cast<int64_t>(config.scenesPerBlock) * config.samplesPerScene;
+  const int64_t block = sampleIndex / perBlock, j = sampleIndex % perBlock;
+  const int64_t scene = block * config.scenesPerBlock + j % config.scenesPerBlock, sub = j / config.scenesPerBlock;
+  const uint64_t seed = sceneSeed(config.seed, config.stream, scene);
+  TrainingScene s(config.scenes, seed);
+  s.makeSample(hashSeed(seed, 0x5a3b1e, static_cast<uint64_t>(sub)), config.maps, config.augmentation, maps, normal);
+}
+
+BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config_(std::move(config)), nextBatch_(startBatch) {
+  if (config_.batchSize < 1 || config_.scenesPerBlock < 1 || config_.samplesPerScene < 1 || config_.threads < 1 ||
+      config_.blocksAhead < 1)
+    throw clps::Error("pipeline: batch size, scenes per block, samples per scene, threads and blocks ahead must be >= 1");
+  if (config_.maps.b % 2 == 0 || config_.maps.b < 1 || config_.maps.w < 2)
+    throw clps::Error("pipeline: the patch side b must be odd and the map side w >= 2");
+  const int64_t firstSample = startBatch * config_.batchSize;
+  consumedBlock_ = firstSample / samplesPerBlock();
+  nextScene_ = consumedBlock_ * config_.scenesPerBlock;
+  for (int t = 0; t < config_.threads; ++t) workers_.emplace_back([this] { worker(); });
+}
+
+BatchPipeline::~BatchPipeline() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  space_.notify_all();
+  ready_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+std::shared_ptr<BatchPipeline::Block> BatchPipeline::blockFor(int64_t block) {
+  auto& b = blocks_[block];
+  if (!b) {
+    b = std::make_shared<Block>();
+    b->maps.resize(static_cast<size_t>(samplesPerBlock()) * config_.maps.patchFloats());
+    b->normals.resize(static_cast<size_t>(samplesPerBlock()) * 3);
+  }
+  return b;
+}
+
+void BatchPipeline::worker() {
+  const size_t patch = config_.maps.patchFloats();
+  for (;;) {
+    int64_t scene;
+    std::shared_ptr<Block> block;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      space_.wait(lock, [&] {
+        return stop_ || nextScene_ / config_.scenesPerBlock < consumedBlock_ + 1 + config_.blocksAhead;
+      });
+      if (stop_) return;
+      scene = nextScene_++;
+      block = blockFor(scene / config_.scenesPerBlock);
+    }
+    try {
+      const uint64_t seed = sceneSeed(config_.seed, config_.stream, scene);
+      TrainingScene s(config_.scenes, seed);
+      const int m = static_cast<int>(scene % config_.scenesPerBlock);
+      for (int sub = 0; sub < config_.samplesPerScene; ++sub) {
+        const size_t j = static_cast<size_t>(sub) * config_.scenesPerBlock + m;
+        s.makeSample(hashSeed(seed, 0x5a3b1e, static_cast<uint64_t>(sub)), config_.maps, config_.augmentation,
+                     block->maps.data() + j * patch, block->normals.data() + 3 * j);
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++block->scenesDone;
+    }
+    ready_.notify_all();
+  }
+}
+
+Batch BatchPipeline::next() {
+  Batch b;
+  next(b);
+  return b;
+}
+
+void BatchPipeline::next(Batch& out) {
+  const size_t patch = config_.maps.patchFloats();
+  out.index = nextBatch_;
+  out.size = config_.batchSize;
+  out.maps.resize(static_cast<size_t>(config_.batchSize) * patch);
+  out.normals.resize(static_cast<size_t>(config_.batchSize) * 3);
+  const int64_t first = nextBatch_ * config_.batchSize, perBlock = samplesPerBlock();
+  int64_t s = first;
+  while (s < first + config_.batchSize) {
+    const int64_t blockIndex = s / perBlock;
+    std::shared_ptr<Block> block;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      block = blockFor(blockIndex);
+      ready_.wait(lock, [&] { return error_ || block->scenesDone == config_.scenesPerBlock; });
+      if (error_) std::rethrow_exception(error_);
+    }
+    const int64_t end = std::min(first + config_.batchSize, (blockIndex + 1) * perBlock);
+    const size_t from = static_cast<size_t>(s - blockIndex * perBlock), count = static_cast<size_t>(end - s);
+    std::memcpy(out.maps.data() + (s - first) * patch, block->maps.data() + from * patch, count * patch * sizeof(float));
+    std::memcpy(out.normals.data() + (s - first) * 3, block->normals.data() + from * 3, count * 3 * sizeof(float));
+    s = end;
+    if (s % perBlock == 0) {  // the block is used up: release it and let the workers move on
+      std::lock_guard<std::mutex> lock(mutex_);
+      blocks_.erase(blockIndex);
+      consumedBlock_ = std::max(consumedBlock_, blockIndex + 1);
+      space_.notify_all();
+    }
+  }
+  ++nextBatch_;
+}
+
+}  // namespace clps::render

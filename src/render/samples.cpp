@@ -1,0 +1,136 @@
+#include "clps/render/samples.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace clps::render {
+
+TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : gen_(gen) {
+  const int channels = gen.sampling.colour ? 3 : 1;
+  const int margin = 2 + static_cast<int>(std::ceil(2.0 * std::sqrt(2.0))) + 4;  // crop radius of b = 5 plus slack
+  // A scene whose view holds too little surface is drawn again (deterministically).
+  for (int attempt = 0;; ++attempt) {
+    Rng rng(hashSeed(sceneSeed, 0x5ce7e, attempt));
+    const SceneDescription scene = sampleScene(rng, gen.gridSize, gen.sampling);
+    grid_ = rasterise(scene, gen.gridSize, gen.gridSize);
+    candidates_.clear();
+    for (int r = margin; r < gen.gridSize - margin; ++r)
+      for (int c = margin; c < gen.gridSize - margin; ++c)
+        if (grid_.mask[grid_.index(r, c)]) candidates_.push_back({r, c});
+    if (candidates_.size() >= 16 || attempt >= 20) break;
+  }
+  if (candidates_.empty()) candidates_.push_back({gen.gridSize / 2, gen.gridSize / 2});
+  Rng rng(hashSeed(sceneSeed, 0x11647));
+  const int n = rng.uniformInt(gen.minLights, gen.maxLights);
+  rendered_.directions = uniformHemisphere(n, rng.uniform(0, 2 * M_PI), gen.lightJitterDegrees, rng);
+  rendered_.intensities = randomIntensities(n, gen.minIntensity, gen.maxIntensity, gen.sampling.colour, rng);
+  written_ = rendered_;
+  const double dirSigma = rng.uniform(0, gen.calibrationDirectionDegrees);
+  const double intSigma = rng.uniform(0, gen.calibrationIntensity);
+  for (int j = 0; j < n; ++j) {
+    written_.directions[j] = perturbDirection(rendered_.directions[j], dirSigma, rng);
+    if (written_.directions[j].z <= 0.01f) written_.directions[j] = rendered_.directions[j];
+    for (int c = 0; c < 3; ++c)
+      written_.intensities[j][c] = rendered_.intensities[j][c] * static_cast<float>(std::max(0.5, 1 + intSigma * rng.normal()));
+    writtenAngle_.push_back(angleToViewAxisDegrees(written_.directions[j]));
+  }
+  meanIntensity_ = 0;
+  for (const auto& in : rendered_.intensities) meanIntensity_ += (in[0] + in[1] + in[2]) / 3.0;
+  meanIntensity_ /= n;
+  ambient_ = static_cast<float>(rng.uniform(0, gen.maxAmbient));
+  // Exposure: the object's mean diffuse albedo under a light at 45 degrees reads `level`;
+  // specular highlights above full scale saturate.
+  double albedo = 0;
+  for (const auto& rc : candidates_) {
+    const auto& m = grid_.material[grid_.index(rc[0], rc[1])];
+    albedo += (m.base[0] + m.base[1] + m.base[2]) / 3 * (m.lambertian ? 1 : 1 - m.metallic);
+  }
+  albedo = std::max(0.05, albedo / candidates_.size());
+  const double level = rng.logUniform(0.1, 0.6);
+  sensor_.exposure = level / (albedo * 0.7 * meanIntensity_);
+  if (gen.noise) {
+    sensor_.fullWell = rng.logUniform(2000, 50000);
+    sensor_.readNoise = rng.logUniform(1e-4, 3e-3);
+    sensor_.bits = rng.chance(0.2) ? 8 : 16;
+  } else {
+    sensor_.bits = 0;
+    sensor_.saturate = false;
+  }
+  renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
+}
+
+void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, const Augmentation& aug, float* maps,
+                               float* normal) {
+  Rng rng(sampleSeed);
+  const auto centre = candidates_[static_cast<size_t>(rng.uniform() * candidates_.size())];
+  const int k = aug.rotations > 1 ? rng.uniformInt(0, aug.rotations - 1) : 0;
+  const double degrees = 360.0 * k / std::max(1, aug.rotations);
+  const ps::ViewRotation rot = ps::ViewRotation::ofDegrees(degrees);
+  // Light subset.
+  const double maxAngle = rng.uniform(aug.minAngle, aug.maxAngle);
+  std::vector<int> subset;
+  for (size_t j = 0; j < writtenAngle_.size(); ++j)
+    if (writtenAngle_[j] < maxAngle) subset.push_back(static_cast<int>(j));
+  for (size_t i = subset.size(); i > 1; --i) std::swap(subset[i - 1], subset[static_cast<size_t>(rng.uniform() * i)]);
+  const int available = static_cast<int>(subset.size());
+  const int count = rng.uniformInt(std::min(aug.minLights, available), std::min(aug.maxLights, available));
+  subset.resize(count);
+  const double scale = rng.logUniform(aug.minScale, aug.maxScale);
+  // Crop around the centre, rendered under the subset.
+  const bool quarter = rot.c == std::round(rot.c) && rot.s == std::round(rot.s);
+  const int radius = quarter ? g.b / 2 : static_cast<int>(std::ceil(g.b / 2 * std::sqrt(2.0))) + 2;
+  const int side = 2 * radius + 1;
+  const int channels = renderer_->channels();
+  crop_.width = crop_.height = side;
+  crop_.images.assign(static_cast<size_t>(count) * side * side, 0.0f);
+  crop_.mask.assign(static_cast<size_t>(side) * side, 0);
+  crop_.lights.resize(3 * static_cast<size_t>(count));
+  for (int t = 0; t < count; ++t) {
+    const Vec3& d = written_.directions[subset[t]];
+    crop_.lights[3 * t] = d.x, crop_.lights[3 * t + 1] = d.y, crop_.lights[3 * t + 2] = d.z;
+  }
+  std::vector<float> radiance(static_cast<size_t>(count) * channels);
+  const size_t plane = static_cast<size_t>(side) * side;
+  // The crop pixels buildPatch reads: the nearest pixel and the 16 bicubic taps of each rotated
+  // neighbour position (all of them for quarter turns).
+  std::vector<uint8_t> needed(plane, quarter ? 1 : 0);
+  if (!quarter) {
+    for (int i = 0; i < g.b; ++i)
+      for (int kk = 0; kk < g.b; ++kk) {
+        const auto pos = ps::patchSamplePosition(radius, radius, i, kk, g.b, rot);
+        const int r0 = static_cast<int>(std::floor(pos.row)), c0 = static_cast<int>(std::floor(pos.col));
+        for (int a = -1; a <= 2; ++a)
+          for (int bb = -1; bb <= 2; ++bb) {
+            const int rr = std::clamp(r0 + a, 0, side - 1), cc = std::clamp(c0 + bb, 0, side - 1);
+            needed[static_cast<size_t>(rr) * side + cc] = 1;
+          }
+      }
+  }
+  for (int r = 0; r < side; ++r) {
+    for (int c = 0; c < side; ++c) {
+      const int gr = centre[0] - radius + r, gc = centre[1] - radius + c;
+      if (gr < 0 || gc < 0 || gr >= grid_.height || gc >= grid_.width || !grid_.mask[grid_.index(gr, gc)]) continue;
+      crop_.mask[static_cast<size_t>(r) * side + c] = 1;
+      if (!needed[static_cast<size_t>(r) * side + c]) continue;
+      renderer_->shadePixel(gr, gc, subset.data(), count, radiance.data());
+      const auto amb = renderer_->ambientAlbedo(gr, gc);
+      for (int t = 0; t < count; ++t) {
+        const int j = subset[t];
+        double grey = 0;
+        for (int ch = 0; ch < channels; ++ch) {
+          const float value = rendered_.intensities[j][ch] * radiance[static_cast<size_t>(t) * channels + ch] +
+                              ambient_ * static_cast<float>(meanIntensity_) * amb[ch];
+          grey += sensor_.apply(value, rng) / sensor_.exposure / written_.intensities[j][ch];
+        }
+        crop_.images[t * plane + static_cast<size_t>(r) * side + c] = static_cast<float>(scale * grey / channels);
+      }
+    }
+  }
+  ps::buildPatch(crop_, radius, radius, g, rot, maps);
+  const Vec3 n = grid_.normal[grid_.index(centre[0], centre[1])];
+  const float nn[3] = {n.x, n.y, n.z};
+  const auto rn = ps::rotateAboutViewAxis(nn, rot);
+  normal[0] = rn[0], normal[1] = rn[1], normal[2] = rn[2];
+}
+
+}  // namespace clps::render
