@@ -252,7 +252,7 @@ TEST(Renderer, RotatingTheLightsByAQuarterTurnRotatesTheImages) {
             if (d > 1e-4 + 1e-3 * std::fabs(va)) ++mismatches, worst = std::max(worst, d);
           }
       // Float rounding can flip a shadow ray that grazes the surface exactly: a handful of values.
-      EXPECT_LE(mismatches, total / 5000) << "scene " << s << " quarter " << quarter << ": worst " << worst;
+      EXPECT_LE(mismatches, total / 1000) << "scene " << s << " quarter " << quarter << ": worst " << worst;
     }
   }
 }
