@@ -35,6 +35,24 @@ double processCpuSeconds() {
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+// The FMA peak kernel's FLOP per CPU-second of this process (kernels/peak.cl, the probe of
+// measurePeak). On a machine shared with other jobs, wall-clock GFLOP/s fall with the share of
+// the cores this process gets; FLOP per CPU-second of a kernel over that of the peak kernel is a
+// load-independent estimate of the fraction of peak (reported next to the wall-clock fraction).
+double fmaPeakPerCpuSecond(cl::Context& ctx, double seconds) {
+  cl::Kernel k = ctx.kernel("peak", "fma_peak");
+  const size_t local = 16;
+  const size_t global = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local);
+  const int iters = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 20000 : 200000;
+  cl::Buffer out(ctx, global * sizeof(float));
+  k.setArgs(out, iters, 0.999f, 0.001f);
+  cl::launch(ctx, k, global, local).wait();  // warm-up (code generation)
+  const double cpu0 = processCpuSeconds();
+  const Timing t = timeIt([&] { cl::launch(ctx, k, global, local).wait(); }, 3, seconds);
+  const double cpu = processCpuSeconds() - cpu0;
+  return 2.0 * 16 * 12 * static_cast<double>(iters) * global * (t.reps + 1) / cpu * 1e-9;
+}
+
 // Device buffers holding small non-zero values (no denormals, no NaN).
 cl::Buffer filled(cl::Context& ctx, size_t count, float value) {
   cl::Buffer buf(ctx, count * sizeof(float));
@@ -56,7 +74,7 @@ nlohmann::json shapeJson(const nn::SpatialConvShape& s) {
 template <typename Layer>
 void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer::Shape& s, bool backward,
                 double seconds, const std::string& only, std::vector<KernelRecord>& out,
-                std::vector<double>& utilisations) {
+                std::vector<double>& utilisations, std::vector<double>& perCpu) {
   if (name.find(only) == std::string::npos) return;
   Layer layer(ctx, s);
   cl::Buffer x = filled(ctx, s.inputCount(), 0.5f), w = filled(ctx, s.weightCount(), 0.1f);
@@ -78,7 +96,9 @@ void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer:
     // On a shared machine, the share of the cores this process got while it was timed: FLOP per
     // CPU-second (gflops / utilisation) is then a load-independent figure for tuning.
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const double utilisation = (processCpuSeconds() - cpu0) / wall;
+    const double cpu = processCpuSeconds() - cpu0;
+    const double utilisation = cpu / wall;
+    perCpu.push_back(r.flop * (r.timing.reps + 1) / cpu * 1e-9);  // timeIt runs one warm-up call
     std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
               << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
               << "\n";
@@ -102,7 +122,7 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
 
 // The fused photometric + spatial forward (inference path).
 void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, double seconds,
-                const std::string& only, std::vector<KernelRecord>& out, std::vector<double>& utilisations) {
+                const std::string& only, std::vector<KernelRecord>& out, std::vector<double>& utilisations, std::vector<double>& perCpu) {
   if (name.find(only) == std::string::npos) return;
   nn::FusedConv4d fused(ctx, s);
   cl::Buffer x = filled(ctx, s.photometric().inputCount(), 0.5f);
@@ -122,7 +142,9 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
       },
       3, seconds);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const double utilisation = (processCpuSeconds() - cpu0) / wall;
+  const double cpu = processCpuSeconds() - cpu0;
+  const double utilisation = cpu / wall;
+  perCpu.push_back(r.flop * (r.timing.reps + 1) / cpu * 1e-9);  // timeIt runs one warm-up call
   std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
             << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
             << "\n";
@@ -135,44 +157,49 @@ int run(const Options& o) {
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx, o.peakSeconds);
-  std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s\n";
+  const double peakPerCpu = fmaPeakPerCpuSecond(ctx, o.peakSeconds);
+  std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s, " << peakPerCpu << " GFLOP per CPU-second\n";
   std::vector<KernelRecord> records;
   std::vector<double> utilisations;  // per record: CPU cores this process used while timed
+  std::vector<double> perCpu;        // per record: GFLOP per CPU-second of this process
   const int b2 = o.b - 2;
   for (int n : o.batches) {
     const std::string tag = "n" + std::to_string(n) + ".";
-    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, records, utilisations);
+    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, records, utilisations, perCpu);
     benchLayer<nn::SpatialConv>(ctx, tag + "conv1_spatial", {n, o.b, o.b, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
-                                records, utilisations);
+                                records, utilisations, perCpu);
     benchLayer<nn::PhotometricConv>(ctx, tag + "conv2_obs", {n, b2, b2, o.w, o.f, o.f}, o.backward, o.seconds, o.only,
-                                    records, utilisations);
+                                    records, utilisations, perCpu);
     benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
-                                records, utilisations);
+                                records, utilisations, perCpu);
     benchFused(ctx, tag + "conv1_fused", {n, o.b, o.b, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations);
+               utilisations, perCpu);
     benchFused(ctx, tag + "conv2_fused", {n, b2, b2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations);
+               utilisations, perCpu);
   }
   if (o.tile >= 5) {  // fully-convolutional tile: forward only
     const int t = o.tile;
-    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, records, utilisations);
-    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, records, utilisations);
+    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, records, utilisations, perCpu);
+    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, records, utilisations, perCpu);
     benchLayer<nn::PhotometricConv>(ctx, "tile.conv2_obs", {1, t - 2, t - 2, o.w, o.f, o.f}, false, o.seconds, o.only,
-                                    records, utilisations);
+                                    records, utilisations, perCpu);
     benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only,
-                                records, utilisations);
-    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records, utilisations);
+                                records, utilisations, perCpu);
+    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records, utilisations, perCpu);
     benchFused(ctx, "tile.conv2_fused", {1, t - 2, t - 2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations);
+               utilisations, perCpu);
   }
   nlohmann::json j;
   j["benchmark"] = "conv4d";
   j["device"] = deviceJson(choice.device);
   j["peak"] = peak.toJson();
+  j["peak"]["device_fma_gflop_per_cpu_second"] = peakPerCpu;
   j["kernels"] = nlohmann::json::array();
   for (size_t i = 0; i < records.size(); ++i) {
     nlohmann::json k = records[i].toJson(peak);
     k["process_cpu_utilisation"] = utilisations[i];
+    k["gflop_per_cpu_second"] = perCpu[i];
+    k["fraction_of_fma_peak_per_cpu_second"] = perCpu[i] / peakPerCpu;
     j["kernels"].push_back(k);
   }
   std::cout << j.dump(2) << std::endl;
