@@ -57,6 +57,7 @@ clps_embed_kernels(CLPS_EMBEDDED_CPP ${CLPS_KERNEL_SOURCES})
 #   clps_ps      src/ps       photometric stereo inputs, observation maps, classical solvers, evaluation
 #   clps_render  src/render   synthetic training data: renderer, augmentation, batch pipeline
 #   clps_train   src/train    the training scheduler: schedule, validation, checkpoints, logs
+#   clps_infer   src/infer    normal estimation with a trained model (rotation ensembles, tiles)
 # `clps` links them all. Public headers live in include/clps/<area>/.
 function(clps_area name)
   cmake_parse_arguments(A "" "" "DIRS;DEPS" ${ARGN})
@@ -87,8 +88,9 @@ clps_area(nn DIRS nn DEPS clps_core)
 clps_area(ps DIRS ps DEPS clps_core OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
 clps_area(render DIRS render DEPS clps_ps clps_core)
 clps_area(train DIRS train DEPS clps_nn clps_render)
+clps_area(infer DIRS infer DEPS clps_nn clps_ps)
 add_library(clps INTERFACE)
-target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render clps_train)
+target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render clps_train clps_infer)
 
 # ---------------------------------------------------------------------------------------------
 # Command-line tools (src/cli): thin layers over the library; src/cli/CMakeLists.txt lists them.

@@ -10,7 +10,7 @@ target_include_directories(clps_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clps_testing PUBLIC clps_core GTest::gtest)
 target_compile_definitions(clps_testing PUBLIC CLPS_BIN_DIR="${CMAKE_BINARY_DIR}")
 
-foreach(area core nn ps render train tools)
+foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
   foreach(src ${tests})
     get_filename_component(name ${src} NAME_WE)

@@ -118,6 +118,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
                                      layers_[next].kind == LayerKind::SpatialConv))
       ++next;
     s = 1;
+    channels = config.f;
   }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;

@@ -1,0 +1,243 @@
+#include "clps/infer/unet4d_estimator.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "clps/nn/heatmap.hpp"
+#include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/spatial_conv.hpp"
+#include "clps/nn/unet4d.hpp"
+#include "clps/ps/device_observation_map.hpp"
+#include "clps/runtime/error.hpp"
+
+namespace clps::infer {
+namespace {
+
+// Adds rotateAboutViewAxis(n, -t) to acc: the prediction made in the rotated frame, rotated back.
+void accumulateRotatedBack(const float n[3], const ps::ViewRotation& r, double* acc) {
+  acc[0] += r.c * n[0] + r.s * n[1];
+  acc[1] += -r.s * n[0] + r.c * n[1];
+  acc[2] += n[2];
+}
+
+void normaliseInto(const std::vector<double>& sum, std::vector<float>& out) {
+  for (size_t i = 0; i + 2 < sum.size(); i += 3) {
+    const double len = std::sqrt(sum[i] * sum[i] + sum[i + 1] * sum[i + 1] + sum[i + 2] * sum[i + 2]);
+    if (len > 0)
+      for (int k = 0; k < 3; ++k) out[i + k] = static_cast<float>(sum[i + k] / len);
+  }
+}
+
+void checkInput(const ps::PhotometricData& data, const nn::ModelConfig& config) {
+  data.checkConsistent();
+  if (data.maskedPixels() == 0) throw clps::Error(data.name + ": the mask is empty");
+  (void)config;
+}
+
+}  // namespace
+
+Unet4dEstimator::Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, Unet4dOptions options)
+    : ctx_(ctx), model_(model), o_(options) {
+  if (o_.rotations < 1) throw clps::Error("unet4d: the number of rotations must be >= 1");
+  if (o_.tile < 1 || o_.batch < 1) throw clps::Error("unet4d: tile and batch sizes must be >= 1");
+  model_.config.validate();
+}
+
+std::vector<float> Unet4dEstimator::estimate(const ps::PhotometricData& data,
+                                             const std::function<void(size_t, size_t)>& progress,
+                                             EstimateTiming* timing) {
+  checkInput(data, model_.config);
+  EstimateTiming t;
+  const auto start = std::chrono::steady_clock::now();
+  auto normals = o_.perPatch ? perPatch(data, progress, t) : fullyConvolutional(data, progress, t);
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (timing) *timing = t;
+  return normals;
+}
+
+std::vector<float> Unet4dEstimator::perPatch(const ps::PhotometricData& data,
+                                             const std::function<void(size_t, size_t)>& progress,
+                                             EstimateTiming& timing) {
+  const auto& cfg = model_.config;
+  const ps::MapGeometry g{cfg.w, cfg.b};
+  const auto pixels = ps::maskedPixelList(data);
+  const int batch = static_cast<int>(std::min<size_t>(o_.batch, pixels.size()));
+  ps::DeviceObservationMaps maps(ctx_, data, g);
+  nn::UNet4d net(ctx_, cfg, batch, nn::UNet4d::Mode::Inference);
+  net.setWeights(model_.weights);
+  nn::HeatmapDecoder decoder(ctx_, batch, cfg.w);
+  cl::Buffer input(ctx_, net.inputCount() * sizeof(float));
+  cl::Buffer predicted(ctx_, static_cast<size_t>(batch) * 3 * sizeof(float));
+  std::vector<double> sum(data.pixels() * 3, 0.0);
+  const size_t batchesPerRotation = (pixels.size() + batch - 1) / batch, total = batchesPerRotation * o_.rotations;
+  size_t done = 0;
+  for (int r = 0; r < o_.rotations; ++r) {
+    const auto rot = ps::ViewRotation::ofDegrees(360.0 * r / o_.rotations);
+    maps.setLights(rot);
+    for (size_t startPixel = 0; startPixel < pixels.size(); startPixel += batch) {
+      std::vector<std::array<int, 2>> centres(pixels.begin() + startPixel,
+                                              pixels.begin() + std::min(pixels.size(), startPixel + batch));
+      const size_t n = centres.size();
+      centres.resize(batch, centres.back());  // pad the last batch with a repeated pixel
+      maps.patches(centres, rot, input);
+      net.forward(input);
+      decoder.decode(net.heatmap(), predicted);
+      const auto out = predicted.read<float>(static_cast<size_t>(batch) * 3);
+      for (size_t i = 0; i < n; ++i) {
+        const size_t px = static_cast<size_t>(centres[i][0]) * data.width + centres[i][1];
+        accumulateRotatedBack(&out[3 * i], rot, &sum[3 * px]);
+      }
+      timing.networkPixels += batch;
+      if (progress) progress(++done, total);
+    }
+  }
+  std::vector<float> normals(data.pixels() * 3, 0.0f);
+  normaliseInto(sum, normals);
+  return normals;
+}
+
+std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data,
+                                                       const std::function<void(size_t, size_t)>& progress,
+                                                       EstimateTiming& timing) {
+  const auto& cfg = model_.config;
+  const int T = o_.tile, pairs = (cfg.b - 1) / 2, inSide = T + 2 * pairs, w = cfg.w, f = cfg.f;
+  const ps::MapGeometry g{w, cfg.b};
+  ps::DeviceObservationMaps maps(ctx_, data, g);
+  nn::UNet4d net(ctx_, cfg, T * T, nn::UNet4d::Mode::FeaturesInference);
+  net.setWeights(model_.weights);
+
+  // The 4D part over one tile: (obs, spatial) pairs shrinking the spatial side by 2 each, the last
+  // writing the U-Net's input [T*T][w][w][f] directly.
+  struct Stage {
+    std::unique_ptr<nn::PhotometricConv> obs;
+    std::unique_ptr<nn::SpatialConv> spatial;
+    cl::Buffer obsWeights, spatialWeights, obsOut, spatialOut;
+  };
+  cl::Buffer tileMaps(ctx_, static_cast<size_t>(inSide) * inSide * w * w * sizeof(float));
+  cl::Buffer features(ctx_, net.inputCount() * sizeof(float));
+  std::vector<Stage> stages(pairs);
+  for (int k = 0; k < pairs; ++k) {
+    const int side = inSide - 2 * k;
+    Stage& s = stages[k];
+    s.obs = std::make_unique<nn::PhotometricConv>(ctx_, nn::PhotometricConvShape{1, side, side, w, k == 0 ? 1 : f, f});
+    nn::SpatialConvShape ss;
+    ss.n = 1, ss.bh = side, ss.bw = side, ss.w = w, ss.cin = f, ss.cout = f, ss.relu = true;
+    s.spatial = std::make_unique<nn::SpatialConv>(ctx_, ss);
+    s.obsWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_obs");
+    s.spatialWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_spatial");
+    s.obsOut = cl::Buffer(ctx_, static_cast<size_t>(side) * side * w * w * f * sizeof(float));
+    s.spatialOut = k + 1 == pairs ? features
+                                  : cl::Buffer(ctx_, static_cast<size_t>(side - 2) * (side - 2) * w * w * f * sizeof(float));
+  }
+  nn::HeatmapDecoder decoder(ctx_, T * T, w);
+  cl::Buffer predicted(ctx_, static_cast<size_t>(T) * T * 3 * sizeof(float));
+
+  // An integer centre keeps rotations by multiples of 90 degrees exact index permutations.
+  const double cr = std::floor((data.height - 1) / 2.0), cc = std::floor((data.width - 1) / 2.0);
+  const auto pixels = ps::maskedPixelList(data);
+  std::vector<double> sum(data.pixels() * 3, 0.0);
+  std::vector<double> qRow(pixels.size()), qCol(pixels.size());
+
+  // Tiles of every rotation, counted first for the progress line.
+  struct Plan {
+    ps::ViewRotation rot;
+    int y0, x0, gh, gw;
+    std::vector<uint8_t> needed, valid;
+    std::vector<std::array<int, 2>> tiles;
+  };
+  std::vector<Plan> plans(o_.rotations);
+  size_t totalTiles = 0;
+  for (int r = 0; r < o_.rotations; ++r) {
+    Plan& p = plans[r];
+    p.rot = ps::ViewRotation::ofDegrees(360.0 * r / o_.rotations);
+    const double c = p.rot.c, s = p.rot.s;
+    double minR = 1e30, maxR = -1e30, minC = 1e30, maxC = -1e30;
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      // Inverse of the tile's sampling map (original = centre + M (q - centre)).
+      const double dr = pixels[i][0] - cr, dc = pixels[i][1] - cc;
+      qCol[i] = cc + c * dc + s * dr;
+      qRow[i] = cr - s * dc + c * dr;
+      minR = std::min(minR, qRow[i]), maxR = std::max(maxR, qRow[i]);
+      minC = std::min(minC, qCol[i]), maxC = std::max(maxC, qCol[i]);
+    }
+    p.y0 = static_cast<int>(std::floor(minR)), p.x0 = static_cast<int>(std::floor(minC));
+    p.gh = static_cast<int>(std::floor(maxR)) + 2 - p.y0, p.gw = static_cast<int>(std::floor(maxC)) + 2 - p.x0;
+    p.needed.assign(static_cast<size_t>(p.gh) * p.gw, 0);
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const int iy = static_cast<int>(std::floor(qRow[i])) - p.y0, ix = static_cast<int>(std::floor(qCol[i])) - p.x0;
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) p.needed[static_cast<size_t>(iy + dy) * p.gw + ix + dx] = 1;
+    }
+    // A grid point's prediction is usable when its source position is inside the mask.
+    p.valid.assign(p.needed.size(), 0);
+    for (int gy = 0; gy < p.gh; ++gy)
+      for (int gx = 0; gx < p.gw; ++gx) {
+        const double dr = p.y0 + gy - cr, dc = p.x0 + gx - cc;
+        const long col = std::lround(cc + c * dc - s * dr), row = std::lround(cr + s * dc + c * dr);
+        p.valid[static_cast<size_t>(gy) * p.gw + gx] = data.inMask(static_cast<int>(row), static_cast<int>(col));
+      }
+    for (int ty = 0; ty < p.gh; ty += T)
+      for (int tx = 0; tx < p.gw; tx += T) {
+        bool any = false;
+        for (int y = ty; y < std::min(ty + T, p.gh) && !any; ++y)
+          for (int x = tx; x < std::min(tx + T, p.gw) && !any; ++x) any = p.needed[static_cast<size_t>(y) * p.gw + x];
+        if (any) p.tiles.push_back({ty, tx});
+      }
+    totalTiles += p.tiles.size();
+  }
+
+  size_t done = 0;
+  for (int r = 0; r < o_.rotations; ++r) {
+    Plan& p = plans[r];
+    const double c = p.rot.c, s = p.rot.s;
+    maps.setLights(p.rot);
+    std::vector<float> grid(static_cast<size_t>(p.gh) * p.gw * 3, 0.0f);
+    for (const auto& [ty, tx] : p.tiles) {
+      maps.tile(p.y0 + ty - pairs, p.x0 + tx - pairs, inSide, inSide, cr, cc, p.rot, tileMaps);
+      const cl::Buffer* in = &tileMaps;
+      for (auto& st : stages) {
+        st.obs->forward(*in, st.obsWeights, st.obsOut);
+        st.spatial->forward(st.obsOut, st.spatialWeights, st.spatialOut);
+        in = &st.spatialOut;
+      }
+      net.forward(features);
+      decoder.decode(net.heatmap(), predicted);
+      const auto out = predicted.read<float>(static_cast<size_t>(T) * T * 3);
+      for (int y = 0; y < T && ty + y < p.gh; ++y)
+        for (int x = 0; x < T && tx + x < p.gw; ++x)
+          std::copy_n(&out[(static_cast<size_t>(y) * T + x) * 3], 3, &grid[(static_cast<size_t>(ty + y) * p.gw + tx + x) * 3]);
+      timing.networkPixels += static_cast<long long>(T) * T;
+      if (progress) progress(++done, totalTiles);
+    }
+    // Each pixel: bilinear interpolation of the predicted normals at its rotated-grid position.
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const double dr = pixels[i][0] - cr, dc = pixels[i][1] - cc;
+      const double qc = cc + c * dc + s * dr - p.x0, qr = cr - s * dc + c * dr - p.y0;
+      const int iy = static_cast<int>(std::floor(qr)), ix = static_cast<int>(std::floor(qc));
+      const double fy = qr - iy, fx = qc - ix;
+      float n[3] = {0, 0, 0};
+      double wsum = 0;
+      for (int pass = 0; pass < 2 && wsum == 0; ++pass)  // pass 1: ignore validity (no valid neighbour)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const size_t gi = static_cast<size_t>(iy + dy) * p.gw + ix + dx;
+            const double wgt = (dy ? fy : 1 - fy) * (dx ? fx : 1 - fx);
+            if (wgt <= 0 || (pass == 0 && !p.valid[gi])) continue;
+            for (int k = 0; k < 3; ++k) n[k] += static_cast<float>(wgt * grid[3 * gi + k]);
+            wsum += wgt;
+          }
+      const size_t px = static_cast<size_t>(pixels[i][0]) * data.width + pixels[i][1];
+      const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+      if (len > 0) {
+        for (auto& v : n) v = static_cast<float>(v / len);
+        accumulateRotatedBack(n, p.rot, &sum[3 * px]);
+      }
+    }
+  }
+  std::vector<float> normals(data.pixels() * 3, 0.0f);
+  normaliseInto(sum, normals);
+  return normals;
+}
+
+}  // namespace clps::infer

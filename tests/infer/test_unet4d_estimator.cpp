@@ -1,0 +1,120 @@
+// Normal estimation with the network: the fully-convolutional tiled path against the per-patch
+// definition, at rotations where both are exact (multiples of 90 degrees), on a small model.
+// CLPS_TEST_LABEL_DEVICE
+#include <cmath>
+
+#include "clps/infer/unet4d_estimator.hpp"
+#include "support/harness.hpp"
+
+using namespace clps;
+
+namespace {
+
+// A Lambertian sphere under random lights, 21 x 26 pixels, in a disk mask.
+ps::PhotometricData sphereData(clps::testing::TestRng& rng) {
+  ps::PhotometricData d;
+  d.name = "test sphere";
+  d.width = 26, d.height = 21;
+  const int lights = 60;
+  for (int j = 0; j < lights; ++j) {
+    const double z = rng.uniform(0.3f, 1.0f), phi = rng.uniform(0.f, 6.2831853f), r = std::sqrt(1 - z * z);
+    d.lights.insert(d.lights.end(), {float(r * std::cos(phi)), float(r * std::sin(phi)), float(z)});
+  }
+  d.mask.assign(d.pixels(), 0);
+  d.normals.assign(d.pixels() * 3, 0.f);
+  d.images.assign(d.pixels() * lights, 0.f);
+  const double cy = 10, cx = 12.5, radius = 9;
+  for (int row = 0; row < d.height; ++row)
+    for (int col = 0; col < d.width; ++col) {
+      const double x = (col - cx) / radius, y = -(row - cy) / radius, rr = x * x + y * y;
+      if (rr >= 0.95) continue;
+      const size_t p = static_cast<size_t>(row) * d.width + col;
+      d.mask[p] = 1;
+      const double n[3] = {x, y, std::sqrt(1 - rr)};
+      for (int k = 0; k < 3; ++k) d.normals[3 * p + k] = float(n[k]);
+      for (int j = 0; j < lights; ++j) {
+        const float* l = &d.lights[3 * j];
+        d.images[j * d.pixels() + p] = float(std::max(0.0, n[0] * l[0] + n[1] * l[1] + n[2] * l[2]));
+      }
+    }
+  return d;
+}
+
+nn::ModelFile smallModel() {
+  nn::ModelFile m;
+  m.config.w = 16;
+  m.config.f = 4;
+  m.weights = nn::glorotUniformInit(m.config, 42);
+  return m;
+}
+
+// Fraction of masked pixels whose normals differ beyond the forward tolerance. A handful may
+// differ through the decoder's argmax: two heat-map cells within float rounding of each other
+// (the two paths sum in different orders) pick different peaks, a property of the decoder.
+double mismatchFraction(const ps::PhotometricData& d, const std::vector<float>& a, const std::vector<float>& b) {
+  size_t bad = 0, total = 0;
+  for (size_t p = 0; p < d.pixels(); ++p) {
+    if (!d.mask[p]) continue;
+    ++total;
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(a[3 * p + k] - b[3 * p + k]) > 1e-5 + 1e-4 * std::abs(b[3 * p + k])) {
+        ++bad;
+        break;
+      }
+  }
+  return double(bad) / total;
+}
+
+}  // namespace
+
+TEST(Unet4dEstimator, FullyConvolutionalEqualsPerPatchAtMultiplesOf90Degrees) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  const auto data = sphereData(rng);
+  const auto model = smallModel();
+  for (int rotations : {1, 4}) {
+    SCOPED_TRACE("K_test = " + std::to_string(rotations));
+    infer::Unet4dOptions fc, patch;
+    fc.rotations = patch.rotations = rotations;
+    fc.tile = 7;  // several tiles, not a multiple of the image size
+    patch.perPatch = true;
+    patch.batch = 37;
+    const auto a = infer::Unet4dEstimator(ctx, model, fc).estimate(data);
+    const auto b = infer::Unet4dEstimator(ctx, model, patch).estimate(data);
+    const double mismatch = mismatchFraction(data, a, b);
+    std::cerr << "[clps test] pixels differing beyond the forward tolerance: " << 100 * mismatch << "%\n";
+    EXPECT_LE(mismatch, 0.01);
+    for (size_t p = 0; p < data.pixels(); ++p) {
+      const double len = std::sqrt(a[3 * p] * a[3 * p] + a[3 * p + 1] * a[3 * p + 1] + a[3 * p + 2] * a[3 * p + 2]);
+      EXPECT_NEAR(len, data.mask[p] ? 1.0 : 0.0, 1e-5) << p;
+    }
+  }
+}
+
+TEST(Unet4dEstimator, TwelveRotationsGiveUnitNormalsInsideTheMask) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  const auto data = sphereData(rng);
+  infer::Unet4dOptions o;
+  o.rotations = 12;
+  o.tile = 9;
+  infer::EstimateTiming timing;
+  size_t lastDone = 0, lastTotal = 0;
+  const auto n = infer::Unet4dEstimator(ctx, smallModel(), o)
+                     .estimate(data, [&](size_t done, size_t total) { lastDone = done, lastTotal = total; }, &timing);
+  EXPECT_EQ(lastDone, lastTotal);
+  EXPECT_GT(timing.networkPixels, 12 * 81);
+  for (size_t p = 0; p < data.pixels(); ++p) {
+    if (data.mask[p]) {
+      EXPECT_NEAR(std::hypot(n[3 * p], n[3 * p + 1], n[3 * p + 2]), 1.0, 1e-5);
+    }
+  }
+}
+
+TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  auto data = sphereData(rng);
+  std::fill(data.mask.begin(), data.mask.end(), 0);
+  EXPECT_THROW(infer::Unet4dEstimator(ctx, smallModel()).estimate(data), clps::Error);
+}
