@@ -1,0 +1,94 @@
+// clps-render as a user runs it: scenes in the DiLiGenT and CyclesPS layouts, the conversion
+// back, the test suite with its least-squares report, and the error paths (exit status 2).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/run_tool.hpp"
+
+using clps::testing::runTool;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path tempDir(const std::string& what) {
+  const fs::path p = fs::temp_directory_path() / ("clps-render-tool-" + what + "-" + std::to_string(getpid()));
+  fs::remove_all(p);
+  return p;
+}
+}  // namespace
+
+TEST(ClpsRender, WritesADiligentFolder) {
+  const fs::path out = tempDir("scene");
+  auto r = runTool("clps-render", "scene " + out.string() +
+                                      " --size 40 --lights 12 --seed 3 --colour --ambient 0.01 --full-well 10000"
+                                      " --read-noise 0.001 --calibration-error 0.5 --min-intensity 0.5 --max-intensity 1.5");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  for (const char* f : {"filenames.txt", "001.png", "012.png", "light_directions.txt", "light_intensities.txt", "mask.png",
+                        "Normal_gt.mat"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream names(out / "filenames.txt");
+  int lines = 0;
+  for (std::string line; std::getline(names, line);) lines += !line.empty();
+  EXPECT_EQ(lines, 12);
+  // Existing output is never overwritten.
+  auto again = runTool("clps-render", "scene " + out.string() + " --size 40 --lights 12");
+  EXPECT_EQ(again.exitCode, 2) << again.output;
+  EXPECT_NE(again.output.find("exists"), std::string::npos) << again.output;
+  fs::remove_all(out);
+}
+
+TEST(ClpsRender, CyclesPsLayoutRoundTripsThroughTheConverter) {
+  const fs::path root = tempDir("cycles");
+  const fs::path object = root / "PRPS" / "blob";
+  auto r = runTool("clps-render", "scene " + object.string() + " --size 32 --lights 9 --layout cyclesps --set metallic");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(object / "images_metallic" / "00008.tif"));
+  auto c = runTool("clps-render", "from-cyclesps " + object.string() + " metallic " + (root / "dil").string());
+  ASSERT_EQ(c.exitCode, 0) << c.output;
+  EXPECT_TRUE(fs::exists(root / "dil" / "009.png"));
+  EXPECT_TRUE(fs::exists(root / "dil" / "Normal_gt.mat"));
+  fs::remove_all(root);
+}
+
+TEST(ClpsRender, SuiteWritesEveryScene) {
+  const fs::path out = tempDir("suite");
+  auto r = runTool("clps-render", "suite " + out.string() + " --size 24 --evaluate");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  std::ifstream in(out / "suite.json");
+  const auto suite = nlohmann::json::parse(in);
+  ASSERT_EQ(suite["scenes"].size(), 18u);
+  for (const auto& s : suite["scenes"]) EXPECT_TRUE(fs::exists(out / s["name"].get<std::string>() / "mask.png"));
+  std::ifstream ls(out / "lstsq.json");
+  const auto errors = nlohmann::json::parse(ls);
+  ASSERT_EQ(errors.size(), 18u);
+  for (const auto& e : errors) {
+    EXPECT_GT(e["mean_deg"].get<double>(), 0.0);
+    EXPECT_LT(e["mean_deg"].get<double>(), 60.0);
+  }
+  EXPECT_NE(r.out.find("sphere_specular_17"), std::string::npos) << r.out;
+  fs::remove_all(out);
+}
+
+TEST(ClpsRender, BadInputExitsWithStatusTwo) {
+  const fs::path out = tempDir("bad");
+  auto bits = runTool("clps-render", "scene " + out.string() + " --bits 12");
+  EXPECT_EQ(bits.exitCode, 2) << bits.output;
+  EXPECT_NE(bits.output.find("--bits"), std::string::npos) << bits.output;
+  auto material = runTool("clps-render", "scene " + out.string() + " --material velvet");
+  EXPECT_EQ(material.exitCode, 2);
+  EXPECT_NE(material.output.find("velvet"), std::string::npos) << material.output;
+  fs::create_directories(out);
+  std::ofstream(out / "lights.txt") << "0 0 1\n0.5 0.5\n";
+  auto lights = runTool("clps-render", "scene " + (out / "s").string() + " --light-file " + (out / "lights.txt").string());
+  EXPECT_EQ(lights.exitCode, 2);
+  EXPECT_NE(lights.output.find("lights.txt:2"), std::string::npos) << lights.output;
+  EXPECT_FALSE(fs::exists(out / "s")) << "nothing half-written";
+  auto missing = runTool("clps-render", "from-cyclesps " + (out / "nothing").string() + " specular " + (out / "x").string());
+  EXPECT_EQ(missing.exitCode, 2);
+  EXPECT_NE(missing.output.find("light.txt"), std::string::npos) << missing.output;
+  fs::remove_all(out);
+}
