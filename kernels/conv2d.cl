@@ -25,6 +25,8 @@
 //   CONV_STEP        3 (inputs of an item's pixels disjoint; 3x3 with W >= 3) or 1
 //   CONV_NB          images per work-item (register blocking over the batch)
 //   CONV_RELU        1: the forward output is max(acc, 0)
+//   CONV_CIN         0, or Cin as a compile-time constant for conv2d_forward: the pixel stride of
+//                    the input then folds into the load addresses (else one integer add per FMA)
 //   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
 #ifndef CONV_VEC
 #define CONV_VEC 16
@@ -46,6 +48,9 @@
 #endif
 #ifndef CONV_RELU
 #define CONV_RELU 0
+#endif
+#ifndef CONV_CIN
+#define CONV_CIN 0
 #endif
 #ifndef CONV_CI_BLK
 #define CONV_CI_BLK 8
@@ -97,11 +102,15 @@ inline int conv_tile_start(int tile, int width, int count) {
 // broadcast ({1to16} on AVX-512) instead of a separate shuffle on an FMA port, which is what
 // limited a contiguous pixel block. Per input channel and kernel row: 3 weight vectors and
 // 3*NB*PX FMAs. Zero padding: rows outside the image are skipped; the two taps that can fall
-// left/right of the image (first pixel kx = 0, last pixel kx = 2) run in their own loops,
-// only for tiles that touch no edge.
+// left/right of the image (first pixel kx = 0, last pixel kx = 2) use a weight scaled by 0 or 1.
 __kernel void conv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
-                             __global float* restrict out, const int N, const int H, const int W, const int Cin,
-                             const int Cout) {
+                             __global float* restrict out, const int N, const int H, const int W,
+                             const int CinArg, const int Cout) {
+#if CONV_CIN
+  const int Cin = CONV_CIN;  // the host passes the same value as CinArg
+#else
+  const int Cin = CinArg;
+#endif
   const int coTiles = CLPS_DIV_UP(Cout, CONV_VEC);
   const int span = CONV_STEP * CONV_PX;  // pixels covered by the CONV_STEP phases of a tile
   const int xTiles = CLPS_DIV_UP(W, span);
@@ -131,8 +140,14 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
     for (int m = 0; m < CONV_PX; ++m) acc[b][m] = (vec_t)(0.0f);
 
 #if CONV_KSIZE == 3
+  // The two taps that may fall outside the image (first pixel kx = 0, last pixel kx = 2) read,
+  // at an edge, the pixel itself with a zeroed weight: no branch in the channel loop. (A
+  // non-finite input then gives NaN where a padded zero would give +-Inf: both are non-finite.)
   const bool hasLeft = x0 > 0;
   const bool hasRight = x0 + CONV_STEP * (CONV_PX - 1) + 1 < W;
+  const int leftOffset = hasLeft ? -Cin : 0;
+  const int rightOffset = (CONV_PX - 1) * CONV_STEP * Cin + (hasRight ? Cin : 0);
+  const float leftScale = hasLeft ? 1.0f : 0.0f, rightScale = hasRight ? 1.0f : 0.0f;
   for (int ky = 0; ky < 3; ++ky) {
     const int yy = y + ky - 1;
     if (yy < 0 || yy >= H) continue;
@@ -144,8 +159,11 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
       const vec_t w0 = conv_load_channels(wrow + (size_t)ci * Cout);
       const vec_t w1 = conv_load_channels(wrow + (size_t)(Cin + ci) * Cout);
       const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
+      const vec_t w0Edge = w0 * leftScale, w2Edge = w2 * rightScale;
 #pragma unroll
-      for (int b = 0; b < CONV_NB; ++b)
+      for (int b = 0; b < CONV_NB; ++b) {
+        acc[b][0] = fma((vec_t)(src[b][leftOffset + ci]), w0Edge, acc[b][0]);
+        acc[b][CONV_PX - 1] = fma((vec_t)(src[b][rightOffset + ci]), w2Edge, acc[b][CONV_PX - 1]);
 #pragma unroll
         for (int m = 0; m < CONV_PX; ++m) {
           __global const float* px = src[b] + m * pixStride + ci;  // input pixel x0 + STEP*m
@@ -153,21 +171,6 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
           acc[b][m] = fma((vec_t)(px[0]), w1, acc[b][m]);
           if (m < CONV_PX - 1) acc[b][m] = fma((vec_t)(px[Cin]), w2, acc[b][m]);
         }
-    }
-    if (hasLeft) {  // first pixel, kx = 0
-      for (int ci = 0; ci < Cin; ++ci) {
-        const vec_t w0 = conv_load_channels(wrow + (size_t)ci * Cout);
-#pragma unroll
-        for (int b = 0; b < CONV_NB; ++b) acc[b][0] = fma((vec_t)(src[b][ci - Cin]), w0, acc[b][0]);
-      }
-    }
-    if (hasRight) {  // last pixel, kx = 2
-      for (int ci = 0; ci < Cin; ++ci) {
-        const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
-#pragma unroll
-        for (int b = 0; b < CONV_NB; ++b)
-          acc[b][CONV_PX - 1] =
-              fma((vec_t)(src[b][(CONV_PX - 1) * pixStride + Cin + ci]), w2, acc[b][CONV_PX - 1]);
       }
     }
   }

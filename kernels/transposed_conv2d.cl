@@ -37,6 +37,9 @@
 //   TCONV_PX          input columns per work-item (host: PX <= W forward, 2*PX <= W backwardData
 //                     when W >= 2, pixels then two apart)
 //   TCONV_NB          images per work-item of tconv2d_backward_data
+//   TCONV_IN_C        0, or the channel count of the tensor a kernel reads (Cin forward, Cout
+//                     backwardData) as a compile-time constant: its pixel stride then folds into
+//                     the load addresses
 //   TCONV_RELU        1: the forward output is max(acc, 0)
 #ifndef TCONV_VEC
 #define TCONV_VEC 16
@@ -46,6 +49,9 @@
 #endif
 #ifndef TCONV_PX
 #define TCONV_PX 3
+#endif
+#ifndef TCONV_IN_C
+#define TCONV_IN_C 0
 #endif
 #ifndef TCONV_NB
 #define TCONV_NB 1
@@ -94,8 +100,13 @@ inline int tconv_tile_start(int tile, int width, int count) {
 // pixels rows 2a, 2a+1, columns 2b0 .. 2b0+2PX-1, 4*PX vector accumulators. Two passes over
 // Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
 __kernel void tconv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
-                              __global float* restrict out, const int N, const int H, const int W, const int Cin,
+                              __global float* restrict out, const int N, const int H, const int W, const int CinArg,
                               const int Cout) {
+#if TCONV_IN_C
+  const int Cin = TCONV_IN_C;  // the host passes the same value as CinArg
+#else
+  const int Cin = CinArg;
+#endif
   const int coTiles = CLPS_DIV_UP(Cout, TCONV_VEC);
   const int bTiles = CLPS_DIV_UP(W, TCONV_PX);
   const int gid = (int)get_global_id(0);
@@ -184,10 +195,15 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
 // TCONV_PX pixels j = j0 + 2m of row i (j0 = tile start + phase) x one channel vector. Pixels two
 // apart read disjoint dOut columns 2j .. 2j+2, so every dOut value feeds one FMA (an embedded
 // broadcast). dOut row 2i+2 is skipped past the bottom; column 2j+2 of the last pixel of the
-// image (j = W-1) lies past the right edge, so that tap runs in its own loop when it exists.
+// image (j = W-1) lies past the right edge (weight scaled by 0 there).
 __kernel void tconv2d_backward_data(__global const float* restrict dOut, __global const float* restrict wT,
                                     __global float* restrict dIn, const int N, const int H, const int W,
-                                    const int Cin, const int Cout) {
+                                    const int Cin, const int CoutArg) {
+#if TCONV_IN_C
+  const int Cout = TCONV_IN_C;  // the host passes the same value as CoutArg
+#else
+  const int Cout = CoutArg;
+#endif
   const int ciTiles = CLPS_DIV_UP(Cin, TCONV_VEC);
   const int step = W >= 2 ? 2 : 1;
   const int span = step * TCONV_PX;
@@ -220,6 +236,10 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
 #pragma unroll
     for (int m = 0; m < TCONV_PX; ++m) acc[b][m] = (vec_t)(0.0f);
 
+  // The last pixel's kx = 2 tap (dOut column 2j+2) lies past the right edge for j = W-1: there it
+  // reads column 2j with a zeroed weight (no branch in the channel loop).
+  const int rightOffset = (TCONV_PX - 1) * pixStride + (hasRight ? 2 * Cout : 0);
+  const float rightScale = hasRight ? 1.0f : 0.0f;
   for (int ky = 0; ky < 3; ++ky) {
     const int oy = 2 * i + ky;
     if (oy >= Ho) continue;
@@ -231,8 +251,10 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
       const vec_t w0 = tconv_load_channels(wrow + (size_t)co * Cin);
       const vec_t w1 = tconv_load_channels(wrow + (size_t)(Cout + co) * Cin);
       const vec_t w2 = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin);
+      const vec_t w2Edge = w2 * rightScale;
 #pragma unroll
-      for (int b = 0; b < TCONV_NB; ++b)
+      for (int b = 0; b < TCONV_NB; ++b) {
+        acc[b][TCONV_PX - 1] = fma((vec_t)(src[b][rightOffset + co]), w2Edge, acc[b][TCONV_PX - 1]);
 #pragma unroll
         for (int m = 0; m < TCONV_PX; ++m) {
           __global const float* px = src[b] + m * pixStride + co;  // dOut column 2j
@@ -240,14 +262,6 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
           acc[b][m] = fma((vec_t)(px[Cout]), w1, acc[b][m]);
           if (m < TCONV_PX - 1) acc[b][m] = fma((vec_t)(px[2 * Cout]), w2, acc[b][m]);
         }
-    }
-    if (hasRight) {  // last pixel, kx = 2
-      for (int co = 0; co < Cout; ++co) {
-        const vec_t w2 = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin);
-#pragma unroll
-        for (int b = 0; b < TCONV_NB; ++b)
-          acc[b][TCONV_PX - 1] =
-              fma((vec_t)(src[b][(TCONV_PX - 1) * pixStride + 2 * Cout + co]), w2, acc[b][TCONV_PX - 1]);
       }
     }
   }

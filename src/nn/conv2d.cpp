@@ -153,9 +153,9 @@ ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, in
   return t;
 }
 
-std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu) {
+std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu, int channelsIn) {
   std::ostringstream o;
-  o << "-DCONV_KSIZE=" << kernel << " -DCONV_VEC=" << t.vec.width << " -DCONV_CO_PARTIAL=" << t.vec.partial
+  o << "-DCONV_CIN=" << channelsIn << " -DCONV_KSIZE=" << kernel << " -DCONV_VEC=" << t.vec.width << " -DCONV_CO_PARTIAL=" << t.vec.partial
     << " -DCONV_PX=" << t.px << " -DCONV_STEP=" << t.step << " -DCONV_NB=" << t.nb
     << " -DCONV_RELU=" << (relu ? 1 : 0);
   return o.str();
@@ -180,8 +180,8 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   backwardTiling_ = forwardTiling(ctx, shape, shape.cin);
   const auto& fwd = forwardTiling_;
   const auto& bwd = backwardTiling_;
-  forwardOptions_ = kernelOptions(fwd, shape.kernel, shape.relu);
-  backwardDataOptions_ = kernelOptions(bwd, shape.kernel, false);
+  forwardOptions_ = kernelOptions(fwd, shape.kernel, shape.relu, shape.cin);
+  backwardDataOptions_ = kernelOptions(bwd, shape.kernel, false, shape.cout);
   forward_ = ctx.kernel("conv2d", "conv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("conv2d", "conv2d_forward", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");

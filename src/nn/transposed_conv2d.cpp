@@ -36,9 +36,9 @@ detail::ConvWeightGradient::Map weightGradMap(const TransposedConv2dShape& s) {
   return {s.h, s.w, s.cin, 2 * s.h, 2 * s.w, s.cout, s.h, s.w, 3, 0, 0, 2, 1};
 }
 
-std::string options(const detail::ChannelVector& v, int px, int nb, bool relu) {
+std::string options(const detail::ChannelVector& v, int px, int nb, bool relu, int channelsIn) {
   std::ostringstream o;
-  o << "-DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
+  o << "-DTCONV_IN_C=" << channelsIn << " -DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
     << " -DTCONV_NB=" << nb << " -DTCONV_RELU=" << (relu ? 1 : 0);
   return o.str();
 }
@@ -60,14 +60,14 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
-  forwardOptions_ = options(fv, forwardPx_, 1, shape.relu);
+  forwardOptions_ = options(fv, forwardPx_, 1, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1), about 16 accumulators over pixels x images.
   const auto bv = detail::channelVector(ctx, shape.cin);
   const int step = shape.w >= 2 ? 2 : 1;
   backwardPx_ = std::max(1, std::min(shape.w / step, 16));
   backwardNb_ = std::max(1, std::min(16 / backwardPx_, shape.n));
   backwardTiles_ = CLPS_DIV_UP_HOST(shape.cin, bv.width);
-  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false);
+  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false, shape.cout);
   forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
