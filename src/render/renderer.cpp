@@ -150,11 +150,20 @@ const SceneRenderer::Indirect& SceneRenderer::indirect(size_t pixel) {
     if (w <= 0) continue;
     float hc, hr;
     if (!trace(static_cast<float>(col), static_cast<float>(row), z, d, hc, hr)) continue;
-    const int cc = std::clamp(static_cast<int>(std::lround((hc - offsetX_) / stride_)), 0, coarseW_ - 1);
-    const int cr = std::clamp(static_cast<int>(std::lround((hr - offsetY_) / stride_)), 0, coarseH_ - 1);
-    ind.coarse[ind.count] = static_cast<uint16_t>(cr * coarseW_ + cc);
-    ind.weight[ind.count] = 4 * w / k;
-    ++ind.count;
+    // Bilinear weights over the coarse lattice (clamped at its border).
+    const float gx = std::clamp((hc - offsetX_) / stride_, 0.0f, static_cast<float>(coarseW_ - 1));
+    const float gy = std::clamp((hr - offsetY_) / stride_, 0.0f, static_cast<float>(coarseH_ - 1));
+    const int x0 = std::min(static_cast<int>(gx), std::max(0, coarseW_ - 2)), y0 = std::min(static_cast<int>(gy), std::max(0, coarseH_ - 2));
+    const float fx = std::min(1.0f, gx - x0), fy = std::min(1.0f, gy - y0);
+    const float wts[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+    const int xs[4] = {x0, std::min(x0 + 1, coarseW_ - 1), x0, std::min(x0 + 1, coarseW_ - 1)};
+    const int ys[4] = {y0, y0, std::min(y0 + 1, coarseH_ - 1), std::min(y0 + 1, coarseH_ - 1)};
+    for (int t = 0; t < 4; ++t) {
+      if (wts[t] <= 0) continue;
+      ind.coarse[ind.count] = static_cast<uint16_t>(ys[t] * coarseW_ + xs[t]);
+      ind.weight[ind.count] = 4 * w / k * wts[t];
+      ++ind.count;
+    }
   }
   const float weight = specularDirectionalAlbedo(grid_.material[pixel], n.z);
   if (weight > 0.01f) {

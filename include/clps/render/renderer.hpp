@@ -8,7 +8,8 @@
 //   diffuse   rho_d(m) sum_k (4/K) max(0, n.d_k) B(q_k, l)     one bounce, K fixed directions d_k
 //             (a set closed under quarter turns about the view axis), q_k the first surface the
 //             ray from the pixel along d_k meets, B(q, l) = rho_d(q) max(0, n_q.l) V_q(l) its
-//             direct diffuse radiosity (on a coarse grid of stride `coarseStride`)
+//             direct diffuse radiosity (on a coarse grid of stride `coarseStride`, interpolated
+//             bilinearly at the hit)
 //   mirror    a_s(m, n.v) * pi f_q(l, -r) max(0, n_q.l) V_q(l)   r the mirror direction of v, q
 //             the surface it meets, a_s the specular layer's directional albedo (split-sum)
 // Edge pixels average their four sub-samples' direct terms (uncovered ones are black background).
@@ -25,7 +26,7 @@ namespace clps::render {
 struct RenderOptions {
   bool castShadows = true;
   bool interreflections = true;
-  int indirectDirections = 16;  // K, a multiple of 4
+  int indirectDirections = 24;  // K, a multiple of 4 (at most 32)
   int coarseStride = 5;         // radiosity grid of the diffuse bounce, pixels (odd: see coarseOffset)
   float shadowBias = 0.1f;      // pixels above the surface where shadow rays start
 };
@@ -57,9 +58,9 @@ class SceneRenderer {
  private:
   struct Indirect {
     bool ready = false;
-    uint8_t count = 0;
-    uint16_t coarse[32];
-    float weight[32];
+    int count = 0;  // entries: each hit spreads over its 4 nearest coarse points (bilinear)
+    uint16_t coarse[128];
+    float weight[128];
     int mirrorPixel = -1;
     float mirrorWeight = 0;
     Vec3 mirrorOut;  // from the mirror hit toward the pixel
