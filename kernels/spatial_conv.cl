@@ -15,11 +15,12 @@
 //
 // Kernels and launch geometry:
 //   spatial_pack_forward / spatial_pack_transposed   global 9*CIN*COUTP
-//   spatial_conv   global (OH*OW, SC_CBLOCKS, N*SC_NCB); work-item = SC_R consecutive cells at one
+//   spatial_conv   global (SC_PB^2 * ceil(OH/SC_PB) * ceil(OW/SC_PB), SC_CBLOCKS, N*SC_NCB); work-item = SC_R consecutive cells at one
 //       output spatial position, SC_VEC output channels; SC_R vector accumulators; input values
 //       broadcast, weights vectors over output channels. SC_RELU = 1 fuses max(0, .) into the store.
 //       Output positions are the fastest dimension, so the work-items of a group share their
-//       input cells in L1 (each input cell feeds up to 9 outputs).
+//       input cells in L1 (each input cell feeds up to 9 outputs); on large spatial extents they
+//       go in SC_PB x SC_PB blocks (a group = one block) so that the block's inputs fit in L1.
 //   spatial_grad_weights_partial   global (slabs, SC_NCB); work-item = one slab of (n, block of
 //       SC_CB cells) units; for each unit, tap row ki and group of SC_CG input channels it
 //       accumulates the three taps kj (3*SC_CG accumulators) over the OH*OW output positions and the
@@ -28,7 +29,8 @@
 //   spatial_grad_weights_reduce    global 9*CIN*COUT: dw = sum over slabs (no float atomics).
 //
 // Macros (each with a default): SC_W (map width), SC_IH, SC_IW, SC_OH, SC_OW, SC_PAD, SC_CIN,
-// SC_COUT, SC_VEC (4, 8, 16), SC_R (cells per work-item), SC_RELU, SC_CG, SC_CB.
+// SC_COUT, SC_VEC (4, 8, 16), SC_R (cells per work-item), SC_RELU, SC_PB (output position block
+// edge), SC_CG, SC_CB.
 
 #ifndef SC_W
 #define SC_W 8
@@ -62,6 +64,9 @@
 #endif
 #ifndef SC_RELU
 #define SC_RELU 0
+#endif
+#ifndef SC_PB
+#define SC_PB 1
 #endif
 #ifndef SC_CG
 #define SC_CG 4
@@ -125,9 +130,12 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
                            __global float* restrict y, const int batch) {
   const int p = get_global_id(0), blk = get_global_id(1), n = get_global_id(2) / SC_NCB,
             cb = get_global_id(2) % SC_NCB;
-  if (p >= SC_OH * SC_OW || blk >= SC_CBLOCKS || n >= batch) return;
-  const int j = p % SC_OW, i = p / SC_OW;
-  const size_t pos = (size_t)n * SC_OH * SC_OW + p;
+  // Output positions in SC_PB x SC_PB blocks (row-major blocks, row-major inside a block).
+  const int q = p % (SC_PB * SC_PB), b = p / (SC_PB * SC_PB);
+  const int i = (b / CLPS_DIV_UP(SC_OW, SC_PB)) * SC_PB + q / SC_PB;
+  const int j = (b % CLPS_DIV_UP(SC_OW, SC_PB)) * SC_PB + q % SC_PB;
+  if (i >= SC_OH || j >= SC_OW || blk >= SC_CBLOCKS || n >= batch) return;
+  const size_t pos = ((size_t)n * SC_OH + i) * SC_OW + j;
   const int c0 = blk * SC_R;
   // Cells past the end (last block when CELLS % R != 0) read the last cell and are not stored.
   int cellOff[SC_R];

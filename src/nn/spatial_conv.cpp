@@ -21,9 +21,15 @@ constexpr size_t kReduceLocal = 16;
 int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
 int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
 
+// Output positions per block edge: 4 x 4 blocks (one work-group each) once the output is large
+// enough, so that a group's inputs (6 x 6 positions x 12 cells) stay in L1; else row-major.
+int positionBlockFor(int oh, int ow) { return std::min(oh, ow) >= 4 ? 4 : 1; }
+
 std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
   auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
-  return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_CIN", cin) + d("SC_COUT", cout) +
+  const int oh = ih - 2 + 2 * pad, ow = iw - 2 + 2 * pad;
+  return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PB", positionBlockFor(oh, ow)) +
+         d("SC_CIN", cin) + d("SC_COUT", cout) +
          d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", kCellsPerItem) + d("SC_CG", kGradChannelGroup) +
          d("SC_CB", kGradCellBlock);
 }
@@ -79,15 +85,17 @@ int SpatialConv::batch(int n) const {
 
 namespace {
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
-                size_t cells, int outPositions, int batch, int outChannels, int vec) {
+                size_t cells, int oh, int ow, int batch, int outChannels, int vec) {
   const size_t cblocks = (cells + kCellsPerItem - 1) / kCellsPerItem;
-  // Work-groups of about kItemsPerGroup items: the output positions of a sample first (they
-  // share input cells), then cell blocks.
-  const size_t local0 = std::min<size_t>(outPositions, kItemsPerGroup);
+  const int pb = positionBlockFor(oh, ow);
+  const size_t positions = static_cast<size_t>(pb * pb) * ((oh + pb - 1) / pb) * ((ow + pb - 1) / pb);
+  // Work-groups of about kItemsPerGroup items: output positions first (they share input cells),
+  // then cell blocks.
+  const size_t local0 = std::min(positions, kItemsPerGroup);
   const size_t local1 = std::min(cblocks, std::max<size_t>(1, kItemsPerGroup / local0));
   conv.setArgs(in, packed, out, batch);
   cl::launch(ctx, conv,
-             cl::NDRange(cl::roundUp(outPositions, local0), cl::roundUp(cblocks, local1),
+             cl::NDRange(cl::roundUp(positions, local0), cl::roundUp(cblocks, local1),
                          static_cast<size_t>(batch) * ((outChannels + vec - 1) / vec)),
              cl::NDRange(local0, local1, 1));
 }
@@ -102,7 +110,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
   const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
-  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh() * s.ow(), s.n, s.cout, vecForward_);
+  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
 }
 
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
@@ -114,7 +122,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
   const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh * s.bw, s.n, s.cin, vecBackward_);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
 }
 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
