@@ -74,7 +74,11 @@ SafetensorsFile SafetensorsFile::parse(std::string bytes, const std::string& ori
   const uint64_t dataBytes = bytes.size() - f.dataStart_;
 
   std::vector<const SafetensorsTensorInfo*> byOffset;
-  for (const auto& [name, value] : header.items()) {
+  for (const auto& item : header.items()) {
+    // Named variables, not a structured binding: lambdas below capture them (clang 14 refuses
+    // to capture structured bindings in C++17).
+    const std::string name = item.key();
+    const nlohmann::json& value = item.value();
     if (name == "__metadata__") {
       if (!value.is_object()) fail("bad safetensors header: __metadata__ is not an object");
       for (const auto& [k, v] : value.items()) {
