@@ -1,0 +1,106 @@
+// clps-bench infer: pixels/s of normal estimation with the network over a whole object (a
+// DiLiGenT-layout folder), fully-convolutional and per-patch, at the given K_test values, with the
+// process's peak memory. The weights are Glorot-initialised: speed does not depend on them.
+#include <sys/resource.h>
+
+#include <iostream>
+
+#include "clps/cli/app.hpp"
+#include "clps/infer/unet4d_estimator.hpp"
+#include "clps/ps/dataset_io.hpp"
+#include "harness.hpp"
+
+namespace clps::bench {
+namespace {
+
+struct InferOptions {
+  std::string device, folder = CLPS_SOURCE_DIR "/../shared/data/diligent/ballPNG";
+  std::vector<int> rotations{1, 12};
+  int tile = 24;
+  bool perPatch = true;
+  int perPatchPixels = 2048;  // per-patch runs on a subset of the mask (it is slow): the rate is what counts
+  nn::ModelConfig config;
+};
+
+double peakRssMiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+int runInfer(const InferOptions& o) {
+  auto choice = cl::selectDevice(o.device);
+  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  cl::Context ctx(choice.device);
+  const auto t0 = std::chrono::steady_clock::now();
+  const ps::PhotometricData data = ps::loadFolder(o.folder);
+  const double loadSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nn::ModelFile model;
+  model.config = o.config;
+  model.weights = nn::glorotUniformInit(o.config, 1);
+  const size_t pixels = data.maskedPixels();
+
+  nlohmann::json runs = nlohmann::json::array();
+  for (int k : o.rotations) {
+    infer::Unet4dOptions fc;
+    fc.rotations = k;
+    fc.tile = o.tile;
+    infer::EstimateTiming t;
+    infer::Unet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
+    runs.push_back({{"path", "fully_convolutional"},
+                    {"k_test", k},
+                    {"seconds", t.seconds},
+                    {"pixels", pixels},
+                    {"pixels_per_s", pixels / t.seconds},
+                    {"network_pixels_evaluated", t.networkPixels},
+                    {"peak_rss_mib_so_far", peakRssMiB()}});
+    std::cerr << "fully-convolutional K=" << k << ": " << t.seconds << " s\n";
+  }
+  if (o.perPatch) {
+    // A subset of the mask (every n-th masked pixel) keeps this affordable; rate = pixels / time.
+    ps::PhotometricData subset = data;
+    const size_t stride = std::max<size_t>(1, pixels / o.perPatchPixels);
+    size_t seen = 0, kept = 0;
+    for (auto& m : subset.mask)
+      if (m) m = (seen++ % stride == 0) ? (++kept, 1) : 0;
+    infer::Unet4dOptions pp;
+    pp.rotations = 1;
+    pp.perPatch = true;
+    infer::EstimateTiming t;
+    infer::Unet4dEstimator(ctx, model, pp).estimate(subset, {}, &t);
+    runs.push_back({{"path", "per_patch"},
+                    {"k_test", 1},
+                    {"seconds", t.seconds},
+                    {"pixels", kept},
+                    {"pixels_per_s", kept / t.seconds},
+                    {"peak_rss_mib_so_far", peakRssMiB()}});
+  }
+  nlohmann::json j{{"benchmark", "infer"},
+                   {"device", deviceJson(choice.device)},
+                   {"object", o.folder},
+                   {"masked_pixels", pixels},
+                   {"lights", data.numLights()},
+                   {"load_seconds", loadSeconds},
+                   {"config", o.config.toJson()},
+                   {"tile", o.tile},
+                   {"runs", runs},
+                   {"peak_rss_mib", peakRssMiB()}};
+  std::cout << j.dump(2) << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole object, and peak memory",
+                   [](CLI::App& sub) -> std::function<int()> {
+                     auto o = std::make_shared<InferOptions>();
+                     cli::addDeviceOption(sub, o->device);
+                     sub.add_option("--object", o->folder, "DiLiGenT-layout folder")->check(CLI::ExistingDirectory);
+                     sub.add_option("--k-test", o->rotations, "rotation counts to time");
+                     sub.add_option("--tile", o->tile, "fully-convolutional tile side");
+                     sub.add_option("--per-patch-pixels", o->perPatchPixels, "pixels for the per-patch rate");
+                     sub.add_flag("!--no-per-patch", o->perPatch, "skip the per-patch measurement");
+                     return [o] { return runInfer(*o); };
+                   });
+
+}  // namespace clps::bench
