@@ -25,6 +25,11 @@ endif()
 if(CLPS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12 with ASan reports its own AVX-512 intrinsics (`__m256d __Y = __Y;`, reached through
+  # Eigen's reductions) as maybe-uninitialized: a known false positive that -Werror would make fatal.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 if(CLPS_NATIVE)
   add_compile_options(-march=native)

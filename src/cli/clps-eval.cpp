@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
+    cli::prepareMethod(method);  // the model and device, before the inputs
     if (!fs::is_directory(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;
     for (const auto& e : fs::directory_iterator(root)) {

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
+    cli::prepareMethod(method);  // the model and device, before the inputs
     load.loadNormals = !noTruth;
     const ps::PhotometricData data = ps::loadFolder(input, load);
     for (const auto& w : data.warnings) std::cerr << w << "\n";
@@ -57,6 +58,11 @@ int main(int argc, char** argv) {
       j["object"] = data.name;
       j["input"] = input;
       j["method"] = m.name;
+      if (method.network) {
+        j["model"] = method.model;
+        j["k_test"] = method.unet4d.rotations;
+        j["per_patch"] = method.unet4d.perPatch;
+      }
       j["images"] = data.numLights();
       j["drop_first"] = load.dropFirst;
       j["dropped"] = load.dropImages;

@@ -1,24 +1,82 @@
 // The normal-estimation methods clps-infer and clps-eval offer, in one table so both tools agree.
-// To add a method (issue 6: "unet4d" with --model FILE), add its options to MethodOptions and
-// addMethodOptions, and one entry to methodTable(); link the tools with the area it needs.
+// To add a method, add its options to MethodOptions and addMethodOptions, and one entry to
+// methodTable(); link the tools with the area it needs (src/cli/CMakeLists.txt).
 #pragma once
 
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
+#include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "clps/infer/unet4d_estimator.hpp"
 #include "clps/ps/classical.hpp"
+#include "clps/runtime/context.hpp"
+#include "clps/runtime/device.hpp"
 #include "clps/runtime/error.hpp"
+#include "clps/util/progress.hpp"
 
 namespace clps::cli {
+
+// The model clps ships (models/, docs/model-card.md); $CLPS_MODEL overrides it.
+inline std::string defaultModelPath() {
+  if (const char* e = std::getenv("CLPS_MODEL"); e && *e) return e;
+  return CLPS_SOURCE_DIR "/models/clps-default.safetensors";
+}
 
 struct MethodOptions {
   std::string method = "lstsq";
   std::string device;  // for methods that run on an OpenCL device
   ps::RobustOptions robust;
+  std::string model;   // unet4d: weights file (empty: defaultModelPath())
+  infer::Unet4dOptions unet4d;
+
+  // unet4d: the model, loaded once (before any input is read: a bad file fails fast), and the
+  // device context; shared by every object a tool processes.
+  struct Network {
+    nn::ModelFile model;
+    std::unique_ptr<cl::Context> ctx;
+  };
+  std::shared_ptr<Network> network;
 };
+
+// Loads what `o.method` needs before the inputs are read (the unet4d model and device).
+inline void prepareMethod(MethodOptions& o) {
+  if (o.method != "unet4d" || o.network) return;
+  if (o.model.empty()) o.model = defaultModelPath();
+  if (!std::filesystem::exists(o.model))
+    throw clps::Error(o.model + ": no such model file (pass --model FILE, or set CLPS_MODEL)");
+  auto net = std::make_shared<MethodOptions::Network>();
+  net->model = nn::ModelFile::load(o.model);
+  const auto choice = cl::selectDevice(o.device);
+  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n"
+            << "model: " << o.model << " (" << net->model.config.describe() << ", step " << net->model.step << ", "
+            << net->model.samplesSeen << " samples seen); K_test " << o.unet4d.rotations << "\n";
+  net->ctx = std::make_unique<cl::Context>(choice.device);
+  o.network = std::move(net);
+}
+
+inline std::vector<float> solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {
+  if (!o.network) throw clps::Error("unet4d: prepareMethod() was not called (a bug)");
+  std::unique_ptr<Progress> bar;
+  infer::EstimateTiming timing;
+  auto normals = infer::Unet4dEstimator(*o.network->ctx, o.network->model, o.unet4d)
+                     .estimate(
+                         d,
+                         [&](size_t done, size_t total) {
+                           if (!bar) bar = std::make_unique<Progress>(d.name + " unet4d", total);
+                           bar->set(done);
+                         },
+                         &timing);
+  bar.reset();
+  std::cerr << d.name << ": unet4d K_test=" << o.unet4d.rotations << (o.unet4d.perPatch ? " per-patch" : "") << " in "
+            << timing.seconds << " s (" << d.maskedPixels() / timing.seconds << " pixels/s)\n";
+  return normals;
+}
 
 struct Method {
   std::string name, description;
@@ -31,6 +89,7 @@ inline const std::vector<Method>& methodTable() {
        [](const ps::PhotometricData& d, const MethodOptions&) { return ps::solveLeastSquares(d); }},
       {"robust", "least squares after discarding each pixel's darkest and brightest observations",
        [](const ps::PhotometricData& d, const MethodOptions& o) { return ps::solveRobust(d, o.robust); }},
+      {"unet4d", "the 4D U-Net heat-map network (--model, --k-test), rotation ensemble of K_test views", solveUnet4d},
   };
   return table;
 }
@@ -52,6 +111,12 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
       ->capture_default_str()->check(CLI::Range(0.0, 0.95));
   app.add_option("--robust-bright", o.robust.dropBrightest, "robust: fraction of each pixel's brightest observations dropped")
       ->capture_default_str()->check(CLI::Range(0.0, 0.95));
+  app.add_option("--model", o.model, "unet4d: weights file (default: $CLPS_MODEL, else the shipped model)");
+  app.add_option("--k-test", o.unet4d.rotations, "unet4d: rotations averaged (K_test)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--tile", o.unet4d.tile, "unet4d: output pixels per tile side (memory grows with its square)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_flag("--per-patch", o.unet4d.perPatch, "unet4d: evaluate every patch through the whole network (slower; the definition)");
 }
 
 }  // namespace clps::cli

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -125,12 +126,18 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
 
   const auto start = Clock::now();
   auto elapsed = [&] { return elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };
+  std::function<void(const fs::path&, bool)> saveCheckpoint;
+  // best.safetensors: the weights of the lowest validation error so far (model selection on the
+  // synthetic validation set; after a resume, "so far" includes the history before it).
   auto validate = [&] {
     const double err = validation.meanAngularError(ctx_, step.net());
+    bool best = true;
+    for (const auto& v : result.validation) best &= err < v.meanAngularError;
     result.validation.push_back({steps, samples, elapsed(), err});
+    if (best && steps > 0) saveCheckpoint(o_.outDir / "best.safetensors", false);
     return err;
   };
-  auto saveCheckpoint = [&](const fs::path& path, bool withState) {
+  saveCheckpoint = [&](const fs::path& path, bool withState) {
     nn::ModelFile m;
     m.config = o_.model;
     m.weights = step.net().weights();
@@ -152,6 +159,13 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
                        {"validation", val},
                        {"loss_curve", curve}};
     m.save(path);
+  };
+  // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
+  // and, on request, the curves.
+  auto saveAll = [&] {
+    saveCheckpoint(checkpointPath, true);
+    saveCheckpoint(o_.outDir / "model.safetensors", false);
+    if (o_.plot) plotCurves(o_.outDir / "curves.png", lossCurve, result.validation);
   };
 
   if (result.validation.empty()) {
@@ -225,15 +239,13 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
       windowStart = Clock::now(), windowSamples = 0, windowLoss = 0, windowSteps = 0;
     }
     if (std::chrono::duration<double>(Clock::now() - lastCheckpoint).count() >= o_.checkpointEverySeconds) {
-      saveCheckpoint(checkpointPath, true);
+      saveAll();
       lastCheckpoint = Clock::now();
     }
   }
 
   if (!result.interrupted && (result.validation.empty() || result.validation.back().step != steps)) validate();
-  saveCheckpoint(checkpointPath, true);
-  if (!result.interrupted) saveCheckpoint(o_.outDir / "model.safetensors", false);
-  if (o_.plot) plotCurves(o_.outDir / "curves.png", lossCurve, result.validation);
+  saveAll();
   result.steps = steps;
   result.samples = samples;
   result.seconds = elapsed();

@@ -10,17 +10,14 @@
 
 #include "clps/ps/dataset_io.hpp"
 #include "clps/render/scene_io.hpp"
+#include "support/files.hpp"
 
 using namespace clps::render;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path tempDir(const std::string& what) {
-  const fs::path p = fs::temp_directory_path() / ("clps-render-io-" + what + "-" + std::to_string(getpid()));
-  fs::remove_all(p);
-  return p;
-}
+fs::path tempDir(const std::string& what) { return clps::testing::freshTempDir("render-io-" + what, false); }
 
 RenderedScene tinyScene(bool colour) {
   SceneRequest q;

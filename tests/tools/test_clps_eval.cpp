@@ -10,8 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "support/run_tool.hpp"
 
+using clps::testing::readFile;
 using clps::testing::runTool;
 namespace fs = std::filesystem;
 
@@ -22,19 +24,7 @@ fs::path diligentRoot() {
   return env && *env ? fs::path(env) : fs::path(CLPS_SOURCE_DIR) / ".." / "shared" / "data" / "diligent";
 }
 
-fs::path tempDir(const std::string& tag) {
-  const fs::path p = fs::temp_directory_path() / ("clps-eval-" + tag + "-" + std::to_string(getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+fs::path tempDir(const std::string& tag) { return clps::testing::freshTempDir("eval-" + tag); }
 
 // A root with bear -> catPNG-crop and harvest -> pot1PNG-crop; empty path when the data is absent.
 fs::path protocolRoot(const std::string& tag) {

@@ -9,16 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "support/run_tool.hpp"
+#include "support/files.hpp"
 
 using clps::testing::runTool;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path tempDir(const std::string& what) {
-  const fs::path p = fs::temp_directory_path() / ("clps-render-tool-" + what + "-" + std::to_string(getpid()));
-  fs::remove_all(p);
-  return p;
-}
+fs::path tempDir(const std::string& what) { return clps::testing::freshTempDir("render-tool-" + what, false); }
 }  // namespace
 
 TEST(ClpsRender, WritesADiligentFolder) {

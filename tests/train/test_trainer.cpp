@@ -76,6 +76,17 @@ TEST(Trainer, WritesModelCheckpointLogAndPlot) {
   EXPECT_EQ(model.step, 3);
   EXPECT_FALSE(model.optimiserState.has_value());
   EXPECT_EQ(model.dataRecipe.at("seed"), 11);
+
+  // best.safetensors holds the weights of the lowest validation error after training began.
+  size_t best = 1;
+  for (size_t i = 1; i < r.validation.size(); ++i)
+    if (r.validation[i].meanAngularError < r.validation[best].meanAngularError) best = i;
+  bool improved = false;
+  for (size_t i = 1; i <= best; ++i) improved |= r.validation[i].meanAngularError < r.validation[0].meanAngularError;
+  if (improved) {
+    ASSERT_TRUE(fs::exists(dir.path / "best.safetensors"));
+    EXPECT_EQ(nn::ModelFile::load(dir.path / "best.safetensors", &o.model).step, r.validation[best].step);
+  }
 }
 
 TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
@@ -100,7 +111,7 @@ TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
   EXPECT_EQ(tail.samples, full.samples);
 }
 
-TEST(Trainer, AStopRequestWritesACheckpointAndNoModel) {
+TEST(Trainer, AStopRequestWritesACheckpointAndTheLatestModel) {
   TempDir dir("stop");
   auto o = smallOptions(dir.path);
   o.maxSteps = 100;
@@ -108,7 +119,7 @@ TEST(Trainer, AStopRequestWritesACheckpointAndNoModel) {
   const auto r = train::Trainer(clps::testing::testContext(), o).run(&stop);
   EXPECT_TRUE(r.interrupted);
   EXPECT_TRUE(fs::exists(dir.path / "checkpoint.safetensors"));
-  EXPECT_FALSE(fs::exists(dir.path / "model.safetensors"));
+  EXPECT_EQ(nn::ModelFile::load(dir.path / "model.safetensors", &o.model).step, 0);
 }
 
 TEST(Trainer, BadResumeAndOptionsAreClearErrors) {

@@ -5,7 +5,8 @@
 //
 // Output folder:
 //   checkpoint.safetensors  weights + RMSprop state + training state, every few minutes, on stop
-//   model.safetensors       weights only, at the end (what clps-infer --model reads)
+//   model.safetensors       weights only, the latest (with every checkpoint; what clps-infer --model reads)
+//   best.safetensors        weights only, of the lowest validation error so far (model selection)
 //   log.csv                 step, samples, elapsed_s, lr, loss, samples_per_s, val_error_deg
 //   curves.png              loss and validation error (on request)
 // Resuming from a checkpoint continues exactly: the same schedule position, the same data stream
@@ -62,7 +63,7 @@ class Trainer {
  public:
   Trainer(cl::Context& ctx, TrainerOptions options);
   // Trains until a stop condition or until *stop becomes true (SIGINT/SIGTERM in clps-train),
-  // then writes a checkpoint (and model.safetensors when a stop condition was reached).
+  // then writes a checkpoint and model.safetensors.
   TrainerResult run(const std::atomic<bool>* stop = nullptr);
 
   // The recipe of the training data, as stored in model files.

@@ -1,0 +1,115 @@
+// clps-infer --method unet4d as a user runs it: a small model trained for two steps by
+// clps-train, applied to a synthetic sphere by both evaluation paths; and the bad inputs of
+// issue 6 (a model file of another kind, a truncated one, a checkpoint resumed with another
+// configuration): exit 2 naming the file, nothing written.
+// CLPS_TEST_LABEL_DEVICE
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/files.hpp"
+#include "support/run_tool.hpp"
+
+using clps::testing::readFile;
+using clps::testing::runTool;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Trained once for every test of this file: w = 8, b = 3, f = 4, two steps on rendered data.
+const fs::path& smallModelDir() {
+  static const fs::path dir = [] {
+    const fs::path d = clps::testing::freshTempDir("unet4d-model", false);
+    const auto r = runTool("clps-train", "-o " + d.string() +
+                                             " --w 8 --b 3 --f 4 --levels 2 --steps 2 --batch 4 --validation-samples 4"
+                                             " --validate-every 2 --seed 5");
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    return d;
+  }();
+  return dir;
+}
+
+std::vector<float> readNpyFloats(const fs::path& p) {
+  const std::string b = readFile(p);
+  const size_t len = static_cast<uint8_t>(b[8]) | (static_cast<size_t>(static_cast<uint8_t>(b[9])) << 8);
+  std::vector<float> v((b.size() - 10 - len) / 4);
+  std::memcpy(v.data(), b.data() + 10 + len, v.size() * 4);
+  return v;
+}
+
+}  // namespace
+
+TEST(ClpsInferUnet4d, BothPathsGiveTheSameUnitNormalsInsideTheMask) {
+  const fs::path model = smallModelDir() / "model.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const fs::path tmp = clps::testing::freshTempDir("unet4d-infer");
+  clps::testing::writeLambertianSphere(tmp / "sphere");
+  const std::string common = (tmp / "sphere").string() + " --method unet4d --k-test 4 --model " + model.string();
+  const auto fc = runTool("clps-infer", common + " -o " + (tmp / "fc").string() + " --tile 7");
+  ASSERT_EQ(fc.exitCode, 0) << fc.output;
+  EXPECT_NE(fc.err.find("K_test=4"), std::string::npos) << fc.output;
+  const auto pp = runTool("clps-infer", common + " -o " + (tmp / "pp").string() + " --per-patch");
+  ASSERT_EQ(pp.exitCode, 0) << pp.output;
+  EXPECT_NE(pp.err.find("per-patch"), std::string::npos) << pp.output;
+
+  const auto a = readNpyFloats(tmp / "fc" / "normal.npy"), b = readNpyFloats(tmp / "pp" / "normal.npy");
+  ASSERT_EQ(a.size(), static_cast<size_t>(clps::testing::kSphereW * clps::testing::kSphereH * 3));
+  ASSERT_EQ(a.size(), b.size());
+  size_t inside = 0;
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); i += 3) {
+    const double len = std::sqrt(a[i] * a[i] + a[i + 1] * a[i + 1] + a[i + 2] * a[i + 2]);
+    if (len == 0) continue;
+    ++inside;
+    EXPECT_NEAR(len, 1.0, 1e-4);
+    double dot = 0;
+    for (int k = 0; k < 3; ++k) dot += a[i + k] * b[i + k];
+    worst = std::max(worst, std::acos(std::min(1.0, dot)) * 180 / M_PI);
+  }
+  EXPECT_GT(inside, 300u);
+  // Quarter turns: the fully-convolutional path equals the per-patch one (forward tolerance).
+  EXPECT_LT(worst, 0.05) << "degrees between the two paths";
+  fs::remove_all(tmp);
+}
+
+TEST(ClpsInferUnet4d, BadModelFilesExitTwoNamingTheFileAndWriteNothing) {
+  const fs::path model = smallModelDir() / "model.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const fs::path tmp = clps::testing::freshTempDir("unet4d-bad");
+  clps::testing::writeLambertianSphere(tmp / "sphere");
+  const std::string bytes = readFile(model);
+  std::ofstream(tmp / "truncated.safetensors", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  struct Case {
+    std::string name, modelPath, expect;
+  };
+  const std::vector<Case> cases = {
+      {"truncated", (tmp / "truncated.safetensors").string(), "truncated.safetensors"},
+      {"not-a-model", CLPS_SOURCE_DIR "/tests/fixtures/numpy_sample.safetensors", "numpy_sample.safetensors"},
+      {"missing", (tmp / "none.safetensors").string(), "none.safetensors: no such model file"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path out = tmp / (c.name + "-out");
+    const auto r = runTool("clps-infer", (tmp / "sphere").string() + " -o " + out.string() + " --method unet4d --model " +
+                                             c.modelPath);
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  fs::remove_all(tmp);
+}
+
+TEST(ClpsTrain, ResumingWithAnotherConfigurationExitsTwo) {
+  const fs::path checkpoint = smallModelDir() / "checkpoint.safetensors";
+  ASSERT_TRUE(fs::exists(checkpoint));
+  const fs::path out = clps::testing::freshTempDir("unet4d-resume", false);
+  const auto r = runTool("clps-train", "-o " + out.string() + " --resume " + checkpoint.string() + " --w 16 --steps 3");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.err.find("--w 16 differs from the checkpoint's 8"), std::string::npos) << r.output;
+  EXPECT_NE(r.err.find("checkpoint.safetensors"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "model.safetensors"));
+}
