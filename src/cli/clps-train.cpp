@@ -1,11 +1,14 @@
-// clps-train: trains the network on data rendered on the fly (src/render), on the chosen OpenCL
-// device. Checkpoints every few minutes and on SIGINT/SIGTERM; --resume continues exactly.
+// clps-train: trains the network on data rendered on the fly (src/render), or cut from objects on
+// disk with --data, on the chosen OpenCL device. Checkpoints every few minutes and on
+// SIGINT/SIGTERM; --resume continues exactly.
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 
 #include "clps/cli/app.hpp"
 #include "clps/nn/model_file.hpp"
 #include "clps/train/trainer.hpp"
+#include "clps/render/captured.hpp"
 
 namespace {
 std::atomic<bool> gStop{false};
@@ -16,10 +19,14 @@ int main(int argc, char** argv) {
   CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data", "clps-train"};
   clps::train::TrainerOptions o;
   std::string device, out, resume;
+  std::vector<std::string> dataPaths;
   double hours = 0, checkpointMinutes = 5;
   app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png)")->required();
   app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
       ->check(CLI::ExistingFile);
+  app.add_option("--data", dataPaths,
+                 "train on these objects instead of rendered scenes: object folders (DiLiGenT or generic layout, "
+                 "CyclesPS objects) or folders of them, with ground-truth normals (repeatable)");
   app.add_option("--steps", o.maxSteps, "stop after this many steps in total");
   app.add_option("--samples", o.maxSamples, "stop after this many samples in total");
   app.add_option("--hours", hours, "stop after this many hours of training in total");
@@ -46,6 +53,13 @@ int main(int argc, char** argv) {
     o.outDir = out;
     o.maxSeconds = hours * 3600;
     o.checkpointEverySeconds = checkpointMinutes * 60;
+    if (!dataPaths.empty()) {
+      std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());
+      o.data.captured = std::make_shared<clps::render::CapturedObjects>(clps::render::CapturedObjects::load(paths),
+                                                                       o.data.augmentation);
+      std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
+                << o.data.captured->candidatePixels() << " pixels with ground truth\n";
+    }
     if (!resume.empty()) {
       // The checkpoint decides what must stay the same for the run to continue exactly.
       const auto m = clps::nn::ModelFile::load(resume);
@@ -66,6 +80,13 @@ int main(int argc, char** argv) {
         if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
         o.seed = s;
       }
+      // The data source is part of the stream: resuming must keep it.
+      const bool wasCaptured = m.dataRecipe.contains("objects");
+      if (wasCaptured != static_cast<bool>(o.data.captured) ||
+          (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o.data.captured->names()))
+        throw clps::Error("the training data differ from the checkpoint's (" + resume + ": " +
+                          (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
+                          "); resume with the same --data");
       o.resumeFrom = resume;
     }
     auto choice = clps::cl::selectDevice(device);

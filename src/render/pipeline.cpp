@@ -20,13 +20,37 @@ PipelineConfig PipelineConfig::validation(uint64_t seed) {
   return c;
 }
 
+namespace {
+
+// The samples of scene `scene` of a stream: sample `sub` has the seed hash(scene seed, sub) and
+// is cut from the rendered scene, or from the captured objects when the config has them.
+class SceneSamples {
+ public:
+  SceneSamples(const PipelineConfig& config, int64_t scene)
+      : config_(config), seed_(sceneSeed(config.seed, config.stream, scene)) {
+    if (!config.captured) rendered_ = std::make_unique<TrainingScene>(config.scenes, seed_);
+  }
+  void make(int sub, float* maps, float* normal) {
+    const uint64_t sampleSeed = hashSeed(seed_, 0x5a3b1e, static_cast<uint64_t>(sub));
+    if (rendered_)
+      rendered_->makeSample(sampleSeed, config_.maps, config_.augmentation, maps, normal);
+    else
+      config_.captured->makeSample(sampleSeed, config_.maps, config_.augmentation, maps, normal);
+  }
+
+ private:
+  const PipelineConfig& config_;
+  uint64_t seed_;
+  std::unique_ptr<TrainingScene> rendered_;
+};
+
+}  // namespace
+
 void BatchPipeline::sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal) {
   const int64_t perBlock = static_cast<int64_t>(config.scenesPerBlock) * config.samplesPerScene;
   const int64_t block = sampleIndex / perBlock, j = sampleIndex % perBlock;
   const int64_t scene = block * config.scenesPerBlock + j % config.scenesPerBlock, sub = j / config.scenesPerBlock;
-  const uint64_t seed = sceneSeed(config.seed, config.stream, scene);
-  TrainingScene s(config.scenes, seed);
-  s.makeSample(hashSeed(seed, 0x5a3b1e, static_cast<uint64_t>(sub)), config.maps, config.augmentation, maps, normal);
+  SceneSamples(config, scene).make(static_cast<int>(sub), maps, normal);
 }
 
 BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config_(std::move(config)), nextBatch_(startBatch) {
@@ -76,13 +100,11 @@ void BatchPipeline::worker() {
       block = blockFor(scene / config_.scenesPerBlock);
     }
     try {
-      const uint64_t seed = sceneSeed(config_.seed, config_.stream, scene);
-      TrainingScene s(config_.scenes, seed);
+      SceneSamples samples(config_, scene);
       const int m = static_cast<int>(scene % config_.scenesPerBlock);
       for (int sub = 0; sub < config_.samplesPerScene; ++sub) {
         const size_t j = static_cast<size_t>(sub) * config_.scenesPerBlock + m;
-        s.makeSample(hashSeed(seed, 0x5a3b1e, static_cast<uint64_t>(sub)), config_.maps, config_.augmentation,
-                     block->maps.data() + j * patch, block->normals.data() + 3 * j);
+        samples.make(sub, block->maps.data() + j * patch, block->normals.data() + 3 * j);
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);

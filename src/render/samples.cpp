@@ -5,6 +5,29 @@
 
 namespace clps::render {
 
+AugmentationDraw drawAugmentation(Rng& rng, const std::vector<double>& lightAngles, const Augmentation& aug,
+                                  bool atLeastMinimum) {
+  AugmentationDraw d;
+  const int k = aug.rotations > 1 ? rng.uniformInt(0, aug.rotations - 1) : 0;
+  d.rotation = ps::ViewRotation::ofDegrees(360.0 * k / std::max(1, aug.rotations));
+  const double maxAngle = rng.uniform(aug.minAngle, aug.maxAngle);
+  for (size_t j = 0; j < lightAngles.size(); ++j)
+    if (lightAngles[j] < maxAngle) d.lights.push_back(static_cast<int>(j));
+  const int total = static_cast<int>(lightAngles.size());
+  if (atLeastMinimum && static_cast<int>(d.lights.size()) < std::min(aug.minLights, total)) {
+    // Too few lights inside the cone: the min(minLights, N) lights nearest the view axis instead.
+    d.lights.resize(total);
+    for (int j = 0; j < total; ++j) d.lights[j] = j;
+    std::stable_sort(d.lights.begin(), d.lights.end(), [&](int a, int b) { return lightAngles[a] < lightAngles[b]; });
+    d.lights.resize(std::min(aug.minLights, total));
+  }
+  for (size_t i = d.lights.size(); i > 1; --i) std::swap(d.lights[i - 1], d.lights[static_cast<size_t>(rng.uniform() * i)]);
+  const int available = static_cast<int>(d.lights.size());
+  d.lights.resize(rng.uniformInt(std::min(aug.minLights, available), std::min(aug.maxLights, available)));
+  d.scale = rng.logUniform(aug.minScale, aug.maxScale);
+  return d;
+}
+
 TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : gen_(gen) {
   const int channels = gen.sampling.colour ? 3 : 1;
   const int margin = 2 + static_cast<int>(std::ceil(2.0 * std::sqrt(2.0))) + 4;  // crop radius of b = 5 plus slack
@@ -63,19 +86,11 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
                                float* normal) {
   Rng rng(sampleSeed);
   const auto centre = candidates_[static_cast<size_t>(rng.uniform() * candidates_.size())];
-  const int k = aug.rotations > 1 ? rng.uniformInt(0, aug.rotations - 1) : 0;
-  const double degrees = 360.0 * k / std::max(1, aug.rotations);
-  const ps::ViewRotation rot = ps::ViewRotation::ofDegrees(degrees);
-  // Light subset.
-  const double maxAngle = rng.uniform(aug.minAngle, aug.maxAngle);
-  std::vector<int> subset;
-  for (size_t j = 0; j < writtenAngle_.size(); ++j)
-    if (writtenAngle_[j] < maxAngle) subset.push_back(static_cast<int>(j));
-  for (size_t i = subset.size(); i > 1; --i) std::swap(subset[i - 1], subset[static_cast<size_t>(rng.uniform() * i)]);
-  const int available = static_cast<int>(subset.size());
-  const int count = rng.uniformInt(std::min(aug.minLights, available), std::min(aug.maxLights, available));
-  subset.resize(count);
-  const double scale = rng.logUniform(aug.minScale, aug.maxScale);
+  const AugmentationDraw draw = drawAugmentation(rng, writtenAngle_, aug);
+  const ps::ViewRotation rot = draw.rotation;
+  const std::vector<int>& subset = draw.lights;
+  const int count = static_cast<int>(subset.size());
+  const double scale = draw.scale;
   // Crop around the centre, rendered under the subset.
   const bool quarter = rot.c == std::round(rot.c) && rot.s == std::round(rot.s);
   const int radius = quarter ? g.b / 2 : static_cast<int>(std::ceil(g.b / 2 * std::sqrt(2.0))) + 2;

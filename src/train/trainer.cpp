@@ -40,6 +40,17 @@ void appendBounded(std::vector<std::pair<int64_t, double>>& curve, int64_t step,
 nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
   const auto& s = d.scenes;
   const auto& a = d.augmentation;
+  if (d.captured)
+    return {{"source", "objects on disk (clps-train --data), with the renderer's augmentation"},
+            {"objects", d.captured->names()},
+            {"seed", d.seed},
+            {"w", d.maps.w},
+            {"b", d.maps.b},
+            {"augmentation",
+             {{"max_light_angle_deg", {a.minAngle, a.maxAngle}},
+              {"lights", {a.minLights, a.maxLights}},
+              {"rotations", a.rotations},
+              {"intensity_scale", {a.minScale, a.maxScale}}}}};
   return {{"source", "clps renderer (src/render), rendered on the fly"},
           {"seed", d.seed},
           {"w", d.maps.w},

@@ -1,7 +1,8 @@
-// clps-infer --method unet4d as a user runs it: a small model trained for two steps by
-// clps-train, applied to a synthetic sphere by both evaluation paths; and the bad inputs of
-// issue 6 (a model file of another kind, a truncated one, a checkpoint resumed with another
-// configuration): exit 2 naming the file, nothing written.
+// clps-infer --method unet4d and clps-train as a user runs them: a small model trained for two
+// steps by clps-train, applied to a synthetic sphere by both evaluation paths; training on
+// object folders; and the bad inputs (a model file of another kind, a truncated one, a
+// checkpoint resumed with another configuration or other data, a folder with too few lights):
+// exit 2 naming the file, nothing written.
 // CLPS_TEST_LABEL_DEVICE
 #include <gtest/gtest.h>
 
@@ -112,4 +113,31 @@ TEST(ClpsTrain, ResumingWithAnotherConfigurationExitsTwo) {
   EXPECT_NE(r.err.find("--w 16 differs from the checkpoint's 8"), std::string::npos) << r.output;
   EXPECT_NE(r.err.find("checkpoint.safetensors"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "model.safetensors"));
+}
+
+TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
+  const fs::path tmp = clps::testing::freshTempDir("train-data");
+  for (const auto& [name, lights] : {std::pair<std::string, int>{"many", 60}, {"few", 20}}) {
+    const auto r = runTool("clps-render", "scene " + (tmp / name).string() + " --size 32 --lights " +
+                                              std::to_string(lights) + " --shape sphere --seed 3");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+  }
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --steps 2 --batch 4 --validation-samples 4 --validate-every 2";
+  const auto ok = runTool("clps-train", "-o " + (tmp / "run").string() + " --data " + (tmp / "many").string() + small);
+  ASSERT_EQ(ok.exitCode, 0) << ok.output;
+  EXPECT_NE(ok.err.find("training data: 1 objects on disk"), std::string::npos) << ok.output;
+  const std::string header = readFile(tmp / "run" / "model.safetensors").substr(8, 4096);
+  EXPECT_NE(header.find("objects on disk"), std::string::npos) << "the data recipe names the source";
+
+  const auto few = runTool("clps-train", "-o " + (tmp / "run-few").string() + " --data " + (tmp / "few").string() + small);
+  EXPECT_EQ(few.exitCode, 2) << few.output;
+  EXPECT_NE(few.err.find("20 lights, fewer than a training sample needs (50)"), std::string::npos) << few.output;
+  EXPECT_FALSE(fs::exists(tmp / "run-few" / "model.safetensors"));
+
+  // Resuming must keep the data source.
+  const auto other = runTool("clps-train", "-o " + (tmp / "run").string() + " --resume " +
+                                               (tmp / "run" / "checkpoint.safetensors").string() + " --steps 3");
+  EXPECT_EQ(other.exitCode, 2) << other.output;
+  EXPECT_NE(other.err.find("the training data differ from the checkpoint's"), std::string::npos) << other.output;
+  fs::remove_all(tmp);
 }

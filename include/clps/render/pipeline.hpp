@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "clps/ps/observation_map.hpp"
+#include "clps/render/captured.hpp"
 #include "clps/render/samples.hpp"
 
 namespace clps::render {
@@ -45,6 +46,9 @@ struct PipelineConfig {
   int samplesPerScene = 32;
   SceneGenerator scenes;
   Augmentation augmentation;
+  // When set, samples are cut from these objects on disk instead of rendered scenes (the
+  // stream's numbering, seeds and determinism are the same; `scenes` is then unused).
+  std::shared_ptr<const CapturedObjects> captured;
 
   // The paper's validation setting: every light below 90 degrees (no subset), same rotations.
   static PipelineConfig validation(uint64_t seed);

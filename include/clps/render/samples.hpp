@@ -22,6 +22,7 @@
 
 #include "clps/ps/observation_map.hpp"
 #include "clps/render/geometry.hpp"
+#include "clps/render/random.hpp"
 #include "clps/render/renderer.hpp"
 
 namespace clps::render {
@@ -32,6 +33,19 @@ struct Augmentation {
   int rotations = 12;                   // K_train; 1 turns rotation off
   double minScale = 0.5, maxScale = 2;  // global intensity scale
 };
+
+// One sample's draw of the augmentation, in this order from `rng`: the rotation (360 k / rotations
+// degrees), the maximum light angle, the shuffled lights inside it, their number, the intensity
+// scale. `lightAngles`: each light's angle to the view axis, degrees. With `atLeastMinimum`
+// (captured data, whose lights may cluster near the view axis or far from it) a cone holding
+// fewer than min(minLights, N) lights is replaced by the min(minLights, N) nearest the axis.
+struct AugmentationDraw {
+  ps::ViewRotation rotation;
+  std::vector<int> lights;
+  double scale = 1;
+};
+AugmentationDraw drawAugmentation(Rng& rng, const std::vector<double>& lightAngles, const Augmentation& aug,
+                                  bool atLeastMinimum = false);
 
 // How training scenes are drawn.
 struct SceneGenerator {
