@@ -16,7 +16,7 @@ extern "C" void onSignal(int) { gStop.store(true); }
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data", "clps-train"};
+  CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data (or objects on disk)", "clps-train"};
   clps::train::TrainerOptions o;
   std::string device, out, resume;
   std::vector<std::string> dataPaths;
@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(CLI::PositiveNumber);
   app.add_flag("--plot", o.plot, "write curves.png");
   clps::cli::addDeviceOption(app, device);
+  for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
 
   return clps::cli::run(app, argc, argv, [&] {
     o.outDir = out;
