@@ -4,6 +4,7 @@
 //   bear*     the first 20 images are dropped (they are corrupted; --bear-all keeps them);
 //   harvest*  Normal_gt.mat is used as stored (needs no flip); --harvest-flip negates its n_y.
 #include <algorithm>
+#include <chrono>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -33,6 +34,7 @@ struct Row {
   std::string object, protocol;
   int images = 0;
   ps::ErrorStats stats;
+  double seconds = 0;  // the method's time on this object (loading excluded)
 };
 
 std::string fixed(double v, int digits) {
@@ -82,8 +84,11 @@ int main(int argc, char** argv) {
       const ps::PhotometricData data = ps::loadFolder(dir, load);
       for (const auto& w : data.warnings) std::cerr << w << "\n";
       if (!data.hasNormals()) throw ps::InputError((dir / "Normal_gt.mat").string() + ": cannot read (missing): clps-eval needs ground truth");
+      const auto start = std::chrono::steady_clock::now();
       const auto normals = m.solve(data, method);
-      rows.push_back({name, protocol, data.numLights(), ps::errorStats(ps::angularErrorMap(normals, data.normals, data.mask))});
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      rows.push_back({name, protocol, data.numLights(), ps::errorStats(ps::angularErrorMap(normals, data.normals, data.mask)),
+                      seconds});
       progress.advance();
     }
     progress.finish();
@@ -121,6 +126,11 @@ int main(int argc, char** argv) {
       nlohmann::json j;
       j["method"] = m.name;
       j["root"] = root;
+      if (method.network) {
+        j["model"] = method.model;
+        j["k_test"] = method.unet4d.rotations;
+        j["per_patch"] = method.unet4d.perPatch;
+      }
       j["objects"] = nlohmann::json::array();
       for (const auto& r : rows) {
         csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
@@ -130,6 +140,7 @@ int main(int argc, char** argv) {
         o["object"] = r.object;
         o["images"] = r.images;
         o["protocol"] = r.protocol;
+        o["seconds"] = r.seconds;
         j["objects"].push_back(o);
       }
       csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +

@@ -51,6 +51,7 @@ SceneRequest sceneRequest(const SceneOptions& o) {
     q.geometry = suiteShape(parseShape(o.shape), o.size);
     for (auto& s : q.geometry.shapes) s.material = sampleMaterialField(rng, 0, 0, 0.5f * o.size, sampling);
   }
+  if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
   if (!o.lightFile.empty()) {
     q.lights = readLightDirections(o.lightFile);
   } else if (o.cap > 0) {
@@ -58,7 +59,6 @@ SceneRequest sceneRequest(const SceneOptions& o) {
   } else {
     q.lights = uniformHemisphere(o.lights, rng.uniform(0, 2 * M_PI), o.jitter, rng);
   }
-  if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
   if (o.bits != 8 && o.bits != 16) throw clps::Error("--bits must be 8 or 16");
   q.minIntensity = o.minIntensity, q.maxIntensity = o.maxIntensity;
   q.colour = o.colour;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <thread>
 
 #include "clps/runtime/error.hpp"
@@ -44,6 +45,11 @@ SceneRenderer::SceneRenderer(const SurfaceGrid& grid, std::vector<Vec3> lights, 
   offsetX_ = symmetricOffset(grid.width), offsetY_ = symmetricOffset(grid.height);
   coarseW_ = std::max(1, (grid.width - 1 - offsetX_) / stride_ + 1);
   coarseH_ = std::max(1, (grid.height - 1 - offsetY_) / stride_ + 1);
+  // Indirect::coarse indexes the lattice with 16 bits.
+  if (options_.interreflections && static_cast<long>(coarseW_) * coarseH_ > 65535)
+    throw clps::Error("renderer: " + std::to_string(grid.width) + " x " + std::to_string(grid.height) +
+                      " pixels need more than 65535 radiosity points at coarse stride " + std::to_string(stride_) +
+                      "; use a larger stride or a smaller image");
   padded_.assign((static_cast<size_t>(grid.width) + 1) * (grid.height + 1), -1e30f);
   for (int r = 0; r < grid.height; ++r)
     for (int c = 0; c < grid.width; ++c)
@@ -317,10 +323,21 @@ RenderedImages renderAll(const SurfaceGrid& grid, const LightSet& lights, const 
       }
     }
   };
+  // A worker's exception (e.g. a scene too large) is rethrown here, after every thread has ended.
+  std::vector<std::exception_ptr> errors(threads);
+  auto guarded = [&](int t) {
+    try {
+      work(t);
+    } catch (...) {
+      errors[t] = std::current_exception();
+    }
+  };
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(guarded, t);
+  guarded(0);
   for (auto& th : pool) th.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
   return out;
 }
 

@@ -75,6 +75,14 @@ TEST(ClpsRender, BadInputExitsWithStatusTwo) {
   auto bits = runTool("clps-render", "scene " + out.string() + " --bits 12");
   EXPECT_EQ(bits.exitCode, 2) << bits.output;
   EXPECT_NE(bits.output.find("--bits"), std::string::npos) << bits.output;
+  for (const char* n : {"0", "-1"}) {
+    auto count = runTool("clps-render", "scene " + out.string() + " --lights " + n);
+    EXPECT_EQ(count.exitCode, 2) << count.output;
+    EXPECT_NE(count.output.find("--lights must be >= 1"), std::string::npos) << count.output;
+  }
+  auto huge = runTool("clps-render", "scene " + out.string() + " --size 1400 --lights 3");
+  EXPECT_EQ(huge.exitCode, 2) << huge.output;
+  EXPECT_NE(huge.output.find("more than 65535 radiosity points"), std::string::npos) << huge.output;
   auto material = runTool("clps-render", "scene " + out.string() + " --material velvet");
   EXPECT_EQ(material.exitCode, 2);
   EXPECT_NE(material.output.find("velvet"), std::string::npos) << material.output;
