@@ -28,7 +28,7 @@ struct Unet4dOptions {
   int rotations = 12;      // K_test: rotations by 360/K degrees
   bool perPatch = false;   // the per-patch path instead of the fully-convolutional one
   int tile = 24;           // fully-convolutional: output pixels per tile side
-  int batch = 256;         // per-patch: samples per network call
+  int batch = 64;          // per-patch: samples per network call (its 4D activations grow with it)
 };
 
 struct EstimateTiming {
