@@ -21,7 +21,10 @@ echo "== tests (all) =="
 echo "== sanitizer build (ASan + UBSan), host-side tests =="
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON \
   -DCLPS_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan -j"$jobs"
+# Only what the host tests need: their executables and the tools they run (device tests are not
+# run under ASan, so building them there would only cost CI time).
+host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
+cmake --build build-asan -j"$jobs" --target $host_tests clps-info clps-infer clps-eval clps-render clps-train
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j"$jobs" -L host)
 
 if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then

@@ -8,7 +8,7 @@
 //     the target normal rotated (clps::ps::buildPatch); quarter turns are exact;
 //   - a global intensity scale drawn log-uniformly in [minScale, maxScale].
 // Only the pixels a sample needs are rendered, and only under the sample's lights: the
-// (2r+1)^2 crop around the centre (r = b/2 for quarter turns, ceil(b/sqrt 2) + 2 otherwise) is
+// (2r+1)^2 crop around the centre (r = b/2 for quarter turns, ceil(floor(b/2) sqrt 2) + 2 otherwise) is
 // rendered into a small clps::ps::PhotometricData from which buildPatch builds the maps.
 //
 // Observation values: the sensor's reading divided by the light's WRITTEN (calibrated)
