@@ -32,7 +32,7 @@ if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_FUZZ=ON \
     -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON >/dev/null
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
-  (cd build-fuzz && ctest --output-on-failure -L fuzz)
+  (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
 fi
 
 echo "== all tests passed in $(( $(date +%s) - start )) s =="
