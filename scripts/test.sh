@@ -13,23 +13,27 @@ jobs=$(nproc)
 
 scripts/bootstrap.sh
 
-echo "== build (Release, -Werror) =="
+phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
+
+phase "build (Release, -Werror)"
 scripts/build.sh
-echo "== tests (all) =="
+phase "tests (all)"
 (cd build && ctest --output-on-failure -j"$jobs")
 
-echo "== sanitizer build (ASan + UBSan), host-side tests =="
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON \
-  -DCLPS_BUILD_BENCH=OFF >/dev/null
+phase "sanitizer build (ASan + UBSan), host-side tests"
+# -O1 -g1: sanitizer builds compile faster and still report file:line.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF >/dev/null
 # Only what the host tests need: their executables and the tools they run (device tests are not
 # run under ASan, so building them there would only cost CI time).
 host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
-cmake --build build-asan -j"$jobs" --target $host_tests clps-info clps-infer clps-eval clps-render clps-train
+cmake --build build-asan -j"$jobs" --target $host_tests clps-infer clps-eval clps-render
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j"$jobs" -L host)
 
 if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
-  echo "== fuzz targets (libFuzzer, bounded time) =="
-  CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLPS_FUZZ=ON \
+  phase "fuzz targets (libFuzzer, bounded time)"
+  CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCLPS_FUZZ=ON \
     -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON >/dev/null
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
