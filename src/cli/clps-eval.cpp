@@ -63,9 +63,7 @@ int main(int argc, char** argv) {
     std::vector<fs::path> objects;
     for (const auto& e : fs::directory_iterator(root)) {
       if (!e.is_directory()) continue;
-      if (fs::exists(e.path() / "filenames.txt") || fs::exists(e.path() / "light_directions.txt") ||
-          fs::exists(e.path() / "lights.txt"))
-        objects.push_back(e.path());
+      if (ps::isObjectFolder(e.path())) objects.push_back(e.path());
     }
     std::sort(objects.begin(), objects.end());
     if (objects.empty()) throw ps::InputError(root + ": no object folders (sub-folders with filenames.txt or lights.txt)");
@@ -126,11 +124,7 @@ int main(int argc, char** argv) {
       nlohmann::json j;
       j["method"] = m.name;
       j["root"] = root;
-      if (method.network) {
-        j["model"] = method.model;
-        j["k_test"] = method.unet4d.rotations;
-        j["per_patch"] = method.unet4d.perPatch;
-      }
+      cli::describeMethod(method, j);
       j["objects"] = nlohmann::json::array();
       for (const auto& r : rows) {
         csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +

@@ -58,11 +58,7 @@ int main(int argc, char** argv) {
       j["object"] = data.name;
       j["input"] = input;
       j["method"] = m.name;
-      if (method.network) {
-        j["model"] = method.model;
-        j["k_test"] = method.unet4d.rotations;
-        j["per_patch"] = method.unet4d.perPatch;
-      }
+      cli::describeMethod(method, j);
       j["images"] = data.numLights();
       j["drop_first"] = load.dropFirst;
       j["dropped"] = load.dropImages;

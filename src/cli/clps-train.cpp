@@ -81,13 +81,6 @@ int main(int argc, char** argv) {
         if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
         o.seed = s;
       }
-      // The data source is part of the stream: resuming must keep it.
-      const bool wasCaptured = m.dataRecipe.contains("objects");
-      if (wasCaptured != static_cast<bool>(o.data.captured) ||
-          (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o.data.captured->names()))
-        throw clps::Error("the training data differ from the checkpoint's (" + resume + ": " +
-                          (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
-                          "); resume with the same --data");
       o.resumeFrom = resume;
     }
     auto choice = clps::cl::selectDevice(device);

@@ -10,6 +10,7 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,14 @@ inline void prepareMethod(MethodOptions& o) {
             << net->model.samplesSeen << " samples seen); K_test " << o.unet4d.rotations << "\n";
   net->ctx = std::make_unique<cl::Context>(choice.device);
   o.network = std::move(net);
+}
+
+// The method's settings that outputs record beside the method's name (stats.json, eval.json).
+inline void describeMethod(const MethodOptions& o, nlohmann::json& j) {
+  if (!o.network) return;
+  j["model"] = o.model;
+  j["k_test"] = o.unet4d.rotations;
+  j["per_patch"] = o.unet4d.perPatch;
 }
 
 inline std::vector<float> solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {

@@ -290,6 +290,11 @@ std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int exp
 
 // ---- folders ------------------------------------------------------------------------------
 
+bool isObjectFolder(const fs::path& folder) {
+  return fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt") ||
+         fs::exists(folder / "lights.txt");
+}
+
 Layout detectLayout(const fs::path& folder) {
   if (!fs::is_directory(folder)) throw InputError(folder.string() + ": not a folder");
   if (fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt")) return Layout::Diligent;

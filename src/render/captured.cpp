@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "clps/ps/dataset_io.hpp"
+#include "clps/render/lights.hpp"
 #include "clps/render/random.hpp"
 #include "clps/render/scene_io.hpp"
 #include "clps/runtime/error.hpp"
@@ -13,13 +14,10 @@ namespace fs = std::filesystem;
 namespace clps::render {
 namespace {
 
-bool isPhotometricFolder(const fs::path& p) {
-  return fs::exists(p / "filenames.txt") || fs::exists(p / "lights.txt") || fs::exists(p / "light_directions.txt");
-}
 bool isCyclesPsObject(const fs::path& p) { return fs::exists(p / "light.txt") && fs::exists(p / "gt_normal.tif"); }
 
 void loadObject(const fs::path& p, std::vector<ps::PhotometricData>& out) {
-  if (isPhotometricFolder(p)) {
+  if (ps::isObjectFolder(p)) {
     out.push_back(ps::loadFolder(p));
     return;
   }
@@ -39,13 +37,13 @@ std::vector<ps::PhotometricData> CapturedObjects::load(const std::vector<fs::pat
   std::vector<ps::PhotometricData> out;
   for (const auto& p : paths) {
     if (!fs::is_directory(p)) throw clps::Error(p.string() + ": not a folder");
-    if (isPhotometricFolder(p) || isCyclesPsObject(p)) {
+    if (ps::isObjectFolder(p) || isCyclesPsObject(p)) {
       loadObject(p, out);
       continue;
     }
     std::vector<fs::path> children;
     for (const auto& e : fs::directory_iterator(p))
-      if (e.is_directory() && (isPhotometricFolder(e.path()) || isCyclesPsObject(e.path()))) children.push_back(e.path());
+      if (e.is_directory() && (ps::isObjectFolder(e.path()) || isCyclesPsObject(e.path()))) children.push_back(e.path());
     std::sort(children.begin(), children.end());
     if (children.empty())
       throw clps::Error(p.string() + ": no object folders (DiLiGenT or generic layout, or CyclesPS objects) in it");
@@ -66,7 +64,7 @@ CapturedObjects::CapturedObjects(std::vector<ps::PhotometricData> objects, const
                         std::to_string(aug.minLights) + ")");
     std::vector<double> angles(d.numLights());
     for (int j = 0; j < d.numLights(); ++j)
-      angles[j] = std::acos(std::clamp(static_cast<double>(d.lights[3 * j + 2]), -1.0, 1.0)) * 180 / M_PI;
+      angles[j] = angleToViewAxisDegrees({d.lights[3 * j], d.lights[3 * j + 1], d.lights[3 * j + 2]});
     lightAngles_.push_back(std::move(angles));
     for (int r = 0; r < d.height; ++r)
       for (int c = 0; c < d.width; ++c) {

@@ -109,6 +109,13 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
                           std::to_string(st.at("batch").get<int>()) + " and seed " +
                           std::to_string(st.at("seed").get<uint64_t>()) +
                           "; resume with the same values so the data stream continues exactly");
+      // The data source is part of the stream: resuming must keep it.
+      const bool wasCaptured = m.dataRecipe.contains("objects");
+      if (wasCaptured != static_cast<bool>(o_.data.captured) ||
+          (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o_.data.captured->names()))
+        throw clps::Error("the training data differ from the checkpoint's (" + o_.resumeFrom.string() + ": " +
+                          (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
+                          "); resume with the same --data");
       steps = st.at("step").get<int64_t>();
       samples = st.at("samples_seen").get<int64_t>();
       nextBatch = st.at("next_batch").get<int64_t>();

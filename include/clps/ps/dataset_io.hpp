@@ -90,6 +90,8 @@ enum class Layout { Diligent, Generic };
 // Diligent when the folder has filenames.txt or light_directions.txt, Generic when it has
 // lights.txt; otherwise InputError listing what was looked for.
 Layout detectLayout(const std::filesystem::path& folder);
+// Whether `folder` holds an object in either layout (detectLayout would succeed).
+bool isObjectFolder(const std::filesystem::path& folder);
 PhotometricData loadFolder(const std::filesystem::path& folder, const LoadOptions& options = {});
 
 // Reads one image as float channels in [0, 1] (8-bit / 255, 16-bit / 65535, float as stored),
