@@ -21,16 +21,16 @@
 //       Output positions are the fastest dimension, so the work-items of a group share their
 //       input cells in L1 (each input cell feeds up to 9 outputs); on large spatial extents they
 //       go in SC_PB x SC_PB blocks (a group = one block) so that the block's inputs fit in L1.
-//   spatial_grad_weights_partial   global (slabs, SC_NCB); work-item = one slab of (n, block of
-//       SC_CB cells) units; for each unit, tap row ki and group of SC_CG input channels it
-//       accumulates the three taps kj (3*SC_CG accumulators) over the OH*OW output positions and the
-//       unit's cells, and adds into partial[slab][3][3][CIN][COUTP] (a unit's data stays in L1/L2
-//       across the groups).
-//   spatial_grad_weights_reduce    global 9*CIN*COUT: dw = sum over slabs (no float atomics).
+//   spatial_grad_weights_partial   global (slabs, CINP / SC_GV); work-item = one slab of (n, block
+//       of SC_CB cells) units and SC_GV input channels (vector lanes); for each unit, tap row ki and
+//       group of SC_GO output channels (broadcast) it accumulates the three taps kj (3*SC_GO
+//       accumulators) over the OH*OW output positions and the unit's cells, and adds into
+//       partial[slab][3][3][COUT][CINP] (a unit's data stays in L1 across the groups).
+//   spatial_grad_weights_reduce    global 9*CIN*COUT: dw = sum over slabs, transposed (no float atomics).
 //
 // Macros (each with a default): SC_W (map width), SC_IH, SC_IW, SC_OH, SC_OW, SC_PAD, SC_CIN,
 // SC_COUT, SC_VEC (4, 8, 16), SC_R (cells per work-item), SC_RELU, SC_PB (output position block
-// edge), SC_CG, SC_CB.
+// edge), SC_GV (input-channel lanes of the weight gradient), SC_GO, SC_CB.
 
 #ifndef SC_W
 #define SC_W 8
@@ -68,8 +68,11 @@
 #ifndef SC_PB
 #define SC_PB 1
 #endif
-#ifndef SC_CG
-#define SC_CG 4
+#ifndef SC_GV
+#define SC_GV 16
+#endif
+#ifndef SC_GO
+#define SC_GO 8
 #endif
 #ifndef SC_CB
 #define SC_CB 16
@@ -85,7 +88,6 @@
 #define SC_COUTP (CLPS_DIV_UP(SC_COUT, SC_VEC) * SC_VEC)
 #define SC_NCB (SC_COUTP / SC_VEC)
 #define SC_CBLOCKS CLPS_DIV_UP(SC_CELLS, SC_R)
-#define SC_NCG CLPS_DIV_UP(SC_CIN, SC_CG)
 #define SC_TAIL (SC_COUT - (SC_NCB - 1) * SC_VEC)
 
 inline floatV sc_load_channels(__global const float* p, const int valid) {
@@ -179,50 +181,71 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
 // ---------------------------------------------------------------------------------------------
 // Weight gradient (forward geometry, SC_PAD = 0):
 //   dw[ki][kj][ci][co] = sum_{n,i,j,cell} x[n][i+ki][j+kj][cell][ci] * dy[n][i][j][cell][co].
+// Vectors run over input channels (SC_GV lanes of x, contiguous) and dy is broadcast: for one tap
+// row ki and SC_GO output channels the 3 * SC_GO accumulators take 3 vector loads and SC_GO
+// broadcasts per (position, cell), about 0.46 loads per FMA instead of 1.08 with vectors over
+// output channels (the load ports, not the FMA units, were the limit). The partial sums are
+// stored [slab][ki][kj][co][CINP] and transposed to [3][3][CIN][COUT] by the reduction.
 
+#define SC_CINP (CLPS_DIV_UP(SC_CIN, SC_GV) * SC_GV)
+#define SC_NGI (SC_CINP / SC_GV)
+#define SC_NGO CLPS_DIV_UP(SC_COUT, SC_GO)
+#define floatG SC_CAT(float, SC_GV)
+#define vloadG SC_CAT(vload, SC_GV)
+#define vstoreG SC_CAT(vstore, SC_GV)
+
+inline floatG sc_load_inputs(__global const float* p, const int valid) {
+  if (valid >= SC_GV) return vloadG(0, p);
+  float t[SC_GV];
+  for (int l = 0; l < SC_GV; ++l) t[l] = l < valid ? p[l] : 0.0f;
+  return vloadG(0, t);
+}
+
+// global (slabs, SC_NGI); work-item = one slab of (n, block of SC_CB cells) units and one block of
+// SC_GV input channels; for each unit, tap row ki and group of SC_GO output channels it sums over
+// the OH*OW output positions and the unit's cells (the unit's data stays in L1 across the groups).
 __kernel void spatial_grad_weights_partial(__global const float* restrict x, __global const float* restrict dy,
                                            __global float* restrict partial, const int units,
                                            const int unitsPerSlab, const int slabs) {
-  const int s = get_global_id(0), cb = get_global_id(1);
-  if (s >= slabs || cb >= SC_NCB) return;
+  const int s = get_global_id(0), gi = get_global_id(1);
+  if (s >= slabs || gi >= SC_NGI) return;
   const int unitBegin = s * unitsPerSlab, unitEnd = min(units, unitBegin + unitsPerSlab);
-  const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
+  const int ci0 = gi * SC_GV;
+  const int valid = (SC_CIN % SC_GV == 0 || gi < SC_NGI - 1) ? SC_GV : SC_CIN - ci0;
   const int blocksPerSample = CLPS_DIV_UP(SC_CELLS, SC_CB);
-  __global float* part = partial + (size_t)s * 9 * SC_CIN * SC_COUTP + cb * SC_VEC;
+  __global float* part = partial + (size_t)s * 9 * SC_COUT * SC_CINP + ci0;
   for (int unit = unitBegin; unit < unitEnd; ++unit) {
     const int n = unit / blocksPerSample;
     const int cellBegin = (unit % blocksPerSample) * SC_CB, cellEnd = min(SC_CELLS, cellBegin + SC_CB);
-    // One tap row ki and SC_CG input channels at a time: 3 * SC_CG accumulators, and few enough
-    // pointers to stay in registers. The unit's data is re-read from L1/L2 for each group.
     for (int ki = 0; ki < 3; ++ki) {
-      for (int g = 0; g < SC_NCG; ++g) {
-        const int ci0 = g * SC_CG;
-        floatV acc[3 * SC_CG];
+      for (int go = 0; go < SC_NGO; ++go) {
+        const int co0 = go * SC_GO;
+        floatG acc[3 * SC_GO];
 #pragma unroll
-        for (int k = 0; k < 3 * SC_CG; ++k) acc[k] = (floatV)(0.0f);
-        // Channel offsets and tap pointers go through min(): with provably constant strides
-        // LLVM's SLP vectoriser merges neighbouring scalar loads into vectors and permutes them.
-        int chan[SC_CG];
+        for (int k = 0; k < 3 * SC_GO; ++k) acc[k] = (floatG)(0.0f);
+        // Output-channel offsets through min() (past-the-end channels read the last one and are
+        // not stored): with provably constant strides LLVM's SLP vectoriser would merge the
+        // broadcasts into one vector load and permute it.
+        int chan[SC_GO];
 #pragma unroll
-        for (int c = 0; c < SC_CG; ++c) chan[c] = min(ci0 + c, SC_CIN - 1);
+        for (int c = 0; c < SC_GO; ++c) chan[c] = min(co0 + c, SC_COUT - 1);
         for (int i = 0; i < SC_OH; ++i) {
           for (int j = 0; j < SC_OW; ++j) {
-            __global const float* dyp =
-                dy + ((((size_t)n * SC_OH + i) * SC_OW + j) * SC_CELLS) * SC_COUT + cb * SC_VEC;
+            __global const float* dyp = dy + (((size_t)n * SC_OH + i) * SC_OW + j) * SC_CELLS * SC_COUT;
             __global const float* xt[3];
 #pragma unroll
             for (int kj = 0; kj < 3; ++kj)
-              xt[kj] = x + ((((size_t)n * SC_IH + min(i + ki, SC_IH - 1)) * SC_IW + min(j + kj, SC_IW - 1)) *
-                            SC_CELLS) * SC_CIN;
+              xt[kj] = x + (((size_t)n * SC_IH + min(i + ki, SC_IH - 1)) * SC_IW + min(j + kj, SC_IW - 1)) *
+                               SC_CELLS * SC_CIN + ci0;
             for (int cell = cellBegin; cell < cellEnd; ++cell) {
-              const floatV d = sc_load_channels(dyp + cell * SC_COUT, valid);
+              floatG xv[3];
 #pragma unroll
-              for (int kj = 0; kj < 3; ++kj) {
+              for (int kj = 0; kj < 3; ++kj) xv[kj] = sc_load_inputs(xt[kj] + cell * SC_CIN, valid);
 #pragma unroll
-                for (int c = 0; c < SC_CG; ++c) {
-                  if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
-                  acc[kj * SC_CG + c] = fma((floatV)(xt[kj][cell * SC_CIN + chan[c]]), d, acc[kj * SC_CG + c]);
-                }
+              for (int c = 0; c < SC_GO; ++c) {
+                const floatG d = (floatG)(dyp[cell * SC_COUT + chan[c]]);
+#pragma unroll
+                for (int kj = 0; kj < 3; ++kj) acc[kj * SC_GO + c] = fma(xv[kj], d, acc[kj * SC_GO + c]);
               }
             }
           }
@@ -230,11 +253,11 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
 #pragma unroll
         for (int kj = 0; kj < 3; ++kj) {
 #pragma unroll
-          for (int c = 0; c < SC_CG; ++c) {
-            if (SC_CIN % SC_CG != 0 && ci0 + c >= SC_CIN) continue;
-            __global float* p = part + ((ki * 3 + kj) * SC_CIN + ci0 + c) * SC_COUTP;
-            const floatV prev = unit == unitBegin ? (floatV)(0.0f) : vloadV(0, p);
-            vstoreV(prev + acc[kj * SC_CG + c], 0, p);
+          for (int c = 0; c < SC_GO; ++c) {
+            if (SC_COUT % SC_GO != 0 && co0 + c >= SC_COUT) continue;
+            __global float* p = part + ((ki * 3 + kj) * SC_COUT + co0 + c) * SC_CINP;
+            const floatG prev = unit == unitBegin ? (floatG)(0.0f) : vloadG(0, p);
+            vstoreG(prev + acc[kj * SC_GO + c], 0, p);
           }
         }
       }
@@ -242,13 +265,14 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
   }
 }
 
+// dw[tap][ci][co] = sum over slabs of partial[slab][tap][co][ci] (no float atomics).
 __kernel void spatial_grad_weights_reduce(__global const float* restrict partial, __global float* restrict dw,
                                           const int slabs) {
   const int i = get_global_id(0);
   if (i >= 9 * SC_CIN * SC_COUT) return;
-  const int co = i % SC_COUT, k = i / SC_COUT;
-  __global const float* p = partial + k * SC_COUTP + co;
+  const int co = i % SC_COUT, ci = (i / SC_COUT) % SC_CIN, tap = i / (SC_COUT * SC_CIN);
+  __global const float* p = partial + (tap * SC_COUT + co) * SC_CINP + ci;
   float s = 0.0f;
-  for (int t = 0; t < slabs; ++t) s += p[(size_t)t * 9 * SC_CIN * SC_COUTP];
+  for (int t = 0; t < slabs; ++t) s += p[(size_t)t * 9 * SC_COUT * SC_CINP];
   dw[i] = s;
 }

@@ -13,7 +13,7 @@ namespace {
 // Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
 constexpr int kCellsPerItem = 12;      // SC_R: 12 accumulators; 16 spill pointers to the stack
 constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convolution
-constexpr int kGradChannelGroup = 4;   // SC_CG: 3 x 4 accumulators per (tap row, channel group)
+constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
 constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
 constexpr int kMaxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
 constexpr size_t kReduceLocal = 16;
@@ -30,7 +30,8 @@ std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, 
   const int oh = ih - 2 + 2 * pad, ow = iw - 2 + 2 * pad;
   return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PB", positionBlockFor(oh, ow)) +
          d("SC_CIN", cin) + d("SC_COUT", cout) +
-         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", kCellsPerItem) + d("SC_CG", kGradChannelGroup) +
+         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", kCellsPerItem) + d("SC_GV", vectorWidthFor(cin)) +
+         d("SC_GO", kGradOutputGroup) +
          d("SC_CB", kGradCellBlock);
 }
 
@@ -72,7 +73,8 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   packedBackward_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.cin, vecBackward_) * sizeof(float));
   unitsPerSample_ = static_cast<int>((s.cells() + kGradCellBlock - 1) / kGradCellBlock);
   maxSlabs_ = std::min(kMaxSlabs, s.n * unitsPerSample_);
-  partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
+  const size_t gradPartialCount = 9u * s.cout * paddedChannels(s.cin, vectorWidthFor(s.cin));
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * gradPartialCount * sizeof(float));
 }
 
 int SpatialConv::batch(int n) const {
@@ -134,9 +136,10 @@ void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl:
   const int units = s.n * unitsPerSample_;
   const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
   const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;
-  const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
+  const int gradVec = vectorWidthFor(s.cin);
+  const size_t inputBlocks = (s.cin + gradVec - 1) / gradVec;
   gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
-  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
+  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
   cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
 }
