@@ -3,10 +3,14 @@
 #   scripts/results.sh [MODEL] [--quick]
 # MODEL defaults to models/clps-default.safetensors. Evaluates, with clps-eval:
 #   - the DiLiGenT development objects ($CLPS_DILIGENT_DIR, default ../shared/data/diligent) by
-#     least squares and by the model at K_test = 1, 4, 12 (and 8, 16, 20 for the K_test study);
-#   - the fixed synthetic test suite (clps-render suite, rendered into out/suite when missing) by
-#     least squares and by the model at K_test = 12;
+#     least squares and by the model at K_test = 12 (alone, for its time), then 1, 4, 8, 16, 20 in
+#     one pass (rotations they share evaluated once: 32 instead of 49);
+#   - the fixed synthetic test suite (clps-render suite, rendered into out/suite when missing),
+#     17 and 305 lights, by least squares and by the model at K_test = 12, scored on every 3rd row
+#     and column (per-patch path: a ninth of the pixels, each with its full-resolution patch);
 # and writes the tables, the inference time per object and the commands to docs/results.md.
+# Resumable: each evaluation is skipped when its eval.json exists for the same model file
+# (out/results/model.sha256); another model starts afresh. About 1.5 h on the 2-core machine.
 # --quick: K_test 1 and 4 only, the suite's specular scenes only (a smoke run; the page says so).
 # Raw clps-eval outputs stay in out/results/.
 set -euo pipefail
@@ -22,28 +26,46 @@ done
 build="${CLPS_BUILD_DIR:-build}"
 diligent="${CLPS_DILIGENT_DIR:-../shared/data/diligent}"
 raw=out/results
-mkdir -p "$raw"
 [ -f "$model" ] || { echo "results: no model file $model" >&2; exit 2; }
+stamp="$(sha256sum "$model" | cut -d' ' -f1) quick=$quick"
+if [ "$(cat "$raw/model.sha256" 2>/dev/null)" != "$stamp" ]; then
+  rm -rf "$raw"
+  mkdir -p "$raw"
+  echo "$stamp" > "$raw/model.sha256"
+fi
+# Runs clps-eval unless the output folder already holds its result (eval.json is written last,
+# atomically; with several --k-test values the last sub-folder is the marker).
+evaluate() {
+  local out="$1" marker="$2"
+  shift 2
+  if [ -f "$raw/$marker/eval.json" ]; then
+    echo "results: $marker done, kept"
+    return
+  fi
+  echo "results: clps-eval $* -o $raw/$out"
+  "$build/clps-eval" "$@" -o "$raw/$out" > /dev/null
+}
 if [ ! -f out/suite/suite.json ]; then
   "$build/clps-render" suite out/suite
 fi
-ks="1 4 8 12 16 20"
-suite_sets="out/suite"
-if [ "$quick" = 1 ]; then ks="1 4"; fi
-# The suite as one root per material (clps-eval evaluates every object under a root).
+stride=3
 for mat in specular metallic; do
   [ "$quick" = 1 ] && [ "$mat" = metallic ] && continue
+  # The suite as one root per material (clps-eval evaluates every object under a root).
   mkdir -p "$raw/suite-$mat-root"
-  for d in out/suite/*_"$mat"_*; do ln -sfn "$(realpath "$d")" "$raw/suite-$mat-root/$(basename "$d")"; done
-  "$build/clps-eval" "$raw/suite-$mat-root" --method lstsq -o "$raw/suite-$mat-lstsq" > /dev/null
-  "$build/clps-eval" "$raw/suite-$mat-root" --method unet4d --model "$model" --k-test "$([ $quick = 1 ] && echo 4 || echo 12)" \
-    -o "$raw/suite-$mat-unet4d" > /dev/null
+  for d in out/suite/*_"$mat"_17 out/suite/*_"$mat"_305; do ln -sfn "$(realpath "$d")" "$raw/suite-$mat-root/$(basename "$d")"; done
+  evaluate "suite-$mat-lstsq" "suite-$mat-lstsq" "$raw/suite-$mat-root" --method lstsq --eval-stride $stride
+  evaluate "suite-$mat-unet4d" "suite-$mat-unet4d" "$raw/suite-$mat-root" --method unet4d --model "$model" \
+    --k-test "$([ $quick = 1 ] && echo 4 || echo 12)" --per-patch --eval-stride $stride
 done
 if [ -d "$diligent" ]; then
-  "$build/clps-eval" "$diligent" --method lstsq -o "$raw/diligent-lstsq" > /dev/null
-  for k in $ks; do
-    "$build/clps-eval" "$diligent" --method unet4d --model "$model" --k-test "$k" -o "$raw/diligent-k$k" > /dev/null
-  done
+  evaluate diligent-lstsq diligent-lstsq "$diligent" --method lstsq
+  if [ "$quick" = 1 ]; then
+    evaluate diligent-ks diligent-ks/k_test_4 "$diligent" --method unet4d --model "$model" --k-test 1 4
+  else
+    evaluate diligent-k12 diligent-k12 "$diligent" --method unet4d --model "$model" --k-test 12
+    evaluate diligent-ks diligent-ks/k_test_20 "$diligent" --method unet4d --model "$model" --k-test 1 4 8 16 20
+  fi
 fi
 /usr/bin/python3 - "$raw" "$model" "$quick" "$diligent" <<'PY'
 import json, os, subprocess, sys, datetime
@@ -51,6 +73,8 @@ raw, model, quick, diligent = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.
 def load(name):
     p = os.path.join(raw, name, "eval.json")
     return json.load(open(p)) if os.path.exists(p) else None
+def net(k):  # DiLiGenT by the model at K_test k: alone (12) or from the one-pass run
+    return load(f"diligent-k{k}") or load(f"diligent-ks/k_test_{k}")
 meta = {}
 try:
     out = subprocess.run(["/usr/bin/python3", "-c", "import json,struct,sys;b=open(sys.argv[1],'rb').read();n=struct.unpack('<Q',b[:8])[0];print(json.dumps(json.loads(b[8:8+n])['__metadata__']))", model], capture_output=True, text=True, check=True)
@@ -72,7 +96,7 @@ L.append("")
 paper = {"ballPNG": 2.49, "catPNG-crop": 4.69, "pot1PNG-crop": 5.10}
 lst = load("diligent-lstsq")
 if lst:
-    ks = [k for k in [1, 4, 8, 12, 16, 20] if load(f"diligent-k{k}")]
+    ks = [k for k in [1, 4, 8, 12, 16, 20] if net(k)]
     L.append("## DiLiGenT development objects (mean angular error, degrees)")
     L.append("")
     L.append("| object | lstsq | " + " | ".join(f"unet4d K={k}" for k in ks) + " | paper K=12 |")
@@ -80,25 +104,36 @@ if lst:
     for i, o in enumerate(lst["objects"]):
         row = [o["object"], f"{o['mean_deg']:.2f}"]
         for k in ks:
-            row.append(f"{load(f'diligent-k{k}')['objects'][i]['mean_deg']:.2f}")
+            row.append(f"{net(k)['objects'][i]['mean_deg']:.2f}")
         row.append(str(paper.get(o["object"], "")))
         L.append("| " + " | ".join(row) + " |")
-    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{load(f'diligent-k{k}')['mean']['mean_deg']:.2f}" for k in ks] + [f"{sum(paper.values())/3:.2f}"]
+    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{net(k)['mean']['mean_deg']:.2f}" for k in ks] + [f"{sum(paper.values())/3:.2f}"]
     L.append("| " + " | ".join(row) + " |")
     L.append("")
     L.append("The crops (cat, pot1) are 8-bit; the paper's figures are on the full 16-bit images.")
     L.append("")
-    L.append("### Inference time per object (seconds, clps-eval's solve time, fully-convolutional path)")
+    L.append("### Inference time per object (clps-eval's solve time, fully-convolutional path, tile 24)")
     L.append("")
-    L.append("| object | pixels | " + " | ".join(f"K={k}" for k in ks) + " |")
-    L.append("|---|---|" + "---|" * len(ks))
+    L.append("K_test 12 alone; the other values came from one pass over the 32 rotations of K_test 1, 4, 8, 16 and 20")
+    L.append("(the time of that pass, and per rotation).")
+    L.append("")
+    k12, ks_pass = load("diligent-k12"), net(20) if not quick else net(4)
+    L.append("| object | pixels | K=12 (s) | one pass (s) | per rotation (s) |")
+    L.append("|---|---|---|---|---|")
+    rotations_in_pass = 32 if not quick else 4
     for i, o in enumerate(lst["objects"]):
-        L.append("| " + " | ".join([o["object"], str(o["pixels"])] + [f"{load(f'diligent-k{k}')['objects'][i]['seconds']:.1f}" for k in ks]) + " |")
+        t12 = f"{k12['objects'][i]['seconds']:.1f}" if k12 else ""
+        tp = ks_pass["objects"][i]["seconds"] if ks_pass else None
+        L.append("| " + " | ".join([o["object"], str(o["pixels"]), t12, f"{tp:.1f}" if tp else "",
+                                     f"{tp / rotations_in_pass:.2f}" if tp else ""]) + " |")
     L.append("")
 L.append("## Synthetic test suite (`clps-render suite`; mean angular error, degrees)")
 L.append("")
 L.append("Paper, CyclesPS test set, for orientation only (other renderer, other shapes): 13.6 on 17 lights, 5.4 on 305;")
 L.append("CyclesPS least-squares baseline 26.8 / 28.0.")
+L.append("")
+L.append("Both methods are scored on the same pixels: every 3rd row and column of each scene (`--eval-stride 3`;")
+L.append("the network sees each scored pixel's full-resolution patch, per-patch path).")
 L.append("")
 L.append("| material | lights | lstsq | unet4d | scenes |")
 L.append("|---|---|---|---|---|")

@@ -1,10 +1,14 @@
 // clps-eval: every object folder under a DiLiGenT-style root, evaluated by one method against its
 // ground truth: one row per object plus the mean, as a table on stdout and as CSV and JSON files.
+// unet4d with several --k-test values evaluates them in one pass and writes one table and one
+// output folder per value (OUT/k_test_K). --eval-stride S scores only the pixels whose row and
+// column are multiples of S (and unet4d estimates only those), for quick runs on large scenes.
 // Per-object protocol options are applied by folder name and reported in each row:
 //   bear*     the first 20 images are dropped (they are corrupted; --bear-all keeps them);
 //   harvest*  Normal_gt.mat is used as stored (needs no flip); --harvest-flip negates its n_y.
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -43,6 +47,73 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
+std::string ordinal(int n) {
+  const int tens = n % 100, units = n % 10;
+  const char* suffix = tens >= 11 && tens <= 13 ? "th" : units == 1 ? "st" : units == 2 ? "nd" : units == 3 ? "rd" : "th";
+  return std::to_string(n) + suffix;
+}
+
+// The table on stdout and, when `out` is not empty, eval.csv and eval.json in it.
+void report(const std::string& root, const cli::MethodOptions& method, size_t variant, const std::vector<Row>& rows,
+            const fs::path& out) {
+  Row mean{"mean", "", 0, {}};
+  for (const auto& r : rows) {
+    mean.stats.mean += r.stats.mean / rows.size();
+    mean.stats.median += r.stats.median / rows.size();
+    mean.stats.under10 += r.stats.under10 / rows.size();
+    mean.stats.under20 += r.stats.under20 / rows.size();
+    mean.stats.under30 += r.stats.under30 / rows.size();
+    mean.stats.pixels += r.stats.pixels;
+  }
+
+  // Table for people.
+  size_t nameW = 6;
+  for (const auto& r : rows) nameW = std::max(nameW, r.object.size());
+  std::ostringstream table;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-*s %6s %8s %8s %7s %7s %7s  %s\n", static_cast<int>(nameW), "object", "images",
+                "mean", "median", "<10", "<20", "<30", "protocol");
+  table << "method " << method.method;
+  if (cli::variantCount(method) > 1) table << ", K_test " << method.kTests[variant];
+  table << "\n" << line;
+  auto print = [&](const Row& r) {
+    std::snprintf(line, sizeof line, "%-*s %6s %8.2f %8.2f %6.1f%% %6.1f%% %6.1f%%  %s\n", static_cast<int>(nameW),
+                  r.object.c_str(), r.images ? std::to_string(r.images).c_str() : "", r.stats.mean, r.stats.median,
+                  100 * r.stats.under10, 100 * r.stats.under20, 100 * r.stats.under30, r.protocol.c_str());
+    table << line;
+  };
+  for (const auto& r : rows) print(r);
+  print(mean);
+  std::cout << table.str() << std::flush;
+
+  if (!out.empty()) {
+    std::string csv = "object,images,mean_deg,median_deg,under_10deg,under_20deg,under_30deg,pixels,protocol\n";
+    nlohmann::json j;
+    j["method"] = method.method;
+    j["root"] = root;
+    cli::describeMethod(method, j, variant);
+    j["objects"] = nlohmann::json::array();
+    for (const auto& r : rows) {
+      csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
+             "," + fixed(r.stats.under10, 4) + "," + fixed(r.stats.under20, 4) + "," + fixed(r.stats.under30, 4) + "," +
+             std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";
+      nlohmann::json o = ps::toJson(r.stats);
+      o["object"] = r.object;
+      o["images"] = r.images;
+      o["protocol"] = r.protocol;
+      o["seconds"] = r.seconds;
+      j["objects"].push_back(o);
+    }
+    csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +
+           "," + fixed(mean.stats.under20, 4) + "," + fixed(mean.stats.under30, 4) + "," + std::to_string(mean.stats.pixels) + ",\n";
+    j["mean"] = ps::toJson(mean.stats);
+    if (fs::exists(out) && !fs::is_directory(out)) throw Error(out.string() + ": exists and is not a folder");
+    fs::create_directories(out);
+    writeFileAtomically(out / "eval.csv", csv);
+    writeFileAtomically(out / "eval.json", j.dump(2) + "\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -50,14 +121,18 @@ int main(int argc, char** argv) {
   std::string root, output;
   cli::MethodOptions method;
   bool bearAll = false, harvestFlip = false;
+  int stride = 1;
   app.add_option("root", root, "folder whose sub-folders are objects (DiLiGenT or generic layout, with Normal_gt.mat)")->required();
-  app.add_option("-o,--output", output, "folder for eval.csv and eval.json (default: none, table only)");
+  app.add_option("-o,--output", output, "folder for eval.csv and eval.json, one sub-folder k_test_K per value when --k-test has several (default: none, table only)");
   cli::addMethodOptions(app, method);
   cli::addDeviceOption(app, method.device);
   app.add_flag("--bear-all", bearAll, "bear*: keep all images (default: drop the first 20)");
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
+  app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
+    method.unet4d.pixelStride = stride;
     cli::prepareMethod(method);  // the model and device, before the inputs
     if (!fs::is_directory(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;
@@ -68,7 +143,8 @@ int main(int argc, char** argv) {
     std::sort(objects.begin(), objects.end());
     if (objects.empty()) throw ps::InputError(root + ": no object folders (sub-folders with filenames.txt or lights.txt)");
 
-    std::vector<Row> rows;
+    const size_t variants = cli::variantCount(method);
+    std::vector<std::vector<Row>> rows(variants);
     Progress progress("evaluating " + std::to_string(objects.size()) + " objects", objects.size());
     for (const auto& dir : objects) {
       const std::string name = dir.filename().string();
@@ -82,70 +158,27 @@ int main(int argc, char** argv) {
       const ps::PhotometricData data = ps::loadFolder(dir, load);
       for (const auto& w : data.warnings) std::cerr << w << "\n";
       if (!data.hasNormals()) throw ps::InputError((dir / "Normal_gt.mat").string() + ": cannot read (missing): clps-eval needs ground truth");
+      std::vector<uint8_t> scored = data.mask;
+      if (stride > 1) {
+        protocol += "; every " + ordinal(stride) + " row and column";
+        for (int r = 0; r < data.height; ++r)
+          for (int c = 0; c < data.width; ++c)
+            if (!infer::onPixelGrid(r, c, stride)) scored[static_cast<size_t>(r) * data.width + c] = 0;
+      }
       const auto start = std::chrono::steady_clock::now();
-      const auto normals = m.solve(data, method);
+      const cli::Estimates estimates = m.solve(data, method);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      rows.push_back({name, protocol, data.numLights(), ps::errorStats(ps::angularErrorMap(normals, data.normals, data.mask)),
-                      seconds});
+      for (size_t v = 0; v < variants; ++v)
+        rows[v].push_back({name, protocol, data.numLights(),
+                           ps::errorStats(ps::angularErrorMap(estimates[v], data.normals, scored)), seconds});
       progress.advance();
     }
     progress.finish();
-
-    Row mean{"mean", "", 0, {}};
-    for (const auto& r : rows) {
-      mean.stats.mean += r.stats.mean / rows.size();
-      mean.stats.median += r.stats.median / rows.size();
-      mean.stats.under10 += r.stats.under10 / rows.size();
-      mean.stats.under20 += r.stats.under20 / rows.size();
-      mean.stats.under30 += r.stats.under30 / rows.size();
-      mean.stats.pixels += r.stats.pixels;
-    }
-
-    // Table for people.
-    size_t nameW = 6;
-    for (const auto& r : rows) nameW = std::max(nameW, r.object.size());
-    std::ostringstream table;
-    char line[512];
-    std::snprintf(line, sizeof line, "%-*s %6s %8s %8s %7s %7s %7s  %s\n", static_cast<int>(nameW), "object", "images",
-                  "mean", "median", "<10", "<20", "<30", "protocol");
-    table << "method " << m.name << "\n" << line;
-    auto print = [&](const Row& r) {
-      std::snprintf(line, sizeof line, "%-*s %6s %8.2f %8.2f %6.1f%% %6.1f%% %6.1f%%  %s\n", static_cast<int>(nameW),
-                    r.object.c_str(), r.images ? std::to_string(r.images).c_str() : "", r.stats.mean, r.stats.median,
-                    100 * r.stats.under10, 100 * r.stats.under20, 100 * r.stats.under30, r.protocol.c_str());
-      table << line;
-    };
-    for (const auto& r : rows) print(r);
-    print(mean);
-    std::cout << table.str() << std::flush;
-
-    if (!output.empty()) {
-      std::string csv = "object,images,mean_deg,median_deg,under_10deg,under_20deg,under_30deg,pixels,protocol\n";
-      nlohmann::json j;
-      j["method"] = m.name;
-      j["root"] = root;
-      cli::describeMethod(method, j);
-      j["objects"] = nlohmann::json::array();
-      for (const auto& r : rows) {
-        csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
-               "," + fixed(r.stats.under10, 4) + "," + fixed(r.stats.under20, 4) + "," + fixed(r.stats.under30, 4) + "," +
-               std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";
-        nlohmann::json o = ps::toJson(r.stats);
-        o["object"] = r.object;
-        o["images"] = r.images;
-        o["protocol"] = r.protocol;
-        o["seconds"] = r.seconds;
-        j["objects"].push_back(o);
-      }
-      csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +
-             "," + fixed(mean.stats.under20, 4) + "," + fixed(mean.stats.under30, 4) + "," + std::to_string(mean.stats.pixels) + ",\n";
-      j["mean"] = ps::toJson(mean.stats);
-      const fs::path out(output);
-      if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");
-      fs::create_directories(out);
-      writeFileAtomically(out / "eval.csv", csv);
-      writeFileAtomically(out / "eval.json", j.dump(2) + "\n");
+    for (size_t v = 0; v < variants; ++v) {
+      const fs::path out = output.empty() || variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
+      report(root, method, v, rows[v], out);
     }
     return 0;
   });
 }
+

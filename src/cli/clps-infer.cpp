@@ -36,13 +36,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
+    if (cli::variantCount(method) != 1)
+      throw clps::Error("clps-infer takes one --k-test value (clps-eval evaluates several in one pass)");
     cli::prepareMethod(method);  // the model and device, before the inputs
     load.loadNormals = !noTruth;
     const ps::PhotometricData data = ps::loadFolder(input, load);
     for (const auto& w : data.warnings) std::cerr << w << "\n";
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
-    const std::vector<float> normals = m.solve(data, method);
+    const std::vector<float> normals = m.solve(data, method).front();
 
     const fs::path out(output);
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");

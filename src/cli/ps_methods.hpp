@@ -35,6 +35,7 @@ struct MethodOptions {
   ps::RobustOptions robust;
   std::string model;   // unet4d: weights file (empty: defaultModelPath())
   infer::Unet4dOptions unet4d;
+  std::vector<int> kTests{12};  // unet4d: one ensemble per value, computed in one pass (clps-eval)
 
   // unet4d: the model, loaded once (before any input is read: a bad file fails fast), and the
   // device context; shared by every object a tool processes.
@@ -44,6 +45,23 @@ struct MethodOptions {
   };
   std::shared_ptr<Network> network;
 };
+
+inline std::string kTestList(const MethodOptions& o) {
+  std::string s;
+  for (int k : o.kTests) s += (s.empty() ? "" : ",") + std::to_string(k);
+  return s;
+}
+
+// A method's result for one object: one normal map per variant of its settings. Only unet4d has
+// several, one per --k-test value; variant i is described by describeMethod(o, j, i).
+using Estimates = std::vector<std::vector<float>>;
+
+inline size_t variantCount(const MethodOptions& o) { return o.method == "unet4d" ? o.kTests.size() : 1; }
+
+// A name for variant i, for output folders ("" when the method has one variant).
+inline std::string variantName(const MethodOptions& o, size_t i) {
+  return variantCount(o) > 1 ? "k_test_" + std::to_string(o.kTests[i]) : "";
+}
 
 // Loads what `o.method` needs before the inputs are read (the unet4d model and device).
 inline void prepareMethod(MethodOptions& o) {
@@ -56,48 +74,48 @@ inline void prepareMethod(MethodOptions& o) {
   const auto choice = cl::selectDevice(o.device);
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n"
             << "model: " << o.model << " (" << net->model.config.describe() << ", step " << net->model.step << ", "
-            << net->model.samplesSeen << " samples seen); K_test " << o.unet4d.rotations << "\n";
+            << net->model.samplesSeen << " samples seen); K_test=" << kTestList(o) << "\n";
   net->ctx = std::make_unique<cl::Context>(choice.device);
   o.network = std::move(net);
 }
 
 // The method's settings that outputs record beside the method's name (stats.json, eval.json).
-inline void describeMethod(const MethodOptions& o, nlohmann::json& j) {
+inline void describeMethod(const MethodOptions& o, nlohmann::json& j, size_t variant = 0) {
   if (!o.network) return;
   j["model"] = o.model;
-  j["k_test"] = o.unet4d.rotations;
+  j["k_test"] = o.kTests.at(variant);
   j["per_patch"] = o.unet4d.perPatch;
 }
 
-inline std::vector<float> solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {
+inline Estimates solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {
   if (!o.network) throw clps::Error("unet4d: prepareMethod() was not called (a bug)");
   std::unique_ptr<Progress> bar;
   infer::EstimateTiming timing;
   auto normals = infer::Unet4dEstimator(*o.network->ctx, o.network->model, o.unet4d)
-                     .estimate(
-                         d,
+                     .estimateEnsembles(
+                         d, o.kTests,
                          [&](size_t done, size_t total) {
                            if (!bar) bar = std::make_unique<Progress>(d.name + " unet4d", total);
                            bar->set(done);
                          },
                          &timing);
   bar.reset();
-  std::cerr << d.name << ": unet4d K_test=" << o.unet4d.rotations << (o.unet4d.perPatch ? " per-patch" : "") << " in "
-            << timing.seconds << " s (" << d.maskedPixels() / timing.seconds << " pixels/s)\n";
+  std::cerr << d.name << ": unet4d K_test=" << kTestList(o) << (o.unet4d.perPatch ? " per-patch" : "") << " in "
+            << timing.seconds << " s (" << timing.networkPixels / timing.seconds << " network evaluations/s)\n";
   return normals;
 }
 
 struct Method {
   std::string name, description;
-  std::function<std::vector<float>(const ps::PhotometricData&, const MethodOptions&)> solve;
+  std::function<Estimates(const ps::PhotometricData&, const MethodOptions&)> solve;
 };
 
 inline const std::vector<Method>& methodTable() {
   static const std::vector<Method> table = {
       {"lstsq", "Lambertian least squares over all lights (Woodham 1980)",
-       [](const ps::PhotometricData& d, const MethodOptions&) { return ps::solveLeastSquares(d); }},
+       [](const ps::PhotometricData& d, const MethodOptions&) { return Estimates{ps::solveLeastSquares(d)}; }},
       {"robust", "least squares after discarding each pixel's darkest and brightest observations",
-       [](const ps::PhotometricData& d, const MethodOptions& o) { return ps::solveRobust(d, o.robust); }},
+       [](const ps::PhotometricData& d, const MethodOptions& o) { return Estimates{ps::solveRobust(d, o.robust)}; }},
       {"unet4d", "the 4D U-Net heat-map network (--model, --k-test), rotation ensemble of K_test views", solveUnet4d},
   };
   return table;
@@ -121,7 +139,7 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
   app.add_option("--robust-bright", o.robust.dropBrightest, "robust: fraction of each pixel's brightest observations dropped")
       ->capture_default_str()->check(CLI::Range(0.0, 0.95));
   app.add_option("--model", o.model, "unet4d: weights file (default: $CLPS_MODEL, else the shipped model)");
-  app.add_option("--k-test", o.unet4d.rotations, "unet4d: rotations averaged (K_test)")
+  app.add_option("--k-test", o.kTests, "unet4d: rotations averaged (K_test); clps-eval takes several (one pass)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--tile", o.unet4d.tile, "unet4d: output pixels per tile side (memory grows with its square)")
       ->capture_default_str()->check(CLI::PositiveNumber);

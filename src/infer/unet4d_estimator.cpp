@@ -1,8 +1,12 @@
 #include "clps/infer/unet4d_estimator.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <memory>
+#include <numeric>
 
 #include "clps/nn/heatmap.hpp"
 #include "clps/nn/photometric_conv.hpp"
@@ -35,33 +39,92 @@ void checkInput(const ps::PhotometricData& data, const nn::ModelConfig& config) 
   (void)config;
 }
 
+// The masked pixels on the estimation grid (Unet4dOptions::pixelStride), row-major.
+std::vector<std::array<int, 2>> estimatedPixels(const ps::PhotometricData& data, int stride) {
+  auto pixels = ps::maskedPixelList(data);
+  if (stride > 1)
+    pixels.erase(std::remove_if(pixels.begin(), pixels.end(),
+                                [&](const std::array<int, 2>& p) { return !onPixelGrid(p[0], p[1], stride); }),
+                 pixels.end());
+  return pixels;
+}
+
 }  // namespace
+
+// The distinct rotations of several ensembles in increasing angle, each with the ensembles it
+// belongs to (the angle num/den of a turn, reduced, belongs to every K that den divides), and one
+// running sum of rotated-back predictions per ensemble. Each sum adds its angles in increasing
+// order, as a run of that K alone does.
+struct Unet4dEstimator::Ensembles {
+  struct Angle {
+    ps::ViewRotation rot;
+    std::vector<size_t> members;
+  };
+  std::vector<Angle> angles;
+  std::vector<std::vector<double>> sums;
+
+  Ensembles(const std::vector<int>& kTests, size_t pixels) {
+    using Fraction = std::pair<int, int>;
+    auto less = [](const Fraction& a, const Fraction& b) { return a.first * b.second < b.first * a.second; };
+    std::map<Fraction, std::vector<size_t>, decltype(less)> byAngle(less);
+    for (size_t e = 0; e < kTests.size(); ++e)
+      for (int r = 0; r < kTests[e]; ++r) {
+        const int g = std::gcd(r, kTests[e]);
+        byAngle[{r / g, kTests[e] / g}].push_back(e);
+      }
+    for (const auto& [f, members] : byAngle)
+      angles.push_back({ps::ViewRotation::ofDegrees(360.0 * f.first / f.second), members});
+    sums.assign(kTests.size(), std::vector<double>(pixels * 3, 0.0));
+  }
+  // Adds the prediction `n` made under angle `a` for pixel index `px` to its ensembles' sums.
+  void add(size_t a, size_t px, const float n[3]) {
+    for (size_t e : angles[a].members) accumulateRotatedBack(n, angles[a].rot, &sums[e][3 * px]);
+  }
+};
 
 Unet4dEstimator::Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, Unet4dOptions options)
     : ctx_(ctx), model_(model), o_(options) {
   if (o_.rotations < 1) throw clps::Error("unet4d: the number of rotations must be >= 1");
   if (o_.tile < 1 || o_.batch < 1) throw clps::Error("unet4d: tile and batch sizes must be >= 1");
+  if (o_.pixelStride < 1) throw clps::Error("unet4d: the pixel stride must be >= 1");
   model_.config.validate();
 }
 
-std::vector<float> Unet4dEstimator::estimate(const ps::PhotometricData& data,
-                                             const std::function<void(size_t, size_t)>& progress,
+std::vector<float> Unet4dEstimator::estimate(const ps::PhotometricData& data, const Progress& progress,
                                              EstimateTiming* timing) {
+  return estimateEnsembles(data, {o_.rotations}, progress, timing).front();
+}
+
+std::vector<std::vector<float>> Unet4dEstimator::estimateEnsembles(const ps::PhotometricData& data,
+                                                                   const std::vector<int>& kTests,
+                                                                   const Progress& progress, EstimateTiming* timing) {
   checkInput(data, model_.config);
+  if (kTests.empty()) throw clps::Error("unet4d: no K_test given");
+  for (int k : kTests)
+    if (k < 1) throw clps::Error("unet4d: the number of rotations must be >= 1, got " + std::to_string(k));
   EstimateTiming t;
   const auto start = std::chrono::steady_clock::now();
-  auto normals = o_.perPatch ? perPatch(data, progress, t) : fullyConvolutional(data, progress, t);
+  Ensembles e(kTests, data.pixels());
+  if (o_.perPatch)
+    perPatch(data, e, progress, t);
+  else
+    fullyConvolutional(data, e, progress, t);
+  std::vector<std::vector<float>> normals;
+  for (const auto& sum : e.sums) {
+    normals.emplace_back(data.pixels() * 3, 0.0f);
+    normaliseInto(sum, normals.back());
+  }
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (timing) *timing = t;
   return normals;
 }
 
-std::vector<float> Unet4dEstimator::perPatch(const ps::PhotometricData& data,
-                                             const std::function<void(size_t, size_t)>& progress,
-                                             EstimateTiming& timing) {
+void Unet4dEstimator::perPatch(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
+                               EstimateTiming& timing) {
   const auto& cfg = model_.config;
   const ps::MapGeometry g{cfg.w, cfg.b};
-  const auto pixels = ps::maskedPixelList(data);
+  const auto pixels = estimatedPixels(data, o_.pixelStride);
+  if (pixels.empty()) return;
   const int batch = static_cast<int>(std::min<size_t>(o_.batch, pixels.size()));
   ps::DeviceObservationMaps maps(ctx_, data, g);
   nn::UNet4d net(ctx_, cfg, batch, nn::UNet4d::Mode::Inference);
@@ -69,11 +132,10 @@ std::vector<float> Unet4dEstimator::perPatch(const ps::PhotometricData& data,
   nn::HeatmapDecoder decoder(ctx_, batch, cfg.w);
   cl::Buffer input(ctx_, net.inputCount() * sizeof(float));
   cl::Buffer predicted(ctx_, static_cast<size_t>(batch) * 3 * sizeof(float));
-  std::vector<double> sum(data.pixels() * 3, 0.0);
-  const size_t batchesPerRotation = (pixels.size() + batch - 1) / batch, total = batchesPerRotation * o_.rotations;
+  const size_t batchesPerRotation = (pixels.size() + batch - 1) / batch, total = batchesPerRotation * e.angles.size();
   size_t done = 0;
-  for (int r = 0; r < o_.rotations; ++r) {
-    const auto rot = ps::ViewRotation::ofDegrees(360.0 * r / o_.rotations);
+  for (size_t a = 0; a < e.angles.size(); ++a) {
+    const auto& rot = e.angles[a].rot;
     maps.setLights(rot);
     for (size_t startPixel = 0; startPixel < pixels.size(); startPixel += batch) {
       std::vector<std::array<int, 2>> centres(pixels.begin() + startPixel,
@@ -86,20 +148,16 @@ std::vector<float> Unet4dEstimator::perPatch(const ps::PhotometricData& data,
       const auto out = predicted.read<float>(static_cast<size_t>(batch) * 3);
       for (size_t i = 0; i < n; ++i) {
         const size_t px = static_cast<size_t>(centres[i][0]) * data.width + centres[i][1];
-        accumulateRotatedBack(&out[3 * i], rot, &sum[3 * px]);
+        e.add(a, px, &out[3 * i]);
       }
       timing.networkPixels += batch;
       if (progress) progress(++done, total);
     }
   }
-  std::vector<float> normals(data.pixels() * 3, 0.0f);
-  normaliseInto(sum, normals);
-  return normals;
 }
 
-std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data,
-                                                       const std::function<void(size_t, size_t)>& progress,
-                                                       EstimateTiming& timing) {
+void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
+                                         EstimateTiming& timing) {
   const auto& cfg = model_.config;
   const int T = o_.tile, pairs = (cfg.b - 1) / 2, inSide = T + 2 * pairs, w = cfg.w, f = cfg.f;
   const ps::MapGeometry g{w, cfg.b};
@@ -135,8 +193,8 @@ std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData
 
   // An integer centre keeps rotations by multiples of 90 degrees exact index permutations.
   const double cr = std::floor((data.height - 1) / 2.0), cc = std::floor((data.width - 1) / 2.0);
-  const auto pixels = ps::maskedPixelList(data);
-  std::vector<double> sum(data.pixels() * 3, 0.0);
+  const auto pixels = estimatedPixels(data, o_.pixelStride);
+  if (pixels.empty()) return;
   std::vector<double> qRow(pixels.size()), qCol(pixels.size());
 
   // Tiles of every rotation, counted first for the progress line.
@@ -146,11 +204,11 @@ std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData
     std::vector<uint8_t> needed, valid;
     std::vector<std::array<int, 2>> tiles;
   };
-  std::vector<Plan> plans(o_.rotations);
+  std::vector<Plan> plans(e.angles.size());
   size_t totalTiles = 0;
-  for (int r = 0; r < o_.rotations; ++r) {
-    Plan& p = plans[r];
-    p.rot = ps::ViewRotation::ofDegrees(360.0 * r / o_.rotations);
+  for (size_t a = 0; a < e.angles.size(); ++a) {
+    Plan& p = plans[a];
+    p.rot = e.angles[a].rot;
     const double c = p.rot.c, s = p.rot.s;
     double minR = 1e30, maxR = -1e30, minC = 1e30, maxC = -1e30;
     for (size_t i = 0; i < pixels.size(); ++i) {
@@ -188,8 +246,8 @@ std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData
   }
 
   size_t done = 0;
-  for (int r = 0; r < o_.rotations; ++r) {
-    Plan& p = plans[r];
+  for (size_t a = 0; a < e.angles.size(); ++a) {
+    Plan& p = plans[a];
     const double c = p.rot.c, s = p.rot.s;
     maps.setLights(p.rot);
     std::vector<float> grid(static_cast<size_t>(p.gh) * p.gw * 3, 0.0f);
@@ -231,13 +289,10 @@ std::vector<float> Unet4dEstimator::fullyConvolutional(const ps::PhotometricData
       const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
       if (len > 0) {
         for (auto& v : n) v = static_cast<float>(v / len);
-        accumulateRotatedBack(n, p.rot, &sum[3 * px]);
+        e.add(a, px, n);
       }
     }
   }
-  std::vector<float> normals(data.pixels() * 3, 0.0f);
-  normaliseInto(sum, normals);
-  return normals;
 }
 
 }  // namespace clps::infer

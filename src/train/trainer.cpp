@@ -1,5 +1,6 @@
 #include "clps/train/trainer.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "clps/nn/training_step.hpp"
 #include "clps/runtime/error.hpp"
 #include "clps/train/validation.hpp"
+#include "clps/util/atomic_file.hpp"
 
 namespace clps::train {
 namespace {
@@ -138,9 +140,20 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   validationConfig.threads = o_.dataThreads;
   const ValidationSet validation(validationConfig, o_.validationSamples);
 
+  static const char* kCsvHeader = "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
+  if (!o_.resumeFrom.empty()) {
+    // The log keeps the lines up to the checkpoint's step: after a crash it may run past it, and
+    // the resumed run writes those steps again. (A log from another folder is not carried over.)
+    std::ifstream old(csvPath);
+    std::string kept = kCsvHeader, line;
+    while (std::getline(old, line))
+      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && std::stoll(line) <= steps)
+        kept += line + "\n";
+    writeFileAtomically(csvPath, kept);
+  }
   std::ofstream csv(csvPath, o_.resumeFrom.empty() ? std::ios::trunc : std::ios::app);
   if (!csv) throw clps::Error("cannot write " + csvPath.string());
-  if (o_.resumeFrom.empty()) csv << "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
+  if (o_.resumeFrom.empty()) csv << kCsvHeader;
 
   const auto start = Clock::now();
   auto elapsed = [&] { return elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };

@@ -118,3 +118,67 @@ TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
   std::fill(data.mask.begin(), data.mask.end(), 0);
   EXPECT_THROW(infer::Unet4dEstimator(ctx, smallModel()).estimate(data), clps::Error);
 }
+
+// Several ensembles in one pass (shared rotations evaluated once) equal separate runs on both
+// paths; the pass evaluates the union of the angles only. (Equal to a few float ulps, not to the
+// bit: repeated device runs of the same input differ in the last bit now and then.)
+TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  const auto data = sphereData(rng);
+  const auto model = smallModel();
+  const std::vector<int> kTests = {3, 4, 1, 6};  // angles: 0, 60, 90, 120, 180, 240, 270, 300
+  for (bool perPatch : {false, true}) {
+    SCOPED_TRACE(perPatch ? "per-patch" : "fully convolutional");
+    infer::Unet4dOptions o;
+    o.perPatch = perPatch;
+    o.tile = 8;
+    infer::EstimateTiming together, alone;
+    const auto all = infer::Unet4dEstimator(ctx, model, o).estimateEnsembles(data, kTests, {}, &together);
+    ASSERT_EQ(all.size(), kTests.size());
+    long long separateEvaluations = 0;
+    for (size_t i = 0; i < kTests.size(); ++i) {
+      o.rotations = kTests[i];
+      const auto one = infer::Unet4dEstimator(ctx, model, o).estimate(data, {}, &alone);
+      ASSERT_EQ(one.size(), all[i].size());
+      for (size_t q = 0; q < one.size(); ++q)
+        ASSERT_NEAR(all[i][q], one[q], 1e-6) << "K_test " << kTests[i] << ", element " << q;
+      separateEvaluations += alone.networkPixels;
+    }
+    // 8 distinct angles instead of 14 evaluations.
+    EXPECT_LT(together.networkPixels, separateEvaluations * 8 / 12);
+  }
+  EXPECT_THROW(infer::Unet4dEstimator(ctx, model).estimateEnsembles(data, {}), clps::Error);
+  EXPECT_THROW(infer::Unet4dEstimator(ctx, model).estimateEnsembles(data, {4, 0}), clps::Error);
+}
+
+// A pixel stride estimates the masked pixels on the grid only, with the values of a full run
+// (the patches still see every neighbour), and leaves the others zero.
+TEST(Unet4dEstimator, PixelStrideEstimatesTheGridPixelsAsAFullRun) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  const auto data = sphereData(rng);
+  const auto model = smallModel();
+  infer::Unet4dOptions o;
+  o.perPatch = true;
+  o.rotations = 4;
+  const auto full = infer::Unet4dEstimator(ctx, model, o).estimate(data);
+  o.pixelStride = 3;
+  const auto strided = infer::Unet4dEstimator(ctx, model, o).estimate(data);
+  size_t onGrid = 0;
+  for (int r = 0; r < data.height; ++r)
+    for (int c = 0; c < data.width; ++c) {
+      const size_t p = static_cast<size_t>(r) * data.width + c;
+      const bool estimated = data.mask[p] && infer::onPixelGrid(r, c, 3);
+      onGrid += estimated;
+      for (int k = 0; k < 3; ++k) {
+        if (estimated)
+          EXPECT_NEAR(strided[3 * p + k], full[3 * p + k], 1e-5 + 1e-4 * std::abs(full[3 * p + k])) << r << "," << c;
+        else
+          EXPECT_EQ(strided[3 * p + k], 0.0f) << r << "," << c;
+      }
+    }
+  EXPECT_GT(onGrid, 20u);
+  o.pixelStride = 0;
+  EXPECT_THROW(infer::Unet4dEstimator(ctx, model, o), clps::Error);
+}

@@ -77,6 +77,44 @@ TEST(ClpsInferUnet4d, BothPathsGiveTheSameUnitNormalsInsideTheMask) {
   fs::remove_all(tmp);
 }
 
+// clps-eval with several K_test values: one pass, one output folder per value; --eval-stride
+// scores the pixels on the grid only. clps-infer refuses several values.
+TEST(ClpsEvalUnet4d, SeveralKTestValuesInOnePassAndAPixelStride) {
+  const fs::path model = smallModelDir() / "model.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const fs::path tmp = clps::testing::freshTempDir("unet4d-eval");
+  const auto scene = runTool("clps-render", "scene " + (tmp / "root" / "sphere").string() +
+                                                " --size 32 --lights 60 --shape sphere --seed 3");
+  ASSERT_EQ(scene.exitCode, 0) << scene.output;
+  const std::string root = (tmp / "root").string();
+  const auto full = runTool("clps-eval", root + " -o " + (tmp / "lstsq").string());
+  ASSERT_EQ(full.exitCode, 0) << full.output;
+  const auto r = runTool("clps-eval", root + " --method unet4d --per-patch --k-test 1 4 --eval-stride 2 --model " +
+                                          model.string() + " -o " + (tmp / "net").string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.out.find("K_test 1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("K_test 4"), std::string::npos) << r.out;
+  const auto all = nlohmann::json::parse(readFile(tmp / "lstsq" / "eval.json"));
+  const long long allPixels = all["objects"][0]["pixels"];
+  for (int k : {1, 4}) {
+    SCOPED_TRACE("K_test " + std::to_string(k));
+    const auto j = nlohmann::json::parse(readFile(tmp / "net" / ("k_test_" + std::to_string(k)) / "eval.json"));
+    EXPECT_EQ(j["k_test"], k);
+    const long long scored = j["objects"][0]["pixels"];
+    EXPECT_GT(scored, allPixels / 5);  // about a quarter of the pixels
+    EXPECT_LT(scored, allPixels / 3);
+    EXPECT_NE(j["objects"][0]["protocol"].get<std::string>().find("every 2nd row and column"), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(tmp / "net" / "eval.json"));
+
+  const auto infer = runTool("clps-infer", (tmp / "root" / "sphere").string() + " -o " + (tmp / "infer").string() +
+                                               " --method unet4d --k-test 1 4 --model " + model.string());
+  EXPECT_EQ(infer.exitCode, 2) << infer.output;
+  EXPECT_NE(infer.err.find("one --k-test value"), std::string::npos) << infer.output;
+  EXPECT_FALSE(fs::exists(tmp / "infer"));
+  fs::remove_all(tmp);
+}
+
 TEST(ClpsInferUnet4d, BadModelFilesExitTwoNamingTheFileAndWriteNothing) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));

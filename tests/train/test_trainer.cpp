@@ -94,6 +94,8 @@ TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
   auto first = smallOptions(a.path);
   first.maxSteps = 3;
   train::Trainer(clps::testing::testContext(), first).run();
+  // A crash after the checkpoint leaves log lines past it; the resumed run must not repeat steps.
+  std::ofstream(a.path / "log.csv", std::ios::app) << "4,16,1.0,1e-3,0.5,10,\n";
 
   auto resumed = smallOptions(a.path);
   resumed.maxSteps = 5;
@@ -109,6 +111,15 @@ TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
   EXPECT_EQ(tail.losses[0], full.losses[3]);  // bit-identical: same weights, state, data
   EXPECT_EQ(tail.losses[1], full.losses[4]);
   EXPECT_EQ(tail.samples, full.samples);
+  auto stepColumn = [](const fs::path& csvPath) {
+    std::ifstream csv(csvPath);
+    std::string line, steps;
+    std::getline(csv, line);
+    while (std::getline(csv, line)) steps += line.substr(0, line.find(',')) + " ";
+    return steps;
+  };
+  EXPECT_EQ(stepColumn(a.path / "log.csv"), "1 2 3 4 5 ");
+  EXPECT_EQ(stepColumn(a.path / "log.csv"), stepColumn(c.path / "log.csv"));
 }
 
 TEST(Trainer, AStopRequestWritesACheckpointAndTheLatestModel) {

@@ -13,6 +13,9 @@
 //  - perPatch: every masked pixel's b x b patch, rotated as in training, through the whole network
 //    in batches — the definition, and what the authors' code does (slower).
 // Memory is bounded by the tile size, not the image size.
+// Several ensembles (K_test values) can be computed in one pass: a rotation they share (1/4 of a
+// turn belongs to K = 4, 8, 12, 16 and 20) is evaluated once and counted in each; each
+// ensemble's result equals that of a run with its K alone.
 #pragma once
 
 #include <functional>
@@ -29,7 +32,12 @@ struct Unet4dOptions {
   bool perPatch = false;   // the per-patch path instead of the fully-convolutional one
   int tile = 24;           // fully-convolutional: output pixels per tile side
   int batch = 64;          // per-patch: samples per network call (its 4D activations grow with it)
+  int pixelStride = 1;     // estimate only masked pixels whose row and column are multiples of it
+                           // (evaluation on a regular subset; neighbours still feed the patches)
 };
+
+// Whether pixel (row, col) is estimated under `stride` (Unet4dOptions::pixelStride).
+inline bool onPixelGrid(int row, int col, int stride) { return row % stride == 0 && col % stride == 0; }
 
 struct EstimateTiming {
   double seconds = 0;
@@ -39,15 +47,19 @@ struct EstimateTiming {
 class Unet4dEstimator {
  public:
   Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, Unet4dOptions options = {});
-  // Unit normals [H][W][3], zero outside the mask. `progress(done, total)` is called per tile/batch.
-  std::vector<float> estimate(const ps::PhotometricData& data,
-                              const std::function<void(size_t, size_t)>& progress = {}, EstimateTiming* timing = nullptr);
+  using Progress = std::function<void(size_t, size_t)>;
+  // Unit normals [H][W][3] for the ensemble of options.rotations, zero outside the mask (and off
+  // the pixel grid). `progress(done, total)` is called per tile/batch.
+  std::vector<float> estimate(const ps::PhotometricData& data, const Progress& progress = {},
+                              EstimateTiming* timing = nullptr);
+  // One normal map per entry of `kTests` (options.rotations is not used), in one pass.
+  std::vector<std::vector<float>> estimateEnsembles(const ps::PhotometricData& data, const std::vector<int>& kTests,
+                                                    const Progress& progress = {}, EstimateTiming* timing = nullptr);
 
  private:
-  std::vector<float> fullyConvolutional(const ps::PhotometricData& data, const std::function<void(size_t, size_t)>& progress,
-                                        EstimateTiming& timing);
-  std::vector<float> perPatch(const ps::PhotometricData& data, const std::function<void(size_t, size_t)>& progress,
-                              EstimateTiming& timing);
+  struct Ensembles;
+  void fullyConvolutional(const ps::PhotometricData& data, Ensembles& e, const Progress& progress, EstimateTiming& timing);
+  void perPatch(const ps::PhotometricData& data, Ensembles& e, const Progress& progress, EstimateTiming& timing);
   cl::Context& ctx_;
   nn::ModelFile model_;
   Unet4dOptions o_;
