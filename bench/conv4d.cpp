@@ -70,40 +70,55 @@ nlohmann::json shapeJson(const nn::SpatialConvShape& s) {
           {"cin", s.cin},         {"cout", s.cout}, {"relu", s.relu}};
 }
 
+// Where the records of one run go: the records and, per record, the share of the cores this
+// process got while it was timed and its FLOP per CPU-second.
+struct Records {
+  std::vector<KernelRecord> records;
+  std::vector<double> utilisations;  // per record: CPU cores this process used while timed
+  std::vector<double> perCpu;        // per record: GFLOP per CPU-second of this process
+};
+
+// Times `enqueue` (plus a finish) and appends its record.
+void measure(cl::Context& ctx, KernelRecord r, const std::function<void()>& enqueue, double seconds, Records& out) {
+  const double cpu0 = processCpuSeconds();
+  const auto wall0 = std::chrono::steady_clock::now();
+  r.timing = timeIt(
+      [&] {
+        enqueue();
+        ctx.finish();
+      },
+      3, seconds);
+  // On a shared machine, the share of the cores this process got while it was timed: FLOP per
+  // CPU-second (gflops / utilisation) is then a load-independent figure for tuning.
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double cpu = processCpuSeconds() - cpu0;
+  const double utilisation = cpu / wall;
+  out.perCpu.push_back(r.flop * (r.timing.reps + 1) / cpu * 1e-9);  // timeIt runs one warm-up call
+  std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
+            << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation << "\n";
+  out.records.push_back(r);
+  out.utilisations.push_back(utilisation);
+}
+
+KernelRecord makeRecord(const std::string& name, const nlohmann::json& shape, double flop, double bytes) {
+  KernelRecord r;
+  r.name = name;
+  r.shape = shape;
+  r.flop = flop;
+  r.bytes = bytes;
+  return r;
+}
+
 // Times the passes of one layer (Layer: PhotometricConv or SpatialConv) and appends records.
 template <typename Layer>
 void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer::Shape& s, bool backward,
-                double seconds, const std::string& only, std::vector<KernelRecord>& out,
-                std::vector<double>& utilisations, std::vector<double>& perCpu) {
+                double seconds, const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
   Layer layer(ctx, s);
   cl::Buffer x = filled(ctx, s.inputCount(), 0.5f), w = filled(ctx, s.weightCount(), 0.1f);
   cl::Buffer y(ctx, s.outputCount() * sizeof(float));
   auto record = [&](const std::string& pass, const std::function<void()>& enqueue) {
-    KernelRecord r;
-    r.name = name + "." + pass;
-    r.shape = shapeJson(s);
-    r.flop = s.flops();
-    r.bytes = s.bytes();
-    const double cpu0 = processCpuSeconds();
-    const auto wall0 = std::chrono::steady_clock::now();
-    r.timing = timeIt(
-        [&] {
-          enqueue();
-          ctx.finish();
-        },
-        3, seconds);
-    // On a shared machine, the share of the cores this process got while it was timed: FLOP per
-    // CPU-second (gflops / utilisation) is then a load-independent figure for tuning.
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const double cpu = processCpuSeconds() - cpu0;
-    const double utilisation = cpu / wall;
-    perCpu.push_back(r.flop * (r.timing.reps + 1) / cpu * 1e-9);  // timeIt runs one warm-up call
-    std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
-              << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
-              << "\n";
-    out.push_back(r);
-    utilisations.push_back(utilisation);
+    measure(ctx, makeRecord(name + "." + pass, shapeJson(s), s.flops(), s.bytes()), enqueue, seconds, out);
   };
   record("forward", [&] { layer.forward(x, w, y); });
   if (!backward) return;
@@ -120,36 +135,23 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
           {"cin", s.cin},         {"f", s.f},     {"cout", s.cout}, {"relu", s.relu}};
 }
 
-// The fused photometric + spatial forward (inference path).
-void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, double seconds,
-                const std::string& only, std::vector<KernelRecord>& out, std::vector<double>& utilisations, std::vector<double>& perCpu) {
+// The fused photometric + spatial forward (inference path) and, for the first convolution
+// (cin = 1) with `backward`, the fused backward of training (spatial backwardData into the
+// photometric weight gradient).
+void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
+                const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
   nn::FusedConv4d fused(ctx, s);
   cl::Buffer x = filled(ctx, s.photometric().inputCount(), 0.5f);
   cl::Buffer wo = filled(ctx, s.photometric().weightCount(), 0.1f), ws = filled(ctx, s.spatial().weightCount(), 0.1f);
   cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
-  KernelRecord r;
-  r.name = name + ".forward";
-  r.shape = shapeJson(s);
-  r.flop = s.flops();
-  r.bytes = s.bytes();
-  const double cpu0 = processCpuSeconds();
-  const auto wall0 = std::chrono::steady_clock::now();
-  r.timing = timeIt(
-      [&] {
-        fused.forward(x, wo, ws, y);
-        ctx.finish();
-      },
-      3, seconds);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const double cpu = processCpuSeconds() - cpu0;
-  const double utilisation = cpu / wall;
-  perCpu.push_back(r.flop * (r.timing.reps + 1) / cpu * 1e-9);  // timeIt runs one warm-up call
-  std::cerr << r.name << ": " << r.timing.median * 1e3 << " ms, " << r.flop / r.timing.median * 1e-9
-            << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation
-            << "\n";
-  out.push_back(r);
-  utilisations.push_back(utilisation);
+  measure(ctx, makeRecord(name + ".forward", shapeJson(s), s.flops(), s.bytes()), [&] { fused.forward(x, wo, ws, y); },
+          seconds, out);
+  if (!backward || s.cin != 1) return;
+  nn::FirstConv4dBackward first(ctx, s);
+  cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
+  measure(ctx, makeRecord(name + ".backward_first", shapeJson(s), first.flops(), first.bytes()),
+          [&] { first.backward(x, dy, ws, dwo); }, seconds, out);
 }
 
 int run(const Options& o) {
@@ -159,35 +161,25 @@ int run(const Options& o) {
   const Peak peak = measurePeak(ctx, o.peakSeconds);
   const double peakPerCpu = fmaPeakPerCpuSecond(ctx, o.peakSeconds);
   std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s, " << peakPerCpu << " GFLOP per CPU-second\n";
-  std::vector<KernelRecord> records;
-  std::vector<double> utilisations;  // per record: CPU cores this process used while timed
-  std::vector<double> perCpu;        // per record: GFLOP per CPU-second of this process
+  Records out;
   const int b2 = o.b - 2;
   for (int n : o.batches) {
     const std::string tag = "n" + std::to_string(n) + ".";
-    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, records, utilisations, perCpu);
-    benchLayer<nn::SpatialConv>(ctx, tag + "conv1_spatial", {n, o.b, o.b, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
-                                records, utilisations, perCpu);
-    benchLayer<nn::PhotometricConv>(ctx, tag + "conv2_obs", {n, b2, b2, o.w, o.f, o.f}, o.backward, o.seconds, o.only,
-                                    records, utilisations, perCpu);
-    benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only,
-                                records, utilisations, perCpu);
-    benchFused(ctx, tag + "conv1_fused", {n, o.b, o.b, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations, perCpu);
-    benchFused(ctx, tag + "conv2_fused", {n, b2, b2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations, perCpu);
+    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, out);
+    benchLayer<nn::SpatialConv>(ctx, tag + "conv1_spatial", {n, o.b, o.b, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
+    benchLayer<nn::PhotometricConv>(ctx, tag + "conv2_obs", {n, b2, b2, o.w, o.f, o.f}, o.backward, o.seconds, o.only, out);
+    benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
+    benchFused(ctx, tag + "conv1_fused", {n, o.b, o.b, o.w, 1, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
+    benchFused(ctx, tag + "conv2_fused", {n, b2, b2, o.w, o.f, o.f, o.f, true}, false, o.seconds, o.only, out);
   }
   if (o.tile >= 5) {  // fully-convolutional tile: forward only
     const int t = o.tile;
-    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, records, utilisations, perCpu);
-    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, records, utilisations, perCpu);
-    benchLayer<nn::PhotometricConv>(ctx, "tile.conv2_obs", {1, t - 2, t - 2, o.w, o.f, o.f}, false, o.seconds, o.only,
-                                    records, utilisations, perCpu);
-    benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only,
-                                records, utilisations, perCpu);
-    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, o.seconds, o.only, records, utilisations, perCpu);
-    benchFused(ctx, "tile.conv2_fused", {1, t - 2, t - 2, o.w, o.f, o.f, o.f, true}, o.seconds, o.only, records,
-               utilisations, perCpu);
+    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, out);
+    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, out);
+    benchLayer<nn::PhotometricConv>(ctx, "tile.conv2_obs", {1, t - 2, t - 2, o.w, o.f, o.f}, false, o.seconds, o.only, out);
+    benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only, out);
+    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, false, o.seconds, o.only, out);
+    benchFused(ctx, "tile.conv2_fused", {1, t - 2, t - 2, o.w, o.f, o.f, o.f, true}, false, o.seconds, o.only, out);
   }
   nlohmann::json j;
   j["benchmark"] = "conv4d";
@@ -195,11 +187,11 @@ int run(const Options& o) {
   j["peak"] = peak.toJson();
   j["peak"]["device_fma_gflop_per_cpu_second"] = peakPerCpu;
   j["kernels"] = nlohmann::json::array();
-  for (size_t i = 0; i < records.size(); ++i) {
-    nlohmann::json k = records[i].toJson(peak);
-    k["process_cpu_utilisation"] = utilisations[i];
-    k["gflop_per_cpu_second"] = perCpu[i];
-    k["fraction_of_fma_peak_per_cpu_second"] = perCpu[i] / peakPerCpu;
+  for (size_t i = 0; i < out.records.size(); ++i) {
+    nlohmann::json k = out.records[i].toJson(peak);
+    k["process_cpu_utilisation"] = out.utilisations[i];
+    k["gflop_per_cpu_second"] = out.perCpu[i];
+    k["fraction_of_fma_peak_per_cpu_second"] = out.perCpu[i] / peakPerCpu;
     j["kernels"].push_back(k);
   }
   std::cout << j.dump(2) << std::endl;

@@ -176,3 +176,109 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
     }
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Fused backward of the network's first separable 4D convolution (photometric 1 -> FU_F, then
+// spatial FU_F -> FU_COUT): the spatial backwardData, dz = the 'full' convolution of dy with the
+// flipped, channel-transposed weights, feeds the photometric weight gradient
+//   dwo[kv][ku][0][f] = sum_{n,s,t,v,u} x[n][s][t][v+kv-1][u+ku-1] * dz[n][s][t][v][u][f]
+// directly, so dz (as large as the network's 4D input times FU_F) never goes to memory. The
+// network's input needs no gradient, so dz has no other use. The spatial weight gradient runs
+// apart (spatial_conv.cl): it needs z, not dz.
+//   x       [N][FU_BH][FU_BW][W][W]            (one channel)
+//   dy      [N][FU_OH][FU_OW][W][W][FU_COUT]   gradient w.r.t. the spatial pre-ReLU output
+//   wt      [3][3][FU_COUT][FU_FP]             spatial_pack_transposed layout:
+//                                              wt[ki][kj][co][f] = ws[2-ki][2-kj][f][co]
+//   partial [N * W * FU_UBLOCKS][9][FU_FP]  one slice per work-item, summed by the reduction
+// Launch: global (FU_UBLOCKS, N * W), any local size. Work-item = FU_R consecutive cells u0.. of
+// map row v of sample n, over all FU_BH x FU_BW positions of z: its dy cells (3 x 3 positions x
+// FU_R cells) stay in L1 while it walks the positions; at each position the x window it needs
+// (3 rows x FU_R + 2 cells) is loaded once, halo zeroed, for the 9 x FU_R gradient FMAs.
+
+#define FU_CELLS (FU_W * FU_W)
+
+__kernel void conv4d_first_backward(__global const float* restrict x, __global const float* restrict dy,
+                                    __global const float* restrict wt, __global float* restrict partial,
+                                    const int batch) {
+  const int ub = get_global_id(0), row = get_global_id(1);
+  if (ub >= FU_UBLOCKS || row >= batch * FU_W) return;
+  const int v = row % FU_W, n = row / FU_W;
+  const int u0 = ub * FU_R;
+  // Cells past the row's end (last block when W % R != 0) read the last cell; their dz is zeroed.
+  int cellOff[FU_R];
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) cellOff[r] = (v * FU_W + min(u0 + r, FU_W - 1)) * FU_COUT;
+  __global float* part = partial + ((size_t)row * FU_UBLOCKS + ub) * 9 * FU_FP;
+  for (int fb = 0; fb < FU_NFB; ++fb) {
+    floatV dw[9];
+#pragma unroll
+    for (int k = 0; k < 9; ++k) dw[k] = (floatV)(0.0f);
+    __global const float* wfb = wt + fb * FU_VEC;
+    for (int s = 0; s < FU_BH; ++s) {
+      for (int t = 0; t < FU_BW; ++t) {
+        floatV acc[FU_R];
+#pragma unroll
+        for (int r = 0; r < FU_R; ++r) acc[r] = (floatV)(0.0f);
+        for (int ki = 0; ki < 3; ++ki) {
+          const int ii = s + ki - 2;
+          if (ii < 0 || ii >= FU_OH) continue;
+          for (int kj = 0; kj < 3; ++kj) {
+            const int jj = t + kj - 2;
+            if (jj < 0 || jj >= FU_OW) continue;
+            __global const float* dys = dy + (((size_t)n * FU_OH + ii) * FU_OW + jj) * FU_CELLS * FU_COUT;
+            __global const float* wk = wfb + (ki * 3 + kj) * FU_COUT * FU_FP;
+            __global const float* dyc[FU_R];
+#pragma unroll
+            for (int r = 0; r < FU_R; ++r) dyc[r] = dys + cellOff[r];
+            for (int co = 0; co < FU_COUT; ++co) {
+              const floatV wv = vloadV(0, wk + co * FU_FP);
+#pragma unroll
+              for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(dyc[r][co]), wv, acc[r]);
+            }
+          }
+        }
+        if (FU_W % FU_R != 0) {
+#pragma unroll
+          for (int r = 0; r < FU_R; ++r)
+            if (u0 + r >= FU_W) acc[r] = (floatV)(0.0f);
+        }
+        // acc[r] = dz at (s, t), cell (v, u0 + r): its share of the photometric weight gradient.
+        __global const float* xmap = x + ((size_t)n * FU_BH * FU_BW + s * FU_BW + t) * FU_CELLS;
+        for (int kv = 0; kv < 3; ++kv) {
+          const int vv = v + kv - 1;
+          if (vv < 0 || vv >= FU_W) continue;
+          float xw[FU_R + 2];
+#pragma unroll
+          for (int k = 0; k < FU_R + 2; ++k) {
+            const int uu = u0 - 1 + k;
+            xw[k] = uu >= 0 && uu < FU_W ? xmap[vv * FU_W + clamp(uu, 0, FU_W - 1)] : 0.0f;
+          }
+#pragma unroll
+          for (int ku = 0; ku < 3; ++ku) {
+#pragma unroll
+            for (int r = 0; r < FU_R; ++r) dw[kv * 3 + ku] = fma((floatV)(xw[r + ku]), acc[r], dw[kv * 3 + ku]);
+          }
+        }
+      }
+    }
+#pragma unroll
+    for (int k = 0; k < 9; ++k) vstoreV(dw[k], 0, part + k * FU_FP + fb * FU_VEC);
+  }
+}
+
+// dwo[tap][0][f] = sum over the work-items' slices (no float atomics). Compensated (Kahan)
+// summation: there are N * W * FU_UBLOCKS slices (tens of thousands at training batches).
+__kernel void conv4d_first_backward_reduce(__global const float* restrict partial, __global float* restrict dwo,
+                                           const int items) {
+  const int i = get_global_id(0);
+  if (i >= 9 * FU_F) return;
+  const int f = i % FU_F, tap = i / FU_F;
+  __global const float* p = partial + tap * FU_FP + f;
+  float s = 0.0f, c = 0.0f;
+  for (int k = 0; k < items; ++k) {
+    const float y = p[(size_t)k * 9 * FU_FP] - c, t = s + y;
+    c = (t - s) - y;
+    s = t;
+  }
+  dwo[i] = s;
+}

@@ -13,6 +13,8 @@ constexpr int kCellsPerItem = 8;      // FU_R
 constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
 constexpr size_t kRowsPerGroup = 2;
 constexpr size_t kPackLocal = 16;
+constexpr int kBackwardCellsPerItem = 16;  // FU_R of conv4d_first_backward: 16 dz + 9 gradient accumulators
+constexpr size_t kBackwardItemsPerGroup = 16;
 
 int vectorWidthFor(int c) { return c <= 4 ? 4 : c <= 8 ? 8 : 16; }
 int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
@@ -74,7 +76,54 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, con
              cl::NDRange(ublocks, kRowsPerGroup, 1));
 }
 
+FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+  shape_.validate();
+  const auto& s = shape_;
+  if (s.cin != 1)
+    throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
+  vec_ = vectorWidthFor(s.f);
+  // The spatial backwardData's packing: the spatial program compiled for the backward geometry
+  // (cout -> f), as SpatialConv builds it.
+  packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed",
+                               d("SC_W", s.w) + d("SC_CIN", s.cout) + d("SC_COUT", s.f) + d("SC_VEC", vec_));
+  const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
+                         d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem);
+  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu);
+  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu);
+  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.f, vec_) * sizeof(float));
+  blocksPerSample_ = s.w * ((s.w + kBackwardCellsPerItem - 1) / kBackwardCellsPerItem);  // per map row: u blocks
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * blocksPerSample_ * 9 * paddedChannels(s.f, vec_) * sizeof(float));
+}
+
+void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
+                                   cl::Buffer& obsGradWeights, int n) {
+  if (n < 0) n = shape_.n;
+  if (n < 1 || n > shape_.n)
+    throw clps::Error("FirstConv4dBackward: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
+                      " (the batch it was built for)");
+  Shape s = shape_;
+  s.n = n;
+  requireBytes(x, s.photometric().inputCount(), "x");
+  requireBytes(dy, s.spatial().outputCount(), "dy");
+  requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
+  requireBytes(obsGradWeights, s.photometric().weightCount(), "obsGradWeights");
+  const size_t packed = 9u * s.cout * paddedChannels(s.f, vec_);
+  packTransposed_.setArgs(spatialWeights, packedTransposed_);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kPackLocal), kPackLocal);
+  fused_.setArgs(x, dy, packedTransposed_, partial_, n);
+  const size_t ublocks = (s.w + kBackwardCellsPerItem - 1) / kBackwardCellsPerItem, rows = static_cast<size_t>(n) * s.w;
+  const size_t local1 = std::max<size_t>(1, kBackwardItemsPerGroup / ublocks);
+  cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, local1)), cl::NDRange(ublocks, local1));
+  reduce_.setArgs(partial_, obsGradWeights, n * blocksPerSample_);
+  cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
+}
+
 namespace ref {
+std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights) {
+  return photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights));
+}
+
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
                                        const std::vector<double>& obsWeights,
                                        const std::vector<double>& spatialWeights) {

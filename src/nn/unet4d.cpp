@@ -28,6 +28,12 @@ struct UNet4d::Node {
   cl::Buffer* gradInput = nullptr;
   cl::Buffer* output = nullptr;
   cl::Buffer* gradOutput = nullptr;
+  // The first 4D pair's spatial node (training): it also computes the photometric node's weight
+  // gradient, fused with its backwardData (FirstConv4dBackward), so the gradient w.r.t. the
+  // photometric output is never stored and that node's own backward has nothing to do.
+  std::unique_ptr<FirstConv4dBackward> fusedFirst;
+  const cl::Buffer* networkInput = nullptr;
+  cl::Buffer photometricGradWeights;
 
   void forward() {
     if (obs) obs->forward(*input, weights, *output);
@@ -37,13 +43,14 @@ struct UNet4d::Node {
   }
   void backward() {
     if (relu) relu->backward(*output, *gradOutput, *gradOutput);  // in place: d pre-activation
-    if (obs) {
+    if (obs && gradOutput) {  // no gradOutput: done by the fused first pair
       obs->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) obs->backwardData(*gradOutput, weights, *gradInput);
     }
     if (spatial) {
       spatial->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) spatial->backwardData(*gradOutput, weights, *gradInput);
+      if (fusedFirst) fusedFirst->backward(*networkInput, *gradOutput, weights, photometricGradWeights);
     }
     if (conv) {
       conv->backwardWeights(*input, *gradOutput, gradWeights);
@@ -88,8 +95,8 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   size_t next = 0;  // index into layers_
   // Gradient buffers exist only when training; in the inference modes every grad pointer is null.
   auto allocateGrad = [&](size_t floats) -> cl::Buffer* { return training ? &allocate(floats) : nullptr; };
-  auto makeNode = [&](const cl::Buffer* input, cl::Buffer* gradInput, size_t outFloats,
-                      cl::Buffer* gradOutput) -> Node& {
+  auto makeNode = [&](const cl::Buffer* input, cl::Buffer* gradInput, size_t outFloats, cl::Buffer* gradOutput,
+                      bool gradOutputNeeded = true) -> Node& {
     auto node = std::make_unique<Node>();
     node->spec = layers_.at(next);
     node->weights = weights_.view(deviceOffsets_[next] * sizeof(float), node->spec.weightCount() * sizeof(float));
@@ -98,7 +105,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
     node->input = input;
     node->gradInput = gradInput;
     node->output = &allocate(outFloats);
-    node->gradOutput = gradOutput ? gradOutput : allocateGrad(outFloats);
+    node->gradOutput = gradOutput ? gradOutput : gradOutputNeeded ? allocateGrad(outFloats) : nullptr;
     if (node->spec.relu && training) node->relu = std::make_unique<Relu>(ctx_, outFloats);
     Node* raw = node.get();
     nodes_.push_back(std::move(node));
@@ -122,13 +129,19 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
-    Node& obs = makeNode(cur, gradCur, mapsOut * config.f, nullptr);
+    const bool fuseFirst = training && cur == &input_ && channels == 1;
+    Node& obs = makeNode(cur, gradCur, mapsOut * config.f, nullptr, !fuseFirst);
     obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
     const size_t spatialOut = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * config.f;
     Node& sp = makeNode(obs.output, obs.gradOutput, spatialOut, nullptr);
     SpatialConvShape ss;
     ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
     sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
+    if (fuseFirst) {
+      sp.fusedFirst = std::make_unique<FirstConv4dBackward>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
+      sp.networkInput = cur;
+      sp.photometricGradWeights = obs.gradWeights;
+    }
     cur = sp.output;
     gradCur = sp.gradOutput;
     channels = config.f;

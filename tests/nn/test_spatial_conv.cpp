@@ -190,3 +190,39 @@ TEST(FusedConv4d, MatchesReference) {
   EXPECT_TRUE(by.canaryIntact("fused y n=1"));
   EXPECT_THROW(conv.forward(bx, bwo, bws, by.buffer(), 4), clps::Error);
 }
+
+// The first 4D convolution's fused backward (spatial backwardData into the photometric weight
+// gradient) against the two references in sequence: the model's shape at an odd map width,
+// a non-square tile, odd channel counts (f not a multiple of the vector width), a smaller batch
+// than built; cin other than 1 is refused.
+TEST(FirstConv4dBackward, MatchesReference) {
+  auto& ctx = testContext();
+  const std::vector<std::pair<nn::FusedConv4dShape, int>> cases = {
+      {{2, 5, 5, 7, 1, 16, 16, true}, 2},
+      {{1, 5, 6, 9, 1, 16, 16, true}, 1},
+      {{1, 4, 5, 13, 1, 5, 17, false}, 1},
+      {{3, 5, 5, 11, 1, 16, 16, true}, 2},
+  };
+  for (const auto& [s, n] : cases) {
+    SCOPED_TRACE("n=" + std::to_string(n) + "/" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" +
+                 std::to_string(s.bw) + " w=" + std::to_string(s.w) + " f=" + std::to_string(s.f) +
+                 " cout=" + std::to_string(s.cout));
+    TestRng rng;
+    nn::FirstConv4dBackward op(ctx, s);
+    nn::FusedConv4dShape used = s;
+    used.n = n;
+    const auto x = rng.uniformVector(used.photometric().inputCount());
+    const auto dy = rng.uniformVector(used.spatial().outputCount());
+    const auto ws = rng.uniformVector(s.spatial().weightCount());
+    CanaryBuffer bx(ctx, x.size()), bdy(ctx, dy.size()), bws(ctx, ws.size()), bdw(ctx, s.photometric().weightCount());
+    bx.write(x);
+    bdy.write(dy);
+    bws.write(ws);
+    op.backward(bx, bdy, bws, bdw.buffer(), n);
+    ctx.finish();
+    EXPECT_TRUE(compareNear("first backward dwo", bdw.read(),
+                            nn::ref::firstConv4dBackward(used, toDouble(x), toDouble(dy), toDouble(ws)), kBackwardTol));
+    EXPECT_TRUE(bdw.canaryIntact("first backward dwo"));
+  }
+  EXPECT_THROW(nn::FirstConv4dBackward(ctx, nn::FusedConv4dShape{1, 5, 5, 7, 3, 16, 16, true}), clps::Error);
+}

@@ -104,6 +104,36 @@ class FusedConv4d {
   cl::Buffer packedObs_, packedSpatial_;
 };
 
+// The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
+// observation maps, needs no gradient), fused (kernels/conv4d_fused.cl): the spatial
+// convolution's backwardData feeds the photometric weight gradient without writing the
+// intermediate's gradient dz. The spatial weight gradient stays SpatialConv::backwardWeights (it
+// needs z, not dz). Shapes as FusedConv4dShape with cin = 1.
+class FirstConv4dBackward {
+ public:
+  using Shape = FusedConv4dShape;
+  FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
+  const Shape& shape() const { return shape_; }
+  // obsGradWeights [3][3][1][f] from the input x and dy, the gradient w.r.t. the spatial
+  // pre-ReLU output; enqueued without waiting, any batch n from 1 up to the constructed one.
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
+                cl::Buffer& obsGradWeights, int n = -1);
+  // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient).
+  double flops() const { return shape_.spatial().flops() + shape_.photometric().flops(); }
+  // Compulsory traffic: x, dy, both weights once each.
+  double bytes() const {
+    return 4.0 * (shape_.photometric().inputCount() + shape_.spatial().outputCount() + shape_.photometric().weightCount() +
+                  shape_.spatial().weightCount());
+  }
+
+ private:
+  cl::Context& ctx_;
+  Shape shape_;
+  int vec_ = 16, blocksPerSample_ = 1;
+  cl::Kernel packTransposed_, fused_, reduce_;
+  cl::Buffer packedTransposed_, partial_;
+};
+
 namespace ref {
 // y = [relu](conv(x, weights)) (relu as in the shape).
 std::vector<double> spatialConvForward(const SpatialConvShape& s, const std::vector<double>& x,
@@ -117,6 +147,10 @@ std::vector<double> spatialConvBackwardWeights(const SpatialConvShape& s, const 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
                                        const std::vector<double>& obsWeights,
                                        const std::vector<double>& spatialWeights);
+// The first convolution's fused backward: the photometric weight gradient of the spatial
+// backwardData.
+std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights);
 }  // namespace ref
 
 }  // namespace clps::nn
