@@ -28,6 +28,7 @@
 //   CONV_CIN         0, or Cin as a compile-time constant for conv2d_forward: the pixel stride of
 //                    the input then folds into the load addresses (else one integer add per FMA)
 //   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
+//   CONV_GRAD_COV    output-channel vectors per work-item of conv2d_weight_grad (1 or 2)
 #ifndef CONV_VEC
 #define CONV_VEC 16
 #endif
@@ -54,6 +55,9 @@
 #endif
 #ifndef CONV_CI_BLK
 #define CONV_CI_BLK 8
+#endif
+#ifndef CONV_GRAD_COV
+#define CONV_GRAD_COV 1
 #endif
 
 #define CONV_CAT_(a, b) a##b
@@ -224,14 +228,17 @@ __kernel void conv2d_weight_transform(__global const float* restrict src, __glob
 //   transposed conv2d:  A = input, B = dOut (2H x 2W), R x C = H x W, aTap = 0, aPad = 0, bStride = 2, bTap = 1
 // Launch: 1-D, global >= splits * K*K * ciBlocks * coTiles (guarded); order: channel tile fastest,
 // then input-channel block, tap, chunk (work-items of one chunk share its rows in cache).
-// Each work-item: CONV_CI_BLK input channels x CONV_VEC output channels of one tap, CONV_CI_BLK
-// vector accumulators; per pixel one vector load of B and CONV_CI_BLK broadcasts of A.
+// Each work-item: CONV_CI_BLK input channels x CONV_GRAD_COV * CONV_VEC output channels of one tap
+// (a channel tile is CONV_GRAD_COV vectors wide), CONV_CI_BLK x CONV_GRAD_COV vector accumulators;
+// per pixel CONV_GRAD_COV vector loads of B and CONV_CI_BLK broadcasts of A: with two vectors and
+// 8 input channels 0.63 loads per FMA instead of 1.06 (16 x 1), as the load ports are the limit.
 __kernel void conv2d_weight_grad(__global const float* restrict a, __global const float* restrict b,
                                  __global float* restrict partial, const int N, const int Ha, const int Wa,
                                  const int Cin, const int Hb, const int Wb, const int Cout, const int R, const int C,
                                  const int K, const int aTap, const int aPad, const int bStride, const int bTap,
                                  const int splits) {
-  const int coTiles = CLPS_DIV_UP(Cout, CONV_VEC);
+  const int tileWidth = CONV_GRAD_COV * CONV_VEC;
+  const int coTiles = CLPS_DIV_UP(Cout, tileWidth);
   const int ciBlocks = CLPS_DIV_UP(Cin, CONV_CI_BLK);
   const int taps = K * K;
   const int gid = (int)get_global_id(0);
@@ -240,7 +247,7 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
   const int ciBlock = (gid / coTiles) % ciBlocks;
   const int tap = (gid / (coTiles * ciBlocks)) % taps;
   const int split = gid / (coTiles * ciBlocks * taps);
-  const int co0 = conv_tile_start(coTile, CONV_VEC, Cout);
+  const int co0 = conv_tile_start(coTile, tileWidth, Cout);
   const int ci0 = min(ciBlock * CONV_CI_BLK, Cin - CONV_CI_BLK);
   const int ky = tap / K, kx = tap % K;
 
@@ -256,9 +263,11 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
   const int rowBegin = split * rowsPerSplit;
   const int rowEnd = min(rows, rowBegin + rowsPerSplit);
 
-  vec_t acc[CONV_CI_BLK];
+  vec_t acc[CONV_GRAD_COV][CONV_CI_BLK];
 #pragma unroll
-  for (int i = 0; i < CONV_CI_BLK; ++i) acc[i] = (vec_t)(0.0f);
+  for (int v = 0; v < CONV_GRAD_COV; ++v)
+#pragma unroll
+    for (int i = 0; i < CONV_CI_BLK; ++i) acc[v][i] = (vec_t)(0.0f);
 
   for (int nr = rowBegin; nr < rowEnd; ++nr) {
     const int n = nr / R, r = nr % R;
@@ -267,9 +276,15 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
     __global const float* pb = b + ((size_t)(n * Hb + r * bStride + bOffY) * Wb + cLo * bStride + bOffX) * Cout + co0;
     const int bStep = bStride * Cout;
     for (int c = cLo; c < cHi; ++c) {
-      const vec_t bv = conv_load_channels(pb);
+      vec_t bv[CONV_GRAD_COV];
 #pragma unroll
-      for (int i = 0; i < CONV_CI_BLK; ++i) acc[i] = fma((vec_t)(pa[i]), bv, acc[i]);
+      for (int v = 0; v < CONV_GRAD_COV; ++v) bv[v] = conv_load_channels(pb + v * CONV_VEC);
+#pragma unroll
+      for (int i = 0; i < CONV_CI_BLK; ++i) {
+        const vec_t av = (vec_t)(pa[i]);
+#pragma unroll
+        for (int v = 0; v < CONV_GRAD_COV; ++v) acc[v][i] = fma(av, bv[v], acc[v][i]);
+      }
       pa += Cin;
       pb += bStep;
     }
@@ -277,7 +292,9 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
 
   __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
 #pragma unroll
-  for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[i], dst + (size_t)i * Cout);
+  for (int v = 0; v < CONV_GRAD_COV; ++v)
+#pragma unroll
+    for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[v][i], dst + (size_t)i * Cout + v * CONV_VEC);
 }
 
 // out[i] = sum_{s < splits} partial[s * count + i], i < count (overwrites out).

@@ -104,14 +104,18 @@ int ConvWeightGradient::splitsFor(int n) const {
 ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch)
     : ctx_(ctx), map_(map) {
   const ChannelVector v = channelVector(ctx, map.cout);
-  ciBlock_ = std::min(map.cin, 16);
-  coTiles_ = CLPS_DIV_UP_HOST(map.cout, v.width);
+  // Tiles of 8 input channels x two output-channel vectors where Cout allows (fewer loads per
+  // FMA: kernels/conv2d.cl), else 16 x one vector.
+  const int vectors = v.partial == 0 && map.cout >= 2 * v.width && map.cin >= 8 ? 2 : 1;
+  ciBlock_ = std::min(map.cin, vectors == 2 ? 8 : 16);
+  coTiles_ = CLPS_DIV_UP_HOST(map.cout, vectors * v.width);
   ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock_);
   // At most 512 chunks and 32 MiB of partial sums.
   const size_t weights = size_t(map.k) * map.k * map.cin * map.cout;
   maxSplits_ = int(std::max<size_t>(1, std::min<size_t>(512, (size_t(32) << 20) / (weights * sizeof(float)))));
   std::ostringstream o;
-  o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock_;
+  o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock_
+    << " -DCONV_GRAD_COV=" << vectors;
   options_ = o.str();
   grad_ = ctx.kernel("conv2d", "conv2d_weight_grad", options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
