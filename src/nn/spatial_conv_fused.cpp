@@ -26,6 +26,16 @@ void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
                       " bytes, the call needs " + std::to_string(floats * sizeof(float)));
 }
 
+// The shape at batch n (default -1: the constructed one); n must lie in 1..the constructed batch.
+FusedConv4dShape withBatch(FusedConv4dShape s, int n, const char* op) {
+  if (n < 0) n = s.n;
+  if (n < 1 || n > s.n)
+    throw clps::Error(std::string(op) + ": batch " + std::to_string(n) + " outside 1.." + std::to_string(s.n) +
+                      " (the batch it was built for)");
+  s.n = n;
+  return s;
+}
+
 }  // namespace
 
 void FusedConv4dShape::validate() const {
@@ -52,12 +62,8 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
 
 void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
                           cl::Buffer& y, int n) {
-  if (n < 0) n = shape_.n;
-  if (n < 1 || n > shape_.n)
-    throw clps::Error("FusedConv4d: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
-                      " (the batch it was built for)");
-  Shape s = shape_;
-  s.n = n;
+  const Shape s = withBatch(shape_, n, "FusedConv4d");
+  n = s.n;
   requireBytes(x, s.photometric().inputCount(), "x");
   requireBytes(obsWeights, s.photometric().weightCount(), "obsWeights");
   requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
@@ -97,12 +103,8 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
 
 void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
                                    cl::Buffer& obsGradWeights, int n) {
-  if (n < 0) n = shape_.n;
-  if (n < 1 || n > shape_.n)
-    throw clps::Error("FirstConv4dBackward: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
-                      " (the batch it was built for)");
-  Shape s = shape_;
-  s.n = n;
+  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
+  n = s.n;
   requireBytes(x, s.photometric().inputCount(), "x");
   requireBytes(dy, s.spatial().outputCount(), "dy");
   requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
