@@ -73,22 +73,6 @@ void requireFloats(const cl::Buffer& b, size_t count, const char* what, const st
                 std::to_string(count) + " needed");
 }
 
-PixelTiling choosePixelTiling(int width, int channels, const ChannelVector& v, int accumulators) {
-  PixelTiling t;
-  t.vec = v;
-  // Two channel vectors per item when a row is too short to give enough accumulators by itself.
-  t.ct = (v.partial == 0 && channels >= 2 * v.width && width < accumulators) ? 2 : 1;
-  const int most = std::max(1, std::min(width, accumulators / t.ct));
-  t.px = most;
-  // Prefer a tile that divides the width (no overlapping last tile), if one is not much smaller.
-  for (int px = most; px * 3 >= most * 2; --px)
-    if (width % px == 0) {
-      t.px = px;
-      break;
-    }
-  return t;
-}
-
 int ConvWeightGradient::splitsFor(int n) const {
   // Enough work-items for every core to take many work-groups...
   const int base = map_.k * map_.k * ciBlocks_ * coTiles_;

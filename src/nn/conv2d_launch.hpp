@@ -13,12 +13,4 @@ namespace clps::nn::detail {
 // Throws clps::Error when `b` is empty or holds fewer than `count` floats.
 void requireFloats(const cl::Buffer& b, size_t count, const char* what, const std::string& op);
 
-// Register blocking of a kernel that vectorises over output channels and blocks pixels of a row:
-// `px` pixels x `ct` channel vectors per work-item, about `accumulators` vector accumulators.
-struct PixelTiling {
-  ChannelVector vec;
-  int px = 1, ct = 1;
-};
-PixelTiling choosePixelTiling(int width, int channels, const ChannelVector& v, int accumulators);
-
 }  // namespace clps::nn::detail
