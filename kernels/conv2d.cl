@@ -297,6 +297,88 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
     for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[v][i], dst + (size_t)i * Cout + v * CONV_VEC);
 }
 
+// The same weight gradient with the roles of the channel axes swapped, for Cout below two vectors
+// and Cin of at least two (e.g. the decoder's 32 -> 16 layers): vectors over A's channels
+// (CONV_GRAD_CIV vectors of CONV_VEC input channels, contiguous in A) and CONV_GRAD_CO output
+// channels of B broadcast, CONV_GRAD_CIV x CONV_GRAD_CO accumulators: (CIV + CO) loads per
+// CIV * CO FMAs (2 x 8: 0.63) where the kernel above would need 1.06. The vector lanes run over
+// ci, so the result is stored lane by lane (once per work-item). Same launch and partial layout;
+// order: output-channel block fastest, then input-channel tile, tap, chunk.
+#ifndef CONV_GRAD_CIV
+#define CONV_GRAD_CIV 2
+#endif
+#ifndef CONV_GRAD_CO
+#define CONV_GRAD_CO 8
+#endif
+__kernel void conv2d_weight_grad_ci(__global const float* restrict a, __global const float* restrict b,
+                                    __global float* restrict partial, const int N, const int Ha, const int Wa,
+                                    const int Cin, const int Hb, const int Wb, const int Cout, const int R,
+                                    const int C, const int K, const int aTap, const int aPad, const int bStride,
+                                    const int bTap, const int splits) {
+  const int tileWidth = CONV_GRAD_CIV * CONV_VEC;
+  const int ciTiles = CLPS_DIV_UP(Cin, tileWidth);
+  const int coBlocks = CLPS_DIV_UP(Cout, CONV_GRAD_CO);
+  const int taps = K * K;
+  const int gid = (int)get_global_id(0);
+  if (gid >= splits * taps * ciTiles * coBlocks) return;
+  const int coBlock = gid % coBlocks;
+  const int ciTile = (gid / coBlocks) % ciTiles;
+  const int tap = (gid / (coBlocks * ciTiles)) % taps;
+  const int split = gid / (coBlocks * ciTiles * taps);
+  // Overlapping last tiles (host: Cin >= tileWidth, Cout >= CONV_GRAD_CO).
+  const int ci0 = min(ciTile * tileWidth, Cin - tileWidth);
+  const int co0 = min(coBlock * CONV_GRAD_CO, Cout - CONV_GRAD_CO);
+  const int ky = tap / K, kx = tap % K;
+
+  const int aOffY = ky * aTap - aPad, aOffX = kx * aTap - aPad;
+  const int bOffY = ky * bTap, bOffX = kx * bTap;
+  const int rLo = max(0, -aOffY), cLo = max(0, -aOffX);
+  const int rHi = min(min(R, Ha - aOffY), bOffY < Hb ? (Hb - 1 - bOffY) / bStride + 1 : 0);
+  const int cHi = min(min(C, Wa - aOffX), bOffX < Wb ? (Wb - 1 - bOffX) / bStride + 1 : 0);
+
+  const int rows = N * R;
+  const int rowsPerSplit = CLPS_DIV_UP(rows, splits);
+  const int rowBegin = split * rowsPerSplit;
+  const int rowEnd = min(rows, rowBegin + rowsPerSplit);
+
+  vec_t acc[CONV_GRAD_CIV][CONV_GRAD_CO];
+#pragma unroll
+  for (int v = 0; v < CONV_GRAD_CIV; ++v)
+#pragma unroll
+    for (int j = 0; j < CONV_GRAD_CO; ++j) acc[v][j] = (vec_t)(0.0f);
+
+  for (int nr = rowBegin; nr < rowEnd; ++nr) {
+    const int n = nr / R, r = nr % R;
+    if (r < rLo || r >= rHi) continue;
+    __global const float* pa = a + ((size_t)(n * Ha + r + aOffY) * Wa + cLo + aOffX) * Cin + ci0;
+    __global const float* pb = b + ((size_t)(n * Hb + r * bStride + bOffY) * Wb + cLo * bStride + bOffX) * Cout + co0;
+    const int bStep = bStride * Cout;
+    for (int c = cLo; c < cHi; ++c) {
+      vec_t av[CONV_GRAD_CIV];
+#pragma unroll
+      for (int v = 0; v < CONV_GRAD_CIV; ++v) av[v] = VLOAD(0, pa + v * CONV_VEC);
+#pragma unroll
+      for (int j = 0; j < CONV_GRAD_CO; ++j) {
+        const vec_t bv = (vec_t)(pb[j]);
+#pragma unroll
+        for (int v = 0; v < CONV_GRAD_CIV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);
+      }
+      pa += Cin;
+      pb += bStep;
+    }
+  }
+
+  __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
+#pragma unroll
+  for (int v = 0; v < CONV_GRAD_CIV; ++v)
+#pragma unroll
+    for (int j = 0; j < CONV_GRAD_CO; ++j) {
+      float lanes[CONV_VEC];
+      VSTORE(acc[v][j], 0, lanes);
+      for (int l = 0; l < CONV_VEC; ++l) dst[(size_t)(v * CONV_VEC + l) * Cout + j] = lanes[l];
+    }
+}
+
 // out[i] = sum_{s < splits} partial[s * count + i], i < count (overwrites out).
 // Launch: 1-D, global >= ceil(count / 16) (guarded); work-item = 16 consecutive elements.
 __kernel void conv2d_reduce_splits(__global const float* restrict partial, __global float* restrict out,

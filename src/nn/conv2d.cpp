@@ -87,21 +87,36 @@ int ConvWeightGradient::splitsFor(int n) const {
 
 ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch)
     : ctx_(ctx), map_(map) {
-  const ChannelVector v = channelVector(ctx, map.cout);
-  // Tiles of 8 input channels x two output-channel vectors where Cout allows (fewer loads per
-  // FMA: kernels/conv2d.cl), else 16 x one vector.
-  const int vectors = v.partial == 0 && map.cout >= 2 * v.width && map.cin >= 8 ? 2 : 1;
-  ciBlock_ = std::min(map.cin, vectors == 2 ? 8 : 16);
-  coTiles_ = CLPS_DIV_UP_HOST(map.cout, vectors * v.width);
-  ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock_);
+  // Per work-item a tile of input x output channels with as few loads per FMA as the shape
+  // allows (kernels/conv2d.cl): 8 input channels x two output-channel vectors where Cout holds
+  // two vectors; else two input-channel vectors x 8 output channels where Cin does (the axes
+  // swapped: conv2d_weight_grad_ci; convolutions only: on the transposed convolution's map it
+  // measured slower, 0.38 against 0.51 of the peak per CPU-second for 32 -> 16); else
+  // min(Cin, 16) input channels x one output vector.
+  const ChannelVector v = channelVector(ctx, map.cout), vin = channelVector(ctx, map.cin);
+  std::ostringstream o;
+  const char* kernelName = "conv2d_weight_grad";
+  if (v.partial == 0 && map.cout >= 2 * v.width && map.cin >= 8) {
+    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, 8);
+    coTiles_ = CLPS_DIV_UP_HOST(map.cout, 2 * v.width);
+    o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=0 -DCONV_CI_BLK=8 -DCONV_GRAD_COV=2";
+  } else if (map.bStride == 1 && vin.partial == 0 && map.cin >= 2 * vin.width && map.cout >= 8) {
+    kernelName = "conv2d_weight_grad_ci";
+    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, 2 * vin.width);
+    coTiles_ = CLPS_DIV_UP_HOST(map.cout, 8);
+    o << "-DCONV_VEC=" << vin.width << " -DCONV_CO_PARTIAL=0 -DCONV_GRAD_CIV=2 -DCONV_GRAD_CO=8";
+  } else {
+    const int ciBlock = std::min(map.cin, 16);
+    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock);
+    coTiles_ = CLPS_DIV_UP_HOST(map.cout, v.width);
+    o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock
+      << " -DCONV_GRAD_COV=1";
+  }
   // At most 512 chunks and 32 MiB of partial sums.
   const size_t weights = size_t(map.k) * map.k * map.cin * map.cout;
   maxSplits_ = int(std::max<size_t>(1, std::min<size_t>(512, (size_t(32) << 20) / (weights * sizeof(float)))));
-  std::ostringstream o;
-  o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock_
-    << " -DCONV_GRAD_COV=" << vectors;
   options_ = o.str();
-  grad_ = ctx.kernel("conv2d", "conv2d_weight_grad", options_);
+  grad_ = ctx.kernel("conv2d", kernelName, options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
   maxSplits_ = splitsFor(maxBatch);  // the most any batch up to maxBatch uses
   local_ = convLocalSize(ctx, size_t(maxSplits_) * map.k * map.k * ciBlocks_ * coTiles_);

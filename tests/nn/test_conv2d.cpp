@@ -127,7 +127,8 @@ TEST(Conv2dDevice, OddSizesAndChannelCounts) {
   TestRng rng;
   for (const Conv2dShape& s : {Conv2dShape{1, 7, 5, 3, 17, 3, true}, Conv2dShape{2, 13, 11, 17, 33, 3, false},
                                Conv2dShape{1, 5, 7, 33, 1, 3, false}, Conv2dShape{1, 3, 2, 5, 9, 3, true},
-                               Conv2dShape{1, 1, 1, 2, 3, 3, false}, Conv2dShape{2, 3, 29, 4, 20, 3, false}})
+                               Conv2dShape{1, 1, 1, 2, 3, 3, false}, Conv2dShape{2, 3, 29, 4, 20, 3, false},
+                               Conv2dShape{1, 5, 7, 40, 12, 3, false}})
     checkDevice(s, s.n, rng);
 }
 

@@ -170,7 +170,8 @@ TEST(TransposedConv2dDevice, OddSizesAndChannelCounts) {
   for (const TransposedConv2dShape& s :
        {TransposedConv2dShape{1, 3, 5, 3, 17, true}, TransposedConv2dShape{2, 7, 5, 17, 33, false},
         TransposedConv2dShape{1, 1, 1, 2, 1, false}, TransposedConv2dShape{2, 4, 7, 33, 3, true},
-        TransposedConv2dShape{1, 2, 13, 9, 8, false}, TransposedConv2dShape{1, 2, 29, 5, 20, false}})
+        TransposedConv2dShape{1, 2, 13, 9, 8, false}, TransposedConv2dShape{1, 2, 29, 5, 20, false},
+        TransposedConv2dShape{1, 4, 5, 37, 10, false}})
     checkDevice(s, s.n, rng);
 }
 

@@ -74,7 +74,7 @@ class ConvWeightGradient {
  private:
   cl::Context& ctx_;
   Map map_;
-  int ciBlock_, coTiles_, ciBlocks_, maxSplits_;
+  int coTiles_, ciBlocks_, maxSplits_;  // channel tiles of the kernel variant chosen
   size_t local_;
   cl::Kernel grad_, reduce_;
   cl::Buffer partials_;  // [maxSplits][k][k][cin][cout], only when maxSplits > 1
