@@ -133,6 +133,9 @@ int main(int argc, char** argv) {
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
     method.unet4d.pixelStride = stride;
+    // Before any work (an evaluation may take hours): an output path that cannot be a folder.
+    if (!output.empty() && fs::exists(output) && !fs::is_directory(output))
+      throw Error(output + ": exists and is not a folder");
     cli::prepareMethod(method);  // the model and device, before the inputs
     if (!fs::is_directory(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;

@@ -89,5 +89,12 @@ TEST(ClpsEval, RootWithoutObjectsOrGroundTruthExitsTwo) {
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.err.find("Normal_gt.mat"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(root / "out" / "eval.csv"));
+
+  // An output path that is a file fails before any object is read.
+  std::ofstream(root / "taken") << "a file";
+  r = runTool("clps-eval", root.string() + " -o " + (root / "taken").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.err.find("taken: exists and is not a folder"), std::string::npos) << r.output;
+  EXPECT_EQ(r.err.find("Normal_gt.mat"), std::string::npos) << "no object was read: " << r.output;
   fs::remove_all(root);
 }
