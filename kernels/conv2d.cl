@@ -219,6 +219,28 @@ __kernel void conv2d_weight_transform(__global const float* restrict src, __glob
   dst[gid] = src[((size_t)st * A + a) * B + b];
 }
 
+// The part of the weight-gradient reduction one work-item walks (see the index map below): the
+// A and B offsets of tap (ky, kx), the (r, c) ranges where both rows/columns are inside their
+// images, and the item's chunk [rowBegin, rowEnd) of the N x R rows.
+typedef struct {
+  int aOffY, aOffX, bOffY, bOffX, rLo, rHi, cLo, cHi, rowBegin, rowEnd;
+} ConvGradRange;
+
+inline ConvGradRange conv_grad_range(const int N, const int Ha, const int Wa, const int Hb, const int Wb, const int R,
+                                     const int C, const int ky, const int kx, const int aTap, const int aPad,
+                                     const int bStride, const int bTap, const int split, const int splits) {
+  ConvGradRange g;
+  g.aOffY = ky * aTap - aPad, g.aOffX = kx * aTap - aPad;
+  g.bOffY = ky * bTap, g.bOffX = kx * bTap;
+  g.rLo = max(0, -g.aOffY), g.cLo = max(0, -g.aOffX);
+  g.rHi = min(min(R, Ha - g.aOffY), g.bOffY < Hb ? (Hb - 1 - g.bOffY) / bStride + 1 : 0);
+  g.cHi = min(min(C, Wa - g.aOffX), g.bOffX < Wb ? (Wb - 1 - g.bOffX) / bStride + 1 : 0);
+  const int rows = N * R, rowsPerSplit = CLPS_DIV_UP(rows, splits);
+  g.rowBegin = split * rowsPerSplit;
+  g.rowEnd = min(rows, g.rowBegin + rowsPerSplit);
+  return g;
+}
+
 // Weight gradient as a reduction over pixels, split into `splits` chunks of image rows; chunk s
 // writes partial[s][ky][kx][ci][co] (the reduce kernel below sums the chunks; with splits = 1
 // `partial` is the gradient itself). One kernel serves both convolutions through the index map
@@ -251,17 +273,7 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
   const int ci0 = min(ciBlock * CONV_CI_BLK, Cin - CONV_CI_BLK);
   const int ky = tap / K, kx = tap % K;
 
-  // Offsets of A and B rows/columns for this tap, and the (r, c) ranges where both are inside.
-  const int aOffY = ky * aTap - aPad, aOffX = kx * aTap - aPad;
-  const int bOffY = ky * bTap, bOffX = kx * bTap;
-  const int rLo = max(0, -aOffY), cLo = max(0, -aOffX);
-  const int rHi = min(min(R, Ha - aOffY), bOffY < Hb ? (Hb - 1 - bOffY) / bStride + 1 : 0);
-  const int cHi = min(min(C, Wa - aOffX), bOffX < Wb ? (Wb - 1 - bOffX) / bStride + 1 : 0);
-
-  const int rows = N * R;
-  const int rowsPerSplit = CLPS_DIV_UP(rows, splits);
-  const int rowBegin = split * rowsPerSplit;
-  const int rowEnd = min(rows, rowBegin + rowsPerSplit);
+  const ConvGradRange g = conv_grad_range(N, Ha, Wa, Hb, Wb, R, C, ky, kx, aTap, aPad, bStride, bTap, split, splits);
 
   vec_t acc[CONV_GRAD_COV][CONV_CI_BLK];
 #pragma unroll
@@ -269,13 +281,14 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
 #pragma unroll
     for (int i = 0; i < CONV_CI_BLK; ++i) acc[v][i] = (vec_t)(0.0f);
 
-  for (int nr = rowBegin; nr < rowEnd; ++nr) {
+  for (int nr = g.rowBegin; nr < g.rowEnd; ++nr) {
     const int n = nr / R, r = nr % R;
-    if (r < rLo || r >= rHi) continue;
-    __global const float* pa = a + ((size_t)(n * Ha + r + aOffY) * Wa + cLo + aOffX) * Cin + ci0;
-    __global const float* pb = b + ((size_t)(n * Hb + r * bStride + bOffY) * Wb + cLo * bStride + bOffX) * Cout + co0;
+    if (r < g.rLo || r >= g.rHi) continue;
+    __global const float* pa = a + ((size_t)(n * Ha + r + g.aOffY) * Wa + g.cLo + g.aOffX) * Cin + ci0;
+    __global const float* pb =
+        b + ((size_t)(n * Hb + r * bStride + g.bOffY) * Wb + g.cLo * bStride + g.bOffX) * Cout + co0;
     const int bStep = bStride * Cout;
-    for (int c = cLo; c < cHi; ++c) {
+    for (int c = g.cLo; c < g.cHi; ++c) {
       vec_t bv[CONV_GRAD_COV];
 #pragma unroll
       for (int v = 0; v < CONV_GRAD_COV; ++v) bv[v] = conv_load_channels(pb + v * CONV_VEC);
@@ -330,16 +343,7 @@ __kernel void conv2d_weight_grad_ci(__global const float* restrict a, __global c
   const int co0 = min(coBlock * CONV_GRAD_CO, Cout - CONV_GRAD_CO);
   const int ky = tap / K, kx = tap % K;
 
-  const int aOffY = ky * aTap - aPad, aOffX = kx * aTap - aPad;
-  const int bOffY = ky * bTap, bOffX = kx * bTap;
-  const int rLo = max(0, -aOffY), cLo = max(0, -aOffX);
-  const int rHi = min(min(R, Ha - aOffY), bOffY < Hb ? (Hb - 1 - bOffY) / bStride + 1 : 0);
-  const int cHi = min(min(C, Wa - aOffX), bOffX < Wb ? (Wb - 1 - bOffX) / bStride + 1 : 0);
-
-  const int rows = N * R;
-  const int rowsPerSplit = CLPS_DIV_UP(rows, splits);
-  const int rowBegin = split * rowsPerSplit;
-  const int rowEnd = min(rows, rowBegin + rowsPerSplit);
+  const ConvGradRange g = conv_grad_range(N, Ha, Wa, Hb, Wb, R, C, ky, kx, aTap, aPad, bStride, bTap, split, splits);
 
   vec_t acc[CONV_GRAD_CIV][CONV_GRAD_CO];
 #pragma unroll
@@ -347,13 +351,14 @@ __kernel void conv2d_weight_grad_ci(__global const float* restrict a, __global c
 #pragma unroll
     for (int j = 0; j < CONV_GRAD_CO; ++j) acc[v][j] = (vec_t)(0.0f);
 
-  for (int nr = rowBegin; nr < rowEnd; ++nr) {
+  for (int nr = g.rowBegin; nr < g.rowEnd; ++nr) {
     const int n = nr / R, r = nr % R;
-    if (r < rLo || r >= rHi) continue;
-    __global const float* pa = a + ((size_t)(n * Ha + r + aOffY) * Wa + cLo + aOffX) * Cin + ci0;
-    __global const float* pb = b + ((size_t)(n * Hb + r * bStride + bOffY) * Wb + cLo * bStride + bOffX) * Cout + co0;
+    if (r < g.rLo || r >= g.rHi) continue;
+    __global const float* pa = a + ((size_t)(n * Ha + r + g.aOffY) * Wa + g.cLo + g.aOffX) * Cin + ci0;
+    __global const float* pb =
+        b + ((size_t)(n * Hb + r * bStride + g.bOffY) * Wb + g.cLo * bStride + g.bOffX) * Cout + co0;
     const int bStep = bStride * Cout;
-    for (int c = cLo; c < cHi; ++c) {
+    for (int c = g.cLo; c < g.cHi; ++c) {
       vec_t av[CONV_GRAD_CIV];
 #pragma unroll
       for (int v = 0; v < CONV_GRAD_CIV; ++v) av[v] = VLOAD(0, pa + v * CONV_VEC);

@@ -73,7 +73,8 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   packedBackward_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.cin, vecBackward_) * sizeof(float));
   unitsPerSample_ = static_cast<int>((s.cells() + kGradCellBlock - 1) / kGradCellBlock);
   maxSlabs_ = std::min(kMaxSlabs, s.n * unitsPerSample_);
-  const size_t gradPartialCount = 9u * s.cout * paddedChannels(s.cin, vectorWidthFor(s.cin));
+  // The weight gradient's vectors run over input channels, as backwardData's do (vecBackward_).
+  const size_t gradPartialCount = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * gradPartialCount * sizeof(float));
 }
 
@@ -136,8 +137,7 @@ void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl:
   const int units = s.n * unitsPerSample_;
   const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
   const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;
-  const int gradVec = vectorWidthFor(s.cin);
-  const size_t inputBlocks = (s.cin + gradVec - 1) / gradVec;
+  const size_t inputBlocks = (s.cin + vecBackward_ - 1) / vecBackward_;  // SC_GV lanes each
   gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);

@@ -290,15 +290,20 @@ std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int exp
 
 // ---- folders ------------------------------------------------------------------------------
 
-bool isObjectFolder(const fs::path& folder) {
-  return fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt") ||
-         fs::exists(folder / "lights.txt");
+namespace {
+// The files that mark each layout (docs/inputs.md).
+bool hasDiligentLists(const fs::path& folder) {
+  return fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt");
 }
+bool hasGenericList(const fs::path& folder) { return fs::exists(folder / "lights.txt"); }
+}  // namespace
+
+bool isObjectFolder(const fs::path& folder) { return hasDiligentLists(folder) || hasGenericList(folder); }
 
 Layout detectLayout(const fs::path& folder) {
   if (!fs::is_directory(folder)) throw InputError(folder.string() + ": not a folder");
-  if (fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt")) return Layout::Diligent;
-  if (fs::exists(folder / "lights.txt")) return Layout::Generic;
+  if (hasDiligentLists(folder)) return Layout::Diligent;
+  if (hasGenericList(folder)) return Layout::Generic;
   throw InputError(folder.string() +
                    ": neither a DiLiGenT folder (filenames.txt, light_directions.txt, light_intensities.txt) nor the "
                    "generic layout (lights.txt); see docs/inputs.md");

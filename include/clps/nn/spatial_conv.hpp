@@ -118,13 +118,10 @@ class FirstConv4dBackward {
   // pre-ReLU output; enqueued without waiting, any batch n from 1 up to the constructed one.
   void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
                 cl::Buffer& obsGradWeights, int n = -1);
-  // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient).
-  double flops() const { return shape_.spatial().flops() + shape_.photometric().flops(); }
-  // Compulsory traffic: x, dy, both weights once each.
-  double bytes() const {
-    return 4.0 * (shape_.photometric().inputCount() + shape_.spatial().outputCount() + shape_.photometric().weightCount() +
-                  shape_.spatial().weightCount());
-  }
+  // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient) and
+  // compulsory traffic (x, dy, both weights): the same counts as the fused forward's.
+  double flops() const { return shape_.flops(); }
+  double bytes() const { return shape_.bytes(); }
 
  private:
   cl::Context& ctx_;
