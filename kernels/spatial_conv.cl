@@ -15,12 +15,14 @@
 //
 // Kernels and launch geometry:
 //   spatial_pack_forward / spatial_pack_transposed   global 9*CIN*COUTP
-//   spatial_conv   global (SC_PB^2 * ceil(OH/SC_PB) * ceil(OW/SC_PB), SC_CBLOCKS, N*SC_NCB); work-item = SC_R consecutive cells at one
-//       output spatial position, SC_VEC output channels; SC_R vector accumulators; input values
-//       broadcast, weights vectors over output channels. SC_RELU = 1 fuses max(0, .) into the store.
-//       Output positions are the fastest dimension, so the work-items of a group share their
-//       input cells in L1 (each input cell feeds up to 9 outputs); on large spatial extents they
-//       go in SC_PB x SC_PB blocks (a group = one block) so that the block's inputs fit in L1.
+//   spatial_conv   global (OH * SC_NJB, SC_CBLOCKS, N * SC_NCB); work-item = one output row, SC_PJ
+//       consecutive output columns (the whole row, SC_NJB = 1, on the training shapes), SC_R
+//       consecutive cells, SC_VEC output channels: SC_PJ x SC_R vector accumulators. For each tap
+//       row and input channel it loads the three tap weights (vectors over output channels) once
+//       and each input value of the SC_PJ + 2 window columns once (broadcast), which feeds up to
+//       three output columns: (SC_PJ + 2) x SC_R + 3 loads per 3 x SC_PJ x SC_R FMAs (0.64 per
+//       FMA at 3 columns x 4 cells, against 1.08 with one position per work-item). Requires
+//       SC_PJ <= OW and SC_R <= CELLS. SC_RELU = 1 fuses max(0, .) into the store.
 //   spatial_grad_weights_partial   global (slabs, CINP / SC_GV); work-item = one slab of (n, block
 //       of SC_CB cells) units and SC_GV input channels (vector lanes); for each unit, tap row ki and
 //       group of SC_GO output channels (broadcast) it accumulates the three taps kj (3*SC_GO
@@ -29,8 +31,8 @@
 //   spatial_grad_weights_reduce    global 9*CIN*COUT: dw = sum over slabs, transposed (no float atomics).
 //
 // Macros (each with a default): SC_W (map width), SC_IH, SC_IW, SC_OH, SC_OW, SC_PAD, SC_CIN,
-// SC_COUT, SC_VEC (4, 8, 16), SC_R (cells per work-item), SC_RELU, SC_PB (output position block
-// edge), SC_GV (input-channel lanes of the weight gradient), SC_GO, SC_CB.
+// SC_COUT, SC_VEC (4, 8, 16), SC_R (cells per work-item), SC_PJ (output columns per work-item),
+// SC_RELU, SC_GV (input-channel lanes of the weight gradient), SC_GO, SC_CB.
 
 #ifndef SC_W
 #define SC_W 8
@@ -65,8 +67,8 @@
 #ifndef SC_RELU
 #define SC_RELU 0
 #endif
-#ifndef SC_PB
-#define SC_PB 1
+#ifndef SC_PJ
+#define SC_PJ SC_OW
 #endif
 #ifndef SC_GV
 #define SC_GV 16
@@ -88,6 +90,7 @@
 #define SC_COUTP (CLPS_DIV_UP(SC_COUT, SC_VEC) * SC_VEC)
 #define SC_NCB (SC_COUTP / SC_VEC)
 #define SC_CBLOCKS CLPS_DIV_UP(SC_CELLS, SC_R)
+#define SC_NJB CLPS_DIV_UP(SC_OW, SC_PJ)
 #define SC_TAIL (SC_COUT - (SC_NCB - 1) * SC_VEC)
 
 inline floatV sc_load_channels(__global const float* p, const int valid) {
@@ -132,49 +135,65 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
                            __global float* restrict y, const int batch) {
   const int p = get_global_id(0), blk = get_global_id(1), n = get_global_id(2) / SC_NCB,
             cb = get_global_id(2) % SC_NCB;
-  // Output positions in SC_PB x SC_PB blocks (row-major blocks, row-major inside a block).
-  const int q = p % (SC_PB * SC_PB), b = p / (SC_PB * SC_PB);
-  const int i = (b / CLPS_DIV_UP(SC_OW, SC_PB)) * SC_PB + q / SC_PB;
-  const int j = (b % CLPS_DIV_UP(SC_OW, SC_PB)) * SC_PB + q % SC_PB;
-  if (i >= SC_OH || j >= SC_OW || blk >= SC_CBLOCKS || n >= batch) return;
-  const size_t pos = ((size_t)n * SC_OH + i) * SC_OW + j;
-  const int c0 = blk * SC_R;
-  // Cells past the end (last block when CELLS % R != 0) read the last cell and are not stored.
+  const int i = p / SC_NJB;
+  if (i >= SC_OH || blk >= SC_CBLOCKS || n >= batch) return;
+  // The last column block and the last cell block are shifted back to end at the last column and
+  // cell: they recompute (and store) identical values of their neighbours, so there is no tail code.
+  const int j0 = SC_NJB == 1 ? 0 : min((p % SC_NJB) * SC_PJ, SC_OW - SC_PJ);
+  const int c0 = min(blk * SC_R, SC_CELLS - SC_R);
+  // Cell offsets through min() (a no-op here): with provably constant strides LLVM's SLP
+  // vectoriser merges the broadcasts of consecutive input channels into one vector load and
+  // permutes it, which competes with the FMAs for the same port.
   int cellOff[SC_R];
 #pragma unroll
   for (int r = 0; r < SC_R; ++r) cellOff[r] = min(c0 + r, SC_CELLS - 1) * SC_CIN;
-  floatV acc[SC_R];
+  floatV acc[SC_PJ][SC_R];
 #pragma unroll
-  for (int r = 0; r < SC_R; ++r) acc[r] = (floatV)(0.0f);
+  for (int jr = 0; jr < SC_PJ; ++jr)
+#pragma unroll
+    for (int r = 0; r < SC_R; ++r) acc[jr][r] = (floatV)(0.0f);
   __global const float* wcb = wp + cb * SC_VEC;
   for (int ki = 0; ki < 3; ++ki) {
     const int ii = i + ki - SC_PAD;
     if (ii < 0 || ii >= SC_IH) continue;
-    for (int kj = 0; kj < 3; ++kj) {
-      const int jj = j + kj - SC_PAD;
-      if (jj < 0 || jj >= SC_IW) continue;
-      __global const float* xs = x + (((size_t)n * SC_IH + ii) * SC_IW + jj) * SC_CELLS * SC_CIN;
-      __global const float* wk = wcb + (ki * 3 + kj) * SC_CIN * SC_COUTP;
-      // One pointer per cell, offsets through min() (cellOff): LLVM's SLP vectoriser then keeps
-      // the loads scalar (one broadcast each) instead of building a vector and permuting it.
-      __global const float* xc[SC_R];
+    // Input column t of the window (t = 0 .. SC_PJ + 1) is column j0 + t - SC_PAD of x and feeds
+    // output column j0 + t - kj through tap kj.
+    __global const float* xs =
+        x + (((long)n * SC_IH + ii) * SC_IW + (j0 - SC_PAD)) * (long)(SC_CELLS * SC_CIN);
+    __global const float* xc[SC_R];
 #pragma unroll
-      for (int r = 0; r < SC_R; ++r) xc[r] = xs + cellOff[r];
-      for (int ci = 0; ci < SC_CIN; ++ci) {
-        const floatV wv = vloadV(0, wk + ci * SC_COUTP);
+    for (int r = 0; r < SC_R; ++r) xc[r] = xs + cellOff[r];
+    __global const float* wk = wcb + ki * 3 * SC_CIN * SC_COUTP;
+    for (int ci = 0; ci < SC_CIN; ++ci) {
+      const floatV w0 = vloadV(0, wk + ci * SC_COUTP);
+      const floatV w1 = vloadV(0, wk + (SC_CIN + ci) * SC_COUTP);
+      const floatV w2 = vloadV(0, wk + (2 * SC_CIN + ci) * SC_COUTP);
 #pragma unroll
-        for (int r = 0; r < SC_R; ++r) acc[r] = fma((floatV)(xc[r][ci]), wv, acc[r]);
+      for (int t = 0; t < SC_PJ + 2; ++t) {
+        // Forward (SC_PAD = 0): every column of the window lies inside x. With SC_NJB = 1 (whole
+        // rows, the training shapes) j0 = 0 and the test folds at compile time.
+        if (SC_PAD != 0 && (j0 + t - SC_PAD < 0 || j0 + t - SC_PAD >= SC_IW)) continue;
+#pragma unroll
+        for (int r = 0; r < SC_R; ++r) {
+          const floatV xb = (floatV)(xc[r][t * SC_CELLS * SC_CIN + ci]);
+          if (t < SC_PJ) acc[t][r] = fma(xb, w0, acc[t][r]);
+          if (t >= 1 && t - 1 < SC_PJ) acc[t - 1][r] = fma(xb, w1, acc[t - 1][r]);
+          if (t >= 2) acc[t - 2][r] = fma(xb, w2, acc[t - 2][r]);
+        }
       }
     }
   }
-  __global float* yp = y + ((size_t)pos * SC_CELLS + c0) * SC_COUT + cb * SC_VEC;
   const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
 #pragma unroll
-  for (int r = 0; r < SC_R; ++r) {
-    if (SC_CELLS % SC_R != 0 && c0 + r >= SC_CELLS) continue;
-    floatV out = acc[r];
-    if (SC_RELU) out = fmax(out, (floatV)(0.0f));
-    sc_store_channels(out, yp + r * SC_COUT, valid);
+  for (int jr = 0; jr < SC_PJ; ++jr) {
+    const size_t pos = ((size_t)n * SC_OH + i) * SC_OW + j0 + jr;
+    __global float* yp = y + ((size_t)pos * SC_CELLS + c0) * SC_COUT + cb * SC_VEC;
+#pragma unroll
+    for (int r = 0; r < SC_R; ++r) {
+      floatV out = acc[jr][r];
+      if (SC_RELU) out = fmax(out, (floatV)(0.0f));
+      sc_store_channels(out, yp + r * SC_COUT, valid);
+    }
   }
 }
 

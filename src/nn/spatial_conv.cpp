@@ -11,7 +11,10 @@ namespace clps::nn {
 namespace {
 
 // Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
-constexpr int kCellsPerItem = 12;      // SC_R: 12 accumulators; 16 spill pointers to the stack
+constexpr int kAccumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
+constexpr int kMaxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers
+constexpr int kMaxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
+constexpr int kColumnsPerItem = 4;     // SC_PJ on wider rows (the fully-convolutional tiles)
 constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convolution
 constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
 constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
@@ -21,16 +24,25 @@ constexpr size_t kReduceLocal = 16;
 int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
 int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
 
-// Output positions per block edge: 4 x 4 blocks (one work-group each) once the output is large
-// enough, so that a group's inputs (6 x 6 positions x 12 cells) stay in L1; else row-major.
-int positionBlockFor(int oh, int ow) { return std::min(oh, ow) >= 4 ? 4 : 1; }
+// A work-item's block of the output (kernel header): SC_PJ columns of one row x SC_R cells. Whole
+// rows where they are narrow (every input value then feeds up to three of its columns), cells up
+// to the accumulator budget.
+struct ItemTile {
+  int columns, cells;
+};
+ItemTile itemTileFor(int ow, size_t cells) {
+  const int columns = ow <= kMaxWholeRow ? ow : kColumnsPerItem;
+  const int r = std::min(kMaxCellsPerItem, std::max(1, kAccumulators / columns));
+  return {columns, static_cast<int>(std::min<size_t>(r, cells))};
+}
 
 std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
   auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
-  const int oh = ih - 2 + 2 * pad, ow = iw - 2 + 2 * pad;
-  return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PB", positionBlockFor(oh, ow)) +
+  const int ow = iw - 2 + 2 * pad;
+  const ItemTile tile = itemTileFor(ow, static_cast<size_t>(w) * w);
+  return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PJ", tile.columns) +
          d("SC_CIN", cin) + d("SC_COUT", cout) +
-         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", kCellsPerItem) + d("SC_GV", vectorWidthFor(cin)) +
+         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", tile.cells) + d("SC_GV", vectorWidthFor(cin)) +
          d("SC_GO", kGradOutputGroup) +
          d("SC_CB", kGradCellBlock);
 }
@@ -89,10 +101,10 @@ int SpatialConv::batch(int n) const {
 namespace {
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
                 size_t cells, int oh, int ow, int batch, int outChannels, int vec) {
-  const size_t cblocks = (cells + kCellsPerItem - 1) / kCellsPerItem;
-  const int pb = positionBlockFor(oh, ow);
-  const size_t positions = static_cast<size_t>(pb * pb) * ((oh + pb - 1) / pb) * ((ow + pb - 1) / pb);
-  // Work-groups of about kItemsPerGroup items: output positions first (they share input cells),
+  const ItemTile tile = itemTileFor(ow, cells);
+  const size_t cblocks = (cells + tile.cells - 1) / tile.cells;
+  const size_t positions = static_cast<size_t>(oh) * ((ow + tile.columns - 1) / tile.columns);
+  // Work-groups of about kItemsPerGroup items: row blocks first (neighbours share input cells),
   // then cell blocks.
   const size_t local0 = std::min(positions, kItemsPerGroup);
   const size_t local1 = std::min(cblocks, std::max<size_t>(1, kItemsPerGroup / local0));

@@ -87,6 +87,15 @@ TEST(SpatialConv, NonSquareAndOddChannelsMatchReference) {
   checkAgainstReference({1, 3, 3, 9, 16, 1, false}, 1);
 }
 
+// Rows wider than a work-item's column block (forward 9 columns, backwardData 11: blocks of 4,
+// the last shifted back) and maps with fewer cells than a work-item's cell block.
+TEST(SpatialConv, ColumnBlocksAndTinyMapsMatchReference) {
+  checkAgainstReference({1, 12, 11, 5, 16, 16, true}, 1);
+  checkAgainstReference({2, 4, 9, 3, 7, 20, false}, 2);
+  checkAgainstReference({1, 5, 5, 1, 16, 16, false}, 1);
+  checkAgainstReference({2, 3, 3, 2, 16, 16, true}, 2);
+}
+
 TEST(SpatialConv, SmallerBatchThanBuilt) {
   checkAgainstReference({3, 5, 5, 7, 16, 16, true}, 1);
   checkAgainstReference({3, 5, 5, 7, 16, 16, true}, 2);
