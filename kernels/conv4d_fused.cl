@@ -190,73 +190,90 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
 //   wt      [3][3][FU_COUT][FU_FP]             spatial_pack_transposed layout:
 //                                              wt[ki][kj][co][f] = ws[2-ki][2-kj][f][co]
 //   partial [N * W * FU_UBLOCKS][9][FU_FP]  one slice per work-item, summed by the reduction
-// Launch: global (FU_UBLOCKS, N * W), any local size. Work-item = FU_R consecutive cells u0.. of
-// map row v of sample n, over all FU_BH x FU_BW positions of z: its dy cells (3 x 3 positions x
-// FU_R cells) stay in L1 while it walks the positions; at each position the x window it needs
-// (3 rows x FU_R + 2 cells) is loaded once, halo zeroed, for the 9 x FU_R gradient FMAs.
+// Launch: global N * W, any local size. Work-item = map row v of sample n, in blocks of FU_R
+// consecutive cells u0..; for each block it walks all FU_BH x FU_BW positions of z a row of
+// positions at a time (FU_BW x FU_R dz accumulators: each dy value loaded feeds three positions,
+// 0.42 loads per FMA at 4 cells), the block's dy cells (3 x 3 positions x FU_R cells) in L1; at
+// each position the x window it needs (3 rows x FU_R + 2 cells) is loaded once, halo zeroed,
+// for the 9 x FU_R gradient FMAs. One partial slice per work-item (per map row): the reduction
+// sums N * W of them.
 
 #define FU_CELLS (FU_W * FU_W)
 
 __kernel void conv4d_first_backward(__global const float* restrict x, __global const float* restrict dy,
                                     __global const float* restrict wt, __global float* restrict partial,
                                     const int batch) {
-  const int ub = get_global_id(0), row = get_global_id(1);
-  if (ub >= FU_UBLOCKS || row >= batch * FU_W) return;
+  const int row = get_global_id(0);
+  if (row >= batch * FU_W) return;
   const int v = row % FU_W, n = row / FU_W;
-  const int u0 = ub * FU_R;
-  // Cells past the row's end (last block when W % R != 0) read the last cell; their dz is zeroed.
-  int cellOff[FU_R];
-#pragma unroll
-  for (int r = 0; r < FU_R; ++r) cellOff[r] = (v * FU_W + min(u0 + r, FU_W - 1)) * FU_COUT;
-  __global float* part = partial + ((size_t)row * FU_UBLOCKS + ub) * 9 * FU_FP;
+  __global float* part = partial + (size_t)row * 9 * FU_FP;
   for (int fb = 0; fb < FU_NFB; ++fb) {
     floatV dw[9];
 #pragma unroll
     for (int k = 0; k < 9; ++k) dw[k] = (floatV)(0.0f);
     __global const float* wfb = wt + fb * FU_VEC;
-    for (int s = 0; s < FU_BH; ++s) {
-      for (int t = 0; t < FU_BW; ++t) {
-        floatV acc[FU_R];
+    for (int ub = 0; ub < FU_UBLOCKS; ++ub) {
+      const int u0 = ub * FU_R;
+      // Cells past the row's end (last block when W % R != 0) read the last cell; their dz is zeroed.
+      int cellOff[FU_R];
 #pragma unroll
-        for (int r = 0; r < FU_R; ++r) acc[r] = (floatV)(0.0f);
+      for (int r = 0; r < FU_R; ++r) cellOff[r] = (v * FU_W + min(u0 + r, FU_W - 1)) * FU_COUT;
+      for (int s = 0; s < FU_BH; ++s) {
+        // dz of the whole row s (FU_BW positions t) for the FU_R cells: each dy value loaded feeds
+        // three positions (t = jj + 2 - kj), the three tap weights are loaded once per channel.
+        floatV acc[FU_BW][FU_R];
+#pragma unroll
+        for (int t = 0; t < FU_BW; ++t)
+#pragma unroll
+          for (int r = 0; r < FU_R; ++r) acc[t][r] = (floatV)(0.0f);
         for (int ki = 0; ki < 3; ++ki) {
           const int ii = s + ki - 2;
           if (ii < 0 || ii >= FU_OH) continue;
-          for (int kj = 0; kj < 3; ++kj) {
-            const int jj = t + kj - 2;
-            if (jj < 0 || jj >= FU_OW) continue;
-            __global const float* dys = dy + (((size_t)n * FU_OH + ii) * FU_OW + jj) * FU_CELLS * FU_COUT;
-            __global const float* wk = wfb + (ki * 3 + kj) * FU_COUT * FU_FP;
-            __global const float* dyc[FU_R];
+          __global const float* dys = dy + ((size_t)n * FU_OH + ii) * FU_OW * FU_CELLS * FU_COUT;
+          __global const float* wk = wfb + ki * 3 * FU_COUT * FU_FP;
+          __global const float* dyc[FU_R];
 #pragma unroll
-            for (int r = 0; r < FU_R; ++r) dyc[r] = dys + cellOff[r];
-            for (int co = 0; co < FU_COUT; ++co) {
-              const floatV wv = vloadV(0, wk + co * FU_FP);
+          for (int r = 0; r < FU_R; ++r) dyc[r] = dys + cellOff[r];
+          for (int co = 0; co < FU_COUT; ++co) {
+            const floatV w0 = vloadV(0, wk + co * FU_FP);
+            const floatV w1 = vloadV(0, wk + (FU_COUT + co) * FU_FP);
+            const floatV w2 = vloadV(0, wk + (2 * FU_COUT + co) * FU_FP);
 #pragma unroll
-              for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(dyc[r][co]), wv, acc[r]);
+            for (int jj = 0; jj < FU_OW; ++jj) {
+#pragma unroll
+              for (int r = 0; r < FU_R; ++r) {
+                const floatV d = (floatV)(dyc[r][jj * FU_CELLS * FU_COUT + co]);
+                acc[jj + 2][r] = fma(d, w0, acc[jj + 2][r]);
+                acc[jj + 1][r] = fma(d, w1, acc[jj + 1][r]);
+                acc[jj][r] = fma(d, w2, acc[jj][r]);
+              }
             }
           }
         }
-        if (FU_W % FU_R != 0) {
 #pragma unroll
-          for (int r = 0; r < FU_R; ++r)
-            if (u0 + r >= FU_W) acc[r] = (floatV)(0.0f);
-        }
-        // acc[r] = dz at (s, t), cell (v, u0 + r): its share of the photometric weight gradient.
-        __global const float* xmap = x + ((size_t)n * FU_BH * FU_BW + s * FU_BW + t) * FU_CELLS;
-        for (int kv = 0; kv < 3; ++kv) {
-          const int vv = v + kv - 1;
-          if (vv < 0 || vv >= FU_W) continue;
-          float xw[FU_R + 2];
+        for (int t = 0; t < FU_BW; ++t) {
+          if (FU_W % FU_R != 0) {
 #pragma unroll
-          for (int k = 0; k < FU_R + 2; ++k) {
-            const int uu = u0 - 1 + k;
-            xw[k] = uu >= 0 && uu < FU_W ? xmap[vv * FU_W + clamp(uu, 0, FU_W - 1)] : 0.0f;
+            for (int r = 0; r < FU_R; ++r)
+              if (u0 + r >= FU_W) acc[t][r] = (floatV)(0.0f);
           }
+          // acc[t][r] = dz at (s, t), cell (v, u0 + r): its share of the photometric weight gradient.
+          __global const float* xmap = x + ((size_t)n * FU_BH * FU_BW + s * FU_BW + t) * FU_CELLS;
+          for (int kv = 0; kv < 3; ++kv) {
+            const int vv = v + kv - 1;
+            if (vv < 0 || vv >= FU_W) continue;
+            float xw[FU_R + 2];
 #pragma unroll
-          for (int ku = 0; ku < 3; ++ku) {
+            for (int k = 0; k < FU_R + 2; ++k) {
+              const int uu = u0 - 1 + k;
+              xw[k] = uu >= 0 && uu < FU_W ? xmap[vv * FU_W + clamp(uu, 0, FU_W - 1)] : 0.0f;
+            }
 #pragma unroll
-            for (int r = 0; r < FU_R; ++r) dw[kv * 3 + ku] = fma((floatV)(xw[r + ku]), acc[r], dw[kv * 3 + ku]);
+            for (int ku = 0; ku < 3; ++ku) {
+#pragma unroll
+              for (int r = 0; r < FU_R; ++r)
+                dw[kv * 3 + ku] = fma((floatV)(xw[r + ku]), acc[t][r], dw[kv * 3 + ku]);
+            }
           }
         }
       }

@@ -13,7 +13,7 @@ constexpr int kCellsPerItem = 8;      // FU_R
 constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
 constexpr size_t kRowsPerGroup = 2;
 constexpr size_t kPackLocal = 16;
-constexpr int kBackwardCellsPerItem = 16;  // FU_R of conv4d_first_backward: 16 dz + 9 gradient accumulators
+constexpr int kBackwardCellsPerItem = 4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
 constexpr size_t kBackwardItemsPerGroup = 16;
 
 int vectorWidthFor(int c) { return c <= 4 ? 4 : c <= 8 ? 8 : 16; }
@@ -97,8 +97,8 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu);
   reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu);
   packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.f, vec_) * sizeof(float));
-  blocksPerSample_ = s.w * ((s.w + kBackwardCellsPerItem - 1) / kBackwardCellsPerItem);  // per map row: u blocks
-  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * blocksPerSample_ * 9 * paddedChannels(s.f, vec_) * sizeof(float));
+  // One partial slice per work-item, i.e. per map row of a sample.
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * paddedChannels(s.f, vec_) * sizeof(float));
 }
 
 void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
@@ -113,10 +113,9 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   packTransposed_.setArgs(spatialWeights, packedTransposed_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kPackLocal), kPackLocal);
   fused_.setArgs(x, dy, packedTransposed_, partial_, n);
-  const size_t ublocks = (s.w + kBackwardCellsPerItem - 1) / kBackwardCellsPerItem, rows = static_cast<size_t>(n) * s.w;
-  const size_t local1 = std::max<size_t>(1, kBackwardItemsPerGroup / ublocks);
-  cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, local1)), cl::NDRange(ublocks, local1));
-  reduce_.setArgs(partial_, obsGradWeights, n * blocksPerSample_);
+  const size_t rows = static_cast<size_t>(n) * s.w;
+  cl::launch(ctx_, fused_, cl::roundUp(rows, kBackwardItemsPerGroup), kBackwardItemsPerGroup);
+  reduce_.setArgs(partial_, obsGradWeights, static_cast<int>(rows));
   cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
 }
 

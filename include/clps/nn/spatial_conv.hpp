@@ -126,7 +126,7 @@ class FirstConv4dBackward {
  private:
   cl::Context& ctx_;
   Shape shape_;
-  int vec_ = 16, blocksPerSample_ = 1;
+  int vec_ = 16;
   cl::Kernel packTransposed_, fused_, reduce_;
   cl::Buffer packedTransposed_, partial_;
 };
