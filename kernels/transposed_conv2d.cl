@@ -36,7 +36,7 @@
 //   TCONV_CO_PARTIAL  0, or the number of valid lanes when that channel count < TCONV_VEC
 //   TCONV_PX          input columns per work-item (host: PX <= W forward, 2*PX <= W backwardData
 //                     when W >= 2, pixels then two apart)
-//   TCONV_NB          images per work-item of tconv2d_backward_data
+//   TCONV_NB          images per work-item
 //   TCONV_IN_C        0, or the channel count of the tensor a kernel reads (Cin forward, Cout
 //                     backwardData) as a compile-time constant: its pixel stride then folds into
 //                     the load addresses
@@ -94,11 +94,12 @@ inline int tconv_tile_start(int tile, int width, int count) {
 #endif
 }
 
-// Forward. Launch: 1-D, global >= coTiles * bTiles * N * H (guarded); order: channel tile fastest,
-// then column tile, then input row (n*H + a). Each work-item: input row a, input columns
-// b0..b0+PX-1 (tiles shifted back to end at W), one TCONV_VEC channel tile: the 2 x 2*PX output
-// pixels rows 2a, 2a+1, columns 2b0 .. 2b0+2PX-1, 4*PX vector accumulators. Two passes over
-// Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
+// Forward. Launch: 1-D, global >= coTiles * bTiles * nBlocks * H (guarded); order: channel tile
+// fastest, then column tile, then input row (nBlock * H + a). Each work-item: input row a, input
+// columns b0..b0+PX-1 (tiles shifted back to end at W) of TCONV_NB images (the last block shifted
+// back likewise), one TCONV_VEC channel tile: the 2 x 2*PX output pixels rows 2a, 2a+1, columns
+// 2b0 .. 2b0+2PX-1 of each image, 4*PX*NB vector accumulators; every weight vector loaded feeds
+// PX*NB pixels. Two passes over Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
 __kernel void tconv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
                               __global float* restrict out, const int N, const int H, const int W, const int CinArg,
                               const int Cout) {
@@ -109,82 +110,100 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
 #endif
   const int coTiles = CLPS_DIV_UP(Cout, TCONV_VEC);
   const int bTiles = CLPS_DIV_UP(W, TCONV_PX);
+  const int nBlocks = CLPS_DIV_UP(N, TCONV_NB);
   const int gid = (int)get_global_id(0);
-  if (gid >= coTiles * bTiles * N * H) return;
+  if (gid >= coTiles * bTiles * nBlocks * H) return;
   const int coTile = gid % coTiles;
   const int bTile = (gid / coTiles) % bTiles;
-  const int row = gid / (coTiles * bTiles);  // n * H + a
-  const int a = row % H;
+  const int rowBlock = gid / (coTiles * bTiles);  // nBlock * H + a
+  const int a = rowBlock % H, nBlock = rowBlock / H;
   const int co0 = tconv_tile_start(coTile, TCONV_VEC, Cout);
   const int b0 = min(bTile * TCONV_PX, W - TCONV_PX);
   const bool hasLeft = b0 > 0;
   const size_t tapStride = (size_t)Cin * Cout;  // distance between w[ky][kx] and the next tap
-
-  vec_t ee[TCONV_PX], eo[TCONV_PX], oe[TCONV_PX], oo[TCONV_PX];  // (out row parity, out column parity)
+  int row[TCONV_NB];                            // n * H + a of each image
 #pragma unroll
-  for (int p = 0; p < TCONV_PX; ++p) ee[p] = eo[p] = oe[p] = oo[p] = (vec_t)(0.0f);
+  for (int m = 0; m < TCONV_NB; ++m) row[m] = min(nBlock * TCONV_NB + m, N - 1) * H + a;
+
+  // (out row parity, out column parity) of image m, input column p
+  vec_t ee[TCONV_NB][TCONV_PX], eo[TCONV_NB][TCONV_PX], oe[TCONV_NB][TCONV_PX], oo[TCONV_NB][TCONV_PX];
+#pragma unroll
+  for (int m = 0; m < TCONV_NB; ++m)
+#pragma unroll
+    for (int p = 0; p < TCONV_PX; ++p) ee[m][p] = eo[m][p] = oe[m][p] = oo[m][p] = (vec_t)(0.0f);
 
   {  // input row a: taps (0,0) (0,1) (0,2) (1,0) (1,1) (1,2)
-    __global const float* src = in + ((size_t)row * W + b0) * Cin;
+    __global const float* src[TCONV_NB];
+#pragma unroll
+    for (int m = 0; m < TCONV_NB; ++m) src[m] = in + ((size_t)row[m] * W + b0) * Cin;
     __global const float* w = wgt + co0;
     for (int ci = 0; ci < Cin; ++ci) {
-      float xv[TCONV_PX + 1];  // xv[p + 1] = in[a][b0 + p]
-      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
-#pragma unroll
-      for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
       const size_t wi = (size_t)ci * Cout;
       const vec_t w00 = tconv_load_channels(w + wi), w01 = tconv_load_channels(w + tapStride + wi);
       const vec_t w02 = tconv_load_channels(w + 2 * tapStride + wi);
       const vec_t w10 = tconv_load_channels(w + 3 * tapStride + wi), w11 = tconv_load_channels(w + 4 * tapStride + wi);
       const vec_t w12 = tconv_load_channels(w + 5 * tapStride + wi);
 #pragma unroll
-      for (int p = 0; p < TCONV_PX; ++p) {
-        const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
-        ee[p] = fma(left, w02, fma(cur, w00, ee[p]));
-        eo[p] = fma(cur, w01, eo[p]);
-        oe[p] = fma(left, w12, fma(cur, w10, oe[p]));
-        oo[p] = fma(cur, w11, oo[p]);
+      for (int m = 0; m < TCONV_NB; ++m) {
+        float xv[TCONV_PX + 1];  // xv[p + 1] = in[a][b0 + p]
+        xv[0] = hasLeft ? src[m][ci - Cin] : 0.0f;
+#pragma unroll
+        for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[m][p * Cin + ci];
+#pragma unroll
+        for (int p = 0; p < TCONV_PX; ++p) {
+          const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
+          ee[m][p] = fma(left, w02, fma(cur, w00, ee[m][p]));
+          eo[m][p] = fma(cur, w01, eo[m][p]);
+          oe[m][p] = fma(left, w12, fma(cur, w10, oe[m][p]));
+          oo[m][p] = fma(cur, w11, oo[m][p]);
+        }
       }
     }
   }
   if (a > 0) {  // input row a-1: taps (2,0) (2,1) (2,2), into the even output row only
-    __global const float* src = in + ((size_t)(row - 1) * W + b0) * Cin;
+    __global const float* src[TCONV_NB];
+#pragma unroll
+    for (int m = 0; m < TCONV_NB; ++m) src[m] = in + ((size_t)(row[m] - 1) * W + b0) * Cin;
     __global const float* w = wgt + 6 * tapStride + co0;
     for (int ci = 0; ci < Cin; ++ci) {
-      float xv[TCONV_PX + 1];
-      xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
-#pragma unroll
-      for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
       const size_t wi = (size_t)ci * Cout;
       const vec_t w20 = tconv_load_channels(w + wi), w21 = tconv_load_channels(w + tapStride + wi);
       const vec_t w22 = tconv_load_channels(w + 2 * tapStride + wi);
 #pragma unroll
-      for (int p = 0; p < TCONV_PX; ++p) {
-        const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
-        ee[p] = fma(left, w22, fma(cur, w20, ee[p]));
-        eo[p] = fma(cur, w21, eo[p]);
+      for (int m = 0; m < TCONV_NB; ++m) {
+        float xv[TCONV_PX + 1];
+        xv[0] = hasLeft ? src[m][ci - Cin] : 0.0f;
+#pragma unroll
+        for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[m][p * Cin + ci];
+#pragma unroll
+        for (int p = 0; p < TCONV_PX; ++p) {
+          const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
+          ee[m][p] = fma(left, w22, fma(cur, w20, ee[m][p]));
+          eo[m][p] = fma(cur, w21, eo[m][p]);
+        }
       }
     }
   }
 
   const int Wo = 2 * W;
-  __global float* even = out + ((size_t)(2 * row) * Wo + 2 * b0) * Cout + co0;  // row 2a of image n
-  __global float* odd = even + (size_t)Wo * Cout;                              // row 2a+1
+#pragma unroll
+  for (int m = 0; m < TCONV_NB; ++m) {
+    __global float* even = out + ((size_t)(2 * row[m]) * Wo + 2 * b0) * Cout + co0;  // row 2a of the image
+    __global float* odd = even + (size_t)Wo * Cout;                                  // row 2a+1
+#pragma unroll
+    for (int p = 0; p < TCONV_PX; ++p) {
+      vec_t v00 = ee[m][p], v01 = eo[m][p], v10 = oe[m][p], v11 = oo[m][p];
 #if TCONV_RELU
-#pragma unroll
-  for (int p = 0; p < TCONV_PX; ++p) {
-    ee[p] = fmax(ee[p], (vec_t)(0.0f));
-    eo[p] = fmax(eo[p], (vec_t)(0.0f));
-    oe[p] = fmax(oe[p], (vec_t)(0.0f));
-    oo[p] = fmax(oo[p], (vec_t)(0.0f));
-  }
+      v00 = fmax(v00, (vec_t)(0.0f));
+      v01 = fmax(v01, (vec_t)(0.0f));
+      v10 = fmax(v10, (vec_t)(0.0f));
+      v11 = fmax(v11, (vec_t)(0.0f));
 #endif
-#pragma unroll
-  for (int p = 0; p < TCONV_PX; ++p) {
-    tconv_store_channels(ee[p], even + (size_t)(2 * p) * Cout);
-    tconv_store_channels(eo[p], even + (size_t)(2 * p + 1) * Cout);
-    tconv_store_channels(oe[p], odd + (size_t)(2 * p) * Cout);
-    tconv_store_channels(oo[p], odd + (size_t)(2 * p + 1) * Cout);
+      tconv_store_channels(v00, even + (size_t)(2 * p) * Cout);
+      tconv_store_channels(v01, even + (size_t)(2 * p + 1) * Cout);
+      tconv_store_channels(v10, odd + (size_t)(2 * p) * Cout);
+      tconv_store_channels(v11, odd + (size_t)(2 * p + 1) * Cout);
+    }
   }
 }
 

@@ -43,13 +43,17 @@ std::string options(const detail::ChannelVector& v, int px, int nb, bool relu, i
   return o.str();
 }
 
-// Input columns per forward work-item (4 * px accumulators): 4 when it divides W, else 3 when that
-// does, else the most up to 4 (the last tile then overlaps its neighbour).
+// Input columns per forward work-item: 3 when it divides W, else 4 when that does, else the most
+// up to 4 (the last tile then overlaps its neighbour).
 int forwardColumns(int w) {
-  if (w % 4 == 0) return 4;
   if (w % 3 == 0) return 3;
+  if (w % 4 == 0) return 4;
   return std::min(w, 4);
 }
+// Images per forward work-item: as many as 4 * px * nb <= kForwardAccumulators allows (each weight
+// vector loaded then feeds px * nb pixels; 3 columns x 2 images measured 1.45x faster than 4 x 1
+// on dec3_tconv, W = 6, and equal on the wider maps).
+constexpr int kForwardAccumulators = 24;
 
 }  // namespace
 
@@ -60,7 +64,8 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
-  forwardOptions_ = options(fv, forwardPx_, 1, shape.relu, shape.cin);
+  forwardNb_ = std::max(1, std::min(kForwardAccumulators / (4 * forwardPx_), shape.n));
+  forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1), about 16 accumulators over pixels x images.
   const auto bv = detail::channelVector(ctx, shape.cin);
   const int step = shape.w >= 2 ? 2 : 1;
@@ -78,7 +83,7 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
 }
 
 size_t TransposedConv2d::forwardItems(int n) const {
-  return size_t(forwardTiles_) * CLPS_DIV_UP_HOST(shape_.w, forwardPx_) * n * shape_.h;
+  return size_t(forwardTiles_) * CLPS_DIV_UP_HOST(shape_.w, forwardPx_) * CLPS_DIV_UP_HOST(n, forwardNb_) * shape_.h;
 }
 
 size_t TransposedConv2d::backwardItems(int n) const {
