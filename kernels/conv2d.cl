@@ -29,6 +29,7 @@
 //                    the input then folds into the load addresses (else one integer add per FMA)
 //   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
 //   CONV_GRAD_COV    output-channel vectors per work-item of conv2d_weight_grad (1 or 2)
+//   CONV_ROW_SHARED_A, CONV_ROW_BC   conv2d_weight_grad_row (see there)
 #ifndef CONV_VEC
 #define CONV_VEC 16
 #endif
@@ -310,78 +311,114 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
     for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[v][i], dst + (size_t)i * Cout + v * CONV_VEC);
 }
 
-// The same weight gradient with the roles of the channel axes swapped, for Cout below two vectors
-// and Cin of at least two (e.g. the decoder's 32 -> 16 layers): vectors over A's channels
-// (CONV_GRAD_CIV vectors of CONV_VEC input channels, contiguous in A) and CONV_GRAD_CO output
-// channels of B broadcast, CONV_GRAD_CIV x CONV_GRAD_CO accumulators: (CIV + CO) loads per
-// CIV * CO FMAs (2 x 8: 0.63) where the kernel above would need 1.06. The vector lanes run over
-// ci, so the result is stored lane by lane (once per work-item). Same launch and partial layout;
-// order: output-channel block fastest, then input-channel tile, tap, chunk.
-#ifndef CONV_GRAD_CIV
-#define CONV_GRAD_CIV 2
+// The same weight gradient for one tap row ky and all three taps kx of a 3x3 kernel per
+// work-item. Along a tap row one operand does not move with kx: B (dOut) for a convolution (bTap
+// = 0), A (the input) for the transposed convolution (aTap = 0). That operand is broadcast, CONV_ROW_BC
+// channels of it per pixel, and feeds all three taps; the other is loaded as one vector per tap:
+// 3 x CONV_ROW_BC accumulators for 3 + CONV_ROW_BC loads per pixel (0.46 per FMA at 8) where the
+// one-tap kernels above need 0.63-1.06. CONV_ROW_SHARED_A = 1 (transposed): vectors over Cout
+// (B), A's input channels broadcast. CONV_ROW_SHARED_A = 0 (convolution): vectors over Cin (A),
+// B's output channels broadcast, the result stored lane by lane. Host: the vector axis holds at
+// least one vector and the broadcast axis at least CONV_ROW_BC channels (overlapping last tiles).
+// Launch: 1-D, global >= splits * 3 * bcBlocks * vecTiles (guarded); order: vector tile fastest,
+// then broadcast block, tap row, chunk. Columns where a tap falls outside its image (the image
+// edges) are done one tap at a time after the interior ones.
+#ifndef CONV_ROW_SHARED_A
+#define CONV_ROW_SHARED_A 1
 #endif
-#ifndef CONV_GRAD_CO
-#define CONV_GRAD_CO 8
+#ifndef CONV_ROW_BC
+#define CONV_ROW_BC 8
 #endif
-__kernel void conv2d_weight_grad_ci(__global const float* restrict a, __global const float* restrict b,
-                                    __global float* restrict partial, const int N, const int Ha, const int Wa,
-                                    const int Cin, const int Hb, const int Wb, const int Cout, const int R,
-                                    const int C, const int K, const int aTap, const int aPad, const int bStride,
-                                    const int bTap, const int splits) {
-  const int tileWidth = CONV_GRAD_CIV * CONV_VEC;
-  const int ciTiles = CLPS_DIV_UP(Cin, tileWidth);
-  const int coBlocks = CLPS_DIV_UP(Cout, CONV_GRAD_CO);
-  const int taps = K * K;
+__kernel void conv2d_weight_grad_row(__global const float* restrict a, __global const float* restrict b,
+                                     __global float* restrict partial, const int N, const int Ha, const int Wa,
+                                     const int Cin, const int Hb, const int Wb, const int Cout, const int R,
+                                     const int C, const int K, const int aTap, const int aPad, const int bStride,
+                                     const int bTap, const int splits) {
+  const int vecCount = CONV_ROW_SHARED_A ? Cout : Cin, bcCount = CONV_ROW_SHARED_A ? Cin : Cout;
+  const int vecTiles = CLPS_DIV_UP(vecCount, CONV_VEC), bcBlocks = CLPS_DIV_UP(bcCount, CONV_ROW_BC);
   const int gid = (int)get_global_id(0);
-  if (gid >= splits * taps * ciTiles * coBlocks) return;
-  const int coBlock = gid % coBlocks;
-  const int ciTile = (gid / coBlocks) % ciTiles;
-  const int tap = (gid / (coBlocks * ciTiles)) % taps;
-  const int split = gid / (coBlocks * ciTiles * taps);
-  // Overlapping last tiles (host: Cin >= tileWidth, Cout >= CONV_GRAD_CO).
-  const int ci0 = min(ciTile * tileWidth, Cin - tileWidth);
-  const int co0 = min(coBlock * CONV_GRAD_CO, Cout - CONV_GRAD_CO);
-  const int ky = tap / K, kx = tap % K;
+  if (gid >= splits * 3 * bcBlocks * vecTiles) return;
+  const int vecTile = gid % vecTiles;
+  const int bcBlock = (gid / vecTiles) % bcBlocks;
+  const int ky = (gid / (vecTiles * bcBlocks)) % 3;
+  const int split = gid / (vecTiles * bcBlocks * 3);
+  const int v0 = min(vecTile * CONV_VEC, vecCount - CONV_VEC);
+  const int s0 = min(bcBlock * CONV_ROW_BC, bcCount - CONV_ROW_BC);
+  const int ci0 = CONV_ROW_SHARED_A ? s0 : v0, co0 = CONV_ROW_SHARED_A ? v0 : s0;
 
-  const ConvGradRange g = conv_grad_range(N, Ha, Wa, Hb, Wb, R, C, ky, kx, aTap, aPad, bStride, bTap, split, splits);
-
-  vec_t acc[CONV_GRAD_CIV][CONV_GRAD_CO];
+  // Rows depend on ky only; columns on kx: the interior [cIn0, cIn1) is inside for all three.
+  ConvGradRange g[3];
 #pragma unroll
-  for (int v = 0; v < CONV_GRAD_CIV; ++v)
-#pragma unroll
-    for (int j = 0; j < CONV_GRAD_CO; ++j) acc[v][j] = (vec_t)(0.0f);
+  for (int kx = 0; kx < 3; ++kx)
+    g[kx] = conv_grad_range(N, Ha, Wa, Hb, Wb, R, C, ky, kx, aTap, aPad, bStride, bTap, split, splits);
+  const int cAll0 = min(g[0].cLo, min(g[1].cLo, g[2].cLo)), cAll1 = max(g[0].cHi, max(g[1].cHi, g[2].cHi));
+  const int cIn0 = max(g[0].cLo, max(g[1].cLo, g[2].cLo)), cIn1 = max(cIn0, min(g[0].cHi, min(g[1].cHi, g[2].cHi)));
+  // Per column c and tap kx: A at column c - aPad + kx * aTap, B at column c * bStride + kx * bTap.
+  const int aStep = Cin, bStep = bStride * Cout, aTapStep = aTap * Cin, bTapStep = bTap * Cout;
 
-  for (int nr = g.rowBegin; nr < g.rowEnd; ++nr) {
+  vec_t acc[3][CONV_ROW_BC];
+#pragma unroll
+  for (int kx = 0; kx < 3; ++kx)
+#pragma unroll
+    for (int j = 0; j < CONV_ROW_BC; ++j) acc[kx][j] = (vec_t)(0.0f);
+
+  for (int nr = g[0].rowBegin; nr < g[0].rowEnd; ++nr) {
     const int n = nr / R, r = nr % R;
-    if (r < g.rLo || r >= g.rHi) continue;
-    __global const float* pa = a + ((size_t)(n * Ha + r + g.aOffY) * Wa + g.cLo + g.aOffX) * Cin + ci0;
-    __global const float* pb =
-        b + ((size_t)(n * Hb + r * bStride + g.bOffY) * Wb + g.cLo * bStride + g.bOffX) * Cout + co0;
-    const int bStep = bStride * Cout;
-    for (int c = g.cLo; c < g.cHi; ++c) {
-      vec_t av[CONV_GRAD_CIV];
+    if (r < g[0].rLo || r >= g[0].rHi) continue;
+    // Column 0 of this row of the grid (pointers may lie before the row: used at valid columns only).
+    __global const float* pa = a + ((long)(n * Ha + r + ky * aTap - aPad) * Wa - aPad) * Cin + ci0;
+    __global const float* pb = b + (long)(n * Hb + r * bStride + ky * bTap) * Wb * Cout + co0;
+#if CONV_ROW_SHARED_A
+    __global const float* ps = pa;
+    __global const float* pv = pb;
+    const int sStep = aStep, vStep = bStep, vTapStep = bTapStep;
+#else
+    __global const float* ps = pb;
+    __global const float* pv = pa;
+    const int sStep = bStep, vStep = aStep, vTapStep = aTapStep;
+#endif
+    for (int c = cIn0; c < cIn1; ++c) {
+      __global const float* vp = pv + (long)c * vStep;
+      const vec_t v0v = VLOAD(0, vp), v1v = VLOAD(0, vp + vTapStep), v2v = VLOAD(0, vp + 2 * vTapStep);
+      __global const float* sp = ps + (long)c * sStep;
 #pragma unroll
-      for (int v = 0; v < CONV_GRAD_CIV; ++v) av[v] = VLOAD(0, pa + v * CONV_VEC);
-#pragma unroll
-      for (int j = 0; j < CONV_GRAD_CO; ++j) {
-        const vec_t bv = (vec_t)(pb[j]);
-#pragma unroll
-        for (int v = 0; v < CONV_GRAD_CIV; ++v) acc[v][j] = fma(av[v], bv, acc[v][j]);
+      for (int j = 0; j < CONV_ROW_BC; ++j) {
+        const vec_t sb = (vec_t)(sp[j]);
+        acc[0][j] = fma(v0v, sb, acc[0][j]);
+        acc[1][j] = fma(v1v, sb, acc[1][j]);
+        acc[2][j] = fma(v2v, sb, acc[2][j]);
       }
-      pa += Cin;
-      pb += bStep;
+    }
+    // Edge columns [cAll0, cIn0) and [cIn1, cAll1): each tap where it is inside.
+    for (int seg = 0; seg < 2; ++seg) {
+      const int cBegin = seg == 0 ? cAll0 : cIn1, cEnd = seg == 0 ? cIn0 : cAll1;
+      for (int c = cBegin; c < cEnd; ++c) {
+#pragma unroll
+        for (int kx = 0; kx < 3; ++kx) {
+          if (c < g[kx].cLo || c >= g[kx].cHi) continue;
+          const vec_t vv = VLOAD(0, pv + (long)c * vStep + kx * vTapStep);
+          __global const float* sp = ps + (long)c * sStep;
+#pragma unroll
+          for (int j = 0; j < CONV_ROW_BC; ++j) acc[kx][j] = fma(vv, (vec_t)(sp[j]), acc[kx][j]);
+        }
+      }
     }
   }
 
-  __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
 #pragma unroll
-  for (int v = 0; v < CONV_GRAD_CIV; ++v)
+  for (int kx = 0; kx < 3; ++kx) {
+    __global float* dst = partial + (((size_t)split * 9 + ky * 3 + kx) * Cin + ci0) * Cout + co0;
 #pragma unroll
-    for (int j = 0; j < CONV_GRAD_CO; ++j) {
+    for (int j = 0; j < CONV_ROW_BC; ++j) {
+#if CONV_ROW_SHARED_A
+      VSTORE(acc[kx][j], 0, dst + (size_t)j * Cout);
+#else
       float lanes[CONV_VEC];
-      VSTORE(acc[v][j], 0, lanes);
-      for (int l = 0; l < CONV_VEC; ++l) dst[(size_t)(v * CONV_VEC + l) * Cout + j] = lanes[l];
+      VSTORE(acc[kx][j], 0, lanes);
+      for (int l = 0; l < CONV_VEC; ++l) dst[(size_t)l * Cout + j] = lanes[l];
+#endif
     }
+  }
 }
 
 // out[i] = sum_{s < splits} partial[s * count + i], i < count (overwrites out).

@@ -75,7 +75,7 @@ void requireFloats(const cl::Buffer& b, size_t count, const char* what, const st
 
 int ConvWeightGradient::splitsFor(int n) const {
   // Enough work-items for every core to take many work-groups...
-  const int base = map_.k * map_.k * ciBlocks_ * coTiles_;
+  const int base = map_.k * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
   const int forItems = CLPS_DIV_UP_HOST(512, base);
   // ...and chunks small enough to stay in a core's L2 cache while all taps and channel blocks of
   // the chunk (consecutive work-items) read it: about 256 KiB of A and B rows per chunk.
@@ -87,24 +87,31 @@ int ConvWeightGradient::splitsFor(int n) const {
 
 ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int maxBatch)
     : ctx_(ctx), map_(map) {
-  // Per work-item a tile of input x output channels with as few loads per FMA as the shape
-  // allows (kernels/conv2d.cl): 8 input channels x two output-channel vectors where Cout holds
-  // two vectors; else two input-channel vectors x 8 output channels where Cin does (the axes
-  // swapped: conv2d_weight_grad_ci; convolutions only: on the transposed convolution's map it
-  // measured slower, 0.38 against 0.51 of the peak per CPU-second for 32 -> 16); else
-  // min(Cin, 16) input channels x one output vector.
+  // Per work-item a tile of channels with as few loads per FMA as the shape allows
+  // (kernels/conv2d.cl): 8 input channels x two output-channel vectors where Cout holds two
+  // vectors (0.63); else, for 3x3 maps, a whole tap row with the operand that does not move along
+  // it broadcast (conv2d_weight_grad_row, 0.46; on the 32 -> 16 convolution it measured equal to
+  // the axes-swapped one-tap kernel it replaced, on 16 -> 16 and the transposed 32 -> 16 1.1-1.2x
+  // faster than the 16 x 1 tile); else min(Cin, 16) input channels x one output vector.
   const ChannelVector v = channelVector(ctx, map.cout), vin = channelVector(ctx, map.cin);
   std::ostringstream o;
   const char* kernelName = "conv2d_weight_grad";
+  const bool rowShared = map.k == 3 && (map.aTap == 0 || map.bTap == 0);  // one operand fixed along a tap row
+  const bool rowSharedA = rowShared && map.aTap == 0;                     // the transposed convolution's map
+  const ChannelVector rowVec = rowSharedA ? v : vin;  // the row kernel's vectors: the moving operand
+  const int rowVecCount = rowSharedA ? map.cout : map.cin, rowBcCount = rowSharedA ? map.cin : map.cout;
   if (v.partial == 0 && map.cout >= 2 * v.width && map.cin >= 8) {
     ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, 8);
     coTiles_ = CLPS_DIV_UP_HOST(map.cout, 2 * v.width);
     o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=0 -DCONV_CI_BLK=8 -DCONV_GRAD_COV=2";
-  } else if (map.bStride == 1 && vin.partial == 0 && map.cin >= 2 * vin.width && map.cout >= 8) {
-    kernelName = "conv2d_weight_grad_ci";
-    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, 2 * vin.width);
-    coTiles_ = CLPS_DIV_UP_HOST(map.cout, 8);
-    o << "-DCONV_VEC=" << vin.width << " -DCONV_CO_PARTIAL=0 -DCONV_GRAD_CIV=2 -DCONV_GRAD_CO=8";
+  } else if (rowShared && rowVec.partial == 0 && rowVecCount >= rowVec.width && rowBcCount >= 8) {
+    kernelName = "conv2d_weight_grad_row";
+    tapsPerItem_ = 3;
+    // Items per tap row: broadcast blocks (ciBlocks_) x vector tiles (coTiles_).
+    ciBlocks_ = CLPS_DIV_UP_HOST(rowBcCount, 8);
+    coTiles_ = CLPS_DIV_UP_HOST(rowVecCount, rowVec.width);
+    o << "-DCONV_VEC=" << rowVec.width << " -DCONV_CO_PARTIAL=0 -DCONV_ROW_SHARED_A=" << (rowSharedA ? 1 : 0)
+      << " -DCONV_ROW_BC=8";
   } else {
     const int ciBlock = std::min(map.cin, 16);
     ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock);
@@ -119,7 +126,7 @@ ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int max
   grad_ = ctx.kernel("conv2d", kernelName, options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
   maxSplits_ = splitsFor(maxBatch);  // the most any batch up to maxBatch uses
-  local_ = convLocalSize(ctx, size_t(maxSplits_) * map.k * map.k * ciBlocks_ * coTiles_);
+  local_ = convLocalSize(ctx, size_t(maxSplits_) * map.k * map.k / tapsPerItem_ * ciBlocks_ * coTiles_);
   if (maxSplits_ > 1)
     partials_ = cl::Buffer(ctx, size_t(maxSplits_) * map.k * map.k * map.cin * map.cout * sizeof(float));
 }
@@ -129,7 +136,7 @@ void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffe
   cl::Buffer& target = splits > 1 ? partials_ : gradWeights;
   grad_.setArgs(a, b, target, n, map_.ha, map_.wa, map_.cin, map_.hb, map_.wb, map_.cout, map_.r, map_.c, map_.k,
                 map_.aTap, map_.aPad, map_.bStride, map_.bTap, splits);
-  const size_t items = size_t(splits) * map_.k * map_.k * ciBlocks_ * coTiles_;
+  const size_t items = size_t(splits) * map_.k * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
   cl::launch(ctx_, grad_, cl::roundUp(items, local_), local_);
   if (splits > 1) {
     const int count = map_.k * map_.k * map_.cin * map_.cout;

@@ -75,6 +75,7 @@ class ConvWeightGradient {
   cl::Context& ctx_;
   Map map_;
   int coTiles_, ciBlocks_, maxSplits_;  // channel tiles of the kernel variant chosen
+  int tapsPerItem_ = 1;                 // 3: conv2d_weight_grad_row (a tap row per work-item)
   size_t local_;
   cl::Kernel grad_, reduce_;
   cl::Buffer partials_;  // [maxSplits][k][k][cin][cout], only when maxSplits > 1
