@@ -41,6 +41,8 @@
 //                     backwardData) as a compile-time constant: its pixel stride then folds into
 //                     the load addresses
 //   TCONV_RELU        1: the forward output is max(acc, 0)
+//   TCONV_BV          channel vectors per work-item of tconv2d_backward_data (1 or 2; 2 only
+//                     without TCONV_CO_PARTIAL)
 #ifndef TCONV_VEC
 #define TCONV_VEC 16
 #endif
@@ -58,6 +60,9 @@
 #endif
 #ifndef TCONV_RELU
 #define TCONV_RELU 0
+#endif
+#ifndef TCONV_BV
+#define TCONV_BV 1
 #endif
 
 #define TCONV_CAT_(a, b) a##b
@@ -211,9 +216,9 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
 // dIn [N][H][W][Cin] (here the vector runs over Cin, so TCONV_VEC/TCONV_CO_PARTIAL refer to Cin).
 // Launch: 1-D, global >= ciTiles * 2 * jTiles * H * nBlocks (guarded); order: channel tile
 // fastest, then phase, column tile, row i, image block. Each work-item: TCONV_NB images x
-// TCONV_PX pixels j = j0 + 2m of row i (j0 = tile start + phase) x one channel vector. Pixels two
-// apart read disjoint dOut columns 2j .. 2j+2, so every dOut value feeds one FMA (an embedded
-// broadcast). dOut row 2i+2 is skipped past the bottom; column 2j+2 of the last pixel of the
+// TCONV_PX pixels j = j0 + 2m of row i (j0 = tile start + phase) x TCONV_BV channel vectors (a
+// channel tile). Pixels two apart read disjoint dOut columns 2j .. 2j+2, so every dOut value
+// loaded (broadcast) feeds TCONV_BV FMAs. dOut row 2i+2 is skipped past the bottom; column 2j+2 of the last pixel of the
 // image (j = W-1) lies past the right edge (weight scaled by 0 there).
 __kernel void tconv2d_backward_data(__global const float* restrict dOut, __global const float* restrict wT,
                                     __global float* restrict dIn, const int N, const int H, const int W,
@@ -223,7 +228,7 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
 #else
   const int Cout = CoutArg;
 #endif
-  const int ciTiles = CLPS_DIV_UP(Cin, TCONV_VEC);
+  const int ciTiles = CLPS_DIV_UP(Cin, TCONV_BV * TCONV_VEC);
   const int step = W >= 2 ? 2 : 1;
   const int span = step * TCONV_PX;
   const int jTiles = CLPS_DIV_UP(W, span);
@@ -239,7 +244,7 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
   rest /= jTiles;
   const int i = rest % H;
   const int nBlock = rest / H;
-  const int ci0 = tconv_tile_start(ciTile, TCONV_VEC, Cin);
+  const int ci0 = tconv_tile_start(ciTile, TCONV_BV * TCONV_VEC, Cin);
   const int j0 = min(jTile * span, W - span) + phase;
   const int jLast = j0 + step * (TCONV_PX - 1);
   const bool hasRight = jLast < W - 1;
@@ -249,11 +254,13 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
   for (int b = 0; b < TCONV_NB; ++b) image[b] = min(nBlock * TCONV_NB + b, N - 1);
   const size_t pixStride = (size_t)2 * step * Cout;  // dOut distance between the item's pixels
 
-  vec_t acc[TCONV_NB][TCONV_PX];
+  vec_t acc[TCONV_NB][TCONV_PX][TCONV_BV];
 #pragma unroll
   for (int b = 0; b < TCONV_NB; ++b)
 #pragma unroll
-    for (int m = 0; m < TCONV_PX; ++m) acc[b][m] = (vec_t)(0.0f);
+    for (int m = 0; m < TCONV_PX; ++m)
+#pragma unroll
+      for (int v = 0; v < TCONV_BV; ++v) acc[b][m][v] = (vec_t)(0.0f);
 
   // The last pixel's kx = 2 tap (dOut column 2j+2) lies past the right edge for j = W-1: there it
   // reads column 2j with a zeroed weight (no branch in the channel loop).
@@ -267,19 +274,34 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
     for (int b = 0; b < TCONV_NB; ++b) src[b] = dOut + ((size_t)(image[b] * Ho + oy) * Wo + 2 * j0) * Cout;
     __global const float* wrow = wT + (size_t)ky * 3 * Cout * Cin + ci0;
     for (int co = 0; co < Cout; ++co) {
-      const vec_t w0 = tconv_load_channels(wrow + (size_t)co * Cin);
-      const vec_t w1 = tconv_load_channels(wrow + (size_t)(Cout + co) * Cin);
-      const vec_t w2 = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin);
-      const vec_t w2Edge = w2 * rightScale;
+      vec_t w0[TCONV_BV], w1[TCONV_BV], w2[TCONV_BV], w2Edge[TCONV_BV];
+#pragma unroll
+      for (int v = 0; v < TCONV_BV; ++v) {
+        w0[v] = tconv_load_channels(wrow + (size_t)co * Cin + v * TCONV_VEC);
+        w1[v] = tconv_load_channels(wrow + (size_t)(Cout + co) * Cin + v * TCONV_VEC);
+        w2[v] = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin + v * TCONV_VEC);
+        w2Edge[v] = w2[v] * rightScale;
+      }
 #pragma unroll
       for (int b = 0; b < TCONV_NB; ++b) {
-        acc[b][TCONV_PX - 1] = fma((vec_t)(src[b][rightOffset + co]), w2Edge, acc[b][TCONV_PX - 1]);
+        const vec_t edge = (vec_t)(src[b][rightOffset + co]);
+#pragma unroll
+        for (int v = 0; v < TCONV_BV; ++v)
+          acc[b][TCONV_PX - 1][v] = fma(edge, w2Edge[v], acc[b][TCONV_PX - 1][v]);
 #pragma unroll
         for (int m = 0; m < TCONV_PX; ++m) {
           __global const float* px = src[b] + m * pixStride + co;  // dOut column 2j
-          acc[b][m] = fma((vec_t)(px[0]), w0, acc[b][m]);
-          acc[b][m] = fma((vec_t)(px[Cout]), w1, acc[b][m]);
-          if (m < TCONV_PX - 1) acc[b][m] = fma((vec_t)(px[2 * Cout]), w2, acc[b][m]);
+          const vec_t d0 = (vec_t)(px[0]), d1 = (vec_t)(px[Cout]);
+#pragma unroll
+          for (int v = 0; v < TCONV_BV; ++v) {
+            acc[b][m][v] = fma(d0, w0[v], acc[b][m][v]);
+            acc[b][m][v] = fma(d1, w1[v], acc[b][m][v]);
+          }
+          if (m < TCONV_PX - 1) {
+            const vec_t d2 = (vec_t)(px[2 * Cout]);
+#pragma unroll
+            for (int v = 0; v < TCONV_BV; ++v) acc[b][m][v] = fma(d2, w2[v], acc[b][m][v]);
+          }
         }
       }
     }
@@ -289,6 +311,9 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
   for (int b = 0; b < TCONV_NB; ++b) {
     __global float* dst = dIn + ((size_t)(image[b] * H + i) * W + j0) * Cin + ci0;
 #pragma unroll
-    for (int m = 0; m < TCONV_PX; ++m) tconv_store_channels(acc[b][m], dst + (size_t)m * step * Cin);
+    for (int m = 0; m < TCONV_PX; ++m)
+#pragma unroll
+      for (int v = 0; v < TCONV_BV; ++v)
+        tconv_store_channels(acc[b][m][v], dst + (size_t)m * step * Cin + v * TCONV_VEC);
   }
 }

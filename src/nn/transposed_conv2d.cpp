@@ -36,10 +36,10 @@ detail::ConvWeightGradient::Map weightGradMap(const TransposedConv2dShape& s) {
   return {s.h, s.w, s.cin, 2 * s.h, 2 * s.w, s.cout, s.h, s.w, 3, 0, 0, 2, 1};
 }
 
-std::string options(const detail::ChannelVector& v, int px, int nb, bool relu, int channelsIn) {
+std::string options(const detail::ChannelVector& v, int px, int nb, bool relu, int channelsIn, int bv = 1) {
   std::ostringstream o;
   o << "-DTCONV_IN_C=" << channelsIn << " -DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
-    << " -DTCONV_NB=" << nb << " -DTCONV_RELU=" << (relu ? 1 : 0);
+    << " -DTCONV_NB=" << nb << " -DTCONV_RELU=" << (relu ? 1 : 0) << " -DTCONV_BV=" << bv;
   return o.str();
 }
 
@@ -66,13 +66,18 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
   forwardNb_ = std::max(1, std::min(kForwardAccumulators / (4 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
-  // backwardData: pixels two apart (one apart when W = 1), about 16 accumulators over pixels x images.
+  // backwardData: pixels two apart (one apart when W = 1); two channel vectors per work-item where
+  // Cin holds two (each dOut value loaded then feeds two FMAs; 1.1-1.3x side by side on the three
+  // decoder shapes), about 24 accumulators over pixels x images x vectors, else about 16 over
+  // pixels x images.
   const auto bv = detail::channelVector(ctx, shape.cin);
   const int step = shape.w >= 2 ? 2 : 1;
-  backwardPx_ = std::max(1, std::min(shape.w / step, 16));
-  backwardNb_ = std::max(1, std::min(16 / backwardPx_, shape.n));
-  backwardTiles_ = CLPS_DIV_UP_HOST(shape.cin, bv.width);
-  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false, shape.cout);
+  backwardBv_ = (bv.partial == 0 && shape.cin >= 2 * bv.width) ? 2 : 1;
+  const int budget = backwardBv_ == 2 ? 24 : 16;
+  backwardPx_ = std::max(1, std::min(shape.w / step, budget / backwardBv_));
+  backwardNb_ = std::max(1, std::min(budget / (backwardPx_ * backwardBv_), shape.n));
+  backwardTiles_ = CLPS_DIV_UP_HOST(shape.cin, backwardBv_ * bv.width);
+  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false, shape.cout, backwardBv_);
   forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");

@@ -70,7 +70,7 @@ class TransposedConv2d {
   std::string forwardOptions_, backwardDataOptions_;
   cl::Buffer transposedWeights_;  // [3][3][cout][cin]
   detail::ConvWeightGradient weightGradient_;
-  int forwardPx_, forwardNb_, forwardTiles_, backwardPx_, backwardNb_, backwardTiles_;
+  int forwardPx_, forwardNb_, forwardTiles_, backwardPx_, backwardNb_, backwardBv_, backwardTiles_;
 };
 
 namespace ref {
