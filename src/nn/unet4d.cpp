@@ -34,10 +34,15 @@ struct UNet4d::Node {
   std::unique_ptr<FirstConv4dBackward> fusedFirst;
   const cl::Buffer* networkInput = nullptr;
   cl::Buffer photometricGradWeights;
+  // The first 4D pair's spatial node (inference on patches): the pair's forward fused, from the
+  // network input with the photometric node's weights; that node then has no op and no output.
+  std::unique_ptr<FusedConv4d> fusedForward;
+  cl::Buffer photometricWeights;
 
   void forward() {
     if (obs) obs->forward(*input, weights, *output);
-    if (spatial) spatial->forward(*input, weights, *output);
+    if (fusedForward) fusedForward->forward(*networkInput, photometricWeights, weights, *output);
+    if (spatial && !fusedForward) spatial->forward(*input, weights, *output);
     if (conv) conv->forward(*input, weights, *output);
     if (tconv) tconv->forward(*input, weights, *output);
   }
@@ -104,7 +109,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
     ++next;
     node->input = input;
     node->gradInput = gradInput;
-    node->output = &allocate(outFloats);
+    node->output = outFloats ? &allocate(outFloats) : nullptr;
     node->gradOutput = gradOutput ? gradOutput : gradOutputNeeded ? allocateGrad(outFloats) : nullptr;
     if (node->spec.relu && training) node->relu = std::make_unique<Relu>(ctx_, outFloats);
     Node* raw = node.get();
@@ -129,14 +134,23 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
-    const bool fuseFirst = training && cur == &input_ && channels == 1;
-    Node& obs = makeNode(cur, gradCur, mapsOut * config.f, nullptr, !fuseFirst);
-    obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
+    const bool firstPair = cur == &input_ && channels == 1;
+    const bool fuseFirst = training && firstPair;
+    // Inference on patches: the first pair's forward fused (1.14x over the two ops at batch 64
+    // and 256 in clps-bench conv4d), the photometric output never stored.
+    const bool fuseForward = mode == Mode::Inference && firstPair;
+    Node& obs = makeNode(cur, gradCur, fuseForward ? 0 : mapsOut * config.f, nullptr, !fuseFirst);
+    if (!fuseForward) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
     const size_t spatialOut = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * config.f;
     Node& sp = makeNode(obs.output, obs.gradOutput, spatialOut, nullptr);
     SpatialConvShape ss;
     ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
     sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
+    if (fuseForward) {
+      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
+      sp.networkInput = cur;
+      sp.photometricWeights = obs.weights;
+    }
     if (fuseFirst) {
       sp.fusedFirst = std::make_unique<FirstConv4dBackward>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
       sp.networkInput = cur;
@@ -297,7 +311,11 @@ cl::Buffer UNet4d::layerWeights(const std::string& layerName) const {
 
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {
   for (const auto& n : nodes_)
-    if (n->spec.name == layerName) return *n->output;
+    if (n->spec.name == layerName) {
+      if (!n->output)  // the first photometric convolution's, fused away in Mode::Inference
+        throw clps::Error("UNet4d: layer " + layerName + " keeps no activation in this mode");
+      return *n->output;
+    }
   throw clps::Error("UNet4d: no layer named " + layerName);
 }
 

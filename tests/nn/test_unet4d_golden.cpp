@@ -89,3 +89,23 @@ TEST(UNet4dGolden, ReproducesThePyTorchReferenceForThreeSteps) {
                               kBackwardTol));
   }
 }
+
+// Inference on patches (Mode::Inference) runs the first 4D pair fused and keeps no gradient
+// buffers: its heat-map equals the PyTorch forward as the training network's does.
+TEST(UNet4dGolden, InferenceModeForwardMatchesThePyTorchReference) {
+  auto& ctx = clps::testing::testContext();
+  const auto fixture = nn::SafetensorsFile::read(kFixture);
+  const auto config = nn::ModelConfig::fromJson(nlohmann::json::parse(fixture.metadata("config")));
+  const int batch = std::stoi(fixture.metadata("batch"));
+  nn::UNet4d net(ctx, config, batch, nn::UNet4d::Mode::Inference);
+  net.setWeights(denseWeights(fixture, config, "weights/"));
+  cl::Buffer input(ctx, net.inputCount() * sizeof(float));
+  input.write(fixture.floats("input"));
+  net.forward(input);
+  const auto expected = fixture.floats("step0/output");
+  EXPECT_TRUE(compareNear("heat-map", net.heatmap().read<float>(expected.size()), expected, kForwardTol));
+  const auto expectedSpatial = fixture.floats("step0/act/conv1_spatial");
+  EXPECT_TRUE(compareNear("conv1_spatial activation", net.activation("conv1_spatial").read<float>(expectedSpatial.size()),
+                          expectedSpatial, kForwardTol));
+  EXPECT_THROW(net.activation("conv1_obs"), clps::Error);
+}
