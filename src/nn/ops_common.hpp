@@ -1,5 +1,6 @@
-// Shared by the element-wise and data-movement ops of src/nn (pool, concat, activation, axpy,
-// heat-map, rmsprop): their local size and argument checks.
+// Shared by the ops of src/nn: the element-wise and data-movement ops' local size (pool, concat,
+// activation, axpy, heat-map, rmsprop), buffer and index checks, and the 4D convolutions' channel
+// vectors (photometric, spatial, fused).
 #pragma once
 
 #include <cstddef>
@@ -19,6 +20,19 @@ inline void requireBytes(const cl::Buffer& b, size_t bytes, const char* op, cons
   if (b.bytes() < bytes)
     throw clps::Error(std::string(op) + ": buffer " + what + " holds " + std::to_string(b.bytes()) + " bytes, needs " +
                       std::to_string(bytes));
+}
+
+inline void requireFloats(const cl::Buffer& b, size_t floats, const char* op, const char* what) {
+  requireBytes(b, floats * sizeof(float), op, what);
+}
+
+// The 4D convolutions' channel vectors: the smallest of 4, 8, 16 lanes that holds c, else 16
+// (several vectors), and c padded to whole vectors.
+inline int conv4dVectorWidth(int c) {
+  return c <= 4 ? 4 : c <= 8 ? 8 : 16;
+}
+inline int paddedChannels(int c, int vec) {
+  return (c + vec - 1) / vec * vec;
 }
 
 // Kernels index with int: every tensor must stay below 2^31 elements.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "clps/runtime/error.hpp"
+#include "nn/ops_common.hpp"
 
 namespace clps::nn {
 namespace {
@@ -18,20 +19,10 @@ constexpr int kGradRowBlock = 4;      // PC_RB: rows per block, re-read from L1/
 constexpr int kMaxSlabs = 64;         // weight-gradient partial sums (scratch = slabs x weights)
 constexpr size_t kReduceLocal = 16;
 
-// Output-channel vector width: the smallest of 4, 8, 16 that holds `cout`, else 16 (blocks).
-int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
-int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
-
 std::string options(int w, int cin, int cout, int vec) {
   return "-DPC_W=" + std::to_string(w) + " -DPC_CIN=" + std::to_string(cin) + " -DPC_COUT=" + std::to_string(cout) +
          " -DPC_VEC=" + std::to_string(vec) + " -DPC_R=" + std::to_string(kCellsPerItem) +
          " -DPC_CG=" + std::to_string(kGradChannelGroup) + " -DPC_RB=" + std::to_string(kGradRowBlock);
-}
-
-void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
-  if (b.bytes() < floats * sizeof(float))
-    throw clps::Error(std::string("PhotometricConv: buffer ") + what + " holds " + std::to_string(b.bytes()) +
-                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
 }
 
 }  // namespace
@@ -50,8 +41,8 @@ void PhotometricConvShape::validate() const {
 
 PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
-  vecForward_ = vectorWidthFor(shape_.cout);
-  vecBackward_ = vectorWidthFor(shape_.cin);
+  vecForward_ = detail::conv4dVectorWidth(shape_.cout);
+  vecBackward_ = detail::conv4dVectorWidth(shape_.cin);
   const std::string fwd = options(shape_.w, shape_.cin, shape_.cout, vecForward_);
   const std::string bwd = options(shape_.w, shape_.cout, shape_.cin, vecBackward_);
   packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);
@@ -60,9 +51,10 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   gradReduce_ = ctx.kernel("photometric_conv", "photometric_grad_weights_reduce", fwd);
   packTransposed_ = ctx.kernel("photometric_conv", "photometric_pack_transposed", bwd);
   convBackward_ = ctx.kernel("photometric_conv", "photometric_conv", bwd);
-  const size_t padForward = 9u * shape_.cin * paddedChannels(shape_.cout, vecForward_);
+  const size_t padForward = 9u * shape_.cin * detail::paddedChannels(shape_.cout, vecForward_);
   packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
-  packedBackward_ = cl::Buffer(ctx, 9u * shape_.cout * paddedChannels(shape_.cin, vecBackward_) * sizeof(float));
+  packedBackward_ =
+      cl::Buffer(ctx, 9u * shape_.cout * detail::paddedChannels(shape_.cin, vecBackward_) * sizeof(float));
   const int rows = static_cast<int>(shape_.maps() * shape_.w);
   maxSlabs_ = std::min(kMaxSlabs, rows);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
@@ -91,10 +83,10 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(x, s.inputCount(), "x");
-  requireBytes(weights, s.weightCount(), "weights");
-  requireBytes(y, s.outputCount(), "y");
-  const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
+  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
+  detail::requireFloats(y, s.outputCount(), "PhotometricConv", "y");
+  const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
@@ -103,22 +95,21 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(dy, s.outputCount(), "dy");
-  requireBytes(weights, s.weightCount(), "weights");
-  requireBytes(dx, s.inputCount(), "dx");
-  const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
+  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
+  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
+  detail::requireFloats(dx, s.inputCount(), "PhotometricConv", "dx");
+  const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin,
-             vecBackward_);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin, vecBackward_);
 }
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(x, s.inputCount(), "x");
-  requireBytes(dy, s.outputCount(), "dy");
-  requireBytes(dweights, s.weightCount(), "dweights");
+  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
+  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
+  detail::requireFloats(dweights, s.weightCount(), "PhotometricConv", "dweights");
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;

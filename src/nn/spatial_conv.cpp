@@ -6,6 +6,7 @@
 #include <string>
 
 #include "clps/runtime/error.hpp"
+#include "nn/ops_common.hpp"
 
 namespace clps::nn {
 namespace {
@@ -20,9 +21,6 @@ constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row
 constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
 constexpr int kMaxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
 constexpr size_t kReduceLocal = 16;
-
-int vectorWidthFor(int cout) { return cout <= 4 ? 4 : cout <= 8 ? 8 : 16; }
-int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
 
 // A work-item's block of the output (kernel header): SC_PJ columns of one row x SC_R cells. Whole
 // rows where they are narrow (every input value then feeds up to three of its columns), cells up
@@ -41,16 +39,8 @@ std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, 
   const int ow = iw - 2 + 2 * pad;
   const ItemTile tile = itemTileFor(ow, static_cast<size_t>(w) * w);
   return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PJ", tile.columns) +
-         d("SC_CIN", cin) + d("SC_COUT", cout) +
-         d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", tile.cells) + d("SC_GV", vectorWidthFor(cin)) +
-         d("SC_GO", kGradOutputGroup) +
-         d("SC_CB", kGradCellBlock);
-}
-
-void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
-  if (b.bytes() < floats * sizeof(float))
-    throw clps::Error(std::string("SpatialConv: buffer ") + what + " holds " + std::to_string(b.bytes()) +
-                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
+         d("SC_CIN", cin) + d("SC_COUT", cout) + d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", tile.cells) +
+         d("SC_GV", detail::conv4dVectorWidth(cin)) + d("SC_GO", kGradOutputGroup) + d("SC_CB", kGradCellBlock);
 }
 
 }  // namespace
@@ -60,8 +50,8 @@ void SpatialConvShape::validate() const {
     if (!ok) throw clps::Error("SpatialConvShape: " + what);
   };
   need(n >= 1, "n must be >= 1, got " + std::to_string(n));
-  need(bh >= 3 && bw >= 3, "bh and bw must be >= 3 for a 3x3 'valid' convolution, got " + std::to_string(bh) + "x" +
-                               std::to_string(bw));
+  need(bh >= 3 && bw >= 3,
+       "bh and bw must be >= 3 for a 3x3 'valid' convolution, got " + std::to_string(bh) + "x" + std::to_string(bw));
   need(w >= 1, "w must be >= 1, got " + std::to_string(w));
   need(cin >= 1 && cout >= 1, "cin and cout must be >= 1, got " + std::to_string(cin) + ", " + std::to_string(cout));
   need(static_cast<double>(n) * bh * bw < 2147483647.0, "tensor too large for 32-bit position indexing");
@@ -69,8 +59,8 @@ void SpatialConvShape::validate() const {
 
 SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
-  vecForward_ = vectorWidthFor(shape_.cout);
-  vecBackward_ = vectorWidthFor(shape_.cin);
+  vecForward_ = detail::conv4dVectorWidth(shape_.cout);
+  vecBackward_ = detail::conv4dVectorWidth(shape_.cin);
   const auto& s = shape_;
   const std::string fwd = options(s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
   const std::string bwd = options(s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
@@ -80,13 +70,13 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   gradReduce_ = ctx.kernel("spatial_conv", "spatial_grad_weights_reduce", fwd);
   packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed", bwd);
   convBackward_ = ctx.kernel("spatial_conv", "spatial_conv", bwd);
-  const size_t padForward = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  const size_t padForward = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
-  packedBackward_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.cin, vecBackward_) * sizeof(float));
+  packedBackward_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_) * sizeof(float));
   unitsPerSample_ = static_cast<int>((s.cells() + kGradCellBlock - 1) / kGradCellBlock);
   maxSlabs_ = std::min(kMaxSlabs, s.n * unitsPerSample_);
   // The weight gradient's vectors run over input channels, as backwardData's do (vecBackward_).
-  const size_t gradPartialCount = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
+  const size_t gradPartialCount = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * gradPartialCount * sizeof(float));
 }
 
@@ -119,10 +109,10 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(x, s.inputCount(), "x");
-  requireBytes(weights, s.weightCount(), "weights");
-  requireBytes(y, s.outputCount(), "y");
-  const size_t packed = 9u * s.cin * paddedChannels(s.cout, vecForward_);
+  detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
+  detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
+  detail::requireFloats(y, s.outputCount(), "SpatialConv", "y");
+  const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
@@ -131,10 +121,10 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(dy, s.outputCount(), "dy");
-  requireBytes(weights, s.weightCount(), "weights");
-  requireBytes(dx, s.inputCount(), "dx");
-  const size_t packed = 9u * s.cout * paddedChannels(s.cin, vecBackward_);
+  detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
+  detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
+  detail::requireFloats(dx, s.inputCount(), "SpatialConv", "dx");
+  const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
@@ -143,9 +133,9 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
   s.n = batch(n);
-  requireBytes(x, s.inputCount(), "x");
-  requireBytes(dy, s.outputCount(), "dy");
-  requireBytes(dweights, s.weightCount(), "dweights");
+  detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
+  detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
+  detail::requireFloats(dweights, s.weightCount(), "SpatialConv", "dweights");
   const int units = s.n * unitsPerSample_;
   const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
   const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;

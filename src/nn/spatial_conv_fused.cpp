@@ -5,25 +5,21 @@
 
 #include "clps/nn/spatial_conv.hpp"
 #include "clps/runtime/error.hpp"
+#include "nn/ops_common.hpp"
 
 namespace clps::nn {
 namespace {
 
-constexpr int kCellsPerItem = 8;      // FU_R
+constexpr int kCellsPerItem = 8;       // FU_R
 constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
 constexpr size_t kRowsPerGroup = 2;
 constexpr size_t kPackLocal = 16;
-constexpr int kBackwardCellsPerItem = 4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
+constexpr int kBackwardCellsPerItem =
+    4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
 constexpr size_t kBackwardItemsPerGroup = 16;
 
-int vectorWidthFor(int c) { return c <= 4 ? 4 : c <= 8 ? 8 : 16; }
-int paddedChannels(int c, int vec) { return (c + vec - 1) / vec * vec; }
-std::string d(const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); }
-
-void requireBytes(const cl::Buffer& b, size_t floats, const char* what) {
-  if (b.bytes() < floats * sizeof(float))
-    throw clps::Error(std::string("FusedConv4d: buffer ") + what + " holds " + std::to_string(b.bytes()) +
-                      " bytes, the call needs " + std::to_string(floats * sizeof(float)));
+std::string d(const char* name, int v) {
+  return std::string(" -D") + name + "=" + std::to_string(v);
 }
 
 // The shape at batch n (default -1: the constructed one); n must lie in 1..the constructed batch.
@@ -46,7 +42,7 @@ void FusedConv4dShape::validate() const {
 FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
   const auto& s = shape_;
-  vec_ = vectorWidthFor(std::max(s.f, s.cout));
+  vec_ = detail::conv4dVectorWidth(std::max(s.f, s.cout));
   columnsPerItem_ = std::min(s.bw - 2, kMaxColumnsPerItem);
   packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
                         d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
@@ -56,20 +52,20 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
                       d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
                           d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kCellsPerItem) +
                           d("FU_J", columnsPerItem_) + d("FU_RELU", s.relu ? 1 : 0));
-  packedObs_ = cl::Buffer(ctx, 9u * s.cin * paddedChannels(s.f, vec_) * sizeof(float));
-  packedSpatial_ = cl::Buffer(ctx, 9u * s.f * paddedChannels(s.cout, vec_) * sizeof(float));
+  packedObs_ = cl::Buffer(ctx, 9u * s.cin * detail::paddedChannels(s.f, vec_) * sizeof(float));
+  packedSpatial_ = cl::Buffer(ctx, 9u * s.f * detail::paddedChannels(s.cout, vec_) * sizeof(float));
 }
 
 void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
                           cl::Buffer& y, int n) {
   const Shape s = withBatch(shape_, n, "FusedConv4d");
   n = s.n;
-  requireBytes(x, s.photometric().inputCount(), "x");
-  requireBytes(obsWeights, s.photometric().weightCount(), "obsWeights");
-  requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
-  requireBytes(y, s.spatial().outputCount(), "y");
-  const size_t obsPacked = 9u * s.cin * paddedChannels(s.f, vec_);
-  const size_t spatialPacked = 9u * s.f * paddedChannels(s.cout, vec_);
+  detail::requireFloats(x, s.photometric().inputCount(), "FusedConv4d", "x");
+  detail::requireFloats(obsWeights, s.photometric().weightCount(), "FusedConv4d", "obsWeights");
+  detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FusedConv4d", "spatialWeights");
+  detail::requireFloats(y, s.spatial().outputCount(), "FusedConv4d", "y");
+  const size_t obsPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
+  const size_t spatialPacked = 9u * s.f * detail::paddedChannels(s.cout, vec_);
   packObs_.setArgs(obsWeights, packedObs_);
   cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, kPackLocal), kPackLocal);
   packSpatial_.setArgs(spatialWeights, packedSpatial_);
@@ -87,7 +83,7 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   const auto& s = shape_;
   if (s.cin != 1)
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
-  vec_ = vectorWidthFor(s.f);
+  vec_ = detail::conv4dVectorWidth(s.f);
   // The spatial backwardData's packing: the spatial program compiled for the backward geometry
   // (cout -> f), as SpatialConv builds it.
   packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed",
@@ -96,20 +92,20 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
                          d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem);
   fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu);
   reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu);
-  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * paddedChannels(s.f, vec_) * sizeof(float));
+  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.f, vec_) * sizeof(float));
   // One partial slice per work-item, i.e. per map row of a sample.
-  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * paddedChannels(s.f, vec_) * sizeof(float));
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * detail::paddedChannels(s.f, vec_) * sizeof(float));
 }
 
 void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
                                    cl::Buffer& obsGradWeights, int n) {
   const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
   n = s.n;
-  requireBytes(x, s.photometric().inputCount(), "x");
-  requireBytes(dy, s.spatial().outputCount(), "dy");
-  requireBytes(spatialWeights, s.spatial().weightCount(), "spatialWeights");
-  requireBytes(obsGradWeights, s.photometric().weightCount(), "obsGradWeights");
-  const size_t packed = 9u * s.cout * paddedChannels(s.f, vec_);
+  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
+  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
+  detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialWeights");
+  detail::requireFloats(obsGradWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsGradWeights");
+  const size_t packed = 9u * s.cout * detail::paddedChannels(s.f, vec_);
   packTransposed_.setArgs(spatialWeights, packedTransposed_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kPackLocal), kPackLocal);
   fused_.setArgs(x, dy, packedTransposed_, partial_, n);

@@ -18,10 +18,10 @@
 namespace clps::nn {
 
 struct SpatialConvShape {
-  int n = 1;    // batch (the largest a SpatialConv built for this shape accepts)
-  int bh = 3;   // input spatial rows (>= 3)
-  int bw = 3;   // input spatial columns (>= 3)
-  int w = 48;   // observation-map width
+  int n = 1;   // batch (the largest a SpatialConv built for this shape accepts)
+  int bh = 3;  // input spatial rows (>= 3)
+  int bw = 3;  // input spatial columns (>= 3)
+  int w = 48;  // observation-map width
   int cin = 16;
   int cout = 16;
   bool relu = false;  // forward output max(0, .)
@@ -67,9 +67,9 @@ class SpatialConv {
 
 // One separable 4D convolution's forward, fused (kernels/conv4d_fused.cl): the photometric
 // convolution cin -> f followed by the spatial convolution f -> cout (+ ReLU), with the
-// intermediate kept in a private ring of three spatial rows instead of memory. For inference
-// (e.g. the fully-convolutional tiles of issue 6); training runs the two ops separately because
-// their backward passes need the intermediate.
+// intermediate kept in a private ring of three spatial rows instead of memory. Runs the first
+// pair of inference on patches (UNet4d::Mode::Inference); training runs the two ops separately
+// because their backward passes need the intermediate.
 //   x [n][bh][bw][w][w][cin] -> y [n][bh-2][bw-2][w][w][cout]; weights as the two ops take them.
 struct FusedConv4dShape {
   int n = 1, bh = 5, bw = 5, w = 48, cin = 1, f = 16, cout = 16;
@@ -116,8 +116,8 @@ class FirstConv4dBackward {
   const Shape& shape() const { return shape_; }
   // obsGradWeights [3][3][1][f] from the input x and dy, the gradient w.r.t. the spatial
   // pre-ReLU output; enqueued without waiting, any batch n from 1 up to the constructed one.
-  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
-                cl::Buffer& obsGradWeights, int n = -1);
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
+                int n = -1);
   // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient) and
   // compulsory traffic (x, dy, both weights): the same counts as the fused forward's.
   double flops() const { return shape_.flops(); }
