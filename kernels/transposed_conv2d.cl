@@ -99,6 +99,15 @@ inline int tconv_tile_start(int tile, int width, int count) {
 #endif
 }
 
+// Channel ci of the forward's input window: xv[p + 1] = in[row][b0 + p] for p < TCONV_PX, xv[0]
+// = in[row][b0 - 1] (zero at the left edge); src points at in[row][b0].
+inline void tconv_input_window(__global const float* src, const int ci, const int Cin, const bool hasLeft,
+                               __private float* xv) {
+  xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
+#pragma unroll
+  for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
+}
+
 // Forward. Launch: 1-D, global >= coTiles * bTiles * nBlocks * H (guarded); order: channel tile
 // fastest, then column tile, then input row (nBlock * H + a). Each work-item: input row a, input
 // columns b0..b0+PX-1 (tiles shifted back to end at W) of TCONV_NB images (the last block shifted
@@ -150,10 +159,8 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
       const vec_t w12 = tconv_load_channels(w + 5 * tapStride + wi);
 #pragma unroll
       for (int m = 0; m < TCONV_NB; ++m) {
-        float xv[TCONV_PX + 1];  // xv[p + 1] = in[a][b0 + p]
-        xv[0] = hasLeft ? src[m][ci - Cin] : 0.0f;
-#pragma unroll
-        for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[m][p * Cin + ci];
+        float xv[TCONV_PX + 1];
+        tconv_input_window(src[m], ci, Cin, hasLeft, xv);
 #pragma unroll
         for (int p = 0; p < TCONV_PX; ++p) {
           const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
@@ -177,9 +184,7 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
 #pragma unroll
       for (int m = 0; m < TCONV_NB; ++m) {
         float xv[TCONV_PX + 1];
-        xv[0] = hasLeft ? src[m][ci - Cin] : 0.0f;
-#pragma unroll
-        for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[m][p * Cin + ci];
+        tconv_input_window(src[m], ci, Cin, hasLeft, xv);
 #pragma unroll
         for (int p = 0; p < TCONV_PX; ++p) {
           const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
