@@ -90,18 +90,32 @@ __kernel void heatmap_mse_reduce(__global const float* partial, __global float* 
   if (l == 0) loss[0] = scratch[0] * invCount;
 }
 
-// Heat-map -> unit normal: the argmax cell (first in row-major order on ties); the centre of mass
-// of the 5x5 window around it, values reflected at the map border (cell -k reads cell k, cell
-// w-1+k reads cell w-1-k) and negative values counted as 0, gives the sub-cell (u, v) (the argmax
-// cell itself when the window holds no positive mass); n_x = 2u/(w-1) - 1, n_y = 2v/(w-1) - 1,
-// n_z = sqrt(max(0, 1 - n_x^2 - n_y^2)), normalised. Needs w >= 3.
+// Heat-map -> unit normal: the argmax cell (first in row-major order on ties) and the 5x5 window
+// around it, values reflected at the map border (cell -k reads cell k, cell w-1+k reads cell
+// w-1-k) and negative values counted as 0, give the sub-cell (u, v); n_x = 2u/(w-1) - 1,
+// n_y = 2v/(w-1) - 1, n_z = sqrt(max(0, 1 - n_x^2 - n_y^2)), normalised. Needs w >= 3.
+//   method 0 (the paper's): the window's centre of mass (the argmax cell itself when it holds no
+//     positive mass). Biased towards the argmax cell: it truncates the Gaussian.
+//   method 1: per axis, the vertex of the parabola through the logarithms of the window's three
+//     central column (row) sums, m[-1], m[0], m[1]: exact for a sampled Gaussian (its column sums
+//     are Gaussian in x), offset clamped to [-1, 1]; that axis falls back to the centre of mass
+//     at the map border or where a sum is not positive or the parabola does not open downwards.
 inline int reflect_index(int p, const int w) {
   if (p < 0) p = -p;
   if (p > w - 1) p = 2 * (w - 1) - p;
   return p;
 }
 
-__kernel void heatmap_decode(__global const float* maps, __global float* normals, const int n, const int w) {
+// The log-parabola vertex offset of three positive samples (left, centre, right), or `fallback`.
+inline float log_parabola_offset(const float l, const float c, const float r, const float fallback) {
+  if (!(l > 0.0f && c > 0.0f && r > 0.0f)) return fallback;
+  const float ll = log(l), lc = log(c), lr = log(r), den = ll - 2.0f * lc + lr;
+  if (!(den < 0.0f)) return fallback;
+  return clamp(0.5f * (ll - lr) / den, -1.0f, 1.0f);
+}
+
+__kernel void heatmap_decode(__global const float* maps, __global float* normals, const int n, const int w,
+                             const int method) {
   const int s = (int)get_global_id(0);
   if (s >= n) return;
   __global const float* m = maps + (size_t)s * w * w;
@@ -111,6 +125,7 @@ __kernel void heatmap_decode(__global const float* maps, __global float* normals
     if (m[i] > bestValue) bestValue = m[i], best = i;
   const int by = best / w, bx = best % w;
   float mass = 0.0f, mu = 0.0f, mv = 0.0f;
+  float colSum[3] = {0.0f, 0.0f, 0.0f}, rowSum[3] = {0.0f, 0.0f, 0.0f};  // offsets -1, 0, 1
   for (int dy = -2; dy <= 2; ++dy) {
     const int ry = reflect_index(by + dy, w);
     for (int dx = -2; dx <= 2; ++dx) {
@@ -118,10 +133,16 @@ __kernel void heatmap_decode(__global const float* maps, __global float* normals
       mass += value;
       mu += value * (float)(bx + dx);
       mv += value * (float)(by + dy);
+      if (dx >= -1 && dx <= 1) colSum[dx + 1] += value;
+      if (dy >= -1 && dy <= 1) rowSum[dy + 1] += value;
     }
   }
-  const float u = mass > 0.0f ? mu / mass : (float)bx;
-  const float v = mass > 0.0f ? mv / mass : (float)by;
+  float u = mass > 0.0f ? mu / mass : (float)bx;
+  float v = mass > 0.0f ? mv / mass : (float)by;
+  if (method == 1) {
+    if (bx > 0 && bx < w - 1) u = (float)bx + log_parabola_offset(colSum[0], colSum[1], colSum[2], u - (float)bx);
+    if (by > 0 && by < w - 1) v = (float)by + log_parabola_offset(rowSum[0], rowSum[1], rowSum[2], v - (float)by);
+  }
   const float nx = 2.0f * u / (float)(w - 1) - 1.0f, ny = 2.0f * v / (float)(w - 1) - 1.0f;
   const float nz = sqrt(fmax(0.0f, 1.0f - nx * nx - ny * ny));
   const float inv = 1.0f / sqrt(nx * nx + ny * ny + nz * nz);

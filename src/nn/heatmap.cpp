@@ -1,5 +1,6 @@
 #include "clps/nn/heatmap.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nn/ops_common.hpp"
@@ -46,8 +47,20 @@ void HeatmapLoss::target(const cl::Buffer& normals, cl::Buffer& out) {
   cl::launch(ctx_, target_, static_cast<size_t>(n_) * w_, detail::kOpsLocalSize);
 }
 
-HeatmapDecoder::HeatmapDecoder(cl::Context& ctx, int batch, int w)
-    : ctx_(ctx), n_(batch), w_(w), kernel_(ctx.kernel("heatmap_loss", "heatmap_decode", kReduceOptions)) {
+std::string decodingName(HeatmapDecoding d) { return d == HeatmapDecoding::LogParabola ? "log-parabola" : "com"; }
+
+HeatmapDecoding parseDecoding(const std::string& name) {
+  if (name == "com") return HeatmapDecoding::CentreOfMass;
+  if (name == "log-parabola") return HeatmapDecoding::LogParabola;
+  throw clps::Error("heat-map decoding '" + name + "': expected com or log-parabola");
+}
+
+HeatmapDecoder::HeatmapDecoder(cl::Context& ctx, int batch, int w, HeatmapDecoding decoding)
+    : ctx_(ctx),
+      n_(batch),
+      w_(w),
+      decoding_(decoding),
+      kernel_(ctx.kernel("heatmap_loss", "heatmap_decode", kReduceOptions)) {
   if (batch < 1 || w < 3) throw clps::Error("heat-map decoder: needs batch >= 1 and w >= 3, got " + std::to_string(batch) +
                                             ", " + std::to_string(w));
   detail::checkedInt(static_cast<size_t>(batch) * w * w, "heat-map decoder");
@@ -56,7 +69,7 @@ HeatmapDecoder::HeatmapDecoder(cl::Context& ctx, int batch, int w)
 void HeatmapDecoder::decode(const cl::Buffer& maps, cl::Buffer& normals) {
   detail::requireBytes(maps, static_cast<size_t>(n_) * w_ * w_ * 4, "heat-map decoder", "maps");
   detail::requireBytes(normals, static_cast<size_t>(n_) * 3 * 4, "heat-map decoder", "normals");
-  kernel_.setArgs(maps, normals, n_, w_);
+  kernel_.setArgs(maps, normals, n_, w_, decoding_ == HeatmapDecoding::LogParabola ? 1 : 0);
   // Few, long work-items (one per map): a small group keeps both CPU cores busy for small batches.
   cl::launch(ctx_, kernel_, static_cast<size_t>(n_), 8);
 }
@@ -94,7 +107,7 @@ double heatmapLoss(const std::vector<double>& pred, const std::vector<double>& n
   return sum / count;
 }
 
-std::array<double, 3> decodeHeatmap(const double* map, int w) {
+std::array<double, 3> decodeHeatmap(const double* map, int w, HeatmapDecoding decoding) {
   int best = 0;
   for (int i = 1; i < w * w; ++i)
     if (map[i] > map[best]) best = i;
@@ -105,14 +118,27 @@ std::array<double, 3> decodeHeatmap(const double* map, int w) {
     return p;
   };
   double mass = 0, mu = 0, mv = 0;
+  std::array<double, 3> colSum{}, rowSum{};  // central column / row sums at offsets -1, 0, 1
   for (int dy = -2; dy <= 2; ++dy)
     for (int dx = -2; dx <= 2; ++dx) {
       const double value = std::max(map[reflect(by + dy) * w + reflect(bx + dx)], 0.0);
       mass += value;
       mu += value * (bx + dx);
       mv += value * (by + dy);
+      if (std::abs(dx) <= 1) colSum[dx + 1] += value;
+      if (std::abs(dy) <= 1) rowSum[dy + 1] += value;
     }
-  const double u = mass > 0 ? mu / mass : bx, v = mass > 0 ? mv / mass : by;
+  double u = mass > 0 ? mu / mass : bx, v = mass > 0 ? mv / mass : by;
+  if (decoding == HeatmapDecoding::LogParabola) {
+    auto vertex = [](const std::array<double, 3>& m, double fallback) {
+      if (!(m[0] > 0 && m[1] > 0 && m[2] > 0)) return fallback;
+      const double l = std::log(m[0]), c = std::log(m[1]), r = std::log(m[2]), den = l - 2 * c + r;
+      if (!(den < 0)) return fallback;
+      return std::clamp(0.5 * (l - r) / den, -1.0, 1.0);
+    };
+    if (bx > 0 && bx < w - 1) u = bx + vertex(colSum, u - bx);
+    if (by > 0 && by < w - 1) v = by + vertex(rowSum, v - by);
+  }
   const double nx = 2 * u / (w - 1) - 1, ny = 2 * v / (w - 1) - 1;
   const double nz = std::sqrt(std::max(0.0, 1 - nx * nx - ny * ny));
   const double norm = std::sqrt(nx * nx + ny * ny + nz * nz);

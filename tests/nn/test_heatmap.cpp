@@ -107,17 +107,53 @@ TEST(HeatmapDecoder, DeviceMatchesReference) {
     for (auto& v : maps) v += rng.uniform(-0.3f, 0.3f);
     const auto mapsF = toFloat(maps);
     cl::Buffer dm = upload(ctx, mapsF);
-    CanaryBuffer out(ctx, 3 * n);
-    HeatmapDecoder decoder(ctx, n, w);
-    decoder.decode(dm, out.buffer());
-    std::vector<double> want;
-    for (int k = 0; k < n; ++k) {
-      const auto d = ref::decodeHeatmap(toDouble(mapsF).data() + static_cast<size_t>(k) * w * w, w);
-      want.insert(want.end(), d.begin(), d.end());
+    for (const HeatmapDecoding decoding : {HeatmapDecoding::CentreOfMass, HeatmapDecoding::LogParabola}) {
+      SCOPED_TRACE(decodingName(decoding));
+      CanaryBuffer out(ctx, 3 * n);
+      HeatmapDecoder decoder(ctx, n, w, decoding);
+      decoder.decode(dm, out.buffer());
+      std::vector<double> want;
+      for (int k = 0; k < n; ++k) {
+        const auto d = ref::decodeHeatmap(toDouble(mapsF).data() + static_cast<size_t>(k) * w * w, w, decoding);
+        want.insert(want.end(), d.begin(), d.end());
+      }
+      EXPECT_TRUE(compareNear("decoded normals", out.read(), want, kForwardTol));
+      EXPECT_TRUE(out.canaryIntact("decoded normals"));
     }
-    EXPECT_TRUE(compareNear("decoded normals", out.read(), want, kForwardTol));
-    EXPECT_TRUE(out.canaryIntact("decoded normals"));
   }
+}
+
+// The log-parabola decoding inverts the exact target (its column and row sums are sampled
+// Gaussians) away from the border, where the centre of mass is biased by up to 0.29 cells; and
+// it falls back to the centre of mass where a sum is not positive (here: a single-cell peak).
+TEST(HeatmapDecoder, LogParabolaInvertsTheTargetAndFallsBack) {
+  TestRng rng;
+  for (const int w : {32, 48}) {
+    const int n = 1000;
+    const auto normals = randomNormals(rng, n, 60);
+    const auto maps = ref::heatmapTarget(toDouble(normals), n, w);
+    double worstLp = 0, meanLp = 0, meanCom = 0;
+    for (int k = 0; k < n; ++k) {
+      const double* m = maps.data() + static_cast<size_t>(k) * w * w;
+      const double e = angleDeg(ref::decodeHeatmap(m, w, HeatmapDecoding::LogParabola), &normals[3 * k]);
+      worstLp = std::max(worstLp, e);
+      meanLp += e / n;
+      meanCom += angleDeg(ref::decodeHeatmap(m, w), &normals[3 * k]) / n;
+    }
+    std::cerr << "w " << w << ", tilt <= 60 deg: log-parabola worst " << worstLp << " mean " << meanLp
+              << " deg; centre of mass mean " << meanCom << " deg\n";
+    EXPECT_LT(worstLp, 1e-3) << "w " << w;
+    EXPECT_GT(meanCom, 0.3) << "w " << w;  // the bias the log-parabola removes
+  }
+  const int w = 8;
+  std::vector<double> spike(w * w, 0.0);
+  spike[3 * w + 4] = 1.0;  // neighbours 0: no logarithm, the centre of mass (the cell itself)
+  const auto a = ref::decodeHeatmap(spike.data(), w, HeatmapDecoding::LogParabola);
+  const auto b = ref::decodeHeatmap(spike.data(), w);
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(a[i], b[i]);
+  EXPECT_EQ(parseDecoding("log-parabola"), HeatmapDecoding::LogParabola);
+  EXPECT_EQ(parseDecoding("com"), HeatmapDecoding::CentreOfMass);
+  EXPECT_THROW(parseDecoding("gauss"), clps::Error);
 }
 
 // The decoder approximately inverts the target. It is biased: the 5x5 centre of mass of a

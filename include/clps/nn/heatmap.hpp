@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "clps/runtime/context.hpp"
@@ -41,15 +42,24 @@ class HeatmapLoss {
   cl::Kernel grad_, reduce_, target_;
 };
 
+// How a heat-map's sub-cell peak is found (ref::decodeHeatmap): the paper's 5x5 centre of mass,
+// or the log-parabola vertex of the window's central row and column sums (exact for a Gaussian).
+enum class HeatmapDecoding { CentreOfMass, LogParabola };
+// "com" / "log-parabola"; parse throws clps::Error naming the accepted values.
+std::string decodingName(HeatmapDecoding d);
+HeatmapDecoding parseDecoding(const std::string& name);
+
 // Heat-maps -> unit normals on the device ([N][w][w] -> [N][3]); see ref::decodeHeatmap.
 class HeatmapDecoder {
  public:
-  HeatmapDecoder(cl::Context& ctx, int batch, int w);  // w >= 3
+  HeatmapDecoder(cl::Context& ctx, int batch, int w,
+                 HeatmapDecoding decoding = HeatmapDecoding::CentreOfMass);  // w >= 3
   void decode(const cl::Buffer& maps, cl::Buffer& normals);
 
  private:
   cl::Context& ctx_;
   int n_, w_;
+  HeatmapDecoding decoding_;
   cl::Kernel kernel_;
 };
 
@@ -66,8 +76,12 @@ double heatmapLoss(const std::vector<double>& pred, const std::vector<double>& n
 // reads cell k, cell w-1+k reads cell w-1-k, positions kept unreflected) and negative values
 // counted as 0, gives the sub-cell (u, v) (the argmax cell itself when the window holds no
 // positive mass); n_x = 2u/(w-1) - 1, n_y = 2v/(w-1) - 1, n_z = sqrt(max(0, 1 - n_x^2 - n_y^2)),
-// normalised. w >= 3.
-std::array<double, 3> decodeHeatmap(const double* map, int w);
+// normalised. w >= 3. LogParabola replaces, per axis, the centre of mass by the vertex of the
+// parabola through the logarithms of the window's three central column (row) sums around the
+// argmax: offset 0.5 (ln m[-1] - ln m[1]) / (ln m[-1] - 2 ln m[0] + ln m[1]) clamped to [-1, 1]
+// (exact for a sampled Gaussian); the centre of mass stays where the argmax lies on the map
+// border, a sum is not positive or the denominator is not negative.
+std::array<double, 3> decodeHeatmap(const double* map, int w, HeatmapDecoding decoding = HeatmapDecoding::CentreOfMass);
 }  // namespace ref
 
 }  // namespace clps::nn
