@@ -7,21 +7,29 @@
 
 #include "clps/cli/app.hpp"
 #include "clps/nn/model_file.hpp"
-#include "clps/train/trainer.hpp"
 #include "clps/render/captured.hpp"
+#include "clps/train/trainer.hpp"
+#include "clps/train/validation.hpp"
 
 namespace {
 std::atomic<bool> gStop{false};
-extern "C" void onSignal(int) { gStop.store(true); }
+extern "C" void onSignal(int) {
+  gStop.store(true);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data (or objects on disk)", "clps-train"};
   clps::train::TrainerOptions o;
-  std::string device, out, resume;
+  std::string device, out, resume, evaluate, decoder = "com";
   std::vector<std::string> dataPaths;
   double hours = 0, checkpointMinutes = 5;
-  app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png)")->required();
+  app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png); required unless --evaluate");
+  app.add_option("--evaluate", evaluate,
+                 "do not train: print this model's mean angular error on the validation set (--seed, "
+                 "--validation-samples, --decoder) and exit")
+      ->check(CLI::ExistingFile);
+  app.add_option("--decoder", decoder, "heat-map decoding of --evaluate: com (the paper's) or log-parabola");
   app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
       ->check(CLI::ExistingFile);
   app.add_option("--data", dataPaths,
@@ -30,7 +38,8 @@ int main(int argc, char** argv) {
   app.add_option("--steps", o.maxSteps, "stop after this many steps in total");
   app.add_option("--samples", o.maxSamples, "stop after this many samples in total");
   app.add_option("--hours", hours, "stop after this many hours of training in total");
-  auto* batchOpt = app.add_option("--batch", o.batch, "batch size (the paper: 768 over 3 GPUs)")->check(CLI::PositiveNumber);
+  auto* batchOpt =
+      app.add_option("--batch", o.batch, "batch size (the paper: 768 over 3 GPUs)")->check(CLI::PositiveNumber);
   auto* wOpt = app.add_option("--w", o.model.w, "observation-map size");
   auto* bOpt = app.add_option("--b", o.model.b, "spatial patch size (odd)");
   auto* fOpt = app.add_option("--f", o.model.f, "base channel count");
@@ -38,7 +47,8 @@ int main(int argc, char** argv) {
   auto* convsOpt = app.add_option("--convs", o.model.convsPerLevel, "3x3 convolutions per U-Net level");
   app.add_option("--lr", o.schedule.base, "initial learning rate");
   app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples");
-  app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")->check(CLI::PositiveNumber);
+  app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")
+      ->check(CLI::PositiveNumber);
   auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights");
   app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(CLI::PositiveNumber);
   app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set")
@@ -51,13 +61,24 @@ int main(int argc, char** argv) {
   for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
 
   return clps::cli::run(app, argc, argv, [&] {
+    if (!evaluate.empty()) {
+      const auto decoding = clps::nn::parseDecoding(decoder);
+      auto choice = clps::cl::selectDevice(device);
+      clps::cl::Context ctx(choice.device);
+      const double err =
+          clps::train::validationErrorOfModel(ctx, evaluate, o.seed, o.validationSamples, o.dataThreads, decoding);
+      std::cout << "validation mean angular error: " << err << " deg (" << evaluate << ", " << o.validationSamples
+                << " samples of seed " << o.seed << ", decoder " << decoder << ")\n";
+      return 0;
+    }
+    if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
     o.outDir = out;
     o.maxSeconds = hours * 3600;
     o.checkpointEverySeconds = checkpointMinutes * 60;
     if (!dataPaths.empty()) {
       std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());
       o.data.captured = std::make_shared<clps::render::CapturedObjects>(clps::render::CapturedObjects::load(paths),
-                                                                       o.data.augmentation);
+                                                                        o.data.augmentation);
       std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
                 << o.data.captured->candidatePixels() << " pixels with ground truth\n";
     }

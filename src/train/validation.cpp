@@ -4,6 +4,7 @@
 #include <cmath>
 #include <thread>
 
+#include "clps/nn/model_file.hpp"
 #include "clps/runtime/error.hpp"
 
 namespace clps::train {
@@ -32,13 +33,13 @@ ValidationSet::ValidationSet(const render::PipelineConfig& config, int count)
   for (auto& th : pool) th.join();
 }
 
-double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net) const {
+double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net, nn::HeatmapDecoding decoding) const {
   const int batch = net.batch();
   if (net.inputCount() != static_cast<size_t>(batch) * patchFloats_)
     throw clps::Error("validation set: the network's input size differs from the set's samples");
   cl::Buffer input(ctx, net.inputCount() * sizeof(float));
   cl::Buffer predicted(ctx, static_cast<size_t>(batch) * 3 * sizeof(float));
-  nn::HeatmapDecoder decoder(ctx, batch, net.config().w);
+  nn::HeatmapDecoder decoder(ctx, batch, net.config().w, decoding);
   std::vector<float> chunk(net.inputCount());
   double sum = 0;
   for (int start = 0; start < count_; start += batch) {
@@ -52,6 +53,19 @@ double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net) const 
     for (int i = 0; i < n; ++i) sum += angularErrorDegrees(&normals[3 * i], &normals_[3 * (start + i)]);
   }
   return sum / count_;
+}
+
+double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
+                              int threads, nn::HeatmapDecoding decoding) {
+  const auto file = nn::ModelFile::load(model);
+  auto config = render::PipelineConfig::validation(seed);
+  config.maps.w = file.config.w;  // as the trainer sets them (src/train/trainer.cpp)
+  config.maps.b = file.config.b;
+  config.threads = threads;
+  const ValidationSet set(config, count);
+  nn::UNet4d net(ctx, file.config, std::min(count, 64), nn::UNet4d::Mode::Inference);
+  net.setWeights(file.weights);
+  return set.meanAngularError(ctx, net, decoding);
 }
 
 }  // namespace clps::train

@@ -8,6 +8,7 @@
 
 #include "clps/nn/model_file.hpp"
 #include "clps/train/trainer.hpp"
+#include "clps/train/validation.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
@@ -156,4 +157,30 @@ TEST(Trainer, BadResumeAndOptionsAreClearErrors) {
 
   auto noStop = smallOptions(dir.path);
   EXPECT_THROW(train::Trainer(clps::testing::testContext(), noStop), clps::Error);
+}
+
+// clps-train --evaluate: a model file's validation error, recomputed from the file alone, equals
+// the one the trainer recorded for it (the renderer's default data recipe, the run's seed).
+TEST(Trainer, EvaluatingAModelFileReproducesItsRecordedValidationError) {
+  TempDir dir("evaluate");
+  train::TrainerOptions o;
+  o.model.w = 16;
+  o.model.f = 4;
+  o.batch = 4;
+  o.seed = 5;
+  o.validationSamples = 6;
+  o.maxSteps = 1;
+  o.checkpointEverySeconds = 1e9;
+  o.quiet = true;
+  o.outDir = dir.path;
+  auto& ctx = clps::testing::testContext();
+  const auto r = train::Trainer(ctx, o).run();
+  ASSERT_FALSE(r.validation.empty());
+  const double recorded = r.validation.back().meanAngularError;
+  const double again = train::validationErrorOfModel(ctx, dir.path / "model.safetensors", o.seed, o.validationSamples,
+                                                     2, nn::HeatmapDecoding::CentreOfMass);
+  EXPECT_NEAR(again, recorded, 1e-4);
+  const double logParabola = train::validationErrorOfModel(ctx, dir.path / "model.safetensors", o.seed,
+                                                           o.validationSamples, 2, nn::HeatmapDecoding::LogParabola);
+  EXPECT_TRUE(std::isfinite(logParabola) && logParabola > 0 && logParabola < 180);
 }

@@ -3,6 +3,8 @@
 // the network's size and decoded into normals; the figure is the mean angular error in degrees.
 #pragma once
 
+#include <cstdint>
+#include <filesystem>
 #include <vector>
 
 #include "clps/nn/heatmap.hpp"
@@ -17,13 +19,20 @@ class ValidationSet {
   ValidationSet(const render::PipelineConfig& config, int count);
   int size() const { return count_; }
   // Mean angular error (degrees) of `net` on the set. Overwrites the net's activations.
-  double meanAngularError(cl::Context& ctx, nn::UNet4d& net) const;
+  double meanAngularError(cl::Context& ctx, nn::UNet4d& net,
+                          nn::HeatmapDecoding decoding = nn::HeatmapDecoding::CentreOfMass) const;
 
  private:
   int count_;
   size_t patchFloats_;
   std::vector<float> maps_, normals_;
 };
+
+// The validation error of a trained model (clps-train --evaluate): its configuration's validation
+// set of the rendered stream `seed` (the training run's; the renderer's default data recipe),
+// `count` samples on `threads` host threads, decoded with `decoding`.
+double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
+                              int threads, nn::HeatmapDecoding decoding);
 
 // Angle in degrees between two 3-vectors (normalised here).
 double angularErrorDegrees(const float* a, const float* b);
