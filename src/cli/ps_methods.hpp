@@ -85,6 +85,7 @@ inline void describeMethod(const MethodOptions& o, nlohmann::json& j, size_t var
   j["model"] = o.model;
   j["k_test"] = o.kTests.at(variant);
   j["per_patch"] = o.unet4d.perPatch;
+  j["decoder"] = nn::decodingName(o.unet4d.decoding);
 }
 
 inline Estimates solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {
@@ -144,6 +145,18 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
   app.add_option("--tile", o.unet4d.tile, "unet4d: output pixels per tile side (memory grows with its square)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("--per-patch", o.unet4d.perPatch, "unet4d: evaluate every patch through the whole network (slower; the definition)");
+  app.add_option_function<std::string>(
+         "--decoder", [&o](const std::string& name) { o.unet4d.decoding = nn::parseDecoding(name); },
+         "unet4d: heat-map decoding, com (the paper's 5x5 centre of mass) or log-parabola (unbiased on the target)")
+      ->check([](const std::string& name) {
+        try {
+          nn::parseDecoding(name);
+          return std::string();
+        } catch (const clps::Error& e) {
+          return std::string(e.what());
+        }
+      })
+      ->default_str("com");
 }
 
 }  // namespace clps::cli

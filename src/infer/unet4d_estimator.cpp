@@ -129,7 +129,7 @@ void Unet4dEstimator::perPatch(const ps::PhotometricData& data, Ensembles& e, co
   ps::DeviceObservationMaps maps(ctx_, data, g);
   nn::UNet4d net(ctx_, cfg, batch, nn::UNet4d::Mode::Inference);
   net.setWeights(model_.weights);
-  nn::HeatmapDecoder decoder(ctx_, batch, cfg.w);
+  nn::HeatmapDecoder decoder(ctx_, batch, cfg.w, o_.decoding);
   cl::Buffer input(ctx_, net.inputCount() * sizeof(float));
   cl::Buffer predicted(ctx_, static_cast<size_t>(batch) * 3 * sizeof(float));
   const size_t batchesPerRotation = (pixels.size() + batch - 1) / batch, total = batchesPerRotation * e.angles.size();
@@ -188,7 +188,7 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
     s.spatialOut = k + 1 == pairs ? features
                                   : cl::Buffer(ctx_, static_cast<size_t>(side - 2) * (side - 2) * w * w * f * sizeof(float));
   }
-  nn::HeatmapDecoder decoder(ctx_, T * T, w);
+  nn::HeatmapDecoder decoder(ctx_, T * T, w, o_.decoding);
   cl::Buffer predicted(ctx_, static_cast<size_t>(T) * T * 3 * sizeof(float));
 
   // An integer centre keeps rotations by multiples of 90 degrees exact index permutations.

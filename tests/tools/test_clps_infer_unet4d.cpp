@@ -179,3 +179,24 @@ TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
   EXPECT_NE(other.err.find("the training data differ from the checkpoint's"), std::string::npos) << other.output;
   fs::remove_all(tmp);
 }
+
+TEST(ClpsEvalUnet4d, DecoderOptionIsRecordedAndCheckedBeforeAnyWork) {
+  const fs::path model = smallModelDir() / "model.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const fs::path tmp = clps::testing::freshTempDir("unet4d-decoder");
+  const auto scene = runTool("clps-render", "scene " + (tmp / "root" / "sphere").string() +
+                                                " --size 24 --lights 60 --shape sphere --seed 4");
+  ASSERT_EQ(scene.exitCode, 0) << scene.output;
+  const std::string common = (tmp / "root").string() + " --method unet4d --k-test 1 --model " + model.string();
+  for (const std::string decoder : {"com", "log-parabola"}) {
+    const auto r = runTool("clps-eval", common + " --decoder " + decoder + " -o " + (tmp / decoder).string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const auto j = nlohmann::json::parse(readFile(tmp / decoder / "eval.json"));
+    EXPECT_EQ(j["decoder"], decoder);
+  }
+  const auto bad = runTool("clps-eval", common + " --decoder gauss -o " + (tmp / "bad").string());
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.output.find("expected com or log-parabola"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(tmp / "bad"));
+  fs::remove_all(tmp);
+}

@@ -21,6 +21,7 @@
 #include <functional>
 #include <vector>
 
+#include "clps/nn/heatmap.hpp"
 #include "clps/nn/model_file.hpp"
 #include "clps/ps/observation_map.hpp"
 #include "clps/runtime/context.hpp"
@@ -34,6 +35,7 @@ struct Unet4dOptions {
   int batch = 64;          // per-patch: samples per network call (its 4D activations grow with it)
   int pixelStride = 1;     // estimate only masked pixels whose row and column are multiples of it
                            // (evaluation on a regular subset; neighbours still feed the patches)
+  nn::HeatmapDecoding decoding = nn::HeatmapDecoding::CentreOfMass;  // the paper's (nn/heatmap.hpp)
 };
 
 // Whether pixel (row, col) is estimated under `stride` (Unet4dOptions::pixelStride).
