@@ -20,8 +20,8 @@
 //       consecutive cells, SC_VEC output channels: SC_PJ x SC_R vector accumulators. For each tap
 //       row and input channel it loads the three tap weights (vectors over output channels) once
 //       and each input value of the SC_PJ + 2 window columns once (broadcast), which feeds up to
-//       three output columns: (SC_PJ + 2) x SC_R + 3 loads per 3 x SC_PJ x SC_R FMAs (0.64 per
-//       FMA at 3 columns x 4 cells, against 1.08 with one position per work-item). Requires
+//       three output columns: (SC_PJ + 2) x SC_R + 3 loads per 3 x SC_PJ x SC_R FMAs (0.62 per
+//       FMA at 3 columns x 5 cells, against 1.08 with one position per work-item). Requires
 //       SC_PJ <= OW and SC_R <= CELLS. SC_RELU = 1 fuses max(0, .) into the store.
 //   spatial_grad_weights_partial   global (slabs, CINP / SC_GV); work-item = one slab of (n, block
 //       of SC_CB cells) units and SC_GV input channels (vector lanes); for each unit, tap row ki and

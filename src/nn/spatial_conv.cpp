@@ -15,7 +15,8 @@ namespace {
 constexpr int kAccumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
 constexpr int kMaxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers
 constexpr int kMaxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
-constexpr int kColumnsPerItem = 6;     // SC_PJ on wider rows (the fully-convolutional tiles)
+constexpr int kColumnsPerItem = 6;     // SC_PJ on wider rows (the fully-convolutional tiles; 4 x 4 and
+                                       // 8 x 3 measured within the noise of 6 x 2)
 constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convolution
 constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
 constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
