@@ -73,9 +73,13 @@ void requireFloats(const cl::Buffer& b, size_t count, const char* what, const st
                 std::to_string(count) + " needed");
 }
 
+size_t ConvWeightGradient::itemsPerSplit() const {
+  return size_t(map_.k) * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
+}
+
 int ConvWeightGradient::splitsFor(int n) const {
   // Enough work-items for every core to take many work-groups...
-  const int base = map_.k * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
+  const int base = static_cast<int>(itemsPerSplit());
   const int forItems = CLPS_DIV_UP_HOST(512, base);
   // ...and chunks small enough to stay in a core's L2 cache while all taps and channel blocks of
   // the chunk (consecutive work-items) read it: about 256 KiB of A and B rows per chunk.
@@ -126,7 +130,7 @@ ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int max
   grad_ = ctx.kernel("conv2d", kernelName, options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");
   maxSplits_ = splitsFor(maxBatch);  // the most any batch up to maxBatch uses
-  local_ = convLocalSize(ctx, size_t(maxSplits_) * map.k * map.k / tapsPerItem_ * ciBlocks_ * coTiles_);
+  local_ = convLocalSize(ctx, size_t(maxSplits_) * itemsPerSplit());
   if (maxSplits_ > 1)
     partials_ = cl::Buffer(ctx, size_t(maxSplits_) * map.k * map.k * map.cin * map.cout * sizeof(float));
 }
@@ -136,7 +140,7 @@ void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffe
   cl::Buffer& target = splits > 1 ? partials_ : gradWeights;
   grad_.setArgs(a, b, target, n, map_.ha, map_.wa, map_.cin, map_.hb, map_.wb, map_.cout, map_.r, map_.c, map_.k,
                 map_.aTap, map_.aPad, map_.bStride, map_.bTap, splits);
-  const size_t items = size_t(splits) * map_.k * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
+  const size_t items = size_t(splits) * itemsPerSplit();
   cl::launch(ctx_, grad_, cl::roundUp(items, local_), local_);
   if (splits > 1) {
     const int count = map_.k * map_.k * map_.cin * map_.cout;

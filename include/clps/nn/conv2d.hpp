@@ -72,6 +72,7 @@ class ConvWeightGradient {
   int splitsFor(int n) const;
 
  private:
+  size_t itemsPerSplit() const;  // work-items per chunk of the reduction
   cl::Context& ctx_;
   Map map_;
   int coTiles_, ciBlocks_, maxSplits_;  // channel tiles of the kernel variant chosen
