@@ -136,7 +136,7 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
     const bool firstPair = cur == &input_ && channels == 1;
     const bool fuseFirst = training && firstPair;
-    // Inference on patches: the first pair's forward fused (1.14x over the two ops at batch 64
+    // Inference on patches: the first pair's forward fused (1.16x over the two ops at batch 64
     // and 256 in clps-bench conv4d), the photometric output never stored.
     const bool fuseForward = mode == Mode::Inference && firstPair;
     Node& obs = makeNode(cur, gradCur, fuseForward ? 0 : mapsOut * config.f, nullptr, !fuseFirst);
