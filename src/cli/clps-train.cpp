@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
                  "--validation-samples, --decoder) and exit")
       ->check(CLI::ExistingFile);
   app.add_option("--decoder", decoder, "heat-map decoding of --evaluate: com (the paper's) or log-parabola");
+  int validationLights = 0;
+  app.add_option("--validation-lights", validationLights,
+                 "--evaluate: each validation sample sees a random subset of this many lights (default: all)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
       ->check(CLI::ExistingFile);
   app.add_option("--data", dataPaths,
@@ -66,9 +70,12 @@ int main(int argc, char** argv) {
       auto choice = clps::cl::selectDevice(device);
       clps::cl::Context ctx(choice.device);
       const double err =
-          clps::train::validationErrorOfModel(ctx, evaluate, o.seed, o.validationSamples, o.dataThreads, decoding);
+          clps::train::validationErrorOfModel(ctx, evaluate, o.seed, o.validationSamples, o.dataThreads, decoding,
+                                              validationLights);
       std::cout << "validation mean angular error: " << err << " deg (" << evaluate << ", " << o.validationSamples
-                << " samples of seed " << o.seed << ", decoder " << decoder << ")\n";
+                << " samples of seed " << o.seed << ", decoder " << decoder
+                << (validationLights > 0 ? ", " + std::to_string(validationLights) + " lights each" : std::string())
+                << ")\n";
       return 0;
     }
     if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");

@@ -56,9 +56,10 @@ double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net, nn::He
 }
 
 double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
-                              int threads, nn::HeatmapDecoding decoding) {
+                              int threads, nn::HeatmapDecoding decoding, int lights) {
   const auto file = nn::ModelFile::load(model);
   auto config = render::PipelineConfig::validation(seed);
+  if (lights > 0) config.augmentation.minLights = config.augmentation.maxLights = lights;
   config.maps.w = file.config.w;  // as the trainer sets them (src/train/trainer.cpp)
   config.maps.b = file.config.b;
   config.threads = threads;

@@ -183,4 +183,9 @@ TEST(Trainer, EvaluatingAModelFileReproducesItsRecordedValidationError) {
   const double logParabola = train::validationErrorOfModel(ctx, dir.path / "model.safetensors", o.seed,
                                                            o.validationSamples, 2, nn::HeatmapDecoding::LogParabola);
   EXPECT_TRUE(std::isfinite(logParabola) && logParabola > 0 && logParabola < 180);
+  // A subset of 8 lights per sample is another set (other inputs, same normals): another error.
+  const double sparse = train::validationErrorOfModel(ctx, dir.path / "model.safetensors", o.seed,
+                                                      o.validationSamples, 2, nn::HeatmapDecoding::CentreOfMass, 8);
+  EXPECT_TRUE(std::isfinite(sparse) && sparse > 0 && sparse < 180);
+  EXPECT_NE(sparse, again);
 }

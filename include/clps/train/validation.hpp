@@ -30,9 +30,11 @@ class ValidationSet {
 
 // The validation error of a trained model (clps-train --evaluate): its configuration's validation
 // set of the rendered stream `seed` (the training run's; the renderer's default data recipe),
-// `count` samples on `threads` host threads, decoded with `decoding`.
+// `count` samples on `threads` host threads, decoded with `decoding`. `lights` > 0: each sample
+// sees a random subset of that many of its scene's lights (below 90 degrees) instead of all of
+// them (the validation setting), e.g. to look at sparse captures such as 17 lights.
 double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
-                              int threads, nn::HeatmapDecoding decoding);
+                              int threads, nn::HeatmapDecoding decoding, int lights = 0);
 
 // Angle in degrees between two 3-vectors (normalised here).
 double angularErrorDegrees(const float* a, const float* b);
