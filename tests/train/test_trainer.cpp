@@ -163,16 +163,11 @@ TEST(Trainer, BadResumeAndOptionsAreClearErrors) {
 // the one the trainer recorded for it (the renderer's default data recipe, the run's seed).
 TEST(Trainer, EvaluatingAModelFileReproducesItsRecordedValidationError) {
   TempDir dir("evaluate");
-  train::TrainerOptions o;
-  o.model.w = 16;
-  o.model.f = 4;
-  o.batch = 4;
+  auto o = smallOptions(dir.path);
+  o.data = train::TrainerOptions{}.data;  // the default recipe, which validationErrorOfModel assumes
   o.seed = 5;
   o.validationSamples = 6;
   o.maxSteps = 1;
-  o.checkpointEverySeconds = 1e9;
-  o.quiet = true;
-  o.outDir = dir.path;
   auto& ctx = clps::testing::testContext();
   const auto r = train::Trainer(ctx, o).run();
   ASSERT_FALSE(r.validation.empty());
