@@ -299,3 +299,94 @@ __kernel void conv4d_first_backward_reduce(__global const float* restrict partia
   }
   dwo[i] = s;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Spatial weight gradient of the network's first separable 4D convolution, recomputing its input
+// z = photometric(x) (cin = 1: 9 FMAs per z value against the gradient's 9 x FU_COUT) instead of
+// reading it, so training never stores z (the forward runs conv4d_fused_forward):
+//   dws[ki][kj][f][co] = sum_{n,i,j,cell} z[n][i+ki][j+kj][cell][f] * dy[n][i][j][cell][co]
+//   x, dy as conv4d_first_backward; wo as conv4d_fused_forward (photometric_pack_forward layout)
+//   partial [slabs][9][FU_COUT][FU_FP]   spatial_grad_weights_partial's layout (its reduce kernel
+//                                        sums and transposes it; SC_CINP = FU_FP)
+// Launch: global slabs, any local size. A unit = FU_R consecutive cells u0.. of map row v of
+// sample n (units = N * W * FU_UBLOCKS, unit-major within a sample); a work-item takes a slab of
+// consecutive units. Per unit and channel block it computes the unit's z at all FU_BH x FU_BW
+// positions into a private array (FU_BH * FU_BW * FU_R vectors, L1-resident), then for each tap
+// row ki and group of FU_GO output channels accumulates the three taps kj (3 x FU_GO vector
+// accumulators, dy broadcast) over the output positions and the unit's cells, as
+// spatial_grad_weights_partial does.
+#ifndef FU_GO
+#define FU_GO 8
+#endif
+#define FU_NGO CLPS_DIV_UP(FU_COUT, FU_GO)
+
+__kernel void conv4d_first_spatial_grad_weights(__global const float* restrict x, __global const float* restrict wo,
+                                                __global const float* restrict dy, __global float* restrict partial,
+                                                const int units, const int unitsPerSlab, const int slabs) {
+  const int slab = get_global_id(0);
+  if (slab >= slabs) return;
+  const int unitBegin = slab * unitsPerSlab, unitEnd = min(units, unitBegin + unitsPerSlab);
+  __global float* part = partial + (size_t)slab * 9 * FU_COUT * FU_FP;
+  float zu[FU_BH * FU_BW * FU_R * FU_VEC];  // z of the unit's cells: [position][cell][lane]
+  for (int unit = unitBegin; unit < unitEnd; ++unit) {
+    const int n = unit / (FU_W * FU_UBLOCKS), rowBlock = unit % (FU_W * FU_UBLOCKS);
+    const int v = rowBlock / FU_UBLOCKS, u0 = (rowBlock % FU_UBLOCKS) * FU_R;
+    // Cells past the row's end (last block when W % R != 0) read the last cell's dy; their z is zero.
+    int cellOff[FU_R];
+#pragma unroll
+    for (int r = 0; r < FU_R; ++r) cellOff[r] = (v * FU_W + min(u0 + r, FU_W - 1)) * FU_COUT;
+    __global const float* xs = x + (size_t)n * FU_BH * FU_BW * FU_CELLS;
+    for (int fb = 0; fb < FU_NFB; ++fb) {
+      for (int p = 0; p < FU_BH * FU_BW; ++p) {
+        floatV z[FU_R];
+        fu_photometric(z, xs + (size_t)p * FU_CELLS, wo, v, u0, fb);
+#pragma unroll
+        for (int r = 0; r < FU_R; ++r) {
+          if (FU_W % FU_R != 0 && u0 + r >= FU_W) z[r] = (floatV)(0.0f);
+          vstoreV(z[r], 0, zu + (p * FU_R + r) * FU_VEC);
+        }
+      }
+      for (int ki = 0; ki < 3; ++ki) {
+        for (int go = 0; go < FU_NGO; ++go) {
+          const int co0 = go * FU_GO;
+          floatV acc[3 * FU_GO];
+#pragma unroll
+          for (int k = 0; k < 3 * FU_GO; ++k) acc[k] = (floatV)(0.0f);
+          // Output-channel offsets through min() (past-the-end channels read the last one and are
+          // not stored), so LLVM keeps the dy broadcasts scalar.
+          int chan[FU_GO];
+#pragma unroll
+          for (int c = 0; c < FU_GO; ++c) chan[c] = min(co0 + c, FU_COUT - 1);
+          for (int i = 0; i < FU_OH; ++i) {
+            for (int j = 0; j < FU_OW; ++j) {
+              __global const float* dyp = dy + (((size_t)n * FU_OH + i) * FU_OW + j) * FU_CELLS * FU_COUT;
+              const float* zp = zu + ((i + ki) * FU_BW + j) * FU_R * FU_VEC;
+#pragma unroll
+              for (int r = 0; r < FU_R; ++r) {
+                floatV zv[3];
+#pragma unroll
+                for (int kj = 0; kj < 3; ++kj) zv[kj] = vloadV(0, zp + (kj * FU_R + r) * FU_VEC);
+#pragma unroll
+                for (int c = 0; c < FU_GO; ++c) {
+                  const floatV d = (floatV)(dyp[cellOff[r] + chan[c]]);
+#pragma unroll
+                  for (int kj = 0; kj < 3; ++kj) acc[kj * FU_GO + c] = fma(zv[kj], d, acc[kj * FU_GO + c]);
+                }
+              }
+            }
+          }
+#pragma unroll
+          for (int kj = 0; kj < 3; ++kj) {
+#pragma unroll
+            for (int c = 0; c < FU_GO; ++c) {
+              if (FU_COUT % FU_GO != 0 && co0 + c >= FU_COUT) continue;
+              __global float* p = part + ((ki * 3 + kj) * FU_COUT + co0 + c) * FU_FP + fb * FU_VEC;
+              const floatV prev = unit == unitBegin ? (floatV)(0.0f) : vloadV(0, p);
+              vstoreV(prev + acc[kj * FU_GO + c], 0, p);
+            }
+          }
+        }
+      }
+    }
+  }
+}

@@ -21,7 +21,8 @@ extern "C" void onSignal(int) {
 int main(int argc, char** argv) {
   CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data (or objects on disk)", "clps-train"};
   clps::train::TrainerOptions o;
-  std::string device, out, resume, evaluate, decoder = "com";
+  std::string device, out, resume, evaluate;
+  std::string decoder = clps::nn::decodingName(clps::nn::kDefaultInferenceDecoding);
   std::vector<std::string> dataPaths;
   double hours = 0, checkpointMinutes = 5;
   app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png); required unless --evaluate");
@@ -29,7 +30,7 @@ int main(int argc, char** argv) {
                  "do not train: print this model's mean angular error on the validation set (--seed, "
                  "--validation-samples, --decoder) and exit")
       ->check(CLI::ExistingFile);
-  app.add_option("--decoder", decoder, "heat-map decoding of --evaluate: com (the paper's) or log-parabola");
+  app.add_option("--decoder", decoder, "heat-map decoding of --evaluate: com (the paper's, what the training log records) or log-parabola");
   int validationLights = 0;
   app.add_option("--validation-lights", validationLights,
                  "--evaluate: each validation sample sees a random subset of this many lights (default: all)")

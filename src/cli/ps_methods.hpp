@@ -156,7 +156,7 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
           return std::string(e.what());
         }
       })
-      ->default_str("com");
+      ->default_str(nn::decodingName(nn::kDefaultInferenceDecoding));
 }
 
 }  // namespace clps::cli

@@ -166,11 +166,22 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
   net.setWeights(model_.weights);
 
   // The 4D part over one tile: (obs, spatial) pairs shrinking the spatial side by 2 each, the last
-  // writing the U-Net's input [T*T][w][w][f] directly.
+  // writing the U-Net's input [T*T][w][w][f] directly. The first pair runs fused (its cin = 1
+  // photometric output is write-bound alone: 1.39x on `clps-bench conv4d`'s 34 x 34 tile,
+  // docs/kernels.md); the later pairs unfused (their fused tile form is slower).
   struct Stage {
+    std::unique_ptr<nn::FusedConv4d> fused;
     std::unique_ptr<nn::PhotometricConv> obs;
     std::unique_ptr<nn::SpatialConv> spatial;
     cl::Buffer obsWeights, spatialWeights, obsOut, spatialOut;
+    void forward(const cl::Buffer& in) {
+      if (fused) {
+        fused->forward(in, obsWeights, spatialWeights, spatialOut);
+      } else {
+        obs->forward(in, obsWeights, obsOut);
+        spatial->forward(obsOut, spatialWeights, spatialOut);
+      }
+    }
   };
   cl::Buffer tileMaps(ctx_, static_cast<size_t>(inSide) * inSide * w * w * sizeof(float));
   cl::Buffer features(ctx_, net.inputCount() * sizeof(float));
@@ -178,13 +189,17 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
   for (int k = 0; k < pairs; ++k) {
     const int side = inSide - 2 * k;
     Stage& s = stages[k];
-    s.obs = std::make_unique<nn::PhotometricConv>(ctx_, nn::PhotometricConvShape{1, side, side, w, k == 0 ? 1 : f, f});
-    nn::SpatialConvShape ss;
-    ss.n = 1, ss.bh = side, ss.bw = side, ss.w = w, ss.cin = f, ss.cout = f, ss.relu = true;
-    s.spatial = std::make_unique<nn::SpatialConv>(ctx_, ss);
+    if (k == 0) {
+      s.fused = std::make_unique<nn::FusedConv4d>(ctx_, nn::FusedConv4dShape{1, side, side, w, 1, f, f, true});
+    } else {
+      s.obs = std::make_unique<nn::PhotometricConv>(ctx_, nn::PhotometricConvShape{1, side, side, w, f, f});
+      nn::SpatialConvShape ss;
+      ss.n = 1, ss.bh = side, ss.bw = side, ss.w = w, ss.cin = f, ss.cout = f, ss.relu = true;
+      s.spatial = std::make_unique<nn::SpatialConv>(ctx_, ss);
+      s.obsOut = cl::Buffer(ctx_, static_cast<size_t>(side) * side * w * w * f * sizeof(float));
+    }
     s.obsWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_obs");
     s.spatialWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_spatial");
-    s.obsOut = cl::Buffer(ctx_, static_cast<size_t>(side) * side * w * w * f * sizeof(float));
     s.spatialOut = k + 1 == pairs ? features
                                   : cl::Buffer(ctx_, static_cast<size_t>(side - 2) * (side - 2) * w * w * f * sizeof(float));
   }
@@ -255,8 +270,7 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
       maps.tile(p.y0 + ty - pairs, p.x0 + tx - pairs, inSide, inSide, cr, cc, p.rot, tileMaps);
       const cl::Buffer* in = &tileMaps;
       for (auto& st : stages) {
-        st.obs->forward(*in, st.obsWeights, st.obsOut);
-        st.spatial->forward(st.obsOut, st.spatialWeights, st.spatialOut);
+        st.forward(*in);
         in = &st.spatialOut;
       }
       net.forward(features);

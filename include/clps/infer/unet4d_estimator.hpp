@@ -35,7 +35,7 @@ struct Unet4dOptions {
   int batch = 64;          // per-patch: samples per network call (its 4D activations grow with it)
   int pixelStride = 1;     // estimate only masked pixels whose row and column are multiples of it
                            // (evaluation on a regular subset; neighbours still feed the patches)
-  nn::HeatmapDecoding decoding = nn::HeatmapDecoding::CentreOfMass;  // the paper's (nn/heatmap.hpp)
+  nn::HeatmapDecoding decoding = nn::kDefaultInferenceDecoding;  // nn/heatmap.hpp
 };
 
 // Whether pixel (row, col) is estimated under `stride` (Unet4dOptions::pixelStride).

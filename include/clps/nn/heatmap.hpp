@@ -45,6 +45,10 @@ class HeatmapLoss {
 // How a heat-map's sub-cell peak is found (ref::decodeHeatmap): the paper's 5x5 centre of mass,
 // or the log-parabola vertex of the window's central row and column sums (exact for a Gaussian).
 enum class HeatmapDecoding { CentreOfMass, LogParabola };
+// What inference and `clps-train --evaluate` use unless told otherwise: chosen on synthetic
+// validation data (docs/model-card.md). The trainer's own validation record stays CentreOfMass,
+// so every recorded curve is comparable with the paper's decoding.
+inline constexpr HeatmapDecoding kDefaultInferenceDecoding = HeatmapDecoding::LogParabola;
 // "com" / "log-parabola"; parse throws clps::Error naming the accepted values.
 std::string decodingName(HeatmapDecoding d);
 HeatmapDecoding parseDecoding(const std::string& name);
