@@ -135,9 +135,9 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
           {"cin", s.cin},         {"f", s.f},     {"cout", s.cout}, {"relu", s.relu}};
 }
 
-// The fused photometric + spatial forward and, for the first convolution (cin = 1) with
-// `backward`, its fused backward (both weight gradients; z and dz never stored). The network runs
-// the first pair only this way, in training and inference.
+// The fused photometric + spatial forward (inference path) and, for the first convolution
+// (cin = 1) with `backward`, the fused backward of training (spatial backwardData into the
+// photometric weight gradient).
 void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
                 const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
@@ -150,9 +150,8 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
   if (!backward || s.cin != 1) return;
   nn::FirstConv4dBackward first(ctx, s);
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
-  cl::Buffer dws(ctx, s.spatial().weightCount() * sizeof(float));
   measure(ctx, makeRecord(name + ".backward_first", shapeJson(s), first.flops(), first.bytes()),
-          [&] { first.backward(x, dy, wo, ws, dwo, dws); }, seconds, out);
+          [&] { first.backward(x, dy, ws, dwo); }, seconds, out);
 }
 
 int run(const Options& o) {

@@ -17,17 +17,6 @@ constexpr size_t kPackLocal = 16;
 constexpr int kBackwardCellsPerItem =
     4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
 constexpr size_t kBackwardItemsPerGroup = 16;
-// conv4d_first_spatial_grad_weights: units of FU_R cells, 3 x FU_GO accumulators, slabs of units
-// (one partial-sum slice each; enough work-items for any CPU, as SpatialConv's weight gradient).
-constexpr int kSpatialGradCellsPerItem = 8;
-constexpr int kSpatialGradOutputGroup = 8;
-constexpr size_t kSpatialGradSlabs = 64;
-constexpr size_t kSpatialGradItemsPerGroup = 1;
-
-// The spatial weight gradient's units: blocks of kSpatialGradCellsPerItem cells of a map row.
-size_t spatialGradUnits(const FusedConv4dShape& s) {
-  return static_cast<size_t>(s.n) * s.w * ((s.w + kSpatialGradCellsPerItem - 1) / kSpatialGradCellsPerItem);
-}
 
 std::string d(const char* name, int v) {
   return std::string(" -D") + name + "=" + std::to_string(v);
@@ -96,67 +85,40 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
   vec_ = detail::conv4dVectorWidth(s.f);
   // The spatial backwardData's packing: the spatial program compiled for the backward geometry
-  // (cout -> f), as SpatialConv builds it; the photometric weights packed as for the forward.
+  // (cout -> f), as SpatialConv builds it.
   packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed",
                                d("SC_W", s.w) + d("SC_CIN", s.cout) + d("SC_COUT", s.f) + d("SC_VEC", vec_));
-  packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
-                        d("PC_W", s.w) + d("PC_CIN", 1) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
-                         d("FU_COUT", s.cout) + d("FU_VEC", vec_);
-  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu + d("FU_R", kBackwardCellsPerItem));
-  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu + d("FU_R", kBackwardCellsPerItem));
-  spatialGrad_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_weights",
-                            fu + d("FU_R", kSpatialGradCellsPerItem) + d("FU_GO", kSpatialGradOutputGroup));
-  // Its partial sums in spatial_grad_weights_partial's layout, summed by that program's reduction.
-  spatialReduce_ = ctx.kernel("spatial_conv", "spatial_grad_weights_reduce",
-                              d("SC_W", s.w) + d("SC_CIN", s.f) + d("SC_COUT", s.cout) + d("SC_GV", vec_));
-  const size_t fp = detail::paddedChannels(s.f, vec_);
-  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * fp * sizeof(float));
-  packedObs_ = cl::Buffer(ctx, 9u * fp * sizeof(float));
+                         d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem);
+  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu);
+  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu);
+  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.f, vec_) * sizeof(float));
   // One partial slice per work-item, i.e. per map row of a sample.
-  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * fp * sizeof(float));
-  slabs_ = static_cast<int>(std::min<size_t>(kSpatialGradSlabs, spatialGradUnits(s)));
-  spatialPartial_ = cl::Buffer(ctx, static_cast<size_t>(slabs_) * 9 * s.cout * fp * sizeof(float));
+  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * detail::paddedChannels(s.f, vec_) * sizeof(float));
 }
 
-void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                                   const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
-                                   cl::Buffer& spatialGradWeights, int n) {
+void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
+                                   cl::Buffer& obsGradWeights, int n) {
   const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
   n = s.n;
   detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
   detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
-  detail::requireFloats(obsWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsWeights");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialWeights");
   detail::requireFloats(obsGradWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsGradWeights");
-  detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialGradWeights");
-  const size_t fp = detail::paddedChannels(s.f, vec_);
+  const size_t packed = 9u * s.cout * detail::paddedChannels(s.f, vec_);
   packTransposed_.setArgs(spatialWeights, packedTransposed_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(9u * s.cout * fp, kPackLocal), kPackLocal);
-  packObs_.setArgs(obsWeights, packedObs_);
-  cl::launch(ctx_, packObs_, cl::roundUp(9u * fp, kPackLocal), kPackLocal);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kPackLocal), kPackLocal);
   fused_.setArgs(x, dy, packedTransposed_, partial_, n);
   const size_t rows = static_cast<size_t>(n) * s.w;
   cl::launch(ctx_, fused_, cl::roundUp(rows, kBackwardItemsPerGroup), kBackwardItemsPerGroup);
   reduce_.setArgs(partial_, obsGradWeights, static_cast<int>(rows));
   cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
-  // Slabs of consecutive units, as many as built for (the last ones empty at smaller batches
-  // are skipped by the kernel through units).
-  const int units = static_cast<int>(spatialGradUnits(s));
-  const int slabs = std::min(slabs_, units), perSlab = (units + slabs - 1) / slabs;
-  spatialGrad_.setArgs(x, packedObs_, dy, spatialPartial_, units, perSlab, slabs);
-  cl::launch(ctx_, spatialGrad_, cl::roundUp(static_cast<size_t>(slabs), kSpatialGradItemsPerGroup),
-             kSpatialGradItemsPerGroup);
-  spatialReduce_.setArgs(spatialPartial_, spatialGradWeights, slabs);
-  cl::launch(ctx_, spatialReduce_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
 }
 
 namespace ref {
-FirstConv4dGradients firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                         const std::vector<double>& dy, const std::vector<double>& obsWeights,
-                                         const std::vector<double>& spatialWeights) {
-  return {photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights)),
-          spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), dy)};
+std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights) {
+  return photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights));
 }
 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,

@@ -28,34 +28,35 @@ struct UNet4d::Node {
   cl::Buffer* gradInput = nullptr;
   cl::Buffer* output = nullptr;
   cl::Buffer* gradOutput = nullptr;
-  // The first 4D pair's spatial node runs the pair fused, from the network input with the
-  // photometric node's weights (that node then has no op and no output: z is never stored):
-  // forward always, backward (both weight gradients, FirstConv4dBackward) in training.
-  std::unique_ptr<FusedConv4d> fusedForward;
-  std::unique_ptr<FirstConv4dBackward> fusedBackward;
+  // The first 4D pair's spatial node (training): it also computes the photometric node's weight
+  // gradient, fused with its backwardData (FirstConv4dBackward), so the gradient w.r.t. the
+  // photometric output is never stored and that node's own backward has nothing to do.
+  std::unique_ptr<FirstConv4dBackward> fusedFirst;
   const cl::Buffer* networkInput = nullptr;
-  cl::Buffer photometricWeights, photometricGradWeights;
+  cl::Buffer photometricGradWeights;
+  // The first 4D pair's spatial node (inference on patches): the pair's forward fused, from the
+  // network input with the photometric node's weights; that node then has no op and no output.
+  std::unique_ptr<FusedConv4d> fusedForward;
+  cl::Buffer photometricWeights;
 
   void forward() {
     if (obs) obs->forward(*input, weights, *output);
-    if (spatial) spatial->forward(*input, weights, *output);
     if (fusedForward) fusedForward->forward(*networkInput, photometricWeights, weights, *output);
+    if (spatial && !fusedForward) spatial->forward(*input, weights, *output);
     if (conv) conv->forward(*input, weights, *output);
     if (tconv) tconv->forward(*input, weights, *output);
   }
   void backward() {
     if (relu) relu->backward(*output, *gradOutput, *gradOutput);  // in place: d pre-activation
-    if (obs) {
+    if (obs && gradOutput) {  // no gradOutput: done by the fused first pair
       obs->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) obs->backwardData(*gradOutput, weights, *gradInput);
     }
     if (spatial) {
       spatial->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) spatial->backwardData(*gradOutput, weights, *gradInput);
+      if (fusedFirst) fusedFirst->backward(*networkInput, *gradOutput, weights, photometricGradWeights);
     }
-    if (fusedBackward)
-      fusedBackward->backward(*networkInput, *gradOutput, photometricWeights, weights, photometricGradWeights,
-                              gradWeights);
     if (conv) {
       conv->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) conv->backwardData(*gradOutput, weights, *gradInput);
@@ -133,24 +134,27 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
-    // The first pair runs fused (Node::fusedForward): 1.16x over the two ops forward at batch
-    // 64 and 256, the backward without z or dz in memory (clps-bench conv4d, docs/kernels.md).
     const bool firstPair = cur == &input_ && channels == 1;
-    Node& obs = makeNode(cur, gradCur, firstPair ? 0 : mapsOut * config.f, nullptr, !firstPair);
-    if (!firstPair) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
+    const bool fuseFirst = training && firstPair;
+    // Inference on patches: the first pair's forward fused (1.16x over the two ops at batch 64
+    // and 256 in clps-bench conv4d), the photometric output never stored.
+    const bool fuseForward = mode == Mode::Inference && firstPair;
+    Node& obs = makeNode(cur, gradCur, fuseForward ? 0 : mapsOut * config.f, nullptr, !fuseFirst);
+    if (!fuseForward) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
     const size_t spatialOut = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * config.f;
     Node& sp = makeNode(obs.output, obs.gradOutput, spatialOut, nullptr);
-    if (firstPair) {
-      const FusedConv4dShape fs{n, s, s, w, 1, config.f, config.f, true};
-      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, fs);
-      if (training) sp.fusedBackward = std::make_unique<FirstConv4dBackward>(ctx_, fs);
+    SpatialConvShape ss;
+    ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
+    sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
+    if (fuseForward) {
+      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
       sp.networkInput = cur;
       sp.photometricWeights = obs.weights;
+    }
+    if (fuseFirst) {
+      sp.fusedFirst = std::make_unique<FirstConv4dBackward>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
+      sp.networkInput = cur;
       sp.photometricGradWeights = obs.gradWeights;
-    } else {
-      SpatialConvShape ss;
-      ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
-      sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
     }
     cur = sp.output;
     gradCur = sp.gradOutput;
@@ -308,7 +312,7 @@ cl::Buffer UNet4d::layerWeights(const std::string& layerName) const {
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {
   for (const auto& n : nodes_)
     if (n->spec.name == layerName) {
-      if (!n->output)  // the first photometric convolution's, fused away (z is never stored)
+      if (!n->output)  // the first photometric convolution's, fused away in Mode::Inference
         throw clps::Error("UNet4d: layer " + layerName + " keeps no activation in this mode");
       return *n->output;
     }

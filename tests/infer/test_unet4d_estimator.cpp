@@ -120,8 +120,10 @@ TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
 }
 
 // Several ensembles in one pass (shared rotations evaluated once) equal separate runs on both
-// paths; the pass evaluates the union of the angles only. (Equal to a few float ulps, not to the
-// bit: repeated device runs of the same input differ in the last bit now and then.)
+// paths; the pass evaluates the union of the angles only. (Equal to the forward tolerance, not to
+// the bit: a sample's batch differs between the two, and repeated device runs of the same input
+// differ in the last bit now and then, which the log-parabola decoding's logarithms amplify to
+// ~1e-6; a wrong rotation in the pass would be off by 1e-2 and more.)
 TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
@@ -142,7 +144,7 @@ TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
       const auto one = infer::Unet4dEstimator(ctx, model, o).estimate(data, {}, &alone);
       ASSERT_EQ(one.size(), all[i].size());
       for (size_t q = 0; q < one.size(); ++q)
-        ASSERT_NEAR(all[i][q], one[q], 1e-6) << "K_test " << kTests[i] << ", element " << q;
+        ASSERT_NEAR(all[i][q], one[q], 1e-5 + 1e-4 * std::abs(one[q])) << "K_test " << kTests[i] << ", element " << q;
       separateEvaluations += alone.networkPixels;
     }
     // 8 distinct angles instead of 14 evaluations.

@@ -59,10 +59,6 @@ TEST(UNet4dGolden, ReproducesThePyTorchReferenceForThreeSteps) {
     net.forward(input);
     if (step == 0) {  // layer by layer, so a failure points at the first layer that disagrees
       for (const auto& l : config.layers()) {
-        if (l.name == "conv1_obs") {  // the first pair runs fused: its intermediate is never stored
-          EXPECT_THROW(net.activation(l.name), clps::Error);
-          continue;
-        }
         const auto expected = fixture.floats("step0/act/" + l.name);
         EXPECT_TRUE(compareNear(l.name + " activation", net.activation(l.name).read<float>(expected.size()), expected,
                                 kForwardTol));
@@ -94,8 +90,8 @@ TEST(UNet4dGolden, ReproducesThePyTorchReferenceForThreeSteps) {
   }
 }
 
-// Inference on patches (Mode::Inference) keeps no gradient buffers: its heat-map and first
-// activations equal the PyTorch forward as the training network's do.
+// Inference on patches (Mode::Inference) runs the first 4D pair fused and keeps no gradient
+// buffers: its heat-map equals the PyTorch forward as the training network's does.
 TEST(UNet4dGolden, InferenceModeForwardMatchesThePyTorchReference) {
   auto& ctx = clps::testing::testContext();
   const auto fixture = nn::SafetensorsFile::read(kFixture);

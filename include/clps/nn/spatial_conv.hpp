@@ -105,33 +105,30 @@ class FusedConv4d {
 };
 
 // The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
-// observation maps, needs no gradient), fused (kernels/conv4d_fused.cl), so that training stores
-// neither the intermediate z = photometric(x) nor its gradient dz: the spatial convolution's
-// backwardData feeds the photometric weight gradient directly, and the spatial weight gradient
-// recomputes z from x. With FusedConv4d as the forward, the pair needs only x and dy. Shapes as
-// FusedConv4dShape with cin = 1.
+// observation maps, needs no gradient), fused (kernels/conv4d_fused.cl): the spatial
+// convolution's backwardData feeds the photometric weight gradient without writing the
+// intermediate's gradient dz. The spatial weight gradient stays SpatialConv::backwardWeights (it
+// needs z, not dz). Shapes as FusedConv4dShape with cin = 1.
 class FirstConv4dBackward {
  public:
   using Shape = FusedConv4dShape;
   FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
-  // Both weight gradients, obsGradWeights [3][3][1][f] and spatialGradWeights [3][3][f][cout],
-  // from the input x and dy, the gradient w.r.t. the spatial pre-ReLU output; enqueued without
-  // waiting, any batch n from 1 up to the constructed one.
-  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights, cl::Buffer& spatialGradWeights,
+  // obsGradWeights [3][3][1][f] from the input x and dy, the gradient w.r.t. the spatial
+  // pre-ReLU output; enqueued without waiting, any batch n from 1 up to the constructed one.
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
                 int n = -1);
-  // FLOP of the three passes it replaces (spatial backwardData and weight gradient, photometric
-  // weight gradient; not the recomputation of z) and compulsory traffic (x, dy, the weights).
-  double flops() const { return shape_.photometric().flops() + 2 * shape_.spatial().flops(); }
+  // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient) and
+  // compulsory traffic (x, dy, both weights): the same counts as the fused forward's.
+  double flops() const { return shape_.flops(); }
   double bytes() const { return shape_.bytes(); }
 
  private:
   cl::Context& ctx_;
   Shape shape_;
-  int vec_ = 16, slabs_ = 1;
-  cl::Kernel packTransposed_, packObs_, fused_, reduce_, spatialGrad_, spatialReduce_;
-  cl::Buffer packedTransposed_, packedObs_, partial_, spatialPartial_;
+  int vec_ = 16;
+  cl::Kernel packTransposed_, fused_, reduce_;
+  cl::Buffer packedTransposed_, partial_;
 };
 
 namespace ref {
@@ -148,13 +145,9 @@ std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vec
                                        const std::vector<double>& obsWeights,
                                        const std::vector<double>& spatialWeights);
 // The first convolution's fused backward: the photometric weight gradient of the spatial
-// backwardData, and the spatial weight gradient of z = photometric(x).
-struct FirstConv4dGradients {
-  std::vector<double> obs, spatial;
-};
-FirstConv4dGradients firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                         const std::vector<double>& dy, const std::vector<double>& obsWeights,
-                                         const std::vector<double>& spatialWeights);
+// backwardData.
+std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
+                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights);
 }  // namespace ref
 
 }  // namespace clps::nn
