@@ -135,10 +135,7 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   }
 
   render::BatchPipeline pipeline(o_.data, nextBatch);
-  auto validationConfig = render::PipelineConfig::validation(o_.seed);
-  validationConfig.maps = o_.data.maps;
-  validationConfig.threads = o_.dataThreads;
-  const ValidationSet validation(validationConfig, o_.validationSamples);
+  const ValidationSet validation(validationConfig(o_.seed, o_.data.maps, o_.dataThreads), o_.validationSamples);
 
   static const char* kCsvHeader = "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
   if (!o_.resumeFrom.empty()) {

@@ -55,14 +55,18 @@ double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net, nn::He
   return sum / count_;
 }
 
+render::PipelineConfig validationConfig(uint64_t seed, const ps::MapGeometry& geometry, int threads) {
+  auto config = render::PipelineConfig::validation(seed);
+  config.maps = geometry;
+  config.threads = threads;
+  return config;
+}
+
 double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
                               int threads, nn::HeatmapDecoding decoding, int lights) {
   const auto file = nn::ModelFile::load(model);
-  auto config = render::PipelineConfig::validation(seed);
+  auto config = validationConfig(seed, ps::MapGeometry{file.config.w, file.config.b}, threads);
   if (lights > 0) config.augmentation.minLights = config.augmentation.maxLights = lights;
-  config.maps.w = file.config.w;  // as the trainer sets them (src/train/trainer.cpp)
-  config.maps.b = file.config.b;
-  config.threads = threads;
   const ValidationSet set(config, count);
   nn::UNet4d net(ctx, file.config, std::min(count, 64), nn::UNet4d::Mode::Inference);
   net.setWeights(file.weights);

@@ -13,6 +13,11 @@
 
 namespace clps::train {
 
+// The pipeline configuration of the validation set: the validation stream of `seed` (the
+// renderer's default data recipe) for maps of `geometry`, rendered on `threads` host threads.
+// One definition for the trainer and validationErrorOfModel, so their figures agree.
+render::PipelineConfig validationConfig(uint64_t seed, const ps::MapGeometry& geometry, int threads);
+
 class ValidationSet {
  public:
   // `count` samples of `config` (its validation stream), computed on `threads` host threads.
