@@ -6,6 +6,7 @@
 // CLPS_TEST_LABEL_DEVICE
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -188,11 +189,14 @@ TEST(ClpsEvalUnet4d, DecoderOptionIsRecordedAndCheckedBeforeAnyWork) {
                                                 " --size 24 --lights 60 --shape sphere --seed 4");
   ASSERT_EQ(scene.exitCode, 0) << scene.output;
   const std::string common = (tmp / "root").string() + " --method unet4d --k-test 1 --model " + model.string();
-  for (const std::string decoder : {"com", "log-parabola"}) {
-    const auto r = runTool("clps-eval", common + " --decoder " + decoder + " -o " + (tmp / decoder).string());
+  // {option, output folder, recorded decoder}: without the option, the default (log-parabola).
+  const std::vector<std::array<std::string, 3>> runs = {
+      {" --decoder com", "com", "com"}, {" --decoder log-parabola", "lp", "log-parabola"}, {"", "default", "log-parabola"}};
+  for (const auto& [option, folder, recorded] : runs) {
+    const auto r = runTool("clps-eval", common + option + " -o " + (tmp / folder).string());
     ASSERT_EQ(r.exitCode, 0) << r.output;
-    const auto j = nlohmann::json::parse(readFile(tmp / decoder / "eval.json"));
-    EXPECT_EQ(j["decoder"], decoder);
+    const auto j = nlohmann::json::parse(readFile(tmp / folder / "eval.json"));
+    EXPECT_EQ(j["decoder"], recorded) << option;
   }
   const auto bad = runTool("clps-eval", common + " --decoder gauss -o " + (tmp / "bad").string());
   EXPECT_NE(bad.exitCode, 0);
