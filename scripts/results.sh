@@ -5,15 +5,20 @@
 # Evaluates, with clps-eval:
 #   - the DiLiGenT development objects ($CLPS_DILIGENT_DIR, default ../shared/data/diligent) by
 #     least squares and by the model at K_test = 12 (alone, for its time), then 1, 4, 8, 16, 20 in
-#     one pass (rotations they share evaluated once: 32 instead of 49);
+#     one pass (rotations they share evaluated once: 32 instead of 49), one object per clps-eval
+#     run (so a run resumes object by object: pot1's pass alone is about 1.5 h at w = 48 on a
+#     2-core AMD EPYC);
 #   - the fixed synthetic test suite (clps-render suite, rendered into out/suite when missing),
 #     17 and 305 lights, by least squares and by the model at K_test = 12, scored on every 3rd row
 #     and column (per-patch path: a ninth of the pixels, each with its full-resolution patch);
 # and writes the tables, the inference time per object and the commands to docs/results.md.
-# Resumable: each evaluation is skipped when its eval.json exists for the same model file and
-# decoder (out/results/model.sha256); another model or decoder starts afresh. About 1.5 h on the 2-core machine.
+# Each evaluation records the machine it ran on (machine.txt: CPU, cores, date), which the time
+# table shows. Resumable: each evaluation is skipped when its eval.json exists for the same model file and
+# decoder (docs/results-raw/model.sha256); another model or decoder starts afresh. About 1.5 h on
+# the 2-core machine for w = 32, about twice that for w = 48.
 # --quick: K_test 1 and 4 only, the suite's specular scenes only (a smoke run; the page says so).
-# Raw clps-eval outputs stay in out/results/.
+# Raw clps-eval outputs (eval.json, eval.csv: a few kB each) are committed in docs/results-raw/, so
+# the page can be checked against them and a run can be resumed on another checkout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 model="models/clps-default.safetensors"
@@ -31,7 +36,8 @@ done
 case "$decoder" in com|log-parabola) ;; *) echo "results: --decoder $decoder: expected com or log-parabola" >&2; exit 2 ;; esac
 build="${CLPS_BUILD_DIR:-build}"
 diligent="${CLPS_DILIGENT_DIR:-../shared/data/diligent}"
-raw=out/results
+raw=docs/results-raw
+roots=out/results-roots  # evaluation roots of symlinks (into out/suite, the DiLiGenT folder): machine-specific, not committed
 [ -f "$model" ] || { echo "results: no model file $model" >&2; exit 2; }
 stamp="$(sha256sum "$model" | cut -d' ' -f1) quick=$quick decoder=$decoder"
 if [ "$(cat "$raw/model.sha256" 2>/dev/null)" != "$stamp" ]; then
@@ -50,6 +56,8 @@ evaluate() {
   fi
   echo "results: clps-eval $* -o $raw/$out"
   "$build/clps-eval" "$@" -o "$raw/$out" > /dev/null
+  echo "$(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, $(date -u '+%Y-%m-%d %H:%M UTC')" \
+    > "$raw/$out/machine.txt"
 }
 if [ ! -f out/suite/suite.json ]; then
   "$build/clps-render" suite out/suite
@@ -58,19 +66,32 @@ stride=3
 for mat in specular metallic; do
   [ "$quick" = 1 ] && [ "$mat" = metallic ] && continue
   # The suite as one root per material (clps-eval evaluates every object under a root).
-  mkdir -p "$raw/suite-$mat-root"
-  for d in out/suite/*_"$mat"_17 out/suite/*_"$mat"_305; do ln -sfn "$(realpath "$d")" "$raw/suite-$mat-root/$(basename "$d")"; done
-  evaluate "suite-$mat-lstsq" "suite-$mat-lstsq" "$raw/suite-$mat-root" --method lstsq --eval-stride $stride
-  evaluate "suite-$mat-unet4d" "suite-$mat-unet4d" "$raw/suite-$mat-root" --method unet4d --decoder "$decoder" --model "$model" \
+  mkdir -p "$roots/$mat"
+  for d in out/suite/*_"$mat"_17 out/suite/*_"$mat"_305; do ln -sfn "$(realpath "$d")" "$roots/$mat/$(basename "$d")"; done
+  evaluate "suite-$mat-lstsq" "suite-$mat-lstsq" "$roots/$mat" --method lstsq --eval-stride $stride
+  evaluate "suite-$mat-unet4d" "suite-$mat-unet4d" "$roots/$mat" --method unet4d --decoder "$decoder" --model "$model" \
     --k-test "$([ $quick = 1 ] && echo 4 || echo 12)" --per-patch --eval-stride $stride
 done
 if [ -d "$diligent" ]; then
   evaluate diligent-lstsq diligent-lstsq "$diligent" --method lstsq
-  if [ "$quick" = 1 ]; then
-    evaluate diligent-ks diligent-ks/k_test_4 "$diligent" --method unet4d --decoder "$decoder" --model "$model" --k-test 1 4
-  else
-    evaluate diligent-k12 diligent-k12 "$diligent" --method unet4d --decoder "$decoder" --model "$model" --k-test 12
-    evaluate diligent-ks diligent-ks/k_test_20 "$diligent" --method unet4d --decoder "$decoder" --model "$model" --k-test 1 4 8 16 20
+  # One root per object (a symlink), so each clps-eval run is one object.
+  objects=$(/usr/bin/python3 -c "import json,sys;print(' '.join(o['object'] for o in json.load(open(sys.argv[1]))['objects']))" \
+    "$raw/diligent-lstsq/eval.json")
+  for obj in $objects; do
+    mkdir -p "$roots/diligent-$obj"
+    ln -sfn "$(realpath "$diligent/$obj")" "$roots/diligent-$obj/$obj"
+    root="$roots/diligent-$obj"
+    if [ "$quick" = 1 ]; then
+      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_4" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 1 4
+    else
+      evaluate "diligent-k12/$obj" "diligent-k12/$obj" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 12
+    fi
+  done
+  if [ "$quick" != 1 ]; then
+    for obj in $objects; do
+      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_20" "$roots/diligent-$obj" --method unet4d --decoder "$decoder" \
+        --model "$model" --k-test 1 4 8 16 20
+    done
   fi
 fi
 /usr/bin/python3 - "$raw" "$model" "$quick" "$diligent" "$decoder" "$default_decoder" <<'PY'
@@ -79,8 +100,14 @@ raw, model, quick, diligent, decoder, default_decoder = sys.argv[1], sys.argv[2]
 def load(name):
     p = os.path.join(raw, name, "eval.json")
     return json.load(open(p)) if os.path.exists(p) else None
-def net(k):  # DiLiGenT by the model at K_test k: alone (12) or from the one-pass run
-    return load(f"diligent-k{k}") or load(f"diligent-ks/k_test_{k}")
+def machine(name):
+    p = os.path.join(raw, name, "machine.txt")
+    return open(p).read().strip() if os.path.exists(p) else ""
+def run_of(o, k):  # the evaluation holding object o at K_test k: alone (12) or the one-pass run
+    return f"diligent-k12/{o}" if k == 12 else f"diligent-ks/{o}/k_test_{k}"
+def net_object(o, k):  # object o by the model at K_test k (its eval.json's one object), or None
+    j = load(run_of(o, k))
+    return j["objects"][0] if j else None
 meta = {}
 try:
     out = subprocess.run(["/usr/bin/python3", "-c", "import json,struct,sys;b=open(sys.argv[1],'rb').read();n=struct.unpack('<Q',b[:8])[0];print(json.dumps(json.loads(b[8:8+n])['__metadata__']))", model], capture_output=True, text=True, check=True)
@@ -102,7 +129,8 @@ L.append("")
 paper = {"ballPNG": 2.49, "catPNG-crop": 4.69, "pot1PNG-crop": 5.10}
 lst = load("diligent-lstsq")
 if lst:
-    ks = [k for k in [1, 4, 8, 12, 16, 20] if net(k)]
+    names = [o["object"] for o in lst["objects"]]
+    ks = [k for k in [1, 4, 8, 12, 16, 20] if all(net_object(o, k) for o in names)]
     L.append("## DiLiGenT development objects (mean angular error, degrees)")
     L.append("")
     L.append("| object | lstsq | " + " | ".join(f"unet4d K={k}" for k in ks) + " | paper K=12 |")
@@ -110,10 +138,11 @@ if lst:
     for i, o in enumerate(lst["objects"]):
         row = [o["object"], f"{o['mean_deg']:.2f}"]
         for k in ks:
-            row.append(f"{net(k)['objects'][i]['mean_deg']:.2f}")
+            row.append(f"{net_object(o['object'], k)['mean_deg']:.2f}")
         row.append(str(paper.get(o["object"], "")))
         L.append("| " + " | ".join(row) + " |")
-    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{net(k)['mean']['mean_deg']:.2f}" for k in ks] + [f"{sum(paper.values())/3:.2f}"]
+    mean_of = lambda k: sum(net_object(o, k)["mean_deg"] for o in names) / len(names)
+    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{mean_of(k):.2f}" for k in ks] + [f"{sum(paper.values())/3:.2f}"]
     L.append("| " + " | ".join(row) + " |")
     L.append("")
     L.append("The crops (cat, pot1) are 8-bit; the paper's figures are on the full 16-bit images.")
@@ -122,17 +151,20 @@ if lst:
     L.append("")
     L.append("K_test 12 alone; the other values came from one pass over the 32 rotations of K_test 1, 4, 8, 16 and 20")
     L.append("(the time of that pass, and per rotation). Wall-clock times: where the K=12 time is well above 12 x the")
-    L.append("per-rotation time, other work shared the machine during it.")
+    L.append("per-rotation time, other work shared the machine during it. Each object is one clps-eval run; the")
+    L.append("machine column says where and when each ran.")
     L.append("")
-    k12, ks_pass = load("diligent-k12"), net(20) if not quick else net(4)
-    L.append("| object | pixels | K=12 (s) | one pass (s) | per rotation (s) |")
-    L.append("|---|---|---|---|---|")
+    L.append("| object | pixels | K=12 (s) | one pass (s) | per rotation (s) | machine (K=12; one pass) |")
+    L.append("|---|---|---|---|---|---|")
+    last_k = 20 if not quick else 4
     rotations_in_pass = 32 if not quick else 4
-    for i, o in enumerate(lst["objects"]):
-        t12 = f"{k12['objects'][i]['seconds']:.1f}" if k12 else ""
-        tp = ks_pass["objects"][i]["seconds"] if ks_pass else None
-        L.append("| " + " | ".join([o["object"], str(o["pixels"]), t12, f"{tp:.1f}" if tp else "",
-                                     f"{tp / rotations_in_pass:.2f}" if tp else ""]) + " |")
+    for o in lst["objects"]:
+        n = o["object"]
+        k12, tp = net_object(n, 12), net_object(n, last_k)
+        where = "; ".join(m for m in [machine(f"diligent-k12/{n}"), machine(f"diligent-ks/{n}")] if m)
+        L.append("| " + " | ".join([n, str(o["pixels"]), f"{k12['seconds']:.1f}" if k12 else "",
+                                     f"{tp['seconds']:.1f}" if tp else "",
+                                     f"{tp['seconds'] / rotations_in_pass:.2f}" if tp else "", where]) + " |")
     L.append("")
 L.append("## Synthetic test suite (`clps-render suite`; mean angular error, degrees)")
 L.append("")
@@ -159,13 +191,14 @@ for mat in ["specular", "metallic"]:
     for x, y in zip(a["objects"], b["objects"]):
         detail.append(f"| {x['object']} | {x['pixels']} | {x['mean_deg']:.2f} | {y['mean_deg']:.2f} | {y['seconds']:.1f} |")
 L.append("")
-L.append("Per scene (mean angular error, degrees; unet4d time in seconds):")
+where = "; ".join(f"{mat}: {machine(f'suite-{mat}-unet4d')}" for mat in ["specular", "metallic"] if machine(f"suite-{mat}-unet4d"))
+L.append(f"Per scene (mean angular error, degrees; unet4d time in seconds{', on ' + where if where else ''}):")
 L.append("")
 L.append("| scene | pixels | lstsq | unet4d | seconds |")
 L.append("|---|---|---|---|---|")
 L.extend(detail)
 L.append("")
-L.append("Raw outputs: `out/results/*/eval.json` (not committed).")
+L.append("Raw outputs: `docs/results-raw/*/eval.json` (committed with this page; `model.sha256` names the model file and decoder).")
 open("docs/results.md.tmp", "w").write("\n".join(L) + "\n")
 os.replace("docs/results.md.tmp", "docs/results.md")  # never a half-written page
 print("\n".join(L))

@@ -237,10 +237,13 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
     p.y0 = static_cast<int>(std::floor(minR)), p.x0 = static_cast<int>(std::floor(minC));
     p.gh = static_cast<int>(std::floor(maxR)) + 2 - p.y0, p.gw = static_cast<int>(std::floor(maxC)) + 2 - p.x0;
     p.needed.assign(static_cast<size_t>(p.gh) * p.gw, 0);
+    // The grid points each pixel's bilinear interpolation gives a weight above zero (at
+    // multiples of 90 degrees, the one point it falls on).
     for (size_t i = 0; i < pixels.size(); ++i) {
-      const int iy = static_cast<int>(std::floor(qRow[i])) - p.y0, ix = static_cast<int>(std::floor(qCol[i])) - p.x0;
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) p.needed[static_cast<size_t>(iy + dy) * p.gw + ix + dx] = 1;
+      const double fr = std::floor(qRow[i]), fc = std::floor(qCol[i]);
+      const int iy = static_cast<int>(fr) - p.y0, ix = static_cast<int>(fc) - p.x0;
+      for (int dy = 0; dy < (qRow[i] > fr ? 2 : 1); ++dy)
+        for (int dx = 0; dx < (qCol[i] > fc ? 2 : 1); ++dx) p.needed[static_cast<size_t>(iy + dy) * p.gw + ix + dx] = 1;
     }
     // A grid point's prediction is usable when its source position is inside the mask.
     p.valid.assign(p.needed.size(), 0);
@@ -260,6 +263,25 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
     totalTiles += p.tiles.size();
   }
 
+  // The U-Net works per grid point, so it runs on the points some pixel needs only (a tile's
+  // others, off the mask or past the grid, were 22% of its work on DiLiGenT's ball at tile 24): each
+  // tile's needed feature rows are gathered into `gathered`, run by run, and the U-Net runs when
+  // it holds a full batch of T * T, and on the rest at the end of a rotation.
+  const size_t batch = static_cast<size_t>(T) * T, rowBytes = static_cast<size_t>(w) * w * f * sizeof(float);
+  cl::Buffer gathered(ctx_, net.inputCount() * sizeof(float));
+  gathered.fillZero();  // a rotation's last batch is not full: its unused rows stay finite
+  std::vector<size_t> gatheredAt;  // grid index of each gathered row
+  gatheredAt.reserve(batch);
+  auto runUnet = [&](std::vector<float>& grid) {
+    if (gatheredAt.empty()) return;
+    net.forward(gathered);
+    decoder.decode(net.heatmap(), predicted);
+    const auto out = predicted.read<float>(gatheredAt.size() * 3);
+    for (size_t i = 0; i < gatheredAt.size(); ++i) std::copy_n(&out[3 * i], 3, &grid[3 * gatheredAt[i]]);
+    timing.networkPixels += static_cast<long long>(batch);
+    gatheredAt.clear();
+  };
+
   size_t done = 0;
   for (size_t a = 0; a < e.angles.size(); ++a) {
     Plan& p = plans[a];
@@ -273,15 +295,27 @@ void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
         st.forward(*in);
         in = &st.spatialOut;
       }
-      net.forward(features);
-      decoder.decode(net.heatmap(), predicted);
-      const auto out = predicted.read<float>(static_cast<size_t>(T) * T * 3);
-      for (int y = 0; y < T && ty + y < p.gh; ++y)
-        for (int x = 0; x < T && tx + x < p.gw; ++x)
-          std::copy_n(&out[(static_cast<size_t>(y) * T + x) * 3], 3, &grid[(static_cast<size_t>(ty + y) * p.gw + tx + x) * 3]);
-      timing.networkPixels += static_cast<long long>(T) * T;
+      for (int y = 0; y < T && ty + y < p.gh; ++y) {
+        const size_t gridRow = static_cast<size_t>(ty + y) * p.gw + tx;
+        const int xEnd = std::min(T, p.gw - tx);
+        for (int x = 0; x < xEnd;) {
+          if (!p.needed[gridRow + x]) {
+            ++x;
+            continue;
+          }
+          int runEnd = x;
+          while (runEnd < xEnd && p.needed[gridRow + runEnd] && gatheredAt.size() + (runEnd - x) < batch) ++runEnd;
+          // Same in-order queue: the copy completes before the next tile overwrites `features`.
+          gathered.copyFrom(features, (runEnd - x) * rowBytes, (static_cast<size_t>(y) * T + x) * rowBytes,
+                            gatheredAt.size() * rowBytes);
+          for (int i = x; i < runEnd; ++i) gatheredAt.push_back(gridRow + i);
+          if (gatheredAt.size() == batch) runUnet(grid);
+          x = runEnd;
+        }
+      }
       if (progress) progress(++done, totalTiles);
     }
+    runUnet(grid);
     // Each pixel: bilinear interpolation of the predicted normals at its rotated-grid position.
     for (size_t i = 0; i < pixels.size(); ++i) {
       const double dr = pixels[i][0] - cr, dc = pixels[i][1] - cc;

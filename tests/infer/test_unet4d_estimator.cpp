@@ -111,6 +111,21 @@ TEST(Unet4dEstimator, TwelveRotationsGiveUnitNormalsInsideTheMask) {
   }
 }
 
+// The U-Net runs on the grid points the interpolation needs, gathered into full batches of
+// tile x tile: at K_test = 1 those are the masked pixels themselves, in ceil(pixels / 49) batches.
+TEST(Unet4dEstimator, UnetEvaluatesOnlyTheNeededGridPoints) {
+  auto& ctx = clps::testing::testContext();
+  clps::testing::TestRng rng;
+  const auto data = sphereData(rng);
+  infer::Unet4dOptions o;
+  o.rotations = 1;
+  o.tile = 7;
+  infer::EstimateTiming timing;
+  infer::Unet4dEstimator(ctx, smallModel(), o).estimate(data, {}, &timing);
+  const long long masked = static_cast<long long>(data.maskedPixels()), batch = 49;
+  EXPECT_EQ(timing.networkPixels, (masked + batch - 1) / batch * batch);
+}
+
 TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
