@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "clps/cli/app.hpp"
+#include "clps/cli/decoder_option.hpp"
 #include "clps/nn/model_file.hpp"
 #include "clps/render/captured.hpp"
 #include "clps/train/trainer.hpp"
@@ -22,7 +23,7 @@ int main(int argc, char** argv) {
   CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data (or objects on disk)", "clps-train"};
   clps::train::TrainerOptions o;
   std::string device, out, resume, evaluate;
-  std::string decoder = clps::nn::decodingName(clps::nn::kDefaultInferenceDecoding);
+  clps::nn::HeatmapDecoding decoding;
   std::vector<std::string> dataPaths;
   double hours = 0, checkpointMinutes = 5;
   app.add_option("-o,--out", out, "output folder (checkpoint, model, log.csv, curves.png); required unless --evaluate");
@@ -30,7 +31,8 @@ int main(int argc, char** argv) {
                  "do not train: print this model's mean angular error on the validation set (--seed, "
                  "--validation-samples, --decoder) and exit")
       ->check(CLI::ExistingFile);
-  app.add_option("--decoder", decoder, "heat-map decoding of --evaluate: com (the paper's, what the training log records) or log-parabola");
+  clps::cli::addDecoderOption(app, decoding,
+                              "heat-map decoding of --evaluate: com (the paper's, what the training log records) or log-parabola");
   int validationLights = 0;
   app.add_option("--validation-lights", validationLights,
                  "--evaluate: each validation sample sees a random subset of this many lights (default: all)")
@@ -67,14 +69,13 @@ int main(int argc, char** argv) {
 
   return clps::cli::run(app, argc, argv, [&] {
     if (!evaluate.empty()) {
-      const auto decoding = clps::nn::parseDecoding(decoder);
       auto choice = clps::cl::selectDevice(device);
       clps::cl::Context ctx(choice.device);
       const double err =
           clps::train::validationErrorOfModel(ctx, evaluate, o.seed, o.validationSamples, o.dataThreads, decoding,
                                               validationLights);
       std::cout << "validation mean angular error: " << err << " deg (" << evaluate << ", " << o.validationSamples
-                << " samples of seed " << o.seed << ", decoder " << decoder
+                << " samples of seed " << o.seed << ", decoder " << clps::nn::decodingName(decoding)
                 << (validationLights > 0 ? ", " + std::to_string(validationLights) + " lights each" : std::string())
                 << ")\n";
       return 0;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "clps/cli/decoder_option.hpp"
 #include "clps/infer/unet4d_estimator.hpp"
 #include "clps/ps/classical.hpp"
 #include "clps/runtime/context.hpp"
@@ -145,18 +146,8 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
   app.add_option("--tile", o.unet4d.tile, "unet4d: output pixels per tile side (memory grows with its square)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("--per-patch", o.unet4d.perPatch, "unet4d: evaluate every patch through the whole network (slower; the definition)");
-  app.add_option_function<std::string>(
-         "--decoder", [&o](const std::string& name) { o.unet4d.decoding = nn::parseDecoding(name); },
-         "unet4d: heat-map decoding, com (the paper's 5x5 centre of mass) or log-parabola (unbiased on the target)")
-      ->check([](const std::string& name) {
-        try {
-          nn::parseDecoding(name);
-          return std::string();
-        } catch (const clps::Error& e) {
-          return std::string(e.what());
-        }
-      })
-      ->default_str(nn::decodingName(nn::kDefaultInferenceDecoding));
+  addDecoderOption(app, o.unet4d.decoding,
+                   "unet4d: heat-map decoding, com (the paper's 5x5 centre of mass) or log-parabola (unbiased on the target)");
 }
 
 }  // namespace clps::cli

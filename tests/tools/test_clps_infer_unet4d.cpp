@@ -154,6 +154,23 @@ TEST(ClpsTrain, ResumingWithAnotherConfigurationExitsTwo) {
   EXPECT_FALSE(fs::exists(out / "model.safetensors"));
 }
 
+// clps-train --evaluate takes the same --decoder as clps-infer and clps-eval: a bad name is a
+// usage error before any work, with the same message.
+TEST(ClpsTrain, EvaluateRejectsABadDecoderLikeTheOtherTools) {
+  const fs::path model = smallModelDir() / "checkpoint.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const auto bad = runTool("clps-train", "--evaluate " + model.string() + " --validation-samples 4 --decoder gauss");
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.output.find("expected com or log-parabola"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.output.find("validation mean angular error"), std::string::npos) << bad.output;
+  const auto eval = runTool("clps-eval", smallModelDir().string() + " --method unet4d --decoder gauss");
+  EXPECT_NE(eval.output.find("expected com or log-parabola"), std::string::npos) << eval.output;
+  EXPECT_EQ(bad.exitCode, eval.exitCode) << "the same usage error, the same exit status";
+  const auto ok = runTool("clps-train", "--evaluate " + model.string() + " --validation-samples 4 --decoder com");
+  ASSERT_EQ(ok.exitCode, 0) << ok.output;
+  EXPECT_NE(ok.output.find("decoder com"), std::string::npos) << ok.output;
+}
+
 TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
   const fs::path tmp = clps::testing::freshTempDir("train-data");
   for (const auto& [name, lights] : {std::pair<std::string, int>{"many", 60}, {"few", 20}}) {
