@@ -89,7 +89,8 @@ if [ -d "$diligent" ]; then
   done
   if [ "$quick" != 1 ]; then
     for obj in $objects; do
-      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_20" "$roots/diligent-$obj" --method unet4d --decoder "$decoder" \
+      root="$roots/diligent-$obj"
+      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_20" "$root" --method unet4d --decoder "$decoder" \
         --model "$model" --k-test 1 4 8 16 20
     done
   fi
