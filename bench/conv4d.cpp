@@ -135,9 +135,9 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
           {"cin", s.cin},         {"f", s.f},     {"cout", s.cout}, {"relu", s.relu}};
 }
 
-// The fused photometric + spatial forward (inference path) and, for the first convolution
-// (cin = 1) with `backward`, the fused backward of training (spatial backwardData into the
-// photometric weight gradient).
+// The fused photometric + spatial forward (training and inference) and, for the first
+// convolution (cin = 1) with `backward`, its backward of training: the spatial backwardData into
+// the photometric weight gradient, and the spatial weight gradient from x.
 void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
                 const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
@@ -150,8 +150,13 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
   if (!backward || s.cin != 1) return;
   nn::FirstConv4dBackward first(ctx, s);
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
-  measure(ctx, makeRecord(name + ".backward_first", shapeJson(s), first.flops(), first.bytes()),
-          [&] { first.backward(x, dy, ws, dwo); }, seconds, out);
+  cl::Buffer dws(ctx, s.spatial().weightCount() * sizeof(float));
+  measure(ctx, makeRecord(name + ".backward_first", shapeJson(s), first.photometricFlops(), first.bytes()),
+          [&] { first.photometricWeightGradient(x, dy, ws, dwo); }, seconds, out);
+  // Against the spatial op's backward_weights of the same shape (its FLOP count: the z-based
+  // pass this one replaces, though this one does 81 / (9 f) of its multiply-adds).
+  measure(ctx, makeRecord(name + ".backward_spatial_weights", shapeJson(s), first.spatialFlops(), first.bytes()),
+          [&] { first.spatialWeightGradient(x, dy, wo, dws); }, seconds, out);
 }
 
 int run(const Options& o) {

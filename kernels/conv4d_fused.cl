@@ -1,8 +1,8 @@
 // Fused forward of one separable 4D convolution: the photometric convolution (3x3 'same' over the
 // map axes v, u; FU_CIN -> FU_F) followed by the spatial convolution (3x3 'valid' over the spatial
 // axes; FU_F -> FU_COUT; optional ReLU), without writing the intermediate z to memory: it lives in
-// a private (stack, L1-resident) ring of three spatial rows. Forward only (training keeps z for
-// the backward passes and runs the two ops of photometric_conv.cl and spatial_conv.cl).
+// a private (stack, L1-resident) ring of three spatial rows. Runs the network's first pair in
+// training and inference; the first pair's backward (below) needs only x, not z.
 // Host side: src/nn/spatial_conv_fused.cpp; section in docs/kernels.md.
 //
 // Layouts (docs/kernels.md):
@@ -183,8 +183,8 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
 // flipped, channel-transposed weights, feeds the photometric weight gradient
 //   dwo[kv][ku][0][f] = sum_{n,s,t,v,u} x[n][s][t][v+kv-1][u+ku-1] * dz[n][s][t][v][u][f]
 // directly, so dz (as large as the network's 4D input times FU_F) never goes to memory. The
-// network's input needs no gradient, so dz has no other use. The spatial weight gradient runs
-// apart (spatial_conv.cl): it needs z, not dz.
+// network's input needs no gradient, so dz has no other use. The spatial weight gradient is the
+// next kernel, conv4d_first_spatial_grad (from x as well).
 //   x       [N][FU_BH][FU_BW][W][W]            (one channel)
 //   dy      [N][FU_OH][FU_OW][W][W][FU_COUT]   gradient w.r.t. the spatial pre-ReLU output
 //   wt      [3][3][FU_COUT][FU_FP]             spatial_pack_transposed layout:
@@ -298,4 +298,99 @@ __kernel void conv4d_first_backward_reduce(__global const float* restrict partia
     s = t;
   }
   dwo[i] = s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The first separable 4D convolution's spatial weight gradient, from the network input x instead
+// of the intermediate z = photometric(x, wo). With one input channel and no ReLU between the two
+// convolutions,
+//   dws[kp][kq][f][co] = sum_{n,i,j,v,u} z[n][i+kp][j+kq][v][u][f] * dy[n][i][j][v][u][co]
+//                      = sum_{tv,tu} wo[tv][tu][0][f] * G[kp][kq][tv][tu][co],
+//   G[kp][kq][tv][tu][co] = sum_{n,i,j,v,u} x[n][i+kp][j+kq][v+tv-1][u+tu-1] * dy[n][i][j][v][u][co]
+// (x zero outside its map). G has 81 x FU_COUT entries: 81 multiply-adds per output cell and
+// channel instead of 9 x FU_F (144 at f = 16), and z need not be kept from the forward pass, so
+// training runs that forward fused as inference does.
+//   x       [N][FU_BH][FU_BW][W][W]            (one channel)
+//   dy      [N][FU_OH][FU_OW][W][W][FU_COUT]   gradient w.r.t. the spatial pre-ReLU output
+//   partial [N * FU_OH * FU_OW][81][FU_COUTP]  one slice per output position (n, i, j); entry
+//                                              (kp * 3 + kq) * 9 + tv * 3 + tu
+// Launch: global N * FU_OH * FU_OW * 27, local 27. A work-group is one output position, a
+// work-item one (kp, kq, tv) of it with the three tu in registers; PoCL runs a group's work-items
+// one after the other on one core, so the position's dy maps (W x W x FU_COUT floats, 147 kB at
+// w = 48) come from memory once and from L2 for the other 26. Per cell: one dy vector, one new x
+// value (a sliding window of three along u), three vector FMAs.
+
+// dy's channel block cb at one cell (zero-padded past FU_COUT).
+inline floatV fu_load_cout(__global const float* restrict p, const int cb) {
+  if (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) return vloadV(0, p + cb * FU_VEC);
+  float t[FU_VEC];
+#pragma unroll
+  for (int l = 0; l < FU_VEC; ++l) t[l] = cb * FU_VEC + l < FU_COUT ? p[min(cb * FU_VEC + l, FU_COUT - 1)] : 0.0f;
+  return vloadV(0, t);
+}
+
+__kernel void conv4d_first_spatial_grad(__global const float* restrict x, __global const float* restrict dy,
+                                        __global float* restrict partial, const int batch) {
+  const int item = get_global_id(0);
+  const int pos = item / 27, c = item % 27;
+  if (pos >= batch * FU_OH * FU_OW) return;
+  const int tv = c % 3, kq = (c / 3) % 3, kp = c / 9;
+  const int j = pos % FU_OW, i = (pos / FU_OW) % FU_OH, n = pos / (FU_OW * FU_OH);
+  __global const float* xmap = x + (((size_t)n * FU_BH + i + kp) * FU_BW + j + kq) * FU_CELLS;
+  __global const float* dymap = dy + (size_t)pos * FU_CELLS * FU_COUT;
+  __global float* part = partial + ((size_t)pos * 81 + (kp * 3 + kq) * 9 + tv * 3) * FU_COUTP;
+  // Map rows v whose input row v + tv - 1 lies in the map.
+  const int v0 = max(0, 1 - tv), v1 = min(FU_W, FU_W + 1 - tv);
+  for (int cb = 0; cb < FU_NCB; ++cb) {
+    floatV a0 = (floatV)(0.0f), a1 = (floatV)(0.0f), a2 = (floatV)(0.0f);  // tu = 0, 1, 2
+    for (int v = v0; v < v1; ++v) {
+      __global const float* xr = xmap + (v + tv - 1) * FU_W;
+      __global const float* dyr = dymap + (size_t)v * FU_W * FU_COUT;
+      float xl = 0.0f, xc = xr[0];  // x at u - 1 and u
+      for (int u = 0; u < FU_W - 1; ++u) {
+        const float xn = xr[u + 1];
+        const floatV d = fu_load_cout(dyr + u * FU_COUT, cb);
+        a0 = fma((floatV)(xl), d, a0);
+        a1 = fma((floatV)(xc), d, a1);
+        a2 = fma((floatV)(xn), d, a2);
+        xl = xc;
+        xc = xn;
+      }
+      const floatV d = fu_load_cout(dyr + (FU_W - 1) * FU_COUT, cb);  // the last cell: x at u + 1 is 0
+      a0 = fma((floatV)(xl), d, a0);
+      a1 = fma((floatV)(xc), d, a1);
+    }
+    vstoreV(a0, 0, part + cb * FU_VEC);
+    vstoreV(a1, 0, part + FU_COUTP + cb * FU_VEC);
+    vstoreV(a2, 0, part + 2 * FU_COUTP + cb * FU_VEC);
+  }
+}
+
+// G[e][co] = sum over the positions' slices, compensated (Kahan) as above; then
+// dws[k][f][co] = sum_t wo[t][0][f] * G[k * 9 + t][co] (conv4d_first_spatial_grad_contract).
+__kernel void conv4d_first_spatial_grad_reduce(__global const float* restrict partial, __global float* restrict g,
+                                               const int slices) {
+  const int i = get_global_id(0);
+  if (i >= 81 * FU_COUT) return;
+  const int co = i % FU_COUT, e = i / FU_COUT;
+  __global const float* p = partial + e * FU_COUTP + co;
+  float s = 0.0f, c = 0.0f;
+  for (int k = 0; k < slices; ++k) {
+    const float y = p[(size_t)k * 81 * FU_COUTP] - c, t = s + y;
+    c = (t - s) - y;
+    s = t;
+  }
+  g[i] = s;
+}
+
+//   wo  [3][3][1][FU_F]            the photometric weights as the model stores them
+//   dws [3][3][FU_F][FU_COUT]
+__kernel void conv4d_first_spatial_grad_contract(__global const float* restrict g, __global const float* restrict wo,
+                                                 __global float* restrict dws) {
+  const int i = get_global_id(0);
+  if (i >= 9 * FU_F * FU_COUT) return;
+  const int co = i % FU_COUT, f = (i / FU_COUT) % FU_F, k = i / (FU_COUT * FU_F);
+  float s = 0.0f;
+  for (int t = 0; t < 9; ++t) s = fma(wo[t * FU_F + f], g[(k * 9 + t) * FU_COUT + co], s);
+  dws[i] = s;
 }

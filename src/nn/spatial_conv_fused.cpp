@@ -1,5 +1,6 @@
-// Host side of the fused photometric + spatial convolution forward (kernels/conv4d_fused.cl).
-// Weights are packed with the two ops' own pack kernels, at the fused kernel's vector width.
+// Host side of the fused photometric + spatial convolution forward and of the first pair's
+// backward (kernels/conv4d_fused.cl). Weights are packed with the two ops' own pack kernels, at
+// the fused kernel's vector width.
 #include <algorithm>
 #include <string>
 
@@ -17,6 +18,10 @@ constexpr size_t kPackLocal = 16;
 constexpr int kBackwardCellsPerItem =
     4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
 constexpr size_t kBackwardItemsPerGroup = 16;
+// conv4d_first_spatial_grad: 81 correlations of x with dy per output position, 27 work-items
+// (one work-group) per position, each with three of them in registers.
+constexpr size_t kCorrelations = 81;
+constexpr size_t kSpatialGradItemsPerPosition = 27;
 
 std::string d(const char* name, int v) {
   return std::string(" -D") + name + "=" + std::to_string(v);
@@ -84,21 +89,38 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   if (s.cin != 1)
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
   vec_ = detail::conv4dVectorWidth(s.f);
+  coutVec_ = detail::conv4dVectorWidth(s.cout);
   // The spatial backwardData's packing: the spatial program compiled for the backward geometry
   // (cout -> f), as SpatialConv builds it.
   packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed",
                                d("SC_W", s.w) + d("SC_CIN", s.cout) + d("SC_COUT", s.f) + d("SC_VEC", vec_));
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
-                         d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem);
-  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu);
-  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu);
+                         d("FU_COUT", s.cout);
+  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem));
+  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu + d("FU_VEC", vec_));
+  // The spatial weight gradient vectorises over cout (dy's channels).
+  spatialGrad_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad", fu + d("FU_VEC", coutVec_));
+  spatialReduce_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_reduce", fu + d("FU_VEC", coutVec_));
+  spatialContract_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_contract", fu + d("FU_VEC", coutVec_));
   packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.f, vec_) * sizeof(float));
   // One partial slice per work-item, i.e. per map row of a sample.
   partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * detail::paddedChannels(s.f, vec_) * sizeof(float));
+  // One slice of the 81 correlations per output position.
+  const size_t positions = static_cast<size_t>(s.n) * (s.bh - 2) * (s.bw - 2);
+  spatialPartial_ = cl::Buffer(ctx, positions * kCorrelations * detail::paddedChannels(s.cout, coutVec_) * sizeof(float));
+  correlations_ = cl::Buffer(ctx, kCorrelations * s.cout * sizeof(float));
 }
 
-void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
-                                   cl::Buffer& obsGradWeights, int n) {
+void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
+                                   const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
+                                   cl::Buffer& spatialGradWeights, int n) {
+  photometricWeightGradient(x, dy, spatialWeights, obsGradWeights, n);
+  spatialWeightGradient(x, dy, obsWeights, spatialGradWeights, n);
+}
+
+void FirstConv4dBackward::photometricWeightGradient(const cl::Buffer& x, const cl::Buffer& dy,
+                                                    const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
+                                                    int n) {
   const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
   n = s.n;
   detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
@@ -115,10 +137,35 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
 }
 
+void FirstConv4dBackward::spatialWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
+                                                cl::Buffer& spatialGradWeights, int n) {
+  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
+  n = s.n;
+  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
+  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
+  detail::requireFloats(obsWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsWeights");
+  detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialGradWeights");
+  const size_t positions = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2);
+  spatialGrad_.setArgs(x, dy, spatialPartial_, n);
+  cl::launch(ctx_, spatialGrad_, positions * kSpatialGradItemsPerPosition, kSpatialGradItemsPerPosition);
+  const size_t correlations = kCorrelations * s.cout;
+  spatialReduce_.setArgs(spatialPartial_, correlations_, static_cast<int>(positions));
+  cl::launch(ctx_, spatialReduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
+  spatialContract_.setArgs(correlations_, obsWeights, spatialGradWeights);
+  cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
+}
+
 namespace ref {
-std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights) {
+std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
+                                                         const std::vector<double>& dy,
+                                                         const std::vector<double>& spatialWeights) {
   return photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights));
+}
+
+std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
+                                                     const std::vector<double>& dy,
+                                                     const std::vector<double>& obsWeights) {
+  return spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), dy);
 }
 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,

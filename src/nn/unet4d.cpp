@@ -28,34 +28,34 @@ struct UNet4d::Node {
   cl::Buffer* gradInput = nullptr;
   cl::Buffer* output = nullptr;
   cl::Buffer* gradOutput = nullptr;
-  // The first 4D pair's spatial node (training): it also computes the photometric node's weight
-  // gradient, fused with its backwardData (FirstConv4dBackward), so the gradient w.r.t. the
-  // photometric output is never stored and that node's own backward has nothing to do.
-  std::unique_ptr<FirstConv4dBackward> fusedFirst;
-  const cl::Buffer* networkInput = nullptr;
-  cl::Buffer photometricGradWeights;
-  // The first 4D pair's spatial node (inference on patches): the pair's forward fused, from the
-  // network input with the photometric node's weights; that node then has no op and no output.
+  // The first 4D pair's spatial node: the pair's forward fused (FusedConv4d), from the network
+  // input with the photometric node's weights, and in training its backward (FirstConv4dBackward),
+  // both weight gradients from the network input and gradOutput. The photometric node then has no
+  // op and no output: z and its gradient never reach memory.
   std::unique_ptr<FusedConv4d> fusedForward;
-  cl::Buffer photometricWeights;
+  std::unique_ptr<FirstConv4dBackward> fusedBackward;
+  const cl::Buffer* networkInput = nullptr;
+  cl::Buffer photometricWeights, photometricGradWeights;
 
   void forward() {
     if (obs) obs->forward(*input, weights, *output);
     if (fusedForward) fusedForward->forward(*networkInput, photometricWeights, weights, *output);
-    if (spatial && !fusedForward) spatial->forward(*input, weights, *output);
+    if (spatial) spatial->forward(*input, weights, *output);
     if (conv) conv->forward(*input, weights, *output);
     if (tconv) tconv->forward(*input, weights, *output);
   }
   void backward() {
     if (relu) relu->backward(*output, *gradOutput, *gradOutput);  // in place: d pre-activation
-    if (obs && gradOutput) {  // no gradOutput: done by the fused first pair
+    if (obs) {
       obs->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) obs->backwardData(*gradOutput, weights, *gradInput);
     }
+    if (fusedBackward)
+      fusedBackward->backward(*networkInput, *gradOutput, photometricWeights, weights, photometricGradWeights,
+                              gradWeights);
     if (spatial) {
       spatial->backwardWeights(*input, *gradOutput, gradWeights);
       if (gradInput) spatial->backwardData(*gradOutput, weights, *gradInput);
-      if (fusedFirst) fusedFirst->backward(*networkInput, *gradOutput, weights, photometricGradWeights);
     }
     if (conv) {
       conv->backwardWeights(*input, *gradOutput, gradWeights);
@@ -134,27 +134,24 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   }
   while (s > 1) {
     const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
+    // The first pair runs fused in every mode: its input (the observation maps, one channel)
+    // needs no gradient, so its backward needs neither z nor dz (FirstConv4dBackward).
     const bool firstPair = cur == &input_ && channels == 1;
-    const bool fuseFirst = training && firstPair;
-    // Inference on patches: the first pair's forward fused (1.16x over the two ops at batch 64
-    // and 256 in clps-bench conv4d), the photometric output never stored.
-    const bool fuseForward = mode == Mode::Inference && firstPair;
-    Node& obs = makeNode(cur, gradCur, fuseForward ? 0 : mapsOut * config.f, nullptr, !fuseFirst);
-    if (!fuseForward) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
+    Node& obs = makeNode(cur, gradCur, firstPair ? 0 : mapsOut * config.f, nullptr, !firstPair);
+    if (!firstPair) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
     const size_t spatialOut = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * config.f;
     Node& sp = makeNode(obs.output, obs.gradOutput, spatialOut, nullptr);
-    SpatialConvShape ss;
-    ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
-    sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
-    if (fuseForward) {
-      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
+    if (firstPair) {
+      const FusedConv4dShape fs{n, s, s, w, 1, config.f, config.f, true};
+      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, fs);
+      if (training) sp.fusedBackward = std::make_unique<FirstConv4dBackward>(ctx_, fs);
       sp.networkInput = cur;
       sp.photometricWeights = obs.weights;
-    }
-    if (fuseFirst) {
-      sp.fusedFirst = std::make_unique<FirstConv4dBackward>(ctx_, FusedConv4dShape{n, s, s, w, 1, config.f, config.f, true});
-      sp.networkInput = cur;
       sp.photometricGradWeights = obs.gradWeights;
+    } else {
+      SpatialConvShape ss;
+      ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
+      sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
     }
     cur = sp.output;
     gradCur = sp.gradOutput;
@@ -312,7 +309,7 @@ cl::Buffer UNet4d::layerWeights(const std::string& layerName) const {
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {
   for (const auto& n : nodes_)
     if (n->spec.name == layerName) {
-      if (!n->output)  // the first photometric convolution's, fused away in Mode::Inference
+      if (!n->output)  // the first photometric convolution's, fused away
         throw clps::Error("UNet4d: layer " + layerName + " keeps no activation in this mode");
       return *n->output;
     }

@@ -200,17 +200,17 @@ TEST(FusedConv4d, MatchesReference) {
   EXPECT_THROW(conv.forward(bx, bwo, bws, by.buffer(), 4), clps::Error);
 }
 
-// The first 4D convolution's fused backward (spatial backwardData into the photometric weight
-// gradient) against the two references in sequence: the model's shape at an odd map width,
-// a non-square tile, odd channel counts (f not a multiple of the vector width), a smaller batch
-// than built; cin other than 1 is refused.
+// The first 4D convolution's backward (both weight gradients from x and dy) against the
+// references by the definitions (spatial backwardData into the photometric weight gradient; the
+// spatial weight gradient of z = photometric(x)): the model's shape at an odd map width and at
+// w = 48, a non-square tile, odd channel counts (f and cout not multiples of the vector width,
+// cout over one vector), a smaller batch than built; cin other than 1 is refused.
 TEST(FirstConv4dBackward, MatchesReference) {
   auto& ctx = testContext();
   const std::vector<std::pair<nn::FusedConv4dShape, int>> cases = {
-      {{2, 5, 5, 7, 1, 16, 16, true}, 2},
-      {{1, 5, 6, 9, 1, 16, 16, true}, 1},
-      {{1, 4, 5, 13, 1, 5, 17, false}, 1},
-      {{3, 5, 5, 11, 1, 16, 16, true}, 2},
+      {{2, 5, 5, 7, 1, 16, 16, true}, 2},  {{1, 5, 6, 9, 1, 16, 16, true}, 1},
+      {{1, 4, 5, 13, 1, 5, 17, false}, 1}, {{3, 5, 5, 11, 1, 16, 16, true}, 2},
+      {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, 48, 1, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
     SCOPED_TRACE("n=" + std::to_string(n) + "/" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" +
@@ -222,16 +222,24 @@ TEST(FirstConv4dBackward, MatchesReference) {
     used.n = n;
     const auto x = rng.uniformVector(used.photometric().inputCount());
     const auto dy = rng.uniformVector(used.spatial().outputCount());
+    const auto wo = rng.uniformVector(s.photometric().weightCount());
     const auto ws = rng.uniformVector(s.spatial().weightCount());
-    CanaryBuffer bx(ctx, x.size()), bdy(ctx, dy.size()), bws(ctx, ws.size()), bdw(ctx, s.photometric().weightCount());
+    CanaryBuffer bx(ctx, x.size()), bdy(ctx, dy.size()), bwo(ctx, wo.size()), bws(ctx, ws.size()),
+        bdwo(ctx, s.photometric().weightCount()), bdws(ctx, s.spatial().weightCount());
     bx.write(x);
     bdy.write(dy);
+    bwo.write(wo);
     bws.write(ws);
-    op.backward(bx, bdy, bws, bdw.buffer(), n);
+    op.backward(bx, bdy, bwo, bws, bdwo.buffer(), bdws.buffer(), n);
     ctx.finish();
-    EXPECT_TRUE(compareNear("first backward dwo", bdw.read(),
-                            nn::ref::firstConv4dBackward(used, toDouble(x), toDouble(dy), toDouble(ws)), kBackwardTol));
-    EXPECT_TRUE(bdw.canaryIntact("first backward dwo"));
+    EXPECT_TRUE(compareNear("first backward dwo", bdwo.read(),
+                            nn::ref::firstConv4dPhotometricWeightGradient(used, toDouble(x), toDouble(dy), toDouble(ws)),
+                            kBackwardTol));
+    EXPECT_TRUE(compareNear("first backward dws", bdws.read(),
+                            nn::ref::firstConv4dSpatialWeightGradient(used, toDouble(x), toDouble(dy), toDouble(wo)),
+                            kBackwardTol));
+    EXPECT_TRUE(bdwo.canaryIntact("first backward dwo"));
+    EXPECT_TRUE(bdws.canaryIntact("first backward dws"));
   }
   EXPECT_THROW(nn::FirstConv4dBackward(ctx, nn::FusedConv4dShape{1, 5, 5, 7, 3, 16, 16, true}), clps::Error);
 }

@@ -59,6 +59,10 @@ TEST(UNet4dGolden, ReproducesThePyTorchReferenceForThreeSteps) {
     net.forward(input);
     if (step == 0) {  // layer by layer, so a failure points at the first layer that disagrees
       for (const auto& l : config.layers()) {
+        if (l.name == "conv1_obs") {  // fused away: the first pair runs as one op (FusedConv4d)
+          EXPECT_THROW(net.activation(l.name), clps::Error);
+          continue;
+        }
         const auto expected = fixture.floats("step0/act/" + l.name);
         EXPECT_TRUE(compareNear(l.name + " activation", net.activation(l.name).read<float>(expected.size()), expected,
                                 kForwardTol));

@@ -67,9 +67,9 @@ class SpatialConv {
 
 // One separable 4D convolution's forward, fused (kernels/conv4d_fused.cl): the photometric
 // convolution cin -> f followed by the spatial convolution f -> cout (+ ReLU), with the
-// intermediate kept in a private ring of three spatial rows instead of memory. Runs the first
-// pair of inference on patches (UNet4d::Mode::Inference); training runs the two ops separately
-// because their backward passes need the intermediate.
+// intermediate kept in a private ring of three spatial rows instead of memory. Runs the network's
+// first pair in training and in inference on patches (UNet4d); FirstConv4dBackward is its
+// backward, which needs only the pair's input.
 //   x [n][bh][bw][w][w][cin] -> y [n][bh-2][bw-2][w][w][cout]; weights as the two ops take them.
 struct FusedConv4dShape {
   int n = 1, bh = 5, bw = 5, w = 48, cin = 1, f = 16, cout = 16;
@@ -105,30 +105,40 @@ class FusedConv4d {
 };
 
 // The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
-// observation maps, needs no gradient), fused (kernels/conv4d_fused.cl): the spatial
-// convolution's backwardData feeds the photometric weight gradient without writing the
-// intermediate's gradient dz. The spatial weight gradient stays SpatialConv::backwardWeights (it
-// needs z, not dz). Shapes as FusedConv4dShape with cin = 1.
+// observation maps, needs no gradient), from the pair's input x and dy alone
+// (kernels/conv4d_fused.cl), so the intermediate z and its gradient dz never reach memory:
+//   - the photometric weight gradient: the spatial convolution's backwardData, fused into it;
+//   - the spatial weight gradient: from x and dy through the 81 x cout correlations G of x with dy,
+//     contracted with the photometric weights (no ReLU between the two convolutions).
+// Shapes as FusedConv4dShape with cin = 1. Every call is enqueued without waiting and takes any
+// batch n from 1 up to the constructed one; dy is the gradient w.r.t. the spatial pre-ReLU output.
 class FirstConv4dBackward {
  public:
   using Shape = FusedConv4dShape;
   FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
-  // obsGradWeights [3][3][1][f] from the input x and dy, the gradient w.r.t. the spatial
-  // pre-ReLU output; enqueued without waiting, any batch n from 1 up to the constructed one.
-  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
+  // Both weight gradients (what training runs).
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
+                const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights, cl::Buffer& spatialGradWeights,
                 int n = -1);
-  // FLOP of the two passes it replaces (spatial backwardData, photometric weight gradient) and
-  // compulsory traffic (x, dy, both weights): the same counts as the fused forward's.
-  double flops() const { return shape_.flops(); }
+  // obsGradWeights [3][3][1][f].
+  void photometricWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
+                                 cl::Buffer& obsGradWeights, int n = -1);
+  // spatialGradWeights [3][3][f][cout].
+  void spatialWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
+                             cl::Buffer& spatialGradWeights, int n = -1);
+  // FLOP of the passes each replaces (photometric: spatial backwardData + photometric weight
+  // gradient; spatial: the spatial weight gradient from z) and compulsory traffic (x, dy, weights).
+  double photometricFlops() const { return shape_.flops(); }
+  double spatialFlops() const { return shape_.spatial().flops(); }
   double bytes() const { return shape_.bytes(); }
 
  private:
   cl::Context& ctx_;
   Shape shape_;
-  int vec_ = 16;
-  cl::Kernel packTransposed_, fused_, reduce_;
-  cl::Buffer packedTransposed_, partial_;
+  int vec_ = 16, coutVec_ = 16;
+  cl::Kernel packTransposed_, fused_, reduce_, spatialGrad_, spatialReduce_, spatialContract_;
+  cl::Buffer packedTransposed_, partial_, spatialPartial_, correlations_;
 };
 
 namespace ref {
@@ -144,10 +154,14 @@ std::vector<double> spatialConvBackwardWeights(const SpatialConvShape& s, const 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
                                        const std::vector<double>& obsWeights,
                                        const std::vector<double>& spatialWeights);
-// The first convolution's fused backward: the photometric weight gradient of the spatial
-// backwardData.
-std::vector<double> firstConv4dBackward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                        const std::vector<double>& dy, const std::vector<double>& spatialWeights);
+// The first convolution's backward by the definitions: the photometric weight gradient of the
+// spatial backwardData, and the spatial weight gradient of z = photometric(x).
+std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
+                                                         const std::vector<double>& dy,
+                                                         const std::vector<double>& spatialWeights);
+std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
+                                                     const std::vector<double>& dy,
+                                                     const std::vector<double>& obsWeights);
 }  // namespace ref
 
 }  // namespace clps::nn

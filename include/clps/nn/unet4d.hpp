@@ -70,7 +70,7 @@ class UNet4d {
   cl::Buffer layerWeights(const std::string& layerName) const;
 
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging;
-  // throws for conv1_obs in Mode::Inference (the first pair runs fused, that output never exists).
+  // throws for conv1_obs (the first pair runs fused in every mode, that output never exists).
   const cl::Buffer& activation(const std::string& layerName) const;
 
  private:
