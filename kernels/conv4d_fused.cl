@@ -283,21 +283,24 @@ __kernel void conv4d_first_backward(__global const float* restrict x, __global c
   }
 }
 
-// dwo[tap][0][f] = sum over the work-items' slices (no float atomics). Compensated (Kahan)
-// summation: there are N * W * FU_UBLOCKS slices (tens of thousands at training batches).
-__kernel void conv4d_first_backward_reduce(__global const float* restrict partial, __global float* restrict dwo,
-                                           const int items) {
+// The weight gradients' sums over the work-items' slices (no float atomics): slice k holds rows x
+// cols values at row stride colsPadded; out[row * cols + col] = sum_k slice_k[row][col].
+// Compensated (Kahan) summation: there are up to tens of thousands of slices at training batches.
+// conv4d_first_backward: rows 9 (taps), cols FU_F, N * W slices; conv4d_first_spatial_grad:
+// rows 81 (correlations), cols FU_COUT, N * FU_OH * FU_OW slices.
+__kernel void conv4d_reduce_slices(__global const float* restrict partial, __global float* restrict out,
+                                   const int slices, const int rows, const int cols, const int colsPadded) {
   const int i = get_global_id(0);
-  if (i >= 9 * FU_F) return;
-  const int f = i % FU_F, tap = i / FU_F;
-  __global const float* p = partial + tap * FU_FP + f;
+  if (i >= rows * cols) return;
+  __global const float* p = partial + (i / cols) * colsPadded + i % cols;
+  const size_t stride = (size_t)rows * colsPadded;
   float s = 0.0f, c = 0.0f;
-  for (int k = 0; k < items; ++k) {
-    const float y = p[(size_t)k * 9 * FU_FP] - c, t = s + y;
+  for (int k = 0; k < slices; ++k) {
+    const float y = p[(size_t)k * stride] - c, t = s + y;
     c = (t - s) - y;
     s = t;
   }
-  dwo[i] = s;
+  out[i] = s;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -366,23 +369,8 @@ __kernel void conv4d_first_spatial_grad(__global const float* restrict x, __glob
   }
 }
 
-// G[e][co] = sum over the positions' slices, compensated (Kahan) as above; then
-// dws[k][f][co] = sum_t wo[t][0][f] * G[k * 9 + t][co] (conv4d_first_spatial_grad_contract).
-__kernel void conv4d_first_spatial_grad_reduce(__global const float* restrict partial, __global float* restrict g,
-                                               const int slices) {
-  const int i = get_global_id(0);
-  if (i >= 81 * FU_COUT) return;
-  const int co = i % FU_COUT, e = i / FU_COUT;
-  __global const float* p = partial + e * FU_COUTP + co;
-  float s = 0.0f, c = 0.0f;
-  for (int k = 0; k < slices; ++k) {
-    const float y = p[(size_t)k * 81 * FU_COUTP] - c, t = s + y;
-    c = (t - s) - y;
-    s = t;
-  }
-  g[i] = s;
-}
-
+// dws[k][f][co] = sum_t wo[t][0][f] * G[k * 9 + t][co], G the reduced correlations
+// (conv4d_reduce_slices).
 //   wo  [3][3][1][FU_F]            the photometric weights as the model stores them
 //   dws [3][3][FU_F][FU_COUT]
 __kernel void conv4d_first_spatial_grad_contract(__global const float* restrict g, __global const float* restrict wo,

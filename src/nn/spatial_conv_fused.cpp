@@ -97,10 +97,9 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
                          d("FU_COUT", s.cout);
   fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem));
-  reduce_ = ctx.kernel("conv4d_fused", "conv4d_first_backward_reduce", fu + d("FU_VEC", vec_));
+  reduce_ = ctx.kernel("conv4d_fused", "conv4d_reduce_slices", fu + d("FU_VEC", vec_));
   // The spatial weight gradient vectorises over cout (dy's channels).
   spatialGrad_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad", fu + d("FU_VEC", coutVec_));
-  spatialReduce_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_reduce", fu + d("FU_VEC", coutVec_));
   spatialContract_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_contract", fu + d("FU_VEC", coutVec_));
   packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.f, vec_) * sizeof(float));
   // One partial slice per work-item, i.e. per map row of a sample.
@@ -133,7 +132,8 @@ void FirstConv4dBackward::photometricWeightGradient(const cl::Buffer& x, const c
   fused_.setArgs(x, dy, packedTransposed_, partial_, n);
   const size_t rows = static_cast<size_t>(n) * s.w;
   cl::launch(ctx_, fused_, cl::roundUp(rows, kBackwardItemsPerGroup), kBackwardItemsPerGroup);
-  reduce_.setArgs(partial_, obsGradWeights, static_cast<int>(rows));
+  reduce_.setArgs(partial_, obsGradWeights, static_cast<int>(rows), 9, s.f,
+                  static_cast<int>(detail::paddedChannels(s.f, vec_)));
   cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
 }
 
@@ -149,8 +149,9 @@ void FirstConv4dBackward::spatialWeightGradient(const cl::Buffer& x, const cl::B
   spatialGrad_.setArgs(x, dy, spatialPartial_, n);
   cl::launch(ctx_, spatialGrad_, positions * kSpatialGradItemsPerPosition, kSpatialGradItemsPerPosition);
   const size_t correlations = kCorrelations * s.cout;
-  spatialReduce_.setArgs(spatialPartial_, correlations_, static_cast<int>(positions));
-  cl::launch(ctx_, spatialReduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
+  reduce_.setArgs(spatialPartial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
+                  static_cast<int>(detail::paddedChannels(s.cout, coutVec_)));
+  cl::launch(ctx_, reduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
   spatialContract_.setArgs(correlations_, obsWeights, spatialGradWeights);
   cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
 }

@@ -137,7 +137,7 @@ class FirstConv4dBackward {
   cl::Context& ctx_;
   Shape shape_;
   int vec_ = 16, coutVec_ = 16;
-  cl::Kernel packTransposed_, fused_, reduce_, spatialGrad_, spatialReduce_, spatialContract_;
+  cl::Kernel packTransposed_, fused_, reduce_, spatialGrad_, spatialContract_;  // reduce_: both gradients' sums
   cl::Buffer packedTransposed_, partial_, spatialPartial_, correlations_;
 };
 
