@@ -310,7 +310,7 @@ const cl::Buffer& UNet4d::activation(const std::string& layerName) const {
   for (const auto& n : nodes_)
     if (n->spec.name == layerName) {
       if (!n->output)  // the first photometric convolution's, fused away
-        throw clps::Error("UNet4d: layer " + layerName + " keeps no activation in this mode");
+        throw clps::Error("UNet4d: layer " + layerName + " keeps no activation (the first pair runs fused)");
       return *n->output;
     }
   throw clps::Error("UNet4d: no layer named " + layerName);
