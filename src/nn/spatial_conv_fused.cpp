@@ -110,6 +110,14 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   correlations_ = cl::Buffer(ctx, kCorrelations * s.cout * sizeof(float));
 }
 
+// The shape at batch n, with x and dy checked against it (both gradients read them).
+FirstConv4dBackward::Shape FirstConv4dBackward::checkedInputs(const cl::Buffer& x, const cl::Buffer& dy, int n) const {
+  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
+  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
+  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
+  return s;
+}
+
 void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
                                    const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
                                    cl::Buffer& spatialGradWeights, int n) {
@@ -120,10 +128,8 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
 void FirstConv4dBackward::photometricWeightGradient(const cl::Buffer& x, const cl::Buffer& dy,
                                                     const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
                                                     int n) {
-  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
+  const Shape s = checkedInputs(x, dy, n);
   n = s.n;
-  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
-  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialWeights");
   detail::requireFloats(obsGradWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsGradWeights");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.f, vec_);
@@ -139,10 +145,8 @@ void FirstConv4dBackward::photometricWeightGradient(const cl::Buffer& x, const c
 
 void FirstConv4dBackward::spatialWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
                                                 cl::Buffer& spatialGradWeights, int n) {
-  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
+  const Shape s = checkedInputs(x, dy, n);
   n = s.n;
-  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
-  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
   detail::requireFloats(obsWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsWeights");
   detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialGradWeights");
   const size_t positions = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2);

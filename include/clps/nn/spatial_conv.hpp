@@ -134,6 +134,7 @@ class FirstConv4dBackward {
   double bytes() const { return shape_.bytes(); }
 
  private:
+  Shape checkedInputs(const cl::Buffer& x, const cl::Buffer& dy, int n) const;
   cl::Context& ctx_;
   Shape shape_;
   int vec_ = 16, coutVec_ = 16;
