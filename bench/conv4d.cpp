@@ -136,8 +136,10 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
 }
 
 // The fused photometric + spatial forward (training and inference) and, for the first
-// convolution (cin = 1) with `backward`, its backward of training: the spatial backwardData into
-// the photometric weight gradient, and the spatial weight gradient from x.
+// convolution (cin = 1) with `backward`, its backward of training: both weight gradients from the
+// correlations of x with dy. Its FLOP are the multiply-adds it does; "replaced_flop" in its shape
+// holds those of the three passes it replaces (the spatial weight gradient from z, the spatial
+// backwardData, the photometric weight gradient of dz).
 void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
                 const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
@@ -151,12 +153,10 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
   nn::FirstConv4dBackward first(ctx, s);
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
   cl::Buffer dws(ctx, s.spatial().weightCount() * sizeof(float));
-  measure(ctx, makeRecord(name + ".backward_first", shapeJson(s), first.photometricFlops(), first.bytes()),
-          [&] { first.photometricWeightGradient(x, dy, ws, dwo); }, seconds, out);
-  // Against the spatial op's backward_weights of the same shape (its FLOP count: the z-based
-  // pass this one replaces, though this one does 81 / (9 f) of its multiply-adds).
-  measure(ctx, makeRecord(name + ".backward_spatial_weights", shapeJson(s), first.spatialFlops(), first.bytes()),
-          [&] { first.spatialWeightGradient(x, dy, wo, dws); }, seconds, out);
+  nlohmann::json shape = shapeJson(s);
+  shape["replaced_flop"] = first.replacedFlops();
+  measure(ctx, makeRecord(name + ".backward_first", shape, first.flops(), first.bytes()),
+          [&] { first.backward(x, dy, wo, ws, dwo, dws); }, seconds, out);
 }
 
 int run(const Options& o) {

@@ -66,6 +66,7 @@
 #define FU_UBLOCKS CLPS_DIV_UP(FU_W, FU_R)
 #define FU_JBLOCKS CLPS_DIV_UP(FU_OW, FU_J)
 #define FU_ZCOLS (FU_J + 2)
+#define FU_CELLS (FU_W * FU_W)
 
 // z of FU_R cells at one map row, channel block fb, from one input map `xmap` ([W][W][CIN]).
 // Same scheme as photometric_conv.cl (pointers per input cell, clamped, so LLVM's SLP vectoriser
@@ -177,117 +178,10 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
   }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Fused backward of the network's first separable 4D convolution (photometric 1 -> FU_F, then
-// spatial FU_F -> FU_COUT): the spatial backwardData, dz = the 'full' convolution of dy with the
-// flipped, channel-transposed weights, feeds the photometric weight gradient
-//   dwo[kv][ku][0][f] = sum_{n,s,t,v,u} x[n][s][t][v+kv-1][u+ku-1] * dz[n][s][t][v][u][f]
-// directly, so dz (as large as the network's 4D input times FU_F) never goes to memory. The
-// network's input needs no gradient, so dz has no other use. The spatial weight gradient is the
-// next kernel, conv4d_first_spatial_grad (from x as well).
-//   x       [N][FU_BH][FU_BW][W][W]            (one channel)
-//   dy      [N][FU_OH][FU_OW][W][W][FU_COUT]   gradient w.r.t. the spatial pre-ReLU output
-//   wt      [3][3][FU_COUT][FU_FP]             spatial_pack_transposed layout:
-//                                              wt[ki][kj][co][f] = ws[2-ki][2-kj][f][co]
-//   partial [N * W * FU_UBLOCKS][9][FU_FP]  one slice per work-item, summed by the reduction
-// Launch: global N * W, any local size. Work-item = map row v of sample n, in blocks of FU_R
-// consecutive cells u0..; for each block it walks all FU_BH x FU_BW positions of z a row of
-// positions at a time (FU_BW x FU_R dz accumulators: each dy value loaded feeds three positions,
-// 0.42 loads per FMA at 4 cells), the block's dy cells (3 x 3 positions x FU_R cells) in L1; at
-// each position the x window it needs (3 rows x FU_R + 2 cells) is loaded once, halo zeroed,
-// for the 9 x FU_R gradient FMAs. One partial slice per work-item (per map row): the reduction
-// sums N * W of them.
-
-#define FU_CELLS (FU_W * FU_W)
-
-__kernel void conv4d_first_backward(__global const float* restrict x, __global const float* restrict dy,
-                                    __global const float* restrict wt, __global float* restrict partial,
-                                    const int batch) {
-  const int row = get_global_id(0);
-  if (row >= batch * FU_W) return;
-  const int v = row % FU_W, n = row / FU_W;
-  __global float* part = partial + (size_t)row * 9 * FU_FP;
-  for (int fb = 0; fb < FU_NFB; ++fb) {
-    floatV dw[9];
-#pragma unroll
-    for (int k = 0; k < 9; ++k) dw[k] = (floatV)(0.0f);
-    __global const float* wfb = wt + fb * FU_VEC;
-    for (int ub = 0; ub < FU_UBLOCKS; ++ub) {
-      const int u0 = ub * FU_R;
-      // Cells past the row's end (last block when W % R != 0) read the last cell; their dz is zeroed.
-      int cellOff[FU_R];
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) cellOff[r] = (v * FU_W + min(u0 + r, FU_W - 1)) * FU_COUT;
-      for (int s = 0; s < FU_BH; ++s) {
-        // dz of the whole row s (FU_BW positions t) for the FU_R cells: each dy value loaded feeds
-        // three positions (t = jj + 2 - kj), the three tap weights are loaded once per channel.
-        floatV acc[FU_BW][FU_R];
-#pragma unroll
-        for (int t = 0; t < FU_BW; ++t)
-#pragma unroll
-          for (int r = 0; r < FU_R; ++r) acc[t][r] = (floatV)(0.0f);
-        for (int ki = 0; ki < 3; ++ki) {
-          const int ii = s + ki - 2;
-          if (ii < 0 || ii >= FU_OH) continue;
-          __global const float* dys = dy + ((size_t)n * FU_OH + ii) * FU_OW * FU_CELLS * FU_COUT;
-          __global const float* wk = wfb + ki * 3 * FU_COUT * FU_FP;
-          __global const float* dyc[FU_R];
-#pragma unroll
-          for (int r = 0; r < FU_R; ++r) dyc[r] = dys + cellOff[r];
-          for (int co = 0; co < FU_COUT; ++co) {
-            const floatV w0 = vloadV(0, wk + co * FU_FP);
-            const floatV w1 = vloadV(0, wk + (FU_COUT + co) * FU_FP);
-            const floatV w2 = vloadV(0, wk + (2 * FU_COUT + co) * FU_FP);
-#pragma unroll
-            for (int jj = 0; jj < FU_OW; ++jj) {
-#pragma unroll
-              for (int r = 0; r < FU_R; ++r) {
-                const floatV d = (floatV)(dyc[r][jj * FU_CELLS * FU_COUT + co]);
-                acc[jj + 2][r] = fma(d, w0, acc[jj + 2][r]);
-                acc[jj + 1][r] = fma(d, w1, acc[jj + 1][r]);
-                acc[jj][r] = fma(d, w2, acc[jj][r]);
-              }
-            }
-          }
-        }
-#pragma unroll
-        for (int t = 0; t < FU_BW; ++t) {
-          if (FU_W % FU_R != 0) {
-#pragma unroll
-            for (int r = 0; r < FU_R; ++r)
-              if (u0 + r >= FU_W) acc[t][r] = (floatV)(0.0f);
-          }
-          // acc[t][r] = dz at (s, t), cell (v, u0 + r): its share of the photometric weight gradient.
-          __global const float* xmap = x + ((size_t)n * FU_BH * FU_BW + s * FU_BW + t) * FU_CELLS;
-          for (int kv = 0; kv < 3; ++kv) {
-            const int vv = v + kv - 1;
-            if (vv < 0 || vv >= FU_W) continue;
-            float xw[FU_R + 2];
-#pragma unroll
-            for (int k = 0; k < FU_R + 2; ++k) {
-              const int uu = u0 - 1 + k;
-              xw[k] = uu >= 0 && uu < FU_W ? xmap[vv * FU_W + clamp(uu, 0, FU_W - 1)] : 0.0f;
-            }
-#pragma unroll
-            for (int ku = 0; ku < 3; ++ku) {
-#pragma unroll
-              for (int r = 0; r < FU_R; ++r)
-                dw[kv * 3 + ku] = fma((floatV)(xw[r + ku]), acc[t][r], dw[kv * 3 + ku]);
-            }
-          }
-        }
-      }
-    }
-#pragma unroll
-    for (int k = 0; k < 9; ++k) vstoreV(dw[k], 0, part + k * FU_FP + fb * FU_VEC);
-  }
-}
-
-// The weight gradients' sums over the work-items' slices (no float atomics): slice k holds rows x
-// cols values at row stride colsPadded; out[row * cols + col] = sum_k slice_k[row][col].
-// Compensated (Kahan) summation: there are up to tens of thousands of slices at training batches.
-// conv4d_first_backward: rows 9 (taps), cols FU_F, N * W slices; conv4d_first_spatial_grad:
-// rows 81 (correlations), cols FU_COUT, N * FU_OH * FU_OW slices.
+// The sum over the work-items' slices (no float atomics): slice k holds rows x cols values at row
+// stride colsPadded; out[row * cols + col] = sum_k slice_k[row][col]. Compensated (Kahan)
+// summation: there are tens of thousands of slices at training batches.
+// conv4d_first_grad_correlations: rows 81 (correlations), cols FU_COUT, N * FU_OH * FU_OW slices.
 __kernel void conv4d_reduce_slices(__global const float* restrict partial, __global float* restrict out,
                                    const int slices, const int rows, const int cols, const int colsPadded) {
   const int i = get_global_id(0);
@@ -304,15 +198,20 @@ __kernel void conv4d_reduce_slices(__global const float* restrict partial, __glo
 }
 
 // ---------------------------------------------------------------------------------------------
-// The first separable 4D convolution's spatial weight gradient, from the network input x instead
-// of the intermediate z = photometric(x, wo). With one input channel and no ReLU between the two
-// convolutions,
-//   dws[kp][kq][f][co] = sum_{n,i,j,v,u} z[n][i+kp][j+kq][v][u][f] * dy[n][i][j][v][u][co]
-//                      = sum_{tv,tu} wo[tv][tu][0][f] * G[kp][kq][tv][tu][co],
+// The backward pass of the network's first separable 4D convolution (photometric 1 -> FU_F, then
+// spatial FU_F -> FU_COUT), both weight gradients from the network input x and dy. The input
+// needs no gradient, and there is one input channel and no ReLU between the two convolutions, so
+// both gradients are contractions of the same 81 x FU_COUT correlations of x with dy,
 //   G[kp][kq][tv][tu][co] = sum_{n,i,j,v,u} x[n][i+kp][j+kq][v+tv-1][u+tu-1] * dy[n][i][j][v][u][co]
-// (x zero outside its map). G has 81 x FU_COUT entries: 81 multiply-adds per output cell and
-// channel instead of 9 x FU_F (144 at f = 16), and z need not be kept from the forward pass, so
-// training runs that forward fused as inference does.
+// (x zero outside its map), with the other convolution's weights:
+//   dws[kp][kq][f][co]  = sum_{n,i,j,v,u} z[n][i+kp][j+kq][v][u][f] * dy[n][i][j][v][u][co]
+//                       = sum_{tv,tu} wo[tv][tu][0][f] * G[kp][kq][tv][tu][co]
+//   dwo[tv][tu][0][f]   = sum_{n,s,t,v,u} x[n][s][t][v+tv-1][u+tu-1] * dz[n][s][t][v][u][f]
+//                       = sum_{kp,kq,co} ws[kp][kq][f][co] * G[kp][kq][tv][tu][co]
+// (z = photometric(x), dz = the spatial backwardData of dy). Per output cell and channel G costs
+// 81 multiply-adds; the passes it replaces cost 9 f (the spatial weight gradient from z) + 9 f
+// (dz) + 25 (dz into the photometric weight gradient, b = 5, cout = f): 313 at f = 16. Neither z
+// nor dz is needed, so training runs the pair's forward fused as inference does.
 //   x       [N][FU_BH][FU_BW][W][W]            (one channel)
 //   dy      [N][FU_OH][FU_OW][W][W][FU_COUT]   gradient w.r.t. the spatial pre-ReLU output
 //   partial [N * FU_OH * FU_OW][81][FU_COUTP]  one slice per output position (n, i, j); entry
@@ -332,8 +231,8 @@ inline floatV fu_load_cout(__global const float* restrict p, const int cb) {
   return vloadV(0, t);
 }
 
-__kernel void conv4d_first_spatial_grad(__global const float* restrict x, __global const float* restrict dy,
-                                        __global float* restrict partial, const int batch) {
+__kernel void conv4d_first_grad_correlations(__global const float* restrict x, __global const float* restrict dy,
+                                             __global float* restrict partial, const int batch) {
   const int item = get_global_id(0);
   const int pos = item / 27, c = item % 27;
   if (pos >= batch * FU_OH * FU_OW) return;
@@ -369,10 +268,9 @@ __kernel void conv4d_first_spatial_grad(__global const float* restrict x, __glob
   }
 }
 
-// dws[k][f][co] = sum_t wo[t][0][f] * G[k * 9 + t][co], G the reduced correlations
-// (conv4d_reduce_slices).
-//   wo  [3][3][1][FU_F]            the photometric weights as the model stores them
-//   dws [3][3][FU_F][FU_COUT]
+// The two weight gradients from the reduced correlations G [81][FU_COUT] (conv4d_reduce_slices),
+// both weights as the model stores them: wo [3][3][1][FU_F], ws [3][3][FU_F][FU_COUT].
+// dws[k][f][co] = sum_t wo[t][0][f] * G[k * 9 + t][co]; global 9 * FU_F * FU_COUT.
 __kernel void conv4d_first_spatial_grad_contract(__global const float* restrict g, __global const float* restrict wo,
                                                  __global float* restrict dws) {
   const int i = get_global_id(0);
@@ -381,4 +279,17 @@ __kernel void conv4d_first_spatial_grad_contract(__global const float* restrict 
   float s = 0.0f;
   for (int t = 0; t < 9; ++t) s = fma(wo[t * FU_F + f], g[(k * 9 + t) * FU_COUT + co], s);
   dws[i] = s;
+}
+
+// dwo[t][0][f] = sum_{k,co} ws[k][f][co] * G[k * 9 + t][co]; global 9 * FU_F.
+__kernel void conv4d_first_photometric_grad_contract(__global const float* restrict g,
+                                                     __global const float* restrict ws,
+                                                     __global float* restrict dwo) {
+  const int i = get_global_id(0);
+  if (i >= 9 * FU_F) return;
+  const int f = i % FU_F, t = i / FU_F;
+  float s = 0.0f;
+  for (int k = 0; k < 9; ++k)
+    for (int co = 0; co < FU_COUT; ++co) s = fma(ws[(k * FU_F + f) * FU_COUT + co], g[(k * 9 + t) * FU_COUT + co], s);
+  dwo[i] = s;
 }

@@ -15,13 +15,10 @@ constexpr int kCellsPerItem = 8;       // FU_R
 constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
 constexpr size_t kRowsPerGroup = 2;
 constexpr size_t kPackLocal = 16;
-constexpr int kBackwardCellsPerItem =
-    4;  // FU_R of conv4d_first_backward: 5 x 4 dz + 9 gradient accumulators (measured best of 2, 3, 4)
-constexpr size_t kBackwardItemsPerGroup = 16;
-// conv4d_first_spatial_grad: 81 correlations of x with dy per output position, 27 work-items
-// (one work-group) per position, each with three of them in registers.
+// conv4d_first_grad_correlations: 81 correlations of x with dy per output position, 27
+// work-items (one work-group) per position, each with three of them in registers.
 constexpr size_t kCorrelations = 81;
-constexpr size_t kSpatialGradItemsPerPosition = 27;
+constexpr size_t kCorrelationItemsPerPosition = 27;
 
 std::string d(const char* name, int v) {
   return std::string(" -D") + name + "=" + std::to_string(v);
@@ -88,76 +85,47 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   const auto& s = shape_;
   if (s.cin != 1)
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
-  vec_ = detail::conv4dVectorWidth(s.f);
+  // The correlations vectorise over cout (dy's channels).
   coutVec_ = detail::conv4dVectorWidth(s.cout);
-  // The spatial backwardData's packing: the spatial program compiled for the backward geometry
-  // (cout -> f), as SpatialConv builds it.
-  packTransposed_ = ctx.kernel("spatial_conv", "spatial_pack_transposed",
-                               d("SC_W", s.w) + d("SC_CIN", s.cout) + d("SC_COUT", s.f) + d("SC_VEC", vec_));
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
-                         d("FU_COUT", s.cout);
-  fused_ = ctx.kernel("conv4d_fused", "conv4d_first_backward", fu + d("FU_VEC", vec_) + d("FU_R", kBackwardCellsPerItem));
-  reduce_ = ctx.kernel("conv4d_fused", "conv4d_reduce_slices", fu + d("FU_VEC", vec_));
-  // The spatial weight gradient vectorises over cout (dy's channels).
-  spatialGrad_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad", fu + d("FU_VEC", coutVec_));
-  spatialContract_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_contract", fu + d("FU_VEC", coutVec_));
-  packedTransposed_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.f, vec_) * sizeof(float));
-  // One partial slice per work-item, i.e. per map row of a sample.
-  partial_ = cl::Buffer(ctx, static_cast<size_t>(s.n) * s.w * 9 * detail::paddedChannels(s.f, vec_) * sizeof(float));
+                         d("FU_COUT", s.cout) + d("FU_VEC", coutVec_);
+  correlate_ = ctx.kernel("conv4d_fused", "conv4d_first_grad_correlations", fu);
+  reduce_ = ctx.kernel("conv4d_fused", "conv4d_reduce_slices", fu);
+  spatialContract_ = ctx.kernel("conv4d_fused", "conv4d_first_spatial_grad_contract", fu);
+  photometricContract_ = ctx.kernel("conv4d_fused", "conv4d_first_photometric_grad_contract", fu);
   // One slice of the 81 correlations per output position.
   const size_t positions = static_cast<size_t>(s.n) * (s.bh - 2) * (s.bw - 2);
-  spatialPartial_ = cl::Buffer(ctx, positions * kCorrelations * detail::paddedChannels(s.cout, coutVec_) * sizeof(float));
+  partial_ = cl::Buffer(ctx, positions * kCorrelations * detail::paddedChannels(s.cout, coutVec_) * sizeof(float));
   correlations_ = cl::Buffer(ctx, kCorrelations * s.cout * sizeof(float));
-}
-
-// The shape at batch n, with x and dy checked against it (both gradients read them).
-FirstConv4dBackward::Shape FirstConv4dBackward::checkedInputs(const cl::Buffer& x, const cl::Buffer& dy, int n) const {
-  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
-  detail::requireFloats(x, s.photometric().inputCount(), "FirstConv4dBackward", "x");
-  detail::requireFloats(dy, s.spatial().outputCount(), "FirstConv4dBackward", "dy");
-  return s;
 }
 
 void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
                                    const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
                                    cl::Buffer& spatialGradWeights, int n) {
-  photometricWeightGradient(x, dy, spatialWeights, obsGradWeights, n);
-  spatialWeightGradient(x, dy, obsWeights, spatialGradWeights, n);
-}
-
-void FirstConv4dBackward::photometricWeightGradient(const cl::Buffer& x, const cl::Buffer& dy,
-                                                    const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
-                                                    int n) {
-  const Shape s = checkedInputs(x, dy, n);
+  const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
   n = s.n;
-  detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialWeights");
-  detail::requireFloats(obsGradWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsGradWeights");
-  const size_t packed = 9u * s.cout * detail::paddedChannels(s.f, vec_);
-  packTransposed_.setArgs(spatialWeights, packedTransposed_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kPackLocal), kPackLocal);
-  fused_.setArgs(x, dy, packedTransposed_, partial_, n);
-  const size_t rows = static_cast<size_t>(n) * s.w;
-  cl::launch(ctx_, fused_, cl::roundUp(rows, kBackwardItemsPerGroup), kBackwardItemsPerGroup);
-  reduce_.setArgs(partial_, obsGradWeights, static_cast<int>(rows), 9, s.f,
-                  static_cast<int>(detail::paddedChannels(s.f, vec_)));
-  cl::launch(ctx_, reduce_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
-}
-
-void FirstConv4dBackward::spatialWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                                                cl::Buffer& spatialGradWeights, int n) {
-  const Shape s = checkedInputs(x, dy, n);
-  n = s.n;
-  detail::requireFloats(obsWeights, s.photometric().weightCount(), "FirstConv4dBackward", "obsWeights");
-  detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), "FirstConv4dBackward", "spatialGradWeights");
+  const char* op = "FirstConv4dBackward";
+  detail::requireFloats(x, s.photometric().inputCount(), op, "x");
+  detail::requireFloats(dy, s.spatial().outputCount(), op, "dy");
+  detail::requireFloats(obsWeights, s.photometric().weightCount(), op, "obsWeights");
+  detail::requireFloats(spatialWeights, s.spatial().weightCount(), op, "spatialWeights");
+  detail::requireFloats(obsGradWeights, s.photometric().weightCount(), op, "obsGradWeights");
+  detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), op, "spatialGradWeights");
   const size_t positions = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2);
-  spatialGrad_.setArgs(x, dy, spatialPartial_, n);
-  cl::launch(ctx_, spatialGrad_, positions * kSpatialGradItemsPerPosition, kSpatialGradItemsPerPosition);
+  correlate_.setArgs(x, dy, partial_, n);
+  cl::launch(ctx_, correlate_, positions * kCorrelationItemsPerPosition, kCorrelationItemsPerPosition);
   const size_t correlations = kCorrelations * s.cout;
-  reduce_.setArgs(spatialPartial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
+  reduce_.setArgs(partial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
                   static_cast<int>(detail::paddedChannels(s.cout, coutVec_)));
   cl::launch(ctx_, reduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
   spatialContract_.setArgs(correlations_, obsWeights, spatialGradWeights);
   cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
+  photometricContract_.setArgs(correlations_, spatialWeights, obsGradWeights);
+  cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
+}
+
+double FirstConv4dBackward::flops() const {
+  return 2.0 * shape_.n * (shape_.bh - 2) * (shape_.bw - 2) * shape_.w * shape_.w * kCorrelations * shape_.cout;
 }
 
 namespace ref {

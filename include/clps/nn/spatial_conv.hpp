@@ -105,41 +105,33 @@ class FusedConv4d {
 };
 
 // The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
-// observation maps, needs no gradient), from the pair's input x and dy alone
-// (kernels/conv4d_fused.cl), so the intermediate z and its gradient dz never reach memory:
-//   - the photometric weight gradient: the spatial convolution's backwardData, fused into it;
-//   - the spatial weight gradient: from x and dy through the 81 x cout correlations G of x with dy,
-//     contracted with the photometric weights (no ReLU between the two convolutions).
-// Shapes as FusedConv4dShape with cin = 1. Every call is enqueued without waiting and takes any
-// batch n from 1 up to the constructed one; dy is the gradient w.r.t. the spatial pre-ReLU output.
+// observation maps, needs no gradient): both weight gradients from the pair's input x and dy
+// alone, as contractions of the 81 x cout correlations of x with dy with the other convolution's
+// weights (kernels/conv4d_fused.cl), so the intermediate z and its gradient dz are neither kept
+// nor computed. Shapes as FusedConv4dShape with cin = 1. Enqueued without waiting; any batch n
+// from 1 up to the constructed one; dy is the gradient w.r.t. the spatial pre-ReLU output.
 class FirstConv4dBackward {
  public:
   using Shape = FusedConv4dShape;
   FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
-  // Both weight gradients (what training runs).
+  // obsGradWeights [3][3][1][f], spatialGradWeights [3][3][f][cout] (overwritten).
   void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
                 const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights, cl::Buffer& spatialGradWeights,
                 int n = -1);
-  // obsGradWeights [3][3][1][f].
-  void photometricWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& spatialWeights,
-                                 cl::Buffer& obsGradWeights, int n = -1);
-  // spatialGradWeights [3][3][f][cout].
-  void spatialWeightGradient(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                             cl::Buffer& spatialGradWeights, int n = -1);
-  // FLOP of the passes each replaces (photometric: spatial backwardData + photometric weight
-  // gradient; spatial: the spatial weight gradient from z) and compulsory traffic (x, dy, weights).
-  double photometricFlops() const { return shape_.flops(); }
-  double spatialFlops() const { return shape_.spatial().flops(); }
+  // Multiply-adds x 2 that it does (the correlations; the contractions are negligible), and the
+  // FLOP of the passes it replaces: the spatial weight gradient from z, the spatial backwardData
+  // and the photometric weight gradient of dz.
+  double flops() const;
+  double replacedFlops() const { return shape_.spatial().flops() + shape_.flops(); }
   double bytes() const { return shape_.bytes(); }
 
  private:
-  Shape checkedInputs(const cl::Buffer& x, const cl::Buffer& dy, int n) const;
   cl::Context& ctx_;
   Shape shape_;
-  int vec_ = 16, coutVec_ = 16;
-  cl::Kernel packTransposed_, fused_, reduce_, spatialGrad_, spatialContract_;  // reduce_: both gradients' sums
-  cl::Buffer packedTransposed_, partial_, spatialPartial_, correlations_;
+  int coutVec_ = 16;
+  cl::Kernel correlate_, reduce_, spatialContract_, photometricContract_;
+  cl::Buffer partial_, correlations_;
 };
 
 namespace ref {
