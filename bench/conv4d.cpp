@@ -137,9 +137,9 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
 
 // The fused photometric + spatial forward (training and inference) and, for the first
 // convolution (cin = 1) with `backward`, its backward of training: both weight gradients from the
-// correlations of x with dy. Its FLOP are the multiply-adds it does; "replaced_flop" in its shape
-// holds those of the three passes it replaces (the spatial weight gradient from z, the spatial
-// backwardData, the photometric weight gradient of dz).
+// correlations of x with dy. FLOP are the multiply-adds each does; in the shape, "nominal_flop"
+// holds the two ops' forward and "replaced_flop" the three passes the backward replaces (the
+// spatial weight gradient from z, the spatial backwardData, the photometric weight gradient of dz).
 void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
                 const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
@@ -147,8 +147,10 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
   cl::Buffer x = filled(ctx, s.photometric().inputCount(), 0.5f);
   cl::Buffer wo = filled(ctx, s.photometric().weightCount(), 0.1f), ws = filled(ctx, s.spatial().weightCount(), 0.1f);
   cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
-  measure(ctx, makeRecord(name + ".forward", shapeJson(s), s.flops(), s.bytes()), [&] { fused.forward(x, wo, ws, y); },
-          seconds, out);
+  nlohmann::json forwardShape = shapeJson(s);
+  forwardShape["nominal_flop"] = s.flops();  // the two ops'; the cin = 1 path does fewer
+  measure(ctx, makeRecord(name + ".forward", forwardShape, fused.flops(), s.bytes()),
+          [&] { fused.forward(x, wo, ws, y); }, seconds, out);
   if (!backward || s.cin != 1) return;
   nn::FirstConv4dBackward first(ctx, s);
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));

@@ -1,8 +1,9 @@
 // Fused forward of one separable 4D convolution: the photometric convolution (3x3 'same' over the
 // map axes v, u; FU_CIN -> FU_F) followed by the spatial convolution (3x3 'valid' over the spatial
 // axes; FU_F -> FU_COUT; optional ReLU), without writing the intermediate z to memory: it lives in
-// a private (stack, L1-resident) ring of three spatial rows. Runs the network's first pair in
-// training and inference; the first pair's backward (below) needs only x, not z.
+// a private (stack, L1-resident) ring of three spatial rows. For the network's first pair
+// (FU_CIN = 1) the host runs conv4d_first_forward instead (the pair as one 4D convolution with
+// combined weights: fewer FLOPs); that pair's backward (below) needs only x, not z.
 // Host side: src/nn/spatial_conv_fused.cpp; section in docs/kernels.md.
 //
 // Layouts (docs/kernels.md):
@@ -174,6 +175,96 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
           }
         }
       }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The network's first separable 4D convolution (FU_CIN = 1: the observation maps) forward as one
+// non-separable 4D convolution with the combined weights
+//   wc[kp][kq][tv][tu][co] = sum_f ws[kp][kq][f][co] * wo[tv][tu][0][f]
+//   y[n][i][j][v][u][co]   = [relu](sum_{kp,kq,tv,tu} wc[kp][kq][tv][tu][co] * x[n][i+kp][j+kq][v+tv-1][u+tu-1])
+// (no ReLU between the two convolutions, so the pair is linear up to its output). 81 multiply-adds
+// per output cell and channel, where the two convolutions need 9 f (spatial) + 25 (photometric,
+// 5 x 5 positions of z for 3 x 3 outputs, cout = f): 169 at f = 16, b = 5.
+//   x  [N][FU_BH][FU_BW][W][W]           (one channel)
+//   wc [81][FU_COUTP]                    conv4d_first_combine_weights; entry (kp * 3 + kq) * 9 + tv * 3 + tu
+//   y  [N][FU_OH][FU_OW][W][W][FU_COUT]
+// Launch: global (FU_UBLOCKS, N * FU_OH * FU_OW * W, FU_NCB), local (FU_UBLOCKS, rows, 1). Work-item =
+// FU_R consecutive cells u0.. of map row v at output position (n, i, j), one channel block: FU_R
+// vector accumulators; per (kp, kq, tv) three weight vectors and FU_R + 2 input values (clamped,
+// halo zeroed), each value broadcast into three FMAs. The position's 9 input maps (83 kB at
+// w = 48) stay in L2 for the rows of a work-group and the neighbouring positions.
+
+// wc from the weights as the model stores them: wo [3][3][1][FU_F], ws [3][3][FU_F][FU_COUT];
+// global 81 * FU_COUTP.
+__kernel void conv4d_first_combine_weights(__global const float* restrict wo, __global const float* restrict ws,
+                                           __global float* restrict wc) {
+  const int i = get_global_id(0);
+  if (i >= 81 * FU_COUTP) return;
+  const int co = i % FU_COUTP, k = i / FU_COUTP, t = k % 9, pq = k / 9;
+  float s = 0.0f;
+  if (co < FU_COUT)
+    for (int f = 0; f < FU_F; ++f) s = fma(ws[(pq * FU_F + f) * FU_COUT + co], wo[t * FU_F + f], s);
+  wc[i] = s;
+}
+
+__kernel void conv4d_first_forward(__global const float* restrict x, __global const float* restrict wc,
+                                   __global float* restrict y, const int batch) {
+  const int ub = get_global_id(0), row = get_global_id(1), cb = get_global_id(2);
+  if (ub >= FU_UBLOCKS || row >= batch * FU_OH * FU_OW * FU_W || cb >= FU_NCB) return;
+  const int v = row % FU_W, pos = row / FU_W;
+  const int j = pos % FU_OW, i = (pos / FU_OW) % FU_OH, n = pos / (FU_OW * FU_OH);
+  const int u0 = ub * FU_R;
+  const int lo = u0 == 0, hi = u0 + FU_R >= FU_W;
+  const int partial = FU_W % FU_R != 0 && u0 + FU_R > FU_W;
+  // Cell offsets through clamp(): LLVM then keeps the loads scalar (broadcasts), see fu_photometric.
+  int off[FU_R + 2];
+#pragma unroll
+  for (int t = 0; t < FU_R + 2; ++t) off[t] = clamp(u0 - 1 + t, 0, FU_W - 1);
+  floatV acc[FU_R];
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) acc[r] = (floatV)(0.0f);
+  __global const float* wcb = wc + cb * FU_VEC;
+  for (int pq = 0; pq < 9; ++pq) {
+    __global const float* xmap = x + (((size_t)n * FU_BH + i + pq / 3) * FU_BW + j + pq % 3) * FU_CELLS;
+    for (int tv = 0; tv < 3; ++tv) {
+      const int vv = v + tv - 1;
+      if (vv < 0 || vv >= FU_W) continue;
+      __global const float* xrow = xmap + vv * FU_W;
+      __global const float* wk = wcb + (pq * 9 + tv * 3) * FU_COUTP;
+      const floatV w0 = vloadV(0, wk), w1 = vloadV(0, wk + FU_COUTP), w2 = vloadV(0, wk + 2 * FU_COUTP);
+      float xs[FU_R + 2];
+#pragma unroll
+      for (int t = 0; t < FU_R + 2; ++t) {
+        xs[t] = xrow[off[t]];
+        if (!partial) {
+          if ((t == 0 && lo) || (t == FU_R + 1 && hi)) xs[t] = 0.0f;
+        } else if (u0 - 1 + t < 0 || u0 - 1 + t >= FU_W) {
+          xs[t] = 0.0f;
+        }
+      }
+#pragma unroll
+      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
+#pragma unroll
+      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
+#pragma unroll
+      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+    }
+  }
+  __global float* yp = y + ((size_t)row * FU_W + u0) * FU_COUT + cb * FU_VEC;
+  const int valid = (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) ? FU_VEC : FU_COUT - (FU_NCB - 1) * FU_VEC;
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) {
+    if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
+    floatV out = acc[r];
+    if (FU_RELU) out = fmax(out, (floatV)(0.0f));
+    if (valid >= FU_VEC) {
+      vstoreV(out, 0, yp + r * FU_COUT);
+    } else {
+      float t[FU_VEC];
+      vstoreV(out, 0, t);
+      for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
     }
   }
 }

@@ -14,10 +14,14 @@ namespace {
 constexpr int kCellsPerItem = 8;       // FU_R
 constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
 constexpr size_t kRowsPerGroup = 2;
+// conv4d_first_forward: 81 combined taps (3 x 3 positions x 3 x 3 map taps); output map rows per
+// work-group (they share two of their three input rows).
+constexpr size_t kCombinedTaps = 81;
+constexpr size_t kFirstRowsPerGroup = 8;
 constexpr size_t kPackLocal = 16;
 // conv4d_first_grad_correlations: 81 correlations of x with dy per output position, 27
 // work-items (one work-group) per position, each with three of them in registers.
-constexpr size_t kCorrelations = 81;
+constexpr size_t kCorrelations = kCombinedTaps;
 constexpr size_t kCorrelationItemsPerPosition = 27;
 
 std::string d(const char* name, int v) {
@@ -44,18 +48,30 @@ void FusedConv4dShape::validate() const {
 FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
   const auto& s = shape_;
+  const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
+                         d("FU_COUT", s.cout) + d("FU_R", kCellsPerItem) + d("FU_RELU", s.relu ? 1 : 0);
+  if (s.cin == 1) {  // the pair as one 4D convolution with combined weights, vectors over cout
+    vec_ = detail::conv4dVectorWidth(s.cout);
+    combine_ = ctx.kernel("conv4d_fused", "conv4d_first_combine_weights", fu + d("FU_VEC", vec_));
+    fused_ = ctx.kernel("conv4d_fused", "conv4d_first_forward", fu + d("FU_VEC", vec_));
+    combined_ = cl::Buffer(ctx, kCombinedTaps * detail::paddedChannels(s.cout, vec_) * sizeof(float));
+    return;
+  }
   vec_ = detail::conv4dVectorWidth(std::max(s.f, s.cout));
   columnsPerItem_ = std::min(s.bw - 2, kMaxColumnsPerItem);
   packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
                         d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
   packSpatial_ = ctx.kernel("spatial_conv", "spatial_pack_forward",
                             d("SC_W", s.w) + d("SC_CIN", s.f) + d("SC_COUT", s.cout) + d("SC_VEC", vec_));
-  fused_ = ctx.kernel("conv4d_fused", "conv4d_fused_forward",
-                      d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
-                          d("FU_COUT", s.cout) + d("FU_VEC", vec_) + d("FU_R", kCellsPerItem) +
-                          d("FU_J", columnsPerItem_) + d("FU_RELU", s.relu ? 1 : 0));
+  fused_ = ctx.kernel("conv4d_fused", "conv4d_fused_forward", fu + d("FU_VEC", vec_) + d("FU_J", columnsPerItem_));
   packedObs_ = cl::Buffer(ctx, 9u * s.cin * detail::paddedChannels(s.f, vec_) * sizeof(float));
   packedSpatial_ = cl::Buffer(ctx, 9u * s.f * detail::paddedChannels(s.cout, vec_) * sizeof(float));
+}
+
+double FusedConv4d::flops() const {
+  const auto& s = shape_;
+  if (s.cin == 1) return 2.0 * s.n * (s.bh - 2) * (s.bw - 2) * s.w * s.w * kCombinedTaps * s.cout;
+  return s.flops();
 }
 
 void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
@@ -66,13 +82,24 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, con
   detail::requireFloats(obsWeights, s.photometric().weightCount(), "FusedConv4d", "obsWeights");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FusedConv4d", "spatialWeights");
   detail::requireFloats(y, s.spatial().outputCount(), "FusedConv4d", "y");
+  const size_t ublocks = (s.w + kCellsPerItem - 1) / kCellsPerItem;
+  if (s.cin == 1) {
+    const size_t combined = kCombinedTaps * detail::paddedChannels(s.cout, vec_);
+    combine_.setArgs(obsWeights, spatialWeights, combined_);
+    cl::launch(ctx_, combine_, cl::roundUp(combined, kPackLocal), kPackLocal);
+    const size_t rows = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2) * s.w;
+    const size_t cblocks = (s.cout + vec_ - 1) / vec_;
+    fused_.setArgs(x, combined_, y, n);
+    cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, kFirstRowsPerGroup), cblocks),
+               cl::NDRange(ublocks, kFirstRowsPerGroup, 1));
+    return;
+  }
   const size_t obsPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
   const size_t spatialPacked = 9u * s.f * detail::paddedChannels(s.cout, vec_);
   packObs_.setArgs(obsWeights, packedObs_);
   cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, kPackLocal), kPackLocal);
   packSpatial_.setArgs(spatialWeights, packedSpatial_);
   cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, kPackLocal), kPackLocal);
-  const size_t ublocks = (s.w + kCellsPerItem - 1) / kCellsPerItem;
   const size_t jblocks = (s.bw - 2 + columnsPerItem_ - 1) / columnsPerItem_;
   const size_t rows = static_cast<size_t>(n) * s.w;
   fused_.setArgs(x, packedObs_, packedSpatial_, y, n);

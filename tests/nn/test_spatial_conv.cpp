@@ -150,14 +150,16 @@ TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {
   }
 }
 
-// The fused photometric + spatial forward against the two references in sequence: the model's
-// first and second 4D convolutions, a non-square tile wider than the kernel's column block, odd
-// channel counts and map widths.
+// The fused photometric + spatial forward against the two references in sequence, both paths
+// (cin = 1: one 4D convolution with combined weights; else the ring of z rows): the model's first
+// and second 4D convolutions, a non-square tile wider than the ring kernel's column block, odd
+// channel counts (cout over one vector and under one) and map widths, w = 1.
 TEST(FusedConv4d, MatchesReference) {
   auto& ctx = testContext();
   const std::vector<nn::FusedConv4dShape> shapes = {
       {1, 5, 5, 7, 1, 16, 16, true},   {2, 3, 3, 9, 16, 16, 16, true}, {1, 5, 13, 9, 1, 16, 16, true},
-      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, 48, 1, 16, 16, true},
+      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, 48, 1, 16, 16, true}, {1, 4, 6, 13, 1, 5, 17, false},
+      {2, 3, 3, 1, 1, 3, 5, true},     {1, 5, 5, 48, 1, 16, 16, true},
   };
   for (const auto& s : shapes) {
     SCOPED_TRACE("n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +

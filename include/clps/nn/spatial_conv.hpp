@@ -92,16 +92,21 @@ class FusedConv4d {
   FusedConv4d(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
   // y = [relu](spatial(photometric(x, obsWeights), spatialWeights)); enqueued without waiting,
-  // any batch n from 1 up to the constructed one.
+  // any batch n from 1 up to the constructed one. With cin = 1 (the network's first pair) the two
+  // convolutions run as one 4D convolution with the 81 x cout combined weights (81 multiply-adds
+  // per output cell and channel where the two need 169 at f = cout = 16, b = 5); else z stays in
+  // a private ring of three spatial rows.
   void forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights, cl::Buffer& y,
                int n = -1);
+  // Multiply-adds x 2 that forward does at the constructed batch (Shape::flops(): the two ops').
+  double flops() const;
 
  private:
   cl::Context& ctx_;
   Shape shape_;
   int vec_ = 16, columnsPerItem_ = 3;
-  cl::Kernel packObs_, packSpatial_, fused_;
-  cl::Buffer packedObs_, packedSpatial_;
+  cl::Kernel packObs_, packSpatial_, combine_, fused_;
+  cl::Buffer packedObs_, packedSpatial_, combined_;
 };
 
 // The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
