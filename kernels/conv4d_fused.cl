@@ -110,6 +110,25 @@ inline void fu_photometric(floatV acc[FU_R], __global const float* restrict xmap
   }
 }
 
+// Stores the FU_R output cells u0.. of channel block cb at yp (cell u0, block cb): [relu], cells
+// past the row's end and channels past FU_COUT skipped.
+inline void fu_store_outputs(floatV acc[FU_R], __global float* restrict yp, const int u0, const int cb) {
+  const int valid = (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) ? FU_VEC : FU_COUT - (FU_NCB - 1) * FU_VEC;
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) {
+    if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
+    floatV out = acc[r];
+    if (FU_RELU) out = fmax(out, (floatV)(0.0f));
+    if (valid >= FU_VEC) {
+      vstoreV(out, 0, yp + r * FU_COUT);
+    } else {
+      float t[FU_VEC];
+      vstoreV(out, 0, t);
+      for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
+    }
+  }
+}
+
 __kernel void conv4d_fused_forward(__global const float* restrict x, __global const float* restrict wo,
                                    __global const float* restrict ws, __global float* restrict y, const int batch) {
   const int ub = get_global_id(0), row = get_global_id(1), jb = get_global_id(2);
@@ -160,20 +179,7 @@ __kernel void conv4d_fused_forward(__global const float* restrict x, __global co
         }
         __global float* yp =
             y + (((((size_t)n * FU_OH + i) * FU_OW + j0 + jo) * FU_W + v) * FU_W + u0) * FU_COUT + cb * FU_VEC;
-        const int valid = (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) ? FU_VEC : FU_COUT - (FU_NCB - 1) * FU_VEC;
-#pragma unroll
-        for (int r = 0; r < FU_R; ++r) {
-          if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
-          floatV out = acc[r];
-          if (FU_RELU) out = fmax(out, (floatV)(0.0f));
-          if (valid >= FU_VEC) {
-            vstoreV(out, 0, yp + r * FU_COUT);
-          } else {
-            float t[FU_VEC];
-            vstoreV(out, 0, t);
-            for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
-          }
-        }
+        fu_store_outputs(acc, yp, u0, cb);
       }
     }
   }
@@ -253,20 +259,7 @@ __kernel void conv4d_first_forward(__global const float* restrict x, __global co
     }
   }
   __global float* yp = y + ((size_t)row * FU_W + u0) * FU_COUT + cb * FU_VEC;
-  const int valid = (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) ? FU_VEC : FU_COUT - (FU_NCB - 1) * FU_VEC;
-#pragma unroll
-  for (int r = 0; r < FU_R; ++r) {
-    if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
-    floatV out = acc[r];
-    if (FU_RELU) out = fmax(out, (floatV)(0.0f));
-    if (valid >= FU_VEC) {
-      vstoreV(out, 0, yp + r * FU_COUT);
-    } else {
-      float t[FU_VEC];
-      vstoreV(out, 0, t);
-      for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
-    }
-  }
+  fu_store_outputs(acc, yp, u0, cb);
 }
 
 // The sum over the work-items' slices (no float atomics): slice k holds rows x cols values at row
