@@ -35,12 +35,23 @@ endforeach()
 # separate build dir configured with CXX=clang++); each runs for a bounded time as a CTest case.
 option(CLPS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 if(CLPS_FUZZ)
+  # The parsers under test and what they call, compiled with the fuzz targets' instrumentation
+  # (libFuzzer's coverage, ASan, UBSan), so the fuzzer sees their branches and the sanitizers
+  # their memory accesses; only these sources, so the clang build stays small.
+  set(src_root ${PROJECT_SOURCE_DIR}/src)
+  add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/observation_map.cpp
+              ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp ${src_root}/util/progress.cpp
+              ${src_root}/runtime/error.cpp)
+  target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
+  target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)
+  target_compile_options(clps_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_libraries(clps_fuzz_parsers PUBLIC OpenCL::OpenCL nlohmann_json::nlohmann_json Threads::Threads
+                        OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
   file(GLOB CLPS_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
   foreach(src ${CLPS_FUZZERS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    # The parsers under test live in these areas; linking only them keeps the clang build small.
-    target_link_libraries(${name} PRIVATE clps_ps clps_nn)
+    target_link_libraries(${name} PRIVATE clps_fuzz_parsers)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     add_test(NAME ${name} COMMAND ${name} -max_total_time=30 -rss_limit_mb=2048)
