@@ -49,8 +49,12 @@ void Conv2dShape::validate() const {
 
 namespace detail {
 
+// CPUs: vectors as wide as the device's native float vectors (16 lanes with AVX-512, 8 with AVX2,
+// where 16-lane vectors take two registers each and the accumulator tiles spill: 1.20x over the
+// U-Net's 78 3x3 passes on a Zen 3, docs/kernels.md); GPUs: 4.
 ChannelVector channelVector(const cl::Context& ctx, int channels) {
-  const int widest = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 16 : 4;
+  const auto& device = ctx.device();
+  const int widest = device.deviceClass != cl::DeviceClass::Cpu ? 4 : device.nativeVectorWidthFloat >= 16 ? 16 : 8;
   int width = 4;
   if (widest >= 16 && channels >= 16) width = 16;
   else if (widest >= 8 && channels >= 8) width = 8;
