@@ -68,11 +68,7 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   packedSpatial_ = cl::Buffer(ctx, 9u * s.f * detail::paddedChannels(s.cout, vec_) * sizeof(float));
 }
 
-double FusedConv4d::flops() const {
-  const auto& s = shape_;
-  if (s.cin == 1) return 2.0 * s.n * (s.bh - 2) * (s.bw - 2) * s.w * s.w * kCombinedTaps * s.cout;
-  return s.flops();
-}
+double FusedConv4d::flops() const { return shape_.cin == 1 ? shape_.combinedFlops() : shape_.flops(); }
 
 void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
                           cl::Buffer& y, int n) {
@@ -149,10 +145,6 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
   photometricContract_.setArgs(correlations_, spatialWeights, obsGradWeights);
   cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
-}
-
-double FirstConv4dBackward::flops() const {
-  return 2.0 * shape_.n * (shape_.bh - 2) * (shape_.bw - 2) * shape_.w * shape_.w * kCorrelations * shape_.cout;
 }
 
 namespace ref {

@@ -78,6 +78,9 @@ struct FusedConv4dShape {
   SpatialConvShape spatial() const { return {n, bh, bw, w, f, cout, relu}; }
   // The two ops' FLOP (the kernel recomputes a little of the photometric part: docs/kernels.md).
   double flops() const { return photometric().flops() + spatial().flops(); }
+  // Multiply-adds x 2 of the pair as one 4D convolution with the 81 x cout combined weights
+  // (cin = 1: FusedConv4d's forward; the weight correlations of FirstConv4dBackward do the same).
+  double combinedFlops() const { return 2.0 * n * (bh - 2) * (bw - 2) * w * w * 81 * cout; }
   // Compulsory traffic: x, y and both weights once each (the intermediate never leaves cache).
   double bytes() const {
     return 4.0 * (photometric().inputCount() + spatial().outputCount() + photometric().weightCount() +
@@ -98,7 +101,8 @@ class FusedConv4d {
   // a private ring of three spatial rows.
   void forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights, cl::Buffer& y,
                int n = -1);
-  // Multiply-adds x 2 that forward does at the constructed batch (Shape::flops(): the two ops').
+  // Multiply-adds x 2 that forward does at the constructed batch (cin = 1: Shape::combinedFlops();
+  // else Shape::flops(), the two ops').
   double flops() const;
 
  private:
@@ -127,7 +131,7 @@ class FirstConv4dBackward {
   // Multiply-adds x 2 that it does (the correlations; the contractions are negligible), and the
   // FLOP of the passes it replaces: the spatial weight gradient from z, the spatial backwardData
   // and the photometric weight gradient of dz.
-  double flops() const;
+  double flops() const { return shape_.combinedFlops(); }
   double replacedFlops() const { return shape_.spatial().flops() + shape_.flops(); }
   double bytes() const { return shape_.bytes(); }
 
