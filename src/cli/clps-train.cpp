@@ -33,12 +33,18 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   clps::cli::addDecoderOption(app, decoding,
                               "heat-map decoding of --evaluate: com (the paper's, what the training log records) or log-parabola");
-  int validationLights = 0;
-  app.add_option("--validation-lights", validationLights,
-                 "--evaluate: each validation sample sees a random subset of this many lights (default: all)")
-      ->check(CLI::NonNegativeNumber);
+  std::string validationLightsText = "recipe";
+  app.add_option("--validation-lights", validationLightsText,
+                 "--evaluate: the validation samples' lights: recipe (the training recipe's light sets), all "
+                 "(every light below 90 degrees: the paper's setting) or N (a random N of those)");
   app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
       ->check(CLI::ExistingFile);
+  std::string init;
+  app.add_option("--init", init,
+                 "start a new run from this model's weights (fine-tuning; its configuration is used): fresh "
+                 "optimiser state and data stream")
+      ->check(CLI::ExistingFile)
+      ->excludes("--resume");
   app.add_option("--data", dataPaths,
                  "train on these objects instead of rendered scenes: object folders (DiLiGenT or generic layout, "
                  "CyclesPS objects) or folders of them, with ground-truth normals (repeatable)");
@@ -69,6 +75,20 @@ int main(int argc, char** argv) {
 
   return clps::cli::run(app, argc, argv, [&] {
     if (!evaluate.empty()) {
+      // 0: the recipe's light sets, -1: all lights, N > 0: a random N of them.
+      int validationLights = 0;
+      if (validationLightsText == "all") {
+        validationLights = -1;
+      } else if (validationLightsText != "recipe") {
+        try {
+          size_t used = 0;
+          validationLights = std::stoi(validationLightsText, &used);
+          if (used != validationLightsText.size() || validationLights < 1) throw std::invalid_argument("");
+        } catch (const std::logic_error&) {
+          throw clps::Error("--validation-lights: recipe, all or a positive number of lights, got '" +
+                                      validationLightsText + "'");
+        }
+      }
       auto choice = clps::cl::selectDevice(device);
       clps::cl::Context ctx(choice.device);
       const double err =
@@ -76,7 +96,7 @@ int main(int argc, char** argv) {
                                               validationLights);
       std::cout << "validation mean angular error: " << err << " deg (" << evaluate << ", " << o.validationSamples
                 << " samples of seed " << o.seed << ", decoder " << clps::nn::decodingName(decoding)
-                << (validationLights > 0 ? ", " + std::to_string(validationLights) + " lights each" : std::string())
+                << ", lights: " << (validationLights > 0 ? std::to_string(validationLights) + " each" : validationLightsText)
                 << ")\n";
       return 0;
     }
@@ -91,13 +111,15 @@ int main(int argc, char** argv) {
       std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
                 << o.data.captured->candidatePixels() << " pixels with ground truth\n";
     }
-    if (!resume.empty()) {
-      // The checkpoint decides what must stay the same for the run to continue exactly.
-      const auto m = clps::nn::ModelFile::load(resume);
+    if (!resume.empty() || !init.empty()) {
+      // The checkpoint (or the initial model) decides the configuration; a checkpoint also what
+      // must stay the same for the run to continue exactly.
+      const std::string& from = resume.empty() ? init : resume;
+      const auto m = clps::nn::ModelFile::load(from);
       auto keep = [&](CLI::Option* opt, int fileValue, int& value, const char* name) {
         if (opt->count() && value != fileValue)
           throw clps::Error("--" + std::string(name) + " " + std::to_string(value) + " differs from the checkpoint's " +
-                            std::to_string(fileValue) + " (" + resume + ")");
+                            std::to_string(fileValue) + " (" + from + ")");
         value = fileValue;
       };
       keep(wOpt, m.config.w, o.model.w, "w");
@@ -105,13 +127,16 @@ int main(int argc, char** argv) {
       keep(fOpt, m.config.f, o.model.f, "f");
       keep(levelsOpt, m.config.levels, o.model.levels, "levels");
       keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
-      if (m.trainingState.contains("batch")) keep(batchOpt, m.trainingState["batch"].get<int>(), o.batch, "batch");
-      if (m.trainingState.contains("seed")) {
-        const auto s = m.trainingState["seed"].get<uint64_t>();
-        if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
-        o.seed = s;
+      if (!resume.empty()) {
+        if (m.trainingState.contains("batch")) keep(batchOpt, m.trainingState["batch"].get<int>(), o.batch, "batch");
+        if (m.trainingState.contains("seed")) {
+          const auto s = m.trainingState["seed"].get<uint64_t>();
+          if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
+          o.seed = s;
+        }
       }
       o.resumeFrom = resume;
+      o.initFrom = init;
     }
     auto choice = clps::cl::selectDevice(device);
     std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n"

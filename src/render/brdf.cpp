@@ -157,15 +157,18 @@ std::string familyName(MaterialFamily f) {
   return "?";
 }
 
-Material sampleMaterial(MaterialFamily family, Rng& rng, bool colour) {
+Material sampleMaterial(MaterialFamily family, Rng& rng, bool colour, const BaseColourRange& base) {
   if (family == MaterialFamily::Mixed) {
     const double u = rng.uniform();
     family = u < 0.25 ? MaterialFamily::Diffuse
                       : u < 0.5 ? MaterialFamily::Specular : u < 0.7 ? MaterialFamily::Metallic : MaterialFamily::Glossy;
   }
   Material m;
-  const float grey = static_cast<float>(rng.uniform(0.05, 1.0));
-  for (int c = 0; c < 3; ++c) m.baseColor[c] = colour ? static_cast<float>(rng.uniform(0.05, 1.0)) : grey;
+  // The log-uniform draw is decided once per material, so a colour stays of one kind.
+  const bool logDraw = base.logChance > 0 && rng.chance(base.logChance);
+  auto draw = [&] { return static_cast<float>(logDraw ? rng.logUniform(base.min, 1.0) : rng.uniform(base.min, 1.0)); };
+  const float grey = draw();
+  for (int c = 0; c < 3; ++c) m.baseColor[c] = colour ? draw() : grey;
   auto rough01 = [&] { return static_cast<float>(rng.uniform(kMinRoughness, 1.0)); };
   m.sheen = static_cast<float>(rng.uniform());
   m.sheenTint = static_cast<float>(rng.uniform());

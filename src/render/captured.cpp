@@ -62,10 +62,10 @@ CapturedObjects::CapturedObjects(std::vector<ps::PhotometricData> objects, const
     if (d.numLights() < aug.minLights)
       throw clps::Error(d.name + ": " + std::to_string(d.numLights()) + " lights, fewer than a training sample needs (" +
                         std::to_string(aug.minLights) + ")");
-    std::vector<double> angles(d.numLights());
+    std::vector<Vec3> directions(d.numLights());
     for (int j = 0; j < d.numLights(); ++j)
-      angles[j] = angleToViewAxisDegrees({d.lights[3 * j], d.lights[3 * j + 1], d.lights[3 * j + 2]});
-    lightAngles_.push_back(std::move(angles));
+      directions[j] = Vec3(d.lights[3 * j], d.lights[3 * j + 1], d.lights[3 * j + 2]).normalized();
+    lightDirections_.push_back(std::move(directions));
     for (int r = 0; r < d.height; ++r)
       for (int c = 0; c < d.width; ++c) {
         const size_t i = static_cast<size_t>(r) * d.width + c;
@@ -88,7 +88,7 @@ void CapturedObjects::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, 
   Rng rng(sampleSeed);
   const auto& [o, row, col] = candidates_[static_cast<size_t>(rng.uniform() * candidates_.size())];
   const ps::PhotometricData& d = objects_[o];
-  const AugmentationDraw draw = drawAugmentation(rng, lightAngles_[o], aug, true);
+  const AugmentationDraw draw = drawAugmentation(rng, lightDirections_[o], aug);
   ps::buildPatch(d, row, col, g, draw.rotation, maps, draw.lights);
   const size_t n = g.patchFloats();
   for (size_t i = 0; i < n; ++i) maps[i] = static_cast<float>(maps[i] * draw.scale);

@@ -50,9 +50,42 @@ void addDetail(const Detail& d, float x, float y, float& z, float& zx, float& zy
   }
 }
 
+// Value noise in [0, 1] on the integer lattice of seed `seed`, bilinear between lattice points.
+float latticeNoise(uint64_t seed, float u, float v) {
+  const float fu = std::floor(u), fv = std::floor(v), tu = u - fu, tv = v - fv;
+  const auto iu = static_cast<int64_t>(fu), iv = static_cast<int64_t>(fv);
+  auto at = [&](int64_t a, int64_t b) {
+    return static_cast<float>(hashSeed(seed, static_cast<uint64_t>(a), static_cast<uint64_t>(b)) >> 40) / 16777216.0f;
+  };
+  const float top = at(iu, iv) + tu * (at(iu + 1, iv) - at(iu, iv));
+  const float bottom = at(iu, iv + 1) + tu * (at(iu + 1, iv + 1) - at(iu, iv + 1));
+  return top + tv * (bottom - top);
+}
+
 }  // namespace
 
+float AlbedoPattern::factor(float x, float y) const {
+  float t = 0;  // 0: darkest, 1: unchanged
+  switch (kind) {
+    case PatternKind::Noise: t = latticeNoise(seed, x / scale, y / scale); break;
+    case PatternKind::Paint: t = latticeNoise(seed, x / scale, y / scale) > threshold ? 1.0f : 0.0f; break;
+    case PatternKind::Stripes:
+      t = std::fabs(std::sin(kPi * (nx * x + ny * y) / scale)) > threshold ? 1.0f : 0.0f;
+      break;
+  }
+  return floor + (1 - floor) * t;
+}
+
 Material MaterialField::at(float x, float y) const {
+  Material m = cellMaterial(x, y);
+  for (const AlbedoPattern& p : patterns) {
+    const float k = p.factor(x, y);
+    for (float& c : m.baseColor) c *= k;
+  }
+  return m;
+}
+
+Material MaterialField::cellMaterial(float x, float y) const {
   if (materials.empty()) return Material{};
   if (sites.size() < 2) return materials[0];
   size_t best = 0, second = 1;
@@ -242,18 +275,32 @@ MaterialField sampleMaterialField(Rng& rng, float cx, float cy, float extent, co
   MaterialField f;
   const double u = rng.uniform();
   if (u < 0.2) {  // one material
-    f.materials.push_back(sampleMaterial(o.family, rng, o.colour));
-    return f;
+    f.materials.push_back(sampleMaterial(o.family, rng, o.colour, o.baseColour));
+  } else {
+    const float cell = static_cast<float>(rng.logUniform(o.minCellSize, o.maxCellSize));
+    const int sites = std::clamp(static_cast<int>(kPi * extent * extent / (cell * cell)), 2, 64);
+    for (int i = 0; i < sites; ++i) {
+      const float r = extent * static_cast<float>(std::sqrt(rng.uniform())), a = static_cast<float>(rng.uniform(0, 2 * kPi));
+      f.sites.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
+      f.materials.push_back(sampleMaterial(o.family, rng, o.colour, o.baseColour));
+    }
+    f.blend = rng.chance(0.4) ? static_cast<float>(rng.uniform(1.0, cell)) : 0.0f;
   }
-  const float cell = static_cast<float>(rng.logUniform(o.minCellSize, o.maxCellSize));
-  const int sites = std::clamp(static_cast<int>(kPi * extent * extent / (cell * cell)), 2, 64);
-  for (int i = 0; i < sites; ++i) {
-    const float r = extent * static_cast<float>(std::sqrt(rng.uniform())), a = static_cast<float>(rng.uniform(0, 2 * kPi));
-    f.sites.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
-    f.materials.push_back(sampleMaterial(o.family, rng, o.colour));
-  }
-  f.blend = rng.chance(0.4) ? static_cast<float>(rng.uniform(1.0, cell)) : 0.0f;
+  if (o.patternChance > 0 && rng.chance(o.patternChance)) f.patterns.push_back(randomAlbedoPattern(rng));
   return f;
+}
+
+AlbedoPattern randomAlbedoPattern(Rng& rng) {
+  AlbedoPattern p;
+  const double kind = rng.uniform();
+  p.kind = kind < 0.4 ? PatternKind::Noise : kind < 0.8 ? PatternKind::Paint : PatternKind::Stripes;
+  p.floor = static_cast<float>(rng.logUniform(0.03, 0.6));  // up to ~30:1 within a patch
+  p.scale = static_cast<float>(rng.logUniform(0.7, 8.0));   // from single pixels to a few patches
+  p.threshold = static_cast<float>(rng.uniform(0.3, 0.7));
+  const float a = static_cast<float>(rng.uniform(0, 2 * kPi));
+  p.nx = std::cos(a), p.ny = std::sin(a);
+  p.seed = rng.next();
+  return p;
 }
 
 namespace {
@@ -310,7 +357,36 @@ Detail randomBumps(Rng& rng, float cx, float cy, float extent) {
   return d;
 }
 
-void addRandomDetails(Rng& rng, Shape& s, float extent) {
+// Concave details (SceneSampling::concaveChance): cavities, Gaussian pits as deep as 1-3 times
+// their width (walls up to ~60 degrees: they shadow themselves and light each other), and steep
+// V folds (wall slopes 1-3).
+void addConcaveDetails(Rng& rng, Shape& s, float extent) {
+  if (rng.chance(0.6)) {
+    Detail d;
+    d.kind = DetailKind::Bumps;
+    const int n = rng.uniformInt(1, 6);
+    for (int i = 0; i < n; ++i) {
+      Bump b;
+      b.x = s.cx + static_cast<float>(rng.uniform(-0.7, 0.7)) * extent;
+      b.y = s.cy + static_cast<float>(rng.uniform(-0.7, 0.7)) * extent;
+      b.sigma = static_cast<float>(rng.logUniform(1.5, std::max(2.0f, 0.3f * extent)));
+      b.amp = -b.sigma * static_cast<float>(rng.uniform(1.0, 3.0));
+      d.bumps.push_back(b);
+    }
+    s.details.push_back(d);
+  }
+  if (rng.chance(0.6)) {
+    const int folds = rng.uniformInt(1, 2);
+    for (int i = 0; i < folds; ++i) {
+      Detail d = randomLineDetail(rng, DetailKind::Crease, s.cx, s.cy, extent);
+      d.amp = static_cast<float>(rng.uniform(1.0, 3.0));  // positive amp * |d|: a valley
+      s.details.push_back(d);
+    }
+  }
+}
+
+void addRandomDetails(Rng& rng, Shape& s, float extent, const SceneSampling& o) {
+  if (o.concaveChance > 0 && rng.chance(o.concaveChance)) addConcaveDetails(rng, s, extent);
   if (rng.chance(0.5)) s.details.push_back(randomWaves(rng, extent));
   if (rng.chance(0.3)) s.details.push_back(randomBumps(rng, s.cx, s.cy, extent));
   if (rng.chance(0.2)) s.details.push_back(randomLineDetail(rng, DetailKind::Crease, s.cx, s.cy, extent));
@@ -358,7 +434,7 @@ Shape randomObject(Rng& rng, float size, float minExtent, float maxExtent, const
     s.rim = extent * static_cast<float>(rng.uniform(0.05, 0.2));
     s.cz = s.c;
   }
-  addRandomDetails(rng, s, extent);
+  addRandomDetails(rng, s, extent, o);
   s.material = sampleMaterialField(rng, s.cx, s.cy, extent * 1.3f, o);
   return s;
 }
@@ -397,7 +473,7 @@ SceneDescription sampleScene(Rng& rng, int sizePixels, const SceneSampling& o) {
   } else {  // a detailed terrain filling the view
     Shape t = randomGround(rng, size, o);
     t.details.push_back(randomWaves(rng, size));
-    addRandomDetails(rng, t, 0.5f * size);
+    addRandomDetails(rng, t, 0.5f * size, o);
     scene.shapes.push_back(t);
   }
   return scene;

@@ -84,6 +84,16 @@ std::vector<std::array<float, 3>> randomIntensities(size_t count, double lo, dou
   return out;
 }
 
+std::vector<std::array<float, 3>> logUniformIntensities(size_t count, double ratio, bool colour, Rng& rng) {
+  const double lo = 1 / std::sqrt(ratio), hi = std::sqrt(ratio);
+  std::vector<std::array<float, 3>> out(count);
+  for (auto& v : out) {
+    const float g = static_cast<float>(rng.logUniform(lo, hi));
+    for (int c = 0; c < 3; ++c) v[c] = colour ? static_cast<float>(rng.logUniform(lo, hi)) : g;
+  }
+  return out;
+}
+
 double angleToViewAxisDegrees(const Vec3& d) {
   return std::acos(std::clamp(static_cast<double>(d.z) / std::max(1e-12, static_cast<double>(d.norm())), -1.0, 1.0)) *
          180 / M_PI;

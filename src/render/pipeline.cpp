@@ -15,9 +15,13 @@ PipelineConfig PipelineConfig::validation(uint64_t seed) {
   PipelineConfig c;
   c.seed = seed;
   c.stream = Stream::Validation;
-  c.augmentation.minAngle = c.augmentation.maxAngle = 90;
-  c.augmentation.minLights = c.augmentation.maxLights = 1 << 20;  // all of them
   return c;
+}
+
+void Augmentation::useAllLights() {
+  minAngle = maxAngle = 90;
+  minLights = maxLights = denseMinLights = 1 << 20;
+  oneSidedChance = clusteredChance = spreadChance = sparseChance = 0;
 }
 
 namespace {

@@ -4,26 +4,74 @@
 #include <cmath>
 
 namespace clps::render {
+namespace {
 
-AugmentationDraw drawAugmentation(Rng& rng, const std::vector<double>& lightAngles, const Augmentation& aug,
-                                  bool atLeastMinimum) {
+template <class Keep>
+void keepIf(std::vector<int>& v, Keep keep) {
+  v.erase(std::remove_if(v.begin(), v.end(), [&](int j) { return !keep(j); }), v.end());
+}
+
+}  // namespace
+
+std::vector<int> spreadLights(const std::vector<Vec3>& lights, const std::vector<int>& candidates, int count) {
+  if (count >= static_cast<int>(candidates.size())) return candidates;
+  std::vector<int> chosen;
+  std::vector<float> nearest(candidates.size(), 3.0f);  // 1 - cos to the nearest chosen light (max 2)
+  size_t next = 0;
+  while (static_cast<int>(chosen.size()) < count) {
+    chosen.push_back(candidates[next]);
+    const Vec3& c = lights[candidates[next]];
+    size_t far = 0;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      nearest[i] = std::min(nearest[i], 1 - lights[candidates[i]].dot(c));
+      if (nearest[i] > nearest[far]) far = i;
+    }
+    next = far;
+  }
+  return chosen;
+}
+
+AugmentationDraw drawAugmentation(Rng& rng, const std::vector<Vec3>& lights, const Augmentation& aug) {
   AugmentationDraw d;
   const int k = aug.rotations > 1 ? rng.uniformInt(0, aug.rotations - 1) : 0;
   d.rotation = ps::ViewRotation::ofDegrees(360.0 * k / std::max(1, aug.rotations));
-  const double maxAngle = rng.uniform(aug.minAngle, aug.maxAngle);
-  for (size_t j = 0; j < lightAngles.size(); ++j)
-    if (lightAngles[j] < maxAngle) d.lights.push_back(static_cast<int>(j));
-  const int total = static_cast<int>(lightAngles.size());
-  if (atLeastMinimum && static_cast<int>(d.lights.size()) < std::min(aug.minLights, total)) {
-    // Too few lights inside the cone: the min(minLights, N) lights nearest the view axis instead.
+  const int total = static_cast<int>(lights.size());
+  const double cosMax = std::cos(rng.uniform(aug.minAngle, aug.maxAngle) * M_PI / 180);
+  for (int j = 0; j < total; ++j)
+    if (lights[j].z > cosMax) d.lights.push_back(j);
+  // Own captures' rigs: the lights on one side of a line through the view axis (a lamp moved
+  // around one half of the object), or a cluster around one light.
+  const double selection = rng.uniform();
+  if (selection < aug.oneSidedChance) {
+    const double a = rng.uniform(0, 2 * M_PI), offset = rng.uniform(-0.1, 0.15);
+    const float ux = static_cast<float>(std::cos(a)), uy = static_cast<float>(std::sin(a));
+    keepIf(d.lights, [&](int j) { return ux * lights[j].x + uy * lights[j].y >= offset; });
+  } else if (selection < aug.oneSidedChance + aug.clusteredChance && !d.lights.empty()) {
+    const Vec3 centre = lights[d.lights[static_cast<size_t>(rng.uniform() * d.lights.size())]];
+    const double cosRadius = std::cos(rng.uniform(10, 35) * M_PI / 180);
+    keepIf(d.lights, [&](int j) { return lights[j].dot(centre) >= cosRadius; });
+  }
+  if (static_cast<int>(d.lights.size()) < std::min(aug.minLights, total)) {
+    // Too few lights selected: the min(minLights, N) lights nearest the view axis instead.
     d.lights.resize(total);
     for (int j = 0; j < total; ++j) d.lights[j] = j;
-    std::stable_sort(d.lights.begin(), d.lights.end(), [&](int a, int b) { return lightAngles[a] < lightAngles[b]; });
+    std::stable_sort(d.lights.begin(), d.lights.end(), [&](int a, int b) { return lights[a].z > lights[b].z; });
     d.lights.resize(std::min(aug.minLights, total));
   }
   for (size_t i = d.lights.size(); i > 1; --i) std::swap(d.lights[i - 1], d.lights[static_cast<size_t>(rng.uniform() * i)]);
   const int available = static_cast<int>(d.lights.size());
-  d.lights.resize(rng.uniformInt(std::min(aug.minLights, available), std::min(aug.maxLights, available)));
+  const int hi = std::min(aug.maxLights, available);
+  int n = 0;
+  if (rng.chance(aug.sparseChance)) {
+    const int lo = std::min(aug.minLights, available);
+    n = std::clamp(static_cast<int>(std::lround(rng.logUniform(std::max(1, lo), std::max(1, hi)))), lo, hi);
+  } else {
+    n = rng.uniformInt(std::min(aug.denseMinLights, hi), hi);
+  }
+  if (n <= Augmentation::kMaxSpreadLights && rng.chance(aug.spreadChance))
+    d.lights = spreadLights(lights, d.lights, n);  // the shuffle made the first light random
+  else
+    d.lights.resize(n);
   d.scale = rng.logUniform(aug.minScale, aug.maxScale);
   return d;
 }
@@ -46,7 +94,7 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
   Rng rng(hashSeed(sceneSeed, 0x11647));
   const int n = rng.uniformInt(gen.minLights, gen.maxLights);
   rendered_.directions = uniformHemisphere(n, rng.uniform(0, 2 * M_PI), gen.lightJitterDegrees, rng);
-  rendered_.intensities = randomIntensities(n, gen.minIntensity, gen.maxIntensity, gen.sampling.colour, rng);
+  rendered_.intensities = logUniformIntensities(n, rng.logUniform(1, gen.maxIntensityRatio), gen.sampling.colour, rng);
   written_ = rendered_;
   const double dirSigma = rng.uniform(0, gen.calibrationDirectionDegrees);
   const double intSigma = rng.uniform(0, gen.calibrationIntensity);
@@ -55,38 +103,61 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
     if (written_.directions[j].z <= 0.01f) written_.directions[j] = rendered_.directions[j];
     for (int c = 0; c < 3; ++c)
       written_.intensities[j][c] = rendered_.intensities[j][c] * static_cast<float>(std::max(0.5, 1 + intSigma * rng.normal()));
-    writtenAngle_.push_back(angleToViewAxisDegrees(written_.directions[j]));
   }
   meanIntensity_ = 0;
   for (const auto& in : rendered_.intensities) meanIntensity_ += (in[0] + in[1] + in[2]) / 3.0;
   meanIntensity_ /= n;
   ambient_ = static_cast<float>(rng.uniform(0, gen.maxAmbient));
-  // Exposure: the object's mean diffuse albedo under a light at 45 degrees reads `level`;
-  // specular highlights above full scale saturate.
-  double albedo = 0;
-  for (const auto& rc : candidates_) {
-    const auto& m = grid_.material[grid_.index(rc[0], rc[1])];
-    albedo += (m.base[0] + m.base[1] + m.base[2]) / 3 * (m.lambertian ? 1 : 1 - m.metallic);
+  renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
+  // Exposure: the median of a few candidate pixels' brightest values (any channel, under every
+  // light) lands at `level` of full scale, so that dark materials beside bright ones keep only a
+  // few grey levels, as in real captures; highlights clip at most maxHighlightClip over.
+  exposureLevel_ = rng.logUniform(gen.minExposureLevel, gen.maxExposureLevel);
+  std::vector<int> all(n);
+  for (int j = 0; j < n; ++j) all[j] = j;
+  std::vector<float> values(static_cast<size_t>(n) * channels);
+  std::vector<double> brightest;
+  const bool probeAll = static_cast<size_t>(gen.exposureProbePixels) >= candidates_.size();
+  for (size_t p = 0; p < (probeAll ? candidates_.size() : static_cast<size_t>(gen.exposureProbePixels)); ++p) {
+    const auto& rc = candidates_[probeAll ? p : static_cast<size_t>(rng.uniform() * candidates_.size())];
+    sceneValues(rc[0], rc[1], all.data(), n, values.data());
+    brightest.push_back(*std::max_element(values.begin(), values.end()));
   }
-  albedo = std::max(0.05, albedo / candidates_.size());
-  const double level = rng.logUniform(0.1, 0.6);
-  sensor_.exposure = level / (albedo * 0.7 * meanIntensity_);
+  std::nth_element(brightest.begin(), brightest.begin() + brightest.size() / 2, brightest.end());
+  const double median = std::max(brightest[brightest.size() / 2], 1e-6);
+  const double maximum = std::max(*std::max_element(brightest.begin(), brightest.end()), 1e-6);
+  sensor_.exposure = std::min(exposureLevel_ / median, gen.maxHighlightClip / maximum);
   if (gen.noise) {
     sensor_.fullWell = rng.logUniform(2000, 50000);
     sensor_.readNoise = rng.logUniform(1e-4, 3e-3);
-    sensor_.bits = rng.chance(0.2) ? 8 : 16;
+    sensor_.bits = rng.chance(gen.eightBitChance) ? 8 : 16;
   } else {
     sensor_.bits = 0;
     sensor_.saturate = false;
   }
-  renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
+}
+
+void TrainingScene::sceneValues(int row, int col, const int* lights, int count, float* values) {
+  const int channels = renderer_->channels();
+  renderer_->shadePixel(row, col, lights, count, values);
+  const auto amb = renderer_->ambientAlbedo(row, col);
+  for (int t = 0; t < count; ++t)
+    for (int ch = 0; ch < channels; ++ch) {
+      float& v = values[static_cast<size_t>(t) * channels + ch];
+      v = rendered_.intensities[lights[t]][ch] * v + ambient_ * static_cast<float>(meanIntensity_) * amb[ch];
+    }
+}
+
+void TrainingScene::readPixel(int row, int col, const int* lights, int count, Rng& rng, float* readings) {
+  sceneValues(row, col, lights, count, readings);
+  for (int i = 0; i < count * renderer_->channels(); ++i) readings[i] = sensor_.apply(readings[i], rng);
 }
 
 void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, const Augmentation& aug, float* maps,
                                float* normal) {
   Rng rng(sampleSeed);
   const auto centre = candidates_[static_cast<size_t>(rng.uniform() * candidates_.size())];
-  const AugmentationDraw draw = drawAugmentation(rng, writtenAngle_, aug);
+  const AugmentationDraw draw = drawAugmentation(rng, written_.directions, aug);
   const ps::ViewRotation rot = draw.rotation;
   const std::vector<int>& subset = draw.lights;
   const int count = static_cast<int>(subset.size());
@@ -104,7 +175,7 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
     const Vec3& d = written_.directions[subset[t]];
     crop_.lights[3 * t] = d.x, crop_.lights[3 * t + 1] = d.y, crop_.lights[3 * t + 2] = d.z;
   }
-  std::vector<float> radiance(static_cast<size_t>(count) * channels);
+  std::vector<float> readings(static_cast<size_t>(count) * channels);
   const size_t plane = static_cast<size_t>(side) * side;
   // The crop pixels buildPatch reads: the nearest pixel and the 16 bicubic taps of each rotated
   // neighbour position (all of them for quarter turns).
@@ -127,16 +198,12 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
       if (gr < 0 || gc < 0 || gr >= grid_.height || gc >= grid_.width || !grid_.mask[grid_.index(gr, gc)]) continue;
       crop_.mask[static_cast<size_t>(r) * side + c] = 1;
       if (!needed[static_cast<size_t>(r) * side + c]) continue;
-      renderer_->shadePixel(gr, gc, subset.data(), count, radiance.data());
-      const auto amb = renderer_->ambientAlbedo(gr, gc);
+      readPixel(gr, gc, subset.data(), count, rng, readings.data());
       for (int t = 0; t < count; ++t) {
         const int j = subset[t];
         double grey = 0;
-        for (int ch = 0; ch < channels; ++ch) {
-          const float value = rendered_.intensities[j][ch] * radiance[static_cast<size_t>(t) * channels + ch] +
-                              ambient_ * static_cast<float>(meanIntensity_) * amb[ch];
-          grey += sensor_.apply(value, rng) / sensor_.exposure / written_.intensities[j][ch];
-        }
+        for (int ch = 0; ch < channels; ++ch)
+          grey += readings[static_cast<size_t>(t) * channels + ch] / sensor_.exposure / written_.intensities[j][ch];
         crop_.images[t * plane + static_cast<size_t>(r) * side + c] = static_cast<float>(scale * grey / channels);
       }
     }

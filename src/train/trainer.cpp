@@ -42,17 +42,22 @@ void appendBounded(std::vector<std::pair<int64_t, double>>& curve, int64_t step,
 nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
   const auto& s = d.scenes;
   const auto& a = d.augmentation;
+  const nlohmann::json augmentation = {{"max_light_angle_deg", {a.minAngle, a.maxAngle}},
+                                       {"lights", {a.minLights, a.maxLights}},
+                                       {"sparse_chance", a.sparseChance},
+                                       {"dense_min_lights", a.denseMinLights},
+                                       {"one_sided_chance", a.oneSidedChance},
+                                       {"clustered_chance", a.clusteredChance},
+                                       {"spread_chance", a.spreadChance},
+                                       {"rotations", a.rotations},
+                                       {"intensity_scale", {a.minScale, a.maxScale}}};
   if (d.captured)
     return {{"source", "objects on disk (clps-train --data), with the renderer's augmentation"},
             {"objects", d.captured->names()},
             {"seed", d.seed},
             {"w", d.maps.w},
             {"b", d.maps.b},
-            {"augmentation",
-             {{"max_light_angle_deg", {a.minAngle, a.maxAngle}},
-              {"lights", {a.minLights, a.maxLights}},
-              {"rotations", a.rotations},
-              {"intensity_scale", {a.minScale, a.maxScale}}}}};
+            {"augmentation", augmentation}};
   return {{"source", "clps renderer (src/render), rendered on the fly"},
           {"seed", d.seed},
           {"w", d.maps.w},
@@ -62,15 +67,18 @@ nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
           {"scene_grid", s.gridSize},
           {"scene_lights", {s.minLights, s.maxLights}},
           {"light_jitter_deg", s.lightJitterDegrees},
-          {"light_intensity", {s.minIntensity, s.maxIntensity}},
+          {"light_intensity_max_ratio", s.maxIntensityRatio},
           {"calibration_error", {{"direction_deg", s.calibrationDirectionDegrees}, {"intensity", s.calibrationIntensity}}},
           {"max_ambient", s.maxAmbient},
           {"noise", s.noise},
-          {"augmentation",
-           {{"max_light_angle_deg", {a.minAngle, a.maxAngle}},
-            {"lights", {a.minLights, a.maxLights}},
-            {"rotations", a.rotations},
-            {"intensity_scale", {a.minScale, a.maxScale}}}}};
+          {"exposure_level", {s.minExposureLevel, s.maxExposureLevel}},
+          {"max_highlight_clip", s.maxHighlightClip},
+          {"exposure_probe_pixels", s.exposureProbePixels},
+          {"eight_bit_chance", s.eightBitChance},
+          {"base_colour", {{"min", s.sampling.baseColour.min}, {"log_chance", s.sampling.baseColour.logChance}}},
+          {"albedo_pattern_chance", s.sampling.patternChance},
+          {"concave_chance", s.sampling.concaveChance},
+          {"augmentation", augmentation}};
 }
 
 Trainer::Trainer(cl::Context& ctx, TrainerOptions options) : ctx_(ctx), o_(std::move(options)) {
@@ -99,6 +107,7 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   int64_t steps = 0, samples = 0, nextBatch = 0;
   double elapsedBefore = 0;
   std::vector<std::pair<int64_t, double>> lossCurve;
+  nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
 
   if (!o_.resumeFrom.empty()) {
     const auto m = nn::ModelFile::load(o_.resumeFrom, &o_.model);
@@ -118,6 +127,13 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
         throw clps::Error("the training data differ from the checkpoint's (" + o_.resumeFrom.string() + ": " +
                           (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
                           "); resume with the same --data");
+      // So is the recipe: the same stream position under another recipe is other data.
+      const nlohmann::json recipe = dataRecipe(o_.data);
+      if (m.dataRecipe != recipe)
+        throw clps::Error("cannot resume from " + o_.resumeFrom.string() +
+                          ": it was trained on another data recipe (the file's: " + m.dataRecipe.dump() +
+                          "; this build's: " + recipe.dump() + "); start a new run from its weights with --init");
+      if (st.contains("initialised_from")) initialisedFrom = st["initialised_from"];
       steps = st.at("step").get<int64_t>();
       samples = st.at("samples_seen").get<int64_t>();
       nextBatch = st.at("next_batch").get<int64_t>();
@@ -130,6 +146,11 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
     }
     step.net().setWeights(m.weights);
     step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
+  } else if (!o_.initFrom.empty()) {
+    // Fine-tuning: another run's weights, a fresh optimiser state and data stream.
+    const auto m = nn::ModelFile::load(o_.initFrom, &o_.model);
+    step.net().setWeights(m.weights);
+    initialisedFrom = {{"file", o_.initFrom.filename().string()}, {"step", m.step}, {"samples_seen", m.samplesSeen}};
   } else {
     step.net().setWeights(nn::glorotUniformInit(o_.model, o_.seed));
   }
@@ -186,6 +207,7 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
                        {"elapsed_seconds", elapsed()},
                        {"validation", val},
                        {"loss_curve", curve}};
+    if (!initialisedFrom.is_null()) m.trainingState["initialised_from"] = initialisedFrom;
     m.save(path);
   };
   // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)

@@ -66,6 +66,7 @@ double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& mod
                               int threads, nn::HeatmapDecoding decoding, int lights) {
   const auto file = nn::ModelFile::load(model);
   auto config = validationConfig(seed, ps::MapGeometry{file.config.w, file.config.b}, threads);
+  if (lights != 0) config.augmentation.useAllLights();
   if (lights > 0) config.augmentation.minLights = config.augmentation.maxLights = lights;
   const ValidationSet set(config, count);
   nn::UNet4d net(ctx, file.config, std::min(count, 64), nn::UNet4d::Mode::Inference);

@@ -47,12 +47,12 @@ ps::PhotometricData sphere(int lights, const std::string& name = "sphere") {
 }  // namespace
 
 TEST(CapturedObjects, RejectsObjectsASampleCannotComeFrom) {
-  Augmentation aug;  // at least 50 lights per sample
+  Augmentation aug;  // at least 8 lights per sample
   try {
-    CapturedObjects({sphere(30, "few-lights")}, aug);
+    CapturedObjects({sphere(6, "few-lights")}, aug);
     FAIL() << "no error";
   } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("few-lights: 30 lights, fewer than a training sample needs (50)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("few-lights: 6 lights, fewer than a training sample needs (8)"), std::string::npos)
         << e.what();
   }
   auto noTruth = sphere(60, "no-truth");

@@ -90,7 +90,7 @@ TEST(Pipeline, SamplesFollowTheAugmentationRanges) {
   BatchPipeline p(c);
   const Batch b = p.next();
   const size_t map = c.maps.mapFloats(), patch = c.maps.patchFloats();
-  int maxCentre = 0, minCentre = 1 << 30;
+  int maxCentre = 0, minCentre = 1 << 30, dark = 0;
   for (int s = 0; s < b.size; ++s) {
     const float* n = &b.normals[3 * s];
     EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-5);
@@ -102,14 +102,16 @@ TEST(Pipeline, SamplesFollowTheAugmentationRanges) {
     // Readings are >= 0. The centre pixel is never interpolated (neighbours of rotated samples
     // are bicubic and may undershoot), so its map must be.
     for (size_t i = 0; i < map; ++i) ASSERT_GE(centre[i], 0.0f);
-    EXPECT_GT(*std::max_element(centre, centre + map), 0.0f);
+    // A dark pixel under a few lights may read 0 in all of them (8 bits at a low exposure).
+    dark += *std::max_element(centre, centre + map) == 0.0f;
   }
-  // At most 1000 lights, at least 50 (a few may share a cell, and shadowed ones read ~0).
+  // At most 1000 lights, from 8 (a few may share a cell, and shadowed ones read ~0).
   EXPECT_LE(maxCentre, 1000);
   EXPECT_GE(maxCentre, 100);
-  EXPECT_GE(minCentre, 1);
-  // Validation: every light below 90 degrees.
+  EXPECT_LE(dark, b.size / 4);
+  // The paper's validation setting: every light below 90 degrees.
   PipelineConfig v = PipelineConfig::validation(1);
+  v.augmentation.useAllLights();
   v.batchSize = 4, v.scenesPerBlock = 2, v.samplesPerScene = 2;
   v.scenes.minLights = v.scenes.maxLights = 600;
   BatchPipeline vp(v);

@@ -173,7 +173,7 @@ TEST(ClpsTrain, EvaluateRejectsABadDecoderLikeTheOtherTools) {
 
 TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
   const fs::path tmp = clps::testing::freshTempDir("train-data");
-  for (const auto& [name, lights] : {std::pair<std::string, int>{"many", 60}, {"few", 20}}) {
+  for (const auto& [name, lights] : {std::pair<std::string, int>{"many", 60}, {"few", 6}}) {
     const auto r = runTool("clps-render", "scene " + (tmp / name).string() + " --size 32 --lights " +
                                               std::to_string(lights) + " --shape sphere --seed 3");
     ASSERT_EQ(r.exitCode, 0) << r.output;
@@ -187,7 +187,7 @@ TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
 
   const auto few = runTool("clps-train", "-o " + (tmp / "run-few").string() + " --data " + (tmp / "few").string() + small);
   EXPECT_EQ(few.exitCode, 2) << few.output;
-  EXPECT_NE(few.err.find("20 lights, fewer than a training sample needs (50)"), std::string::npos) << few.output;
+  EXPECT_NE(few.err.find("6 lights, fewer than a training sample needs (8)"), std::string::npos) << few.output;
   EXPECT_FALSE(fs::exists(tmp / "run-few" / "model.safetensors"));
 
   // Resuming must keep the data source.

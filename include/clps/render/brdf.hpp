@@ -70,6 +70,11 @@ std::string familyName(MaterialFamily f);
 //             clearcoat 0..1 (smooth plastics and polished metals: DiLiGenT's Reading, Cow)
 //   Mixed     one of the above drawn with weights 0.25/0.25/0.2/0.3
 // Roughness "0..1" is drawn 0.02..1 (alpha >= 4e-4).
-Material sampleMaterial(MaterialFamily family, Rng& rng, bool colour);
+// The base colour (each channel with `colour`, else grey) is uniform in [min, 1], or with
+// probability `logChance` log-uniform in [min, 1] (dark paints and plastics are then common).
+struct BaseColourRange {
+  double min = 0.05, logChance = 0;
+};
+Material sampleMaterial(MaterialFamily family, Rng& rng, bool colour, const BaseColourRange& base = {});
 
 }  // namespace clps::render

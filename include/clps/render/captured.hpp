@@ -37,7 +37,7 @@ class CapturedObjects {
 
  private:
   std::vector<ps::PhotometricData> objects_;
-  std::vector<std::vector<double>> lightAngles_;  // per object, degrees from the view axis
+  std::vector<std::vector<Vec3>> lightDirections_;  // per object, unit
   std::vector<std::array<int, 3>> candidates_;    // (object, row, col)
 };
 

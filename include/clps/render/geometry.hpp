@@ -19,13 +19,30 @@
 
 namespace clps::render {
 
+// A painted pattern over a material field: the base colour is multiplied by a factor in
+// [floor, 1] that varies at the scale of a pixel or of a few pixels (paint, print, dirt), so
+// that neighbours inside one 5 x 5 patch can differ in albedo by up to 1 / floor.
+//   Noise   value noise on a lattice of `scale` px, bilinear: soft speckle
+//   Paint   the same noise thresholded at `threshold`: two-tone patches with hard edges
+//   Stripes |sin| of a line coordinate of period `scale` px, thresholded: painted lines
+enum class PatternKind { Noise, Paint, Stripes };
+struct AlbedoPattern {
+  PatternKind kind = PatternKind::Noise;
+  float floor = 1, scale = 2, threshold = 0.5f, nx = 1, ny = 0;
+  uint64_t seed = 0;
+  float factor(float x, float y) const;  // in [floor, 1]
+};
+
 // Materials over a shape: each Voronoi site carries one material; `blend` > 0 (pixels) mixes the
-// two nearest sites' parameters near their common border (smooth blends), 0 gives hard cells.
+// two nearest sites' parameters near their common border (smooth blends), 0 gives hard cells;
+// `patterns` (if any) multiply the base colour.
 struct MaterialField {
   std::vector<Material> materials;            // one per site
   std::vector<std::array<float, 2>> sites;    // world (x, y)
   float blend = 0;
+  std::vector<AlbedoPattern> patterns;
   Material at(float x, float y) const;
+  Material cellMaterial(float x, float y) const;  // without the patterns
 };
 
 struct Bump {
@@ -37,7 +54,8 @@ struct Wave {
 
 // Additive detail on a shape's height.
 //   Waves  sum of sinusoids (multi-scale noise)       Bumps  sum of Gaussians
-//   Crease amp * |d| (a V ridge or valley: a normal discontinuity), d = nx x + ny y - offset
+//   Crease amp * |d| (a V ridge or valley: a normal discontinuity), d = nx x + ny y - offset;
+//          amp up to +-3: steep folds whose walls shadow and light each other
 //   Groove -amp * exp(-d^2 / (2 width^2)) (thin grooves: width ~ 1 px)
 //   Step   +amp where d > 0 (a depth discontinuity inside the object)
 enum class DetailKind { Waves, Bumps, Crease, Groove, Step };
@@ -117,6 +135,12 @@ struct SceneSampling {
   bool colour = false;
   // Mean size of a material cell in pixels is drawn log-uniformly in this range.
   float minCellSize = 4, maxCellSize = 48;
+  BaseColourRange baseColour;  // base colours of the sampled materials
+  // Probability that a material field carries a painted albedo pattern (AlbedoPattern).
+  double patternChance = 0;
+  // Probability that a shape gets concave details beyond the defaults: cavities (deep Gaussian
+  // pits with steep walls) and steep V folds, with their cast shadows and inter-reflections.
+  double concaveChance = 0;
 };
 
 // A random scene for a grid of size x size pixels: objects against an empty background, objects
@@ -126,6 +150,8 @@ SceneDescription sampleScene(Rng& rng, int size, const SceneSampling& options);
 
 // A random material field over a disc of radius `extent` around (cx, cy).
 MaterialField sampleMaterialField(Rng& rng, float cx, float cy, float extent, const SceneSampling& options);
+// A random painted pattern: kind, darkest factor 0.03-0.6, scale 0.7-8 px (log-uniform).
+AlbedoPattern randomAlbedoPattern(Rng& rng);
 
 // The held-out shapes of the synthetic test suite, for a size x size image: a sphere, a
 // turtle-like blobby shape, a concave bowl. Materials are set by the caller.

@@ -35,6 +35,10 @@ std::vector<Vec3> readLightDirections(const std::filesystem::path& path);
 // independently when `colour`.
 std::vector<std::array<float, 3>> randomIntensities(size_t count, double lo, double hi, bool colour, Rng& rng);
 
+// Per-light intensities log-uniform in [ratio^-1/2, ratio^1/2] (a rig whose brightest light is
+// `ratio` times its dimmest at most): grey, or per channel independently when `colour`.
+std::vector<std::array<float, 3>> logUniformIntensities(size_t count, double ratio, bool colour, Rng& rng);
+
 // A direction moved by a random rotation of about `sigmaDegrees` (Gaussian tangent offset).
 Vec3 perturbDirection(const Vec3& d, double sigmaDegrees, Rng& rng);
 

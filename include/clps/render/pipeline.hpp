@@ -50,7 +50,10 @@ struct PipelineConfig {
   // stream's numbering, seeds and determinism are the same; `scenes` is then unused).
   std::shared_ptr<const CapturedObjects> captured;
 
-  // The paper's validation setting: every light below 90 degrees (no subset), same rotations.
+  // The validation set's configuration: the validation stream of `seed`, with the training
+  // recipe's scenes and light sets (sparse, one-sided and clustered ones included), so that the
+  // set ranks models on the inputs they meet. Augmentation::useAllLights() gives the paper's
+  // setting (every light below 90 degrees).
   static PipelineConfig validation(uint64_t seed);
 };
 

@@ -11,7 +11,9 @@
 //   curves.png              loss and validation error (on request)
 // Resuming from a checkpoint continues exactly: the same schedule position, the same data stream
 // (the pipeline restarts at the next batch) and the same optimiser state, so the next loss equals
-// that of an uninterrupted run.
+// that of an uninterrupted run; a checkpoint of another data recipe is refused. Starting from
+// another model's weights (initFrom) begins a new run: step 0, a fresh optimiser state and data
+// stream; the file's name, step and samples are recorded as "initialised_from".
 #pragma once
 
 #include <atomic>
@@ -41,6 +43,7 @@ struct TrainerOptions {
   double maxSeconds = 0;
   std::filesystem::path outDir;
   std::filesystem::path resumeFrom;  // a checkpoint; empty = start fresh
+  std::filesystem::path initFrom;    // without resumeFrom: start from this model's weights (fine-tuning)
   bool plot = false;
   bool quiet = false;                // no progress lines (tests)
   render::PipelineConfig data;       // seed, batch and maps are set from the fields above
