@@ -78,9 +78,11 @@ float AlbedoPattern::factor(float x, float y) const {
 
 Material MaterialField::at(float x, float y) const {
   Material m = cellMaterial(x, y);
+  // A pattern darkens at most to kMinPaintedBase: a dark paint pattern on a dark base stays a
+  // surface a camera records, not black.
   for (const AlbedoPattern& p : patterns) {
     const float k = p.factor(x, y);
-    for (float& c : m.baseColor) c *= k;
+    for (float& c : m.baseColor) c = std::min(c, std::max(kMinPaintedBase, c * k));
   }
   return m;
 }
@@ -294,7 +296,7 @@ AlbedoPattern randomAlbedoPattern(Rng& rng) {
   AlbedoPattern p;
   const double kind = rng.uniform();
   p.kind = kind < 0.4 ? PatternKind::Noise : kind < 0.8 ? PatternKind::Paint : PatternKind::Stripes;
-  p.floor = static_cast<float>(rng.logUniform(0.03, 0.6));  // up to ~30:1 within a patch
+  p.floor = static_cast<float>(rng.logUniform(0.1, 0.6));  // up to 10:1 within a patch
   p.scale = static_cast<float>(rng.logUniform(0.7, 8.0));   // from single pixels to a few patches
   p.threshold = static_cast<float>(rng.uniform(0.3, 0.7));
   const float a = static_cast<float>(rng.uniform(0, 2 * kPi));
@@ -357,8 +359,8 @@ Detail randomBumps(Rng& rng, float cx, float cy, float extent) {
   return d;
 }
 
-// Concave details (SceneSampling::concaveChance): cavities, Gaussian pits as deep as 1-3 times
-// their width (walls up to ~60 degrees: they shadow themselves and light each other), and steep
+// Concave details (SceneSampling::concaveChance): cavities, Gaussian pits 0.7-2 times as deep as
+// their width (walls up to ~50 degrees: they shadow themselves and light each other), and steep
 // V folds (wall slopes 1-3).
 void addConcaveDetails(Rng& rng, Shape& s, float extent) {
   if (rng.chance(0.6)) {
@@ -370,7 +372,7 @@ void addConcaveDetails(Rng& rng, Shape& s, float extent) {
       b.x = s.cx + static_cast<float>(rng.uniform(-0.7, 0.7)) * extent;
       b.y = s.cy + static_cast<float>(rng.uniform(-0.7, 0.7)) * extent;
       b.sigma = static_cast<float>(rng.logUniform(1.5, std::max(2.0f, 0.3f * extent)));
-      b.amp = -b.sigma * static_cast<float>(rng.uniform(1.0, 3.0));
+      b.amp = -b.sigma * static_cast<float>(rng.uniform(0.7, 2.0));
       d.bumps.push_back(b);
     }
     s.details.push_back(d);

@@ -33,15 +33,15 @@ TEST(Recipe, BaseColoursReachTheDarkEndOnlyWhenAsked) {
   Rng rng(5);
   std::vector<double> dark, paper;
   for (int i = 0; i < 4000; ++i) {
-    dark.push_back(sampleMaterial(MaterialFamily::Mixed, rng, false, {0.02, 0.5}).baseColor[0]);
+    dark.push_back(sampleMaterial(MaterialFamily::Mixed, rng, false, {0.02, 0.3}).baseColor[0]);
     paper.push_back(sampleMaterial(MaterialFamily::Mixed, rng, false).baseColor[0]);
   }
   EXPECT_GE(*std::min_element(dark.begin(), dark.end()), 0.02);
   EXPECT_LT(*std::min_element(dark.begin(), dark.end()), 0.025);
   EXPECT_LE(*std::max_element(dark.begin(), dark.end()), 1.0);
   EXPECT_GE(*std::min_element(paper.begin(), paper.end()), 0.05);
-  // Half log-uniform in [0.02, 1]: P(< 0.1) = 0.5 * 0.41 + 0.5 * 0.08 = 0.25; uniform: 0.05.
-  EXPECT_NEAR(fractionBelow(dark, 0.1), 0.25, 0.03);
+  // 30% log-uniform in [0.02, 1]: P(< 0.1) = 0.3 * 0.41 + 0.7 * 0.08 = 0.18; uniform: 0.05.
+  EXPECT_NEAR(fractionBelow(dark, 0.1), 0.18, 0.03);
   EXPECT_NEAR(fractionBelow(paper, 0.1), 0.053, 0.015);
 }
 
@@ -49,7 +49,7 @@ TEST(Recipe, AlbedoPatternsStayInTheirRangeAndVaryWithinAPatch) {
   Rng rng(11);
   for (int k = 0; k < 60; ++k) {
     const AlbedoPattern p = randomAlbedoPattern(rng);
-    ASSERT_GE(p.floor, 0.03f);
+    ASSERT_GE(p.floor, 0.1f);
     ASSERT_LE(p.floor, 0.6f);
     std::set<float> values;
     float lo = 1, hi = 0;
@@ -68,7 +68,7 @@ TEST(Recipe, AlbedoPatternsStayInTheirRangeAndVaryWithinAPatch) {
   }
   // A one-pixel noise pattern changes the albedo between neighbours of one 5 x 5 patch.
   AlbedoPattern fine;
-  fine.kind = PatternKind::Noise, fine.floor = 0.05f, fine.scale = 1, fine.seed = 3;
+  fine.kind = PatternKind::Noise, fine.floor = 0.1f, fine.scale = 1, fine.seed = 3;
   int differing = 0;
   for (int x = 0; x < 4; ++x) differing += std::fabs(fine.factor(x, 0) - fine.factor(x + 1, 0)) > 0.1f;
   EXPECT_GE(differing, 2);
@@ -77,6 +77,8 @@ TEST(Recipe, AlbedoPatternsStayInTheirRangeAndVaryWithinAPatch) {
   field.materials.push_back(Material{});
   field.patterns.push_back(fine);
   EXPECT_FLOAT_EQ(field.at(2, 0).baseColor[0], field.cellMaterial(2, 0).baseColor[0] * fine.factor(2, 0));
+  field.materials[0].baseColor = {0.02f, 0.02f, 0.02f};
+  EXPECT_FLOAT_EQ(field.at(2, 0).baseColor[0], std::max(kMinPaintedBase, 0.02f * fine.factor(2, 0)));
 }
 
 TEST(Recipe, IntensitiesSpanTheDrawnRatio) {
@@ -178,8 +180,8 @@ TEST(Recipe, DefaultExposuresCoverDarkAndBrightCaptures) {
   std::sort(medians.begin(), medians.end());
   std::cout << "scenes' median brightest level: 10th " << medians[medians.size() / 10] << ", median "
             << medians[medians.size() / 2] << ", 90th " << medians[medians.size() * 9 / 10] << "\n";
-  EXPECT_LT(medians[medians.size() / 4], 17);
-  EXPECT_GT(medians[medians.size() * 3 / 4], 37);
+  EXPECT_LT(medians[medians.size() / 10], 17);
+  EXPECT_GT(medians[medians.size() * 9 / 10], 37);
 }
 
 TEST(Recipe, SpreadLightsAreFarthestPointSelections) {

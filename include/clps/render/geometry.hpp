@@ -26,6 +26,7 @@ namespace clps::render {
 //   Paint   the same noise thresholded at `threshold`: two-tone patches with hard edges
 //   Stripes |sin| of a line coordinate of period `scale` px, thresholded: painted lines
 enum class PatternKind { Noise, Paint, Stripes };
+constexpr float kMinPaintedBase = 0.01f;
 struct AlbedoPattern {
   PatternKind kind = PatternKind::Noise;
   float floor = 1, scale = 2, threshold = 0.5f, nx = 1, ny = 0;
@@ -35,7 +36,7 @@ struct AlbedoPattern {
 
 // Materials over a shape: each Voronoi site carries one material; `blend` > 0 (pixels) mixes the
 // two nearest sites' parameters near their common border (smooth blends), 0 gives hard cells;
-// `patterns` (if any) multiply the base colour.
+// `patterns` (if any) multiply the base colour (down to kMinPaintedBase at most).
 struct MaterialField {
   std::vector<Material> materials;            // one per site
   std::vector<std::array<float, 2>> sites;    // world (x, y)
@@ -150,7 +151,7 @@ SceneDescription sampleScene(Rng& rng, int size, const SceneSampling& options);
 
 // A random material field over a disc of radius `extent` around (cx, cy).
 MaterialField sampleMaterialField(Rng& rng, float cx, float cy, float extent, const SceneSampling& options);
-// A random painted pattern: kind, darkest factor 0.03-0.6, scale 0.7-8 px (log-uniform).
+// A random painted pattern: kind, darkest factor 0.1-0.6, scale 0.7-8 px (log-uniform).
 AlbedoPattern randomAlbedoPattern(Rng& rng);
 
 // The held-out shapes of the synthetic test suite, for a size x size image: a sphere, a

@@ -84,7 +84,7 @@ struct SceneGenerator {
   // of full scale (DiLiGenT's objects: 7-21%; its 8-bit pot1 crop 7%), unless that would clip
   // their maximum above maxHighlightClip (shiny scenes are then exposed for their highlights and
   // the rest stays darker).
-  double minExposureLevel = 0.03, maxExposureLevel = 0.5, maxHighlightClip = 4;
+  double minExposureLevel = 0.05, maxExposureLevel = 0.5, maxHighlightClip = 4;
   int exposureProbePixels = 24;
   double eightBitChance = 0.5;  // 8-bit quantisation, else 16-bit
   SceneSampling sampling = captureLikeSampling();
@@ -92,9 +92,9 @@ struct SceneGenerator {
 
   static SceneSampling captureLikeSampling() {
     SceneSampling s;
-    s.baseColour = {0.02, 0.5};
-    s.patternChance = 0.35;
-    s.concaveChance = 0.35;
+    s.baseColour = {0.02, 0.3};
+    s.patternChance = 0.25;
+    s.concaveChance = 0.25;
     return s;
   }
 };
