@@ -111,7 +111,7 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
   renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
   // Exposure: the median of a few candidate pixels' brightest values (any channel, under every
   // light) lands at `level` of full scale, so that dark materials beside bright ones keep only a
-  // few grey levels, as in real captures; highlights clip at most maxHighlightClip over.
+  // few grey levels, as in real captures; highlights above full scale saturate.
   exposureLevel_ = rng.logUniform(gen.minExposureLevel, gen.maxExposureLevel);
   std::vector<int> all(n);
   for (int j = 0; j < n; ++j) all[j] = j;
@@ -124,9 +124,7 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
     brightest.push_back(*std::max_element(values.begin(), values.end()));
   }
   std::nth_element(brightest.begin(), brightest.begin() + brightest.size() / 2, brightest.end());
-  const double median = std::max(brightest[brightest.size() / 2], 1e-6);
-  const double maximum = std::max(*std::max_element(brightest.begin(), brightest.end()), 1e-6);
-  sensor_.exposure = std::min(exposureLevel_ / median, gen.maxHighlightClip / maximum);
+  sensor_.exposure = exposureLevel_ / std::max(brightest[brightest.size() / 2], 1e-6);
   if (gen.noise) {
     sensor_.fullWell = rng.logUniform(2000, 50000);
     sensor_.readNoise = rng.logUniform(1e-4, 3e-3);

@@ -72,7 +72,6 @@ nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
           {"max_ambient", s.maxAmbient},
           {"noise", s.noise},
           {"exposure_level", {s.minExposureLevel, s.maxExposureLevel}},
-          {"max_highlight_clip", s.maxHighlightClip},
           {"exposure_probe_pixels", s.exposureProbePixels},
           {"eight_bit_chance", s.eightBitChance},
           {"base_colour", {{"min", s.sampling.baseColour.min}, {"log_chance", s.sampling.baseColour.logChance}}},

@@ -115,34 +115,22 @@ std::vector<double> brightestReadings(TrainingScene& scene, uint64_t seed, size_
 }
 
 // Without noise the readings are exact: with every candidate probed, the median of their
-// brightest readings is the drawn level, unless the highlights would clip more than allowed,
-// and then the maximum is at the clip limit.
+// brightest readings is the drawn level (no clipping without noise: saturation is the sensor's).
 TEST(Recipe, ExposurePutsTheMedianBrightestReadingAtTheDrawnLevel) {
   SceneGenerator g = smallScenes();
   g.noise = false;
   g.exposureProbePixels = 1 << 20;  // every candidate pixel
-  int atLevel = 0, clipped = 0;
-  for (uint64_t seed = 1; seed <= 8; ++seed) {
-    // Matte scenes have no highlights to clip; shiny ones (almost) always have.
-    g.sampling.family = seed % 2 ? MaterialFamily::Lambertian : MaterialFamily::Mixed;
+  std::vector<double> levels;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
     TrainingScene scene(g, seed);
     const double level = scene.exposureLevel();
     ASSERT_GE(level, g.minExposureLevel);
     ASSERT_LE(level, g.maxExposureLevel);
     const auto b = brightestReadings(scene, seed);
-    const double median = b[b.size() / 2], maximum = b.back();
-    if (std::fabs(median - level) < 1e-4 * level) {
-      ++atLevel;
-      EXPECT_LE(maximum, g.maxHighlightClip * (1 + 1e-4));
-    } else {
-      ++clipped;
-      EXPECT_NEAR(maximum, g.maxHighlightClip, 1e-4) << "scene " << seed;
-      EXPECT_LT(median, level);
-    }
+    EXPECT_NEAR(b[b.size() / 2], level, 1e-4 * level) << "scene " << seed;
+    levels.push_back(level);
   }
-  EXPECT_GE(atLevel, 3);
-  EXPECT_GE(clipped, 3);
-  std::cout << atLevel << " scenes at their level, " << clipped << " exposed for their highlights\n";
+  EXPECT_GT(*std::max_element(levels.begin(), levels.end()) / *std::min_element(levels.begin(), levels.end()), 1.5);
 }
 
 // At a low level in 8 bits, readings are exact multiples of 1/255 and many pixels keep only a

@@ -81,10 +81,10 @@ struct SceneGenerator {
   bool noise = true;                         // shot + read noise, saturation, quantisation
   // Exposure, from `exposureProbePixels` candidate pixels' brightest values under all lights:
   // their median is put at a level drawn log-uniformly in [minExposureLevel, maxExposureLevel]
-  // of full scale (DiLiGenT's objects: 7-21%; its 8-bit pot1 crop 7%), unless that would clip
-  // their maximum above maxHighlightClip (shiny scenes are then exposed for their highlights and
-  // the rest stays darker).
-  double minExposureLevel = 0.05, maxExposureLevel = 0.5, maxHighlightClip = 4;
+  // of full scale (DiLiGenT's objects: 7-21%; its 8-bit pot1 crop 7%); highlights above full
+  // scale saturate, which also bounds a sample's dynamic range (at most 1 / level times the
+  // median peak), as the exposure of a real capture does.
+  double minExposureLevel = 0.05, maxExposureLevel = 0.35;
   int exposureProbePixels = 24;
   double eightBitChance = 0.5;  // 8-bit quantisation, else 16-bit
   SceneSampling sampling = captureLikeSampling();
