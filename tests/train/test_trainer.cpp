@@ -184,3 +184,52 @@ TEST(Trainer, EvaluatingAModelFileReproducesItsRecordedValidationError) {
   EXPECT_TRUE(std::isfinite(sparse) && sparse > 0 && sparse < 180);
   EXPECT_NE(sparse, again);
 }
+
+// --init: a new run from another run's weights: step 0, the file's weights (so the validation
+// before training equals the one the first run recorded last), "initialised_from" recorded and
+// kept across a resume.
+TEST(Trainer, InitStartsANewRunFromAModelsWeights) {
+  TempDir a("init-a"), b("init-b");
+  auto first = smallOptions(a.path);
+  first.maxSteps = 2;
+  const auto r1 = train::Trainer(clps::testing::testContext(), first).run();
+
+  auto tuned = smallOptions(b.path);
+  tuned.maxSteps = 1;
+  tuned.initFrom = a.path / "model.safetensors";
+  const auto r2 = train::Trainer(clps::testing::testContext(), tuned).run();
+  EXPECT_EQ(r2.steps, 1);
+  ASSERT_FALSE(r2.validation.empty());
+  EXPECT_EQ(r2.validation.front().step, 0);
+  EXPECT_EQ(r2.validation.front().meanAngularError, r1.validation.back().meanAngularError);
+  const auto check = nn::ModelFile::load(b.path / "checkpoint.safetensors", &tuned.model);
+  EXPECT_EQ(check.step, 1);
+  const auto& from = check.trainingState.at("initialised_from");
+  EXPECT_EQ(from.at("file"), "model.safetensors");
+  EXPECT_EQ(from.at("step"), 2);
+  EXPECT_EQ(from.at("samples_seen"), 8);
+
+  auto resumed = smallOptions(b.path);
+  resumed.maxSteps = 2;
+  resumed.resumeFrom = b.path / "checkpoint.safetensors";
+  train::Trainer(clps::testing::testContext(), resumed).run();
+  EXPECT_EQ(nn::ModelFile::load(b.path / "checkpoint.safetensors", &tuned.model).trainingState.at("initialised_from"), from);
+}
+
+// The same stream position under another recipe is other data: a resume must keep the recipe.
+TEST(Trainer, ResumeRefusesACheckpointOfAnotherDataRecipe) {
+  TempDir dir("recipe");
+  auto o = smallOptions(dir.path);
+  o.maxSteps = 1;
+  train::Trainer(clps::testing::testContext(), o).run();
+  auto other = smallOptions(dir.path);
+  other.maxSteps = 2;
+  other.resumeFrom = dir.path / "checkpoint.safetensors";
+  other.data.scenes.eightBitChance = 0.2;
+  try {
+    train::Trainer(clps::testing::testContext(), other).run();
+    FAIL() << "no error";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("another data recipe"), std::string::npos) << e.what();
+  }
+}
