@@ -6,6 +6,9 @@
 // Per-object protocol options are applied by folder name and reported in each row:
 //   bear*     the first 20 images are dropped (they are corrupted; --bear-all keeps them);
 //   harvest*  Normal_gt.mat is used as stored (needs no flip); --harvest-flip negates its n_y.
+// --light-subset then picks the lights used among those left (bear: after its first 20 are
+// dropped), and --analysis adds each object's error analysis (tables on stdout; with -o,
+// OUT/<object>/analysis.json and analysis.md).
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -14,10 +17,13 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "clps/cli/app.hpp"
+#include "clps/cli/light_subset_option.hpp"
 #include "clps/ps/dataset_io.hpp"
+#include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "clps/util/progress.hpp"
@@ -39,6 +45,8 @@ struct Row {
   int images = 0;
   ps::ErrorStats stats;
   double seconds = 0;  // the method's time on this object (loading excluded)
+  nlohmann::json lights;                      // the light subset and the images used
+  std::optional<ps::ErrorAnalysis> analysis;  // with --analysis
 };
 
 std::string fixed(double v, int digits) {
@@ -54,9 +62,9 @@ std::string ordinal(int n) {
 }
 
 // The table on stdout and, when `out` is not empty, eval.csv and eval.json in it.
-void report(const std::string& root, const cli::MethodOptions& method, size_t variant, const std::vector<Row>& rows,
-            const fs::path& out) {
-  Row mean{"mean", "", 0, {}};
+void report(const std::string& root, const cli::MethodOptions& method, const std::string& subset, size_t variant,
+            const std::vector<Row>& rows, const fs::path& out) {
+  Row mean{"mean", "", 0, {}, 0, {}, {}};
   for (const auto& r : rows) {
     mean.stats.mean += r.stats.mean / rows.size();
     mean.stats.median += r.stats.median / rows.size();
@@ -85,6 +93,9 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
   for (const auto& r : rows) print(r);
   print(mean);
   std::cout << table.str() << std::flush;
+  auto analysisTitle = [&](const Row& r) { return r.object + ", " + cli::methodLabel(method, variant) + ", lights " + subset; };
+  for (const auto& r : rows)
+    if (r.analysis) std::cout << "\n" << ps::toMarkdown(*r.analysis, analysisTitle(r)) << std::flush;
 
   if (!out.empty()) {
     std::string csv = "object,images,mean_deg,median_deg,under_10deg,under_20deg,under_30deg,pixels,protocol\n";
@@ -92,6 +103,7 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
     j["method"] = method.method;
     j["root"] = root;
     cli::describeMethod(method, j, variant);
+    j["light_subset"] = subset;
     j["objects"] = nlohmann::json::array();
     for (const auto& r : rows) {
       csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
@@ -102,6 +114,7 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
       o["images"] = r.images;
       o["protocol"] = r.protocol;
       o["seconds"] = r.seconds;
+      o.update(r.lights);
       j["objects"].push_back(o);
     }
     csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +
@@ -109,6 +122,17 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
     j["mean"] = ps::toJson(mean.stats);
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(out.string() + ": exists and is not a folder");
     fs::create_directories(out);
+    for (const auto& r : rows) {
+      if (!r.analysis) continue;
+      nlohmann::json a = {{"object", r.object}, {"method", method.method}};
+      cli::describeMethod(method, a, variant);
+      a.update(r.lights);
+      a["protocol"] = r.protocol;
+      a["analysis"] = ps::toJson(*r.analysis);
+      fs::create_directories(out / r.object);
+      writeFileAtomically(out / r.object / "analysis.json", a.dump(2) + "\n");
+      writeFileAtomically(out / r.object / "analysis.md", ps::toMarkdown(*r.analysis, analysisTitle(r)));
+    }
     writeFileAtomically(out / "eval.csv", csv);
     writeFileAtomically(out / "eval.json", j.dump(2) + "\n");
   }
@@ -120,8 +144,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Evaluate a method on every object folder under a DiLiGenT-style root"};
   std::string root, output;
   cli::MethodOptions method;
-  bool bearAll = false, harvestFlip = false;
+  bool bearAll = false, harvestFlip = false, analysis = false;
   int stride = 1;
+  std::string subsetSpec = "all";
   app.add_option("root", root, "folder whose sub-folders are objects (DiLiGenT or generic layout, with Normal_gt.mat)")->required();
   app.add_option("-o,--output", output, "folder for eval.csv and eval.json, one sub-folder k_test_K per value when --k-test has several (default: none, table only)");
   cli::addMethodOptions(app, method);
@@ -130,8 +155,13 @@ int main(int argc, char** argv) {
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
   app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  cli::addLightSubsetOption(app, subsetSpec);
+  app.add_flag("--analysis", analysis,
+               "per object, the error analysis by brightest grey level, brightness decile, normal tilt and dark "
+               "lights (stdout; with -o also OUT/<object>/analysis.json and analysis.md)");
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
+    const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
     method.unet4d.pixelStride = stride;
     // Before any work (an evaluation may take hours): an output path that cannot be a folder.
     if (!output.empty() && fs::exists(output) && !fs::is_directory(output))
@@ -158,8 +188,11 @@ int main(int argc, char** argv) {
         load.flipNormalsY = harvestFlip;
         protocol += harvestFlip ? "; ground truth n_y negated" : "; ground truth as stored";
       }
-      const ps::PhotometricData data = ps::loadFolder(dir, load);
+      load.keepRawImages = analysis;
+      const ps::PhotometricData data = ps::applyLightSubset(ps::loadFolder(dir, load), subset);
+      if (subset.kind != ps::LightSubset::Kind::All) protocol += "; lights " + subset.spec;
       for (const auto& w : data.warnings) std::cerr << w << "\n";
+      cli::reportLightSubset(subset, data);
       if (!data.hasNormals()) throw ps::InputError((dir / "Normal_gt.mat").string() + ": cannot read (missing): clps-eval needs ground truth");
       std::vector<uint8_t> scored = data.mask;
       if (stride > 1) {
@@ -171,15 +204,19 @@ int main(int argc, char** argv) {
       const auto start = std::chrono::steady_clock::now();
       const cli::Estimates estimates = m.solve(data, method);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      for (size_t v = 0; v < variants; ++v)
-        rows[v].push_back({name, protocol, data.numLights(),
-                           ps::errorStats(ps::angularErrorMap(estimates[v], data.normals, scored)), seconds});
+      nlohmann::json lights;
+      cli::describeLightSubset(subset, data, lights);
+      for (size_t v = 0; v < variants; ++v) {
+        const auto errors = ps::angularErrorMap(estimates[v], data.normals, scored);
+        rows[v].push_back({name, protocol, data.numLights(), ps::errorStats(errors), seconds, lights, std::nullopt});
+        if (analysis) rows[v].back().analysis = ps::analyseErrors(data, errors);
+      }
       progress.advance();
     }
     progress.finish();
     for (size_t v = 0; v < variants; ++v) {
       const fs::path out = output.empty() || variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
-      report(root, method, v, rows[v], out);
+      report(root, method, subset.spec, v, rows[v], out);
     }
     return 0;
   });

@@ -1,14 +1,18 @@
 // clps-infer: normals of one object (a DiLiGenT-layout or generic-layout folder, docs/inputs.md)
 // by the chosen method; writes the normal map as 8- and 16-bit PNG and float .npy, and with ground
-// truth the angular-error map and statistics (JSON and one line on stdout). Every output file is
-// written atomically, and only after the whole input has been read and checked.
+// truth the angular-error map and statistics (JSON and one line on stdout), and with --analysis the
+// error analysis (analysis.json, analysis.md, the tables on stdout). --light-subset picks the lights
+// used. Every output file is written atomically, and only after the whole input has been read and
+// checked.
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "clps/cli/app.hpp"
+#include "clps/cli/light_subset_option.hpp"
 #include "clps/ps/dataset_io.hpp"
+#include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/ps/outputs.hpp"
 #include "clps/util/atomic_file.hpp"
@@ -22,8 +26,9 @@ int main(int argc, char** argv) {
   std::string input, output;
   cli::MethodOptions method;
   ps::LoadOptions load;
-  bool noTruth = false;
+  bool noTruth = false, analysis = false;
   double errorMax = 45.0;
+  std::string subsetSpec = "all";
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
   app.add_option("-o,--output", output, "output folder (created; existing files of the same names are replaced)")->required();
   cli::addMethodOptions(app, method);
@@ -32,16 +37,26 @@ int main(int argc, char** argv) {
   app.add_option("--drop", load.dropImages, "drop these images (1-based positions, comma-separated)")->delimiter(',');
   app.add_flag("--flip-gt-y", load.flipNormalsY, "negate the ground truth's y component (vertical axis)");
   app.add_flag("--no-gt", noTruth, "ignore Normal_gt.mat even when present");
+  cli::addLightSubsetOption(app, subsetSpec);
+  app.add_flag("--analysis", analysis,
+               "error analysis by brightest grey level, brightness decile, normal tilt and dark lights "
+               "(analysis.json, analysis.md; needs ground truth)");
   app.add_option("--error-max", errorMax, "degrees at the top of the error map's colour scale")
       ->capture_default_str()->check(CLI::PositiveNumber);
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
     if (cli::variantCount(method) != 1)
       throw clps::Error("clps-infer takes one --k-test value (clps-eval evaluates several in one pass)");
+    const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
+    if (analysis && noTruth) throw clps::Error("--analysis needs the ground truth; it cannot go with --no-gt");
     cli::prepareMethod(method);  // the model and device, before the inputs
     load.loadNormals = !noTruth;
-    const ps::PhotometricData data = ps::loadFolder(input, load);
+    load.keepRawImages = analysis;
+    const ps::PhotometricData data = ps::applyLightSubset(ps::loadFolder(input, load), subset);
     for (const auto& w : data.warnings) std::cerr << w << "\n";
+    if (analysis && !data.hasNormals())
+      throw ps::InputError(input + ": --analysis needs the ground truth (Normal_gt.mat), which is missing");
+    cli::reportLightSubset(subset, data);
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
@@ -65,9 +80,19 @@ int main(int argc, char** argv) {
       j["drop_first"] = load.dropFirst;
       j["dropped"] = load.dropImages;
       j["flip_gt_y"] = load.flipNormalsY;
+      cli::describeLightSubset(subset, data, j);
       j["stats"] = ps::toJson(stats);
       writeFileAtomically(out / "stats.json", j.dump(2) + "\n");
       std::cout << ps::humanLine(data.name + " (" + m.name + ")", stats) << std::endl;
+      if (analysis) {
+        const ps::ErrorAnalysis a = ps::analyseErrors(data, errors);
+        j.erase("stats");
+        j["analysis"] = ps::toJson(a);
+        writeFileAtomically(out / "analysis.json", j.dump(2) + "\n");
+        const std::string tables = ps::toMarkdown(a, data.name + ", " + cli::methodLabel(method) + ", lights " + subset.spec);
+        writeFileAtomically(out / "analysis.md", tables);
+        std::cout << "\n" << tables << std::flush;
+      }
     } else {
       std::cout << data.name << " (" << m.name << "): no ground truth; normals written to " << out.string() << std::endl;
     }

@@ -64,6 +64,11 @@ inline std::string variantName(const MethodOptions& o, size_t i) {
   return variantCount(o) > 1 ? "k_test_" + std::to_string(o.kTests[i]) : "";
 }
 
+// The method and variant i for people: "lstsq", "unet4d K_test 12".
+inline std::string methodLabel(const MethodOptions& o, size_t i = 0) {
+  return o.method == "unet4d" ? o.method + " K_test " + std::to_string(o.kTests.at(i)) : o.method;
+}
+
 // Loads what `o.method` needs before the inputs are read (the unet4d model and device).
 inline void prepareMethod(MethodOptions& o) {
   if (o.method != "unet4d" || o.network) return;

@@ -205,10 +205,12 @@ FloatImage readImage(const fs::path& path) {
   }
   if (m.empty()) throw InputError(path.string() + ": cannot decode image (unreadable or not PNG/TIFF/EXR)");
   double scale;
+  int bitDepth;
   switch (m.depth()) {
-    case CV_8U: scale = 1.0 / 255; break;
-    case CV_16U: scale = 1.0 / 65535; break;
-    case CV_32F: case CV_64F: scale = 1.0; break;
+    case CV_8U: scale = 1.0 / 255, bitDepth = 8; break;
+    case CV_16U: scale = 1.0 / 65535, bitDepth = 16; break;
+    case CV_32F: scale = 1.0, bitDepth = 32; break;
+    case CV_64F: scale = 1.0, bitDepth = 64; break;
     default: throw InputError(path.string() + ": unsupported pixel type (need 8/16-bit integer or float)");
   }
   const int ch = m.channels();
@@ -219,6 +221,7 @@ FloatImage readImage(const fs::path& path) {
   out.width = f.cols;
   out.height = f.rows;
   out.channels = ch == 1 ? 1 : 3;
+  out.bitDepth = bitDepth;
   out.data.resize(static_cast<size_t>(out.width) * out.height * out.channels);
   for (int r = 0; r < f.rows; ++r) {
     const float* src = f.ptr<float>(r);
@@ -311,8 +314,9 @@ Layout detectLayout(const fs::path& folder) {
 
 namespace {
 
-// Decodes the images into data.images ([n][H][W], grey / intensity) on several threads. The first
-// image fixes the size; every other must match it (and the mask, checked by the caller).
+// Decodes the images into data.images ([n][H][W], grey / intensity) on several threads, and
+// data.rawImages (grey before the division) when asked. The first image fixes the size and the
+// bit depth; every other must match the size (and the mask, checked by the caller).
 void decodeImages(PhotometricData& data, const fs::path& folder, const std::vector<std::string>& files,
                   const std::vector<float>& intensities, const LoadOptions& options) {
   const size_t n = files.size();
@@ -320,6 +324,8 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   data.width = first.width;
   data.height = first.height;
   data.images.assign(n * data.pixels(), 0.0f);
+  if (options.keepRawImages) data.rawImages.assign(n * data.pixels(), 0.0f);
+  std::atomic<bool> mixedDepths{false};
   std::vector<std::string> errors(n);
   std::atomic<size_t> next{0}, done{0};
   std::mutex progressMutex;
@@ -330,16 +336,20 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
     if (img.width != data.width || img.height != data.height)
       throw InputError(path.string() + ": image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
                        ", " + files[0] + " is " + std::to_string(data.width) + " x " + std::to_string(data.height));
+    if (img.bitDepth != first.bitDepth) mixedDepths = true;
     const float* L = &intensities[3 * j];
     const double inv[3] = {1.0 / L[0], 1.0 / L[1], 1.0 / L[2]};
     const double invMean = 3.0 / (L[0] + L[1] + L[2]);
     float* dst = data.images.data() + j * data.pixels();
+    float* raw = data.rawImages.empty() ? nullptr : data.rawImages.data() + j * data.pixels();
     for (size_t p = 0; p < data.pixels(); ++p) {
       if (img.channels == 1) {
         dst[p] = static_cast<float>(img.data[p] * invMean);
+        if (raw) raw[p] = img.data[p];
       } else {
         const float* s = &img.data[3 * p];
         dst[p] = static_cast<float>((s[0] * inv[0] + s[1] * inv[1] + s[2] * inv[2]) / 3.0);
+        if (raw) raw[p] = static_cast<float>((double(s[0]) + s[1] + s[2]) / 3.0);
       }
     }
   };
@@ -367,6 +377,7 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   if (progress) progress->finish();
   for (const auto& e : errors)
     if (!e.empty()) throw InputError(e);
+  data.bitDepth = mixedDepths ? 0 : first.bitDepth;
 }
 
 std::vector<bool> keptImages(size_t n, const LoadOptions& options, const std::string& where) {
@@ -416,6 +427,7 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
   for (size_t j = 0; j < files.size(); ++j) {
     if (!keep[j]) continue;
     keptFiles.push_back(files[j]);
+    data.imageNumbers.push_back(static_cast<int>(j) + 1);
     keptDirections.insert(keptDirections.end(), &directions[3 * j], &directions[3 * j] + 3);
     keptIntensities.insert(keptIntensities.end(), &intensities[3 * j], &intensities[3 * j] + 3);
   }

@@ -20,6 +20,9 @@ void PhotometricData::checkConsistent() const {
                 " lights of " + std::to_string(width) + " x " + std::to_string(height));
   if (mask.size() != pixels()) throw Error(what + ": mask size differs from the images");
   if (!normals.empty() && normals.size() != 3 * pixels()) throw Error(what + ": normal map size differs from the images");
+  if (!rawImages.empty() && rawImages.size() != images.size()) throw Error(what + ": raw images differ in size from the images");
+  if (!imageNumbers.empty() && imageNumbers.size() != static_cast<size_t>(numLights()))
+    throw Error(what + ": " + std::to_string(imageNumbers.size()) + " image numbers for " + std::to_string(numLights()) + " lights");
 }
 
 ViewRotation ViewRotation::ofDegrees(double degrees) {

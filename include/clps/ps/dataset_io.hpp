@@ -82,6 +82,7 @@ struct LoadOptions {
   std::vector<int> dropImages;    // drop these images (1-based positions in the folder's order)
   bool flipNormalsY = false;      // flip the ground truth's vertical axis: n_y -> -n_y
   bool loadNormals = true;        // read Normal_gt.mat when present
+  bool keepRawImages = false;     // also keep PhotometricData::rawImages (the error analysis's grey levels)
   bool progress = true;           // a progress line while decoding images
   int threads = 0;                // image decoding threads; 0: hardware concurrency
 };
@@ -98,6 +99,7 @@ PhotometricData loadFolder(const std::filesystem::path& folder, const LoadOption
 // in R, G, B order (alpha dropped); channels() is 1 or 3. Throws InputError naming the file.
 struct FloatImage {
   int width = 0, height = 0, channels = 0;
+  int bitDepth = 0;  // bits per channel in the file: 8, 16, 32 (float) or 64 (double)
   std::vector<float> data;  // [height][width][channels]
 };
 FloatImage readImage(const std::filesystem::path& path);

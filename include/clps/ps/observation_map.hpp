@@ -50,9 +50,18 @@ struct PhotometricData {
   std::vector<uint8_t> mask;
   // [height][width][3]: ground-truth unit normals, zero outside the mask; empty when unknown.
   std::vector<float> normals;
+  // [numLights][height][width] or empty: the same pixels before the division by the intensity,
+  // grey = mean over R, G, B of the file's values as fractions of full scale (8-bit / 255,
+  // 16-bit / 65535, float as stored). Kept only on request (LoadOptions::keepRawImages), for the
+  // error analysis's grey levels (error_analysis.hpp).
+  std::vector<float> rawImages;
+  // Bits per channel of the image files: 8, 16, 32 (float) or 64 (double); 0 when they differ or
+  // the data did not come from files.
+  int bitDepth = 0;
   // Where the data came from and what was done to it (messages, reports).
   std::string name;
   std::vector<std::string> imageFiles;  // one per light, in light order (may be empty)
+  std::vector<int> imageNumbers;        // 1-based position of each in the folder's list (may be empty)
   std::vector<std::string> warnings;    // e.g. light vectors that had to be normalised
 
   int numLights() const { return static_cast<int>(lights.size() / 3); }
