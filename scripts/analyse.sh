@@ -29,12 +29,8 @@ raw=docs/analysis-raw
 roots=out/analysis-roots  # one root of one symlink per object: machine-specific, not committed
 [ -f "$model" ] || { echo "analyse: no model file $model" >&2; exit 2; }
 [ -d "$diligent" ] || { echo "analyse: no DiLiGenT folder $diligent (set CLPS_DILIGENT_DIR)" >&2; exit 2; }
-stamp="$(sha256sum "$model" | cut -d' ' -f1)"
-if [ "$(cat "$raw/model.sha256" 2>/dev/null)" != "$stamp" ]; then
-  rm -rf "$raw"
-  mkdir -p "$raw"
-  echo "$stamp" > "$raw/model.sha256"
-fi
+. scripts/raw-outputs.sh
+raw_outputs_for "$raw" "$(sha256sum "$model" | cut -d' ' -f1)"
 objects=()
 for d in "$diligent"/*/; do
   [ -f "$d/filenames.txt" ] && objects+=("$(basename "$d")")
@@ -51,8 +47,7 @@ run() {  # run OBJECT METHOD SUBSET [clps-eval options]
   ln -sfn "$(realpath "$diligent/$obj")" "$roots/$obj/$obj"
   echo "analyse: $obj $method $subset"
   "$build/clps-eval" "$roots/$obj" --method "$method" --light-subset "$subset" --analysis -o "$out" "$@" > /dev/null
-  echo "$(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, $(date -u '+%Y-%m-%d %H:%M UTC')" \
-    > "$out/machine.txt"
+  record_machine "$out"
 }
 for obj in "${objects[@]}"; do
   for subset in all even:10 first:40; do run "$obj" lstsq "$subset"; done

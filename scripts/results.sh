@@ -39,12 +39,8 @@ diligent="${CLPS_DILIGENT_DIR:-../shared/data/diligent}"
 raw=docs/results-raw
 roots=out/results-roots  # evaluation roots of symlinks (into out/suite, the DiLiGenT folder): machine-specific, not committed
 [ -f "$model" ] || { echo "results: no model file $model" >&2; exit 2; }
-stamp="$(sha256sum "$model" | cut -d' ' -f1) quick=$quick decoder=$decoder"
-if [ "$(cat "$raw/model.sha256" 2>/dev/null)" != "$stamp" ]; then
-  rm -rf "$raw"
-  mkdir -p "$raw"
-  echo "$stamp" > "$raw/model.sha256"
-fi
+. scripts/raw-outputs.sh
+raw_outputs_for "$raw" "$(sha256sum "$model" | cut -d' ' -f1) quick=$quick decoder=$decoder"
 # Runs clps-eval unless the output folder already holds its result (eval.json is written last,
 # atomically; with several --k-test values the last sub-folder is the marker).
 evaluate() {
@@ -56,8 +52,7 @@ evaluate() {
   fi
   echo "results: clps-eval $* -o $raw/$out"
   "$build/clps-eval" "$@" -o "$raw/$out" > /dev/null
-  echo "$(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, $(date -u '+%Y-%m-%d %H:%M UTC')" \
-    > "$raw/$out/machine.txt"
+  record_machine "$raw/$out"
 }
 if [ ! -f out/suite/suite.json ]; then
   "$build/clps-render" suite out/suite
