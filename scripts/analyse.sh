@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Error analysis of the DiLiGenT development objects (docs/inputs.md, "Error analysis"):
-#   scripts/analyse.sh [MODEL] [--lstsq-only]
+#   scripts/analyse.sh [MODEL] [--lstsq-only] [--subset-objects A,B]
 # MODEL defaults to models/clps-default.safetensors. For each object of $CLPS_DILIGENT_DIR
 # (default ../shared/data/diligent: ballPNG, catPNG, catPNG-crop, pot1PNG-crop), with clps-eval
 # --analysis, one object per run:
 #   - least squares with all lights, --light-subset even:10 and first:40;
 #   - the model at K_test = 1 with all lights on every object, then with even:10 and first:40
-#     (ballPNG, catPNG-crop, catPNG, pot1PNG-crop in that order), unless --lstsq-only.
+#     on ballPNG, catPNG-crop, catPNG, pot1PNG-crop in that order (--subset-objects: only these),
+#     unless --lstsq-only.
 # Raw outputs (eval.json, eval.csv, <object>/analysis.json and analysis.md: a few kB each) go to
 # docs/analysis-raw/<object>/<method>-<subset>/, with machine.txt (CPU, cores, date); the summary
 # and every table to docs/analysis.md. Resumable: a run is skipped when its eval.json exists for
@@ -16,9 +17,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 model="models/clps-default.safetensors"
 lstsq_only=0
+subset_objects="ballPNG catPNG-crop catPNG pot1PNG-crop"
 while [ $# -gt 0 ]; do
   case "$1" in
     --lstsq-only) lstsq_only=1 ;;
+    --subset-objects) subset_objects="${2:?analyse: --subset-objects needs a list}"; subset_objects="${subset_objects//,/ }"; shift ;;
     *) model="$1" ;;
   esac
   shift
@@ -56,7 +59,7 @@ if [ "$lstsq_only" != 1 ]; then
   # All lights on every object first, then the subsets: the ball and the cat crop (the quick ones)
   # before the full cat and pot1 (so an interrupted run has the most useful part).
   for obj in "${objects[@]}"; do run "$obj" unet4d all --model "$model" --k-test 1; done
-  for obj in ballPNG catPNG-crop catPNG pot1PNG-crop; do
+  for obj in $subset_objects; do
     [ -d "$diligent/$obj" ] || continue
     for subset in even:10 first:40; do run "$obj" unet4d "$subset" --model "$model" --k-test 1; done
   done
