@@ -165,10 +165,13 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
       const vec_t w1 = conv_load_channels(wrow + (size_t)(Cin + ci) * Cout);
       const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
       const vec_t w0Edge = w0 * leftScale, w2Edge = w2 * rightScale;
+      // Every pixel adds its taps in the same order (kx = 0, 1, 2), whatever its place in the
+      // tile: an output pixel that two overlapping tiles compute must get the same bits from
+      // both, or the value kept would depend on which work-group writes last (PoCL's thread
+      // timing: training runs were not reproducible).
 #pragma unroll
       for (int b = 0; b < CONV_NB; ++b) {
         acc[b][0] = fma((vec_t)(src[b][leftOffset + ci]), w0Edge, acc[b][0]);
-        acc[b][CONV_PX - 1] = fma((vec_t)(src[b][rightOffset + ci]), w2Edge, acc[b][CONV_PX - 1]);
 #pragma unroll
         for (int m = 0; m < CONV_PX; ++m) {
           __global const float* px = src[b] + m * pixStride + ci;  // input pixel x0 + STEP*m
@@ -176,6 +179,7 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
           acc[b][m] = fma((vec_t)(px[0]), w1, acc[b][m]);
           if (m < CONV_PX - 1) acc[b][m] = fma((vec_t)(px[Cin]), w2, acc[b][m]);
         }
+        acc[b][CONV_PX - 1] = fma((vec_t)(src[b][rightOffset + ci]), w2Edge, acc[b][CONV_PX - 1]);
       }
     }
   }

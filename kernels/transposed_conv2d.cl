@@ -287,12 +287,11 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
         w2[v] = tconv_load_channels(wrow + (size_t)(2 * Cout + co) * Cin + v * TCONV_VEC);
         w2Edge[v] = w2[v] * rightScale;
       }
+      // Every pixel adds its taps in the same order (kx = 0, 1, 2), the last one's edge tap after
+      // its others: a pixel that two overlapping tiles compute gets the same bits from both (else
+      // the value kept depends on which work-group writes last).
 #pragma unroll
       for (int b = 0; b < TCONV_NB; ++b) {
-        const vec_t edge = (vec_t)(src[b][rightOffset + co]);
-#pragma unroll
-        for (int v = 0; v < TCONV_BV; ++v)
-          acc[b][TCONV_PX - 1][v] = fma(edge, w2Edge[v], acc[b][TCONV_PX - 1][v]);
 #pragma unroll
         for (int m = 0; m < TCONV_PX; ++m) {
           __global const float* px = src[b] + m * pixStride + co;  // dOut column 2j
@@ -308,6 +307,10 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
             for (int v = 0; v < TCONV_BV; ++v) acc[b][m][v] = fma(d2, w2[v], acc[b][m][v]);
           }
         }
+        const vec_t edge = (vec_t)(src[b][rightOffset + co]);
+#pragma unroll
+        for (int v = 0; v < TCONV_BV; ++v)
+          acc[b][TCONV_PX - 1][v] = fma(edge, w2Edge[v], acc[b][TCONV_PX - 1][v]);
       }
     }
   }

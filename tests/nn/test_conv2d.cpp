@@ -169,3 +169,50 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
   cl::Buffer y(ctx, s.outputCount() * sizeof(float));
   EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for
 }
+
+// Issue 17 (training not bit-reproducible): tiles that run past the image width are shifted back
+// and overlap, so two work-groups compute and store the same output pixel. Both must store the
+// same bits, whatever the pixel's place in its tile; else the value kept depends on which
+// work-group writes last, which PoCL's thread timing decides. Every pixel is checked against the
+// kernel's own accumulation order (taps kx = 0, 1, 2 per input channel, per row ky; a tap past
+// the image edge reads the pixel itself with a zero weight) replayed with std::fma: bitwise.
+TEST(Conv2dDevice, EveryPixelGetsTheSameBitsWhateverItsTile) {
+  auto& ctx = testContext();
+  TestRng rng;
+  for (const Conv2dShape s : {Conv2dShape{4, 8, 8, 8, 8, 3, false}, Conv2dShape{3, 8, 8, 4, 8, 3, false},
+                              Conv2dShape{2, 11, 13, 16, 16, 3, false}, Conv2dShape{2, 7, 10, 8, 32, 3, false}}) {
+    SCOPED_TRACE(s.describe());
+    Conv2d conv(ctx, s);
+    const auto x = rng.uniformVector(s.inputCount());
+    const auto w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
+    cl::Buffer xb(ctx, x.size() * 4), wb(ctx, w.size() * 4), yb(ctx, s.outputCount() * 4);
+    xb.write(x);
+    wb.write(w);
+    conv.forward(xb, wb, yb);
+    const auto y = yb.readAll<float>();
+    size_t mismatches = 0;
+    for (int n = 0; n < s.n; ++n)
+      for (int r = 0; r < s.h; ++r)
+        for (int c = 0; c < s.w; ++c)
+          for (int co = 0; co < s.cout; ++co) {
+            float acc = 0.0f;
+            for (int ky = 0; ky < 3; ++ky) {
+              const int rr = r + ky - 1;
+              if (rr < 0 || rr >= s.h) continue;
+              for (int ci = 0; ci < s.cin; ++ci)
+                for (int kx = 0; kx < 3; ++kx) {
+                  const int cc = c + kx - 1;
+                  const bool inside = cc >= 0 && cc < s.w;
+                  const float xv = x[((size_t(n) * s.h + rr) * s.w + (inside ? cc : c)) * s.cin + ci];
+                  const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
+                  acc = std::fma(xv, inside ? wv : wv * 0.0f, acc);
+                }
+            }
+            const float got = y[((size_t(n) * s.h + r) * s.w + c) * s.cout + co];
+            if (got != acc && mismatches++ < 5)
+              ADD_FAILURE() << "n " << n << " row " << r << " column " << c << " channel " << co << ": " << got
+                            << " against " << acc << " (differs in the last bits: another accumulation order)";
+          }
+    EXPECT_EQ(mismatches, 0u);
+  }
+}
