@@ -40,7 +40,7 @@ if(CLPS_FUZZ)
   # their memory accesses; only these sources, so the clang build stays small.
   set(src_root ${PROJECT_SOURCE_DIR}/src)
   add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/observation_map.cpp
-              ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp ${src_root}/util/progress.cpp
+              ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp
               ${src_root}/runtime/error.cpp)
   target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
   target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)

@@ -9,6 +9,7 @@
 
 #include "clps/runtime/error.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 
 // Tensor data is stored little-endian; clps copies it with memcpy, which is only right on a
 // little-endian host (every platform clps targets).
@@ -41,12 +42,9 @@ std::string shapeToString(const std::vector<int64_t>& shape) {
 }
 
 SafetensorsFile SafetensorsFile::read(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw clps::Error(path.string() + ": cannot open safetensors file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw clps::Error(path.string() + ": read error");
-  SafetensorsFile f = parse(s.str(), path.string());
+  // A regular file only (a FIFO would block, a folder is no "truncated file: 0 bytes"); models are a
+  // few MB, checkpoints a few times that: 16 GiB is far beyond any real one.
+  SafetensorsFile f = parse(paths::readRegularFile(path, size_t{16} << 30), path.string());
   f.path_ = path;
   return f;
 }

@@ -69,17 +69,25 @@ void accumulate(Mat3& A, Vec3& rhs, const float* l, double value) {
   }
 }
 
-}  // namespace
-
-std::vector<float> solveLeastSquares(const PhotometricData& data) {
-  data.checkConsistent();
+// (L^T L)^-1 of all the lights; refuses fewer than 3 lights or coplanar ones (no solver can then
+// tell the normals apart: the robust solver's subsets of them would all be singular too).
+Mat3 allLightsInverse(const PhotometricData& data, const std::string& solver) {
   const int n = data.numLights();
-  if (n < 3) throw Error(data.name + ": least squares needs at least 3 lights, have " + std::to_string(n));
+  if (n < 3) throw Error(data.name + ": " + solver + " needs at least 3 lights, have " + std::to_string(n));
   Mat3 LtL{};
   Vec3 unused{};
   for (int j = 0; j < n; ++j) accumulate(LtL, unused, &data.lights[3 * j], 0.0);
   Mat3 inv;
   if (!invert(LtL, inv)) throw Error(data.name + ": the light directions are coplanar (rank < 3)");
+  return inv;
+}
+
+}  // namespace
+
+std::vector<float> solveLeastSquares(const PhotometricData& data) {
+  data.checkConsistent();
+  const int n = data.numLights();
+  const Mat3 inv = allLightsInverse(data, "least squares");
   std::vector<double> P(3 * static_cast<size_t>(n));  // [n][3]: (L^T L)^-1 L^T, column j per light
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < 3; ++i)
@@ -104,7 +112,7 @@ std::vector<float> solveLeastSquares(const PhotometricData& data) {
 std::vector<float> solveRobust(const PhotometricData& data, const RobustOptions& options) {
   data.checkConsistent();
   const int n = data.numLights();
-  if (n < 3) throw Error(data.name + ": the robust solver needs at least 3 lights, have " + std::to_string(n));
+  allLightsInverse(data, "the robust solver");
   if (options.dropDarkest < 0 || options.dropBrightest < 0 || options.dropDarkest + options.dropBrightest >= 1)
     throw Error("robust solver: the dropped fractions must be >= 0 and sum to less than 1");
   int lo = static_cast<int>(std::floor(options.dropDarkest * n));

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
 
 namespace clps::ps {
@@ -65,14 +66,21 @@ float parseNumber(const std::string& token, const std::string& file, int line) {
   return static_cast<float>(v);
 }
 
+// A text input: a regular file (a FIFO, device or folder is refused before it is opened) of at
+// most 64 MiB (the largest DiLiGenT list is a few kB; a link to /dev/zero must not fill memory).
+constexpr size_t kMaxTextBytes = size_t{64} << 20;
 std::string readText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  if (!in) throw InputError(path.string() + ": cannot read (" + (fs::exists(path, ec) ? "unreadable" : "missing") + ")");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(path.string() + ": read error");
-  return s.str();
+  try {
+    return paths::readRegularFile(path, kMaxTextBytes);
+  } catch (const clps::Error& e) {
+    throw InputError(e.what());
+  }
+}
+
+// Throws InputError "<path>: cannot read (<why>)" unless `path` is a regular file.
+void requireRegularFile(const fs::path& path) {
+  if (const std::string why = paths::readProblem(path); !why.empty())
+    throw InputError(path.string() + ": cannot read (" + why + ")");
 }
 
 void ensureOpenExrEnabled() {
@@ -137,6 +145,12 @@ void checkIntensities(const std::vector<float>& intensities, const std::string& 
     const int line = lines.empty() ? static_cast<int>(i / 3 + 1) : lines[i / 3];
     if (!std::isfinite(intensities[i]) || !(intensities[i] > 0))
       throw InputError(at(fileName, line) + "light intensity must be a positive number");
+    // Images are divided by the intensity: below kMinIntensity a pixel value of 1 overflows float.
+    if (intensities[i] < kMinIntensity) {
+      char why[96];
+      std::snprintf(why, sizeof why, "light intensity %g is below %g (too small to divide by)", intensities[i], kMinIntensity);
+      throw InputError(at(fileName, line) + why);
+    }
   }
 }
 
@@ -192,11 +206,7 @@ DiligentLights parseDiligentLights(const std::string& filenamesText, const std::
 
 FloatImage readImage(const fs::path& path) {
   ensureOpenExrEnabled();
-  // error_code forms: a name from a file list may be too long or otherwise invalid for the OS.
-  std::error_code ec;
-  const auto status = fs::status(path, ec);
-  if (ec || !fs::exists(status)) throw InputError(path.string() + ": cannot read (" + (ec ? ec.message() : "missing") + ")");
-  if (!fs::is_regular_file(status)) throw InputError(path.string() + ": not a regular file");
+  requireRegularFile(path);  // a name from a file list may also be too long or otherwise invalid for the OS
   cv::Mat m;
   try {
     m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
@@ -254,9 +264,50 @@ std::vector<uint8_t> readMask(const fs::path& path, int expectWidth, int expectH
   return mask;
 }
 
-std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int expectHeight) {
+namespace {
+
+// matio reads a truncated MAT file's variable partly (the rest of its buffer uninitialised or zero)
+// and reports success, so a level-5 file's top-level data elements are walked first: each tag's
+// byte count must fit in the file. (Version 7.3 files are HDF5, checked by the HDF5 library.)
+void checkMatNotTruncated(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path.string() + ": cannot read (missing)");
+  const uintmax_t size = fs::file_size(path, ec);
+  if (!in || ec) throw InputError(path.string() + ": cannot read (unreadable)");
+  if (size < 128) throw InputError(path.string() + ": not a MAT file (" + std::to_string(size) + " bytes, shorter than its header)");
+  char header[128];
+  in.read(header, 128);
+  const bool little = header[126] == 'I' && header[127] == 'M', big = header[126] == 'M' && header[127] == 'I';
+  if (!little && !big) return;  // not level 5: matio decides
+  auto u32 = [&](const unsigned char* b) {
+    return little ? uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24
+                  : uint32_t(b[3]) | uint32_t(b[2]) << 8 | uint32_t(b[1]) << 16 | uint32_t(b[0]) << 24;
+  };
+  const uint32_t version = little ? uint8_t(header[124]) | uint8_t(header[125]) << 8 : uint8_t(header[125]) | uint8_t(header[124]) << 8;
+  if (version != 0x0100) return;  // 7.3 (HDF5)
+  uintmax_t at = 128;
+  while (at < size) {
+    unsigned char tag[8];
+    if (size - at < 8 || !in.seekg(static_cast<std::streamoff>(at)).read(reinterpret_cast<char*>(tag), 8))
+      throw InputError(path.string() + ": truncated MAT file (a data element's tag is cut off at byte " + std::to_string(at) + ")");
+    const uint32_t type = u32(tag), bytes = u32(tag + 4);
+    if (type >> 16) {  // small data element: the data is inside the 8-byte tag
+      at += 8;
+      continue;
+    }
+    const uintmax_t padded = type == 15 ? bytes : (uintmax_t{bytes} + 7) / 8 * 8;  // miCOMPRESSED is not padded
+    if (bytes > size - at - 8)
+      throw InputError(path.string() + ": truncated MAT file (" + std::to_string(size) + " bytes; a data element at byte " +
+                       std::to_string(at) + " needs " + std::to_string(uintmax_t{bytes} + 8) + ")");
+    at += 8 + std::min(padded, size - at - 8);
+  }
+}
+
+}  // namespace
+
+std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int expectHeight) {
+  requireRegularFile(path);  // a FIFO would block matio; a folder is not "no variable Normal_gt"
+  checkMatNotTruncated(path);
   mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!mat) throw InputError(path.string() + ": not a readable MAT file");
   matvar_t* var = Mat_VarRead(mat, "Normal_gt");
@@ -293,15 +344,15 @@ std::vector<float> readNormalsMat(const fs::path& path, int expectWidth, int exp
 namespace {
 // The files that mark each layout (docs/inputs.md).
 bool hasDiligentLists(const fs::path& folder) {
-  return fs::exists(folder / "filenames.txt") || fs::exists(folder / "light_directions.txt");
+  return paths::exists(folder / "filenames.txt") || paths::exists(folder / "light_directions.txt");
 }
-bool hasGenericList(const fs::path& folder) { return fs::exists(folder / "lights.txt"); }
+bool hasGenericList(const fs::path& folder) { return paths::exists(folder / "lights.txt"); }
 }  // namespace
 
 bool isObjectFolder(const fs::path& folder) { return hasDiligentLists(folder) || hasGenericList(folder); }
 
 Layout detectLayout(const fs::path& folder) {
-  if (!fs::is_directory(folder)) throw InputError(folder.string() + ": not a folder");
+  if (!paths::isFolder(folder)) throw InputError(folder.string() + ": not a folder");
   if (hasDiligentLists(folder)) return Layout::Diligent;
   if (hasGenericList(folder)) return Layout::Generic;
   throw InputError(folder.string() +
@@ -341,6 +392,8 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
         const float* s = &img.data[3 * p];
         dst[p] = static_cast<float>((s[0] * inv[0] + s[1] * inv[1] + s[2] * inv[2]) / 3.0);
       }
+      if (!std::isfinite(dst[p]))  // a float image's large value over a small intensity
+        throw InputError(path.string() + ": pixel " + std::to_string(p) + " divided by its light's intensity is not a finite float");
     }
   };
   auto worker = [&] {
@@ -424,7 +477,7 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
   data.imageFiles = std::move(keptFiles);
 
   const fs::path maskPath = folder / "mask.png";
-  if (fs::exists(maskPath)) {
+  if (paths::exists(maskPath)) {
     data.mask = readMask(maskPath, data.width, data.height);
   } else if (layout == Layout::Diligent) {
     throw InputError(maskPath.string() + ": cannot read (missing)");
@@ -434,8 +487,14 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
   if (data.maskedPixels() == 0) throw InputError(maskPath.string() + ": the mask is empty (no pixel inside)");
 
   const fs::path normalsPath = folder / "Normal_gt.mat";
-  if (options.loadNormals && fs::exists(normalsPath)) {
+  if (options.loadNormals && paths::exists(normalsPath)) {
     data.normals = readNormalsMat(normalsPath, data.width, data.height);
+    // All zero inside the mask: nothing to score against (and a score of "0 pixels" would read as
+    // a result). Zero normals at some mask pixels stay allowed: they are not evaluated.
+    bool any = false;
+    for (size_t p = 0; p < data.pixels() && !any; ++p)
+      any = data.mask[p] && (data.normals[3 * p] != 0 || data.normals[3 * p + 1] != 0 || data.normals[3 * p + 2] != 0);
+    if (!any) throw InputError(normalsPath.string() + ": Normal_gt is zero at every pixel of the mask (no ground truth)");
     if (options.flipNormalsY)
       for (size_t p = 0; p < data.pixels(); ++p) data.normals[3 * p + 1] = -data.normals[3 * p + 1];
   }
@@ -445,10 +504,10 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
 
 // ---- writers --------------------------------------------------------------------------------
 
-namespace {
-
-void writePng(const fs::path& path, const float* data, int width, int height, int channels, bool sixteen) {
-  if (channels != 1 && channels != 3) throw Error("writePng: channels must be 1 or 3");
+std::string encodePng(const float* data, int width, int height, int channels, int bits) {
+  if (channels != 1 && channels != 3) throw Error("encodePng: channels must be 1 or 3");
+  if (bits != 8 && bits != 16) throw Error("encodePng: bits must be 8 or 16");
+  const bool sixteen = bits == 16;
   const double maxv = sixteen ? 65535.0 : 255.0;
   cv::Mat m(height, width, CV_MAKETYPE(sixteen ? CV_16U : CV_8U, channels));
   for (int r = 0; r < height; ++r)
@@ -460,24 +519,26 @@ void writePng(const fs::path& path, const float* data, int width, int height, in
         if (sixteen) m.ptr<uint16_t>(r)[c * channels + dstK] = static_cast<uint16_t>(q);
         else m.ptr<uint8_t>(r)[c * channels + dstK] = static_cast<uint8_t>(q);
       }
-  writeFileAtomically(path, [&](const fs::path& tmp) {
-    bool ok = false;
-    try {
-      ok = cv::imwrite(tmp.string(), m);
-    } catch (const cv::Exception& e) {
-      throw Error("cannot write " + path.string() + ": " + e.what());
-    }
-    if (!ok) throw Error("cannot write " + path.string());
-  });
+  return encodeImage(".png", m);
 }
 
-}  // namespace
+std::string encodeImage(const std::string& extension, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  bool ok = false;
+  try {
+    ok = cv::imencode(extension, image, bytes);
+  } catch (const cv::Exception& e) {
+    throw Error("cannot encode a " + extension + " image: " + e.what());
+  }
+  if (!ok) throw Error("cannot encode a " + extension + " image");
+  return std::string(bytes.begin(), bytes.end());
+}
 
 void writePng16(const fs::path& path, const float* data, int width, int height, int channels) {
-  writePng(path, data, width, height, channels, true);
+  writeFileAtomically(path, encodePng(data, width, height, channels, 16));
 }
 void writePng8(const fs::path& path, const float* data, int width, int height, int channels) {
-  writePng(path, data, width, height, channels, false);
+  writeFileAtomically(path, encodePng(data, width, height, channels, 8));
 }
 
 void writeMaskPng(const fs::path& path, const std::vector<uint8_t>& mask, int width, int height) {
@@ -522,13 +583,16 @@ void writeDiligentFolder(const fs::path& folder, const SceneToWrite& s) {
   if (n == 0 || s.images.size() != n * px * 3 || s.intensities.size() != 3 * n || s.mask.size() != px ||
       (!s.normals.empty() && s.normals.size() != 3 * px))
     throw Error("writeDiligentFolder: inconsistent scene sizes for " + folder.string());
-  if (fs::exists(folder)) throw Error(folder.string() + ": already exists (not overwritten)");
+  if (folder.empty()) throw Error("output folder: an empty path");
+  if (paths::exists(folder)) throw Error(folder.string() + ": already exists (not overwritten)");
   const fs::path parent = folder.parent_path().empty() ? fs::path(".") : folder.parent_path();
-  fs::create_directories(parent);
+  paths::createFolders(parent);
   const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
                                  folder.filename().string());
   try {
-    fs::create_directory(tmp);
+    std::error_code created;
+    fs::create_directory(tmp, created);
+    if (created) throw Error("cannot create " + folder.string() + " (its temporary " + tmp.string() + "): " + created.message());
     std::string names;
     char name[32];
     for (size_t j = 0; j < n; ++j) {

@@ -92,6 +92,28 @@ std::string DeviceInfo::typeName() const {
 
 std::string DeviceInfo::label() const { return platformName + " / " + name; }
 
+namespace {
+// Why the user's POCL_CACHE_DIR cannot serve (PoCL then fails to start, which the ICD loader
+// reports as "no platform"): "" when it is unset or a writable folder.
+std::string poclCacheDirProblem() {
+  const char* set = std::getenv("POCL_CACHE_DIR");
+  if (!set || !*set) return "";
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(set, ec);
+  if (ec) return std::string("POCL_CACHE_DIR=") + set + " cannot be created (" + ec.message() + ")";
+  if (access(set, W_OK) != 0) return std::string("POCL_CACHE_DIR=") + set + " is not a writable folder";
+  return "";
+}
+
+// With no device found: a bad POCL_CACHE_DIR is the likelier cause than a missing driver.
+void throwIfPoclCacheDirIsBad() {
+  if (const std::string cache = poclCacheDirProblem(); !cache.empty())
+    throw DeviceError(cache + ": PoCL cannot start without a writable kernel cache (unset POCL_CACHE_DIR or point it "
+                              "to a writable folder), so OpenCL found no device");
+}
+}  // namespace
+
 std::string ensurePoclCacheDir() {
   if (const char* set = std::getenv("POCL_CACHE_DIR"); set && *set) return set;
   namespace fs = std::filesystem;
@@ -114,8 +136,10 @@ std::vector<DeviceInfo> listDevices() {
   ensurePoclCacheDir();
   cl_uint nPlatforms = 0;
   const cl_int status = clGetPlatformIDs(0, nullptr, &nPlatforms);
-  if (status == -1001 /* CL_PLATFORM_NOT_FOUND_KHR */ || (status == CL_SUCCESS && nPlatforms == 0))
+  if (status == -1001 /* CL_PLATFORM_NOT_FOUND_KHR */ || (status == CL_SUCCESS && nPlatforms == 0)) {
+    throwIfPoclCacheDirIsBad();
     throw DeviceError(kInstallHint);
+  }
   CLPS_CHECK_ERR(status, "clGetPlatformIDs");
   std::vector<cl_platform_id> platforms(nPlatforms);
   CLPS_CHECK(clGetPlatformIDs(nPlatforms, platforms.data(), nullptr));
@@ -161,7 +185,10 @@ std::vector<DeviceInfo> listDevices() {
       out.push_back(std::move(info));
     }
   }
-  if (out.empty()) throw DeviceError(std::string("OpenCL platforms exist but offer no device; ") + kInstallHint);
+  if (out.empty()) {
+    throwIfPoclCacheDirIsBad();
+    throw DeviceError(std::string("OpenCL platforms exist but offer no device; ") + kInstallHint);
+  }
   return out;
 }
 

@@ -22,6 +22,10 @@
 #include "clps/ps/observation_map.hpp"
 #include "clps/runtime/error.hpp"
 
+namespace cv {
+class Mat;
+}
+
 namespace clps::ps {
 
 // Bad input: a missing, unreadable or inconsistent file. what() names the file (and line).
@@ -49,7 +53,9 @@ std::vector<std::string> parseFileList(const std::string& text, const std::strin
 void checkLightDirections(std::vector<float>& lights, const std::string& fileName, std::vector<std::string>& warnings,
                           const std::vector<int>& lines = {});
 
-// Intensities [n][3]: every value must be finite and > 0.
+// Intensities [n][3]: every value must be finite and >= kMinIntensity (a smaller one, e.g. a
+// denormal 1e-40, turns image / intensity into infinity).
+constexpr float kMinIntensity = 1e-30f;
 void checkIntensities(const std::vector<float>& intensities, const std::string& fileName, const std::vector<int>& lines = {});
 
 // The generic layout's lights file: one line per image,
@@ -109,6 +115,13 @@ std::vector<uint8_t> readMask(const std::filesystem::path& path, int expectWidth
 std::vector<float> readNormalsMat(const std::filesystem::path& path, int expectWidth, int expectHeight);
 
 // ---- writing (atomic) -----------------------------------------------------------------------
+
+// PNG bytes in memory (what writePng8/16 write), for tools that build every output before writing
+// any: `bits` 8 or 16, floats in [0, 1] (clamped; value * (2^bits - 1) rounded; non-finite = 0),
+// `channels` 1 or 3 given in R, G, B order, data [height][width][channels].
+std::string encodePng(const float* data, int width, int height, int channels, int bits);
+// An OpenCV image encoded in memory in the format of `extension` (".png", ".tif").
+std::string encodeImage(const std::string& extension, const cv::Mat& image);
 
 // 16-bit PNG from floats in [0, 1] (clamped; value * 65535 rounded), `channels` 1 or 3 given in
 // R, G, B order, data [height][width][channels].
