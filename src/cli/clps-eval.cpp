@@ -20,6 +20,7 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
 #include "ps_methods.hpp"
 
@@ -53,9 +54,13 @@ std::string ordinal(int n) {
   return std::to_string(n) + suffix;
 }
 
-// The table on stdout and, when `out` is not empty, eval.csv and eval.json in it.
-void report(const std::string& root, const cli::MethodOptions& method, size_t variant, const std::vector<Row>& rows,
-            const fs::path& out) {
+// The table (printed by the caller) and, to write when there is an output folder, eval.csv and
+// eval.json; built in memory so that nothing is written until every variant's files are ready.
+struct Report {
+  std::string table;
+  std::vector<OutputFile> files;
+};
+Report report(const std::string& root, const cli::MethodOptions& method, size_t variant, const std::vector<Row>& rows) {
   Row mean{"mean", "", 0, {}};
   for (const auto& r : rows) {
     mean.stats.mean += r.stats.mean / rows.size();
@@ -84,9 +89,8 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
   };
   for (const auto& r : rows) print(r);
   print(mean);
-  std::cout << table.str() << std::flush;
 
-  if (!out.empty()) {
+  {
     std::string csv = "object,images,mean_deg,median_deg,under_10deg,under_20deg,under_30deg,pixels,protocol\n";
     nlohmann::json j;
     j["method"] = method.method;
@@ -94,9 +98,9 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
     cli::describeMethod(method, j, variant);
     j["objects"] = nlohmann::json::array();
     for (const auto& r : rows) {
-      csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
+      csv += cli::csvField(r.object) + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
              "," + fixed(r.stats.under10, 4) + "," + fixed(r.stats.under20, 4) + "," + fixed(r.stats.under30, 4) + "," +
-             std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";
+             std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";  // protocols hold commas: always quoted
       nlohmann::json o = ps::toJson(r.stats);
       o["object"] = r.object;
       o["images"] = r.images;
@@ -107,10 +111,7 @@ void report(const std::string& root, const cli::MethodOptions& method, size_t va
     csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +
            "," + fixed(mean.stats.under20, 4) + "," + fixed(mean.stats.under30, 4) + "," + std::to_string(mean.stats.pixels) + ",\n";
     j["mean"] = ps::toJson(mean.stats);
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(out.string() + ": exists and is not a folder");
-    fs::create_directories(out);
-    writeFileAtomically(out / "eval.csv", csv);
-    writeFileAtomically(out / "eval.json", j.dump(2) + "\n");
+    return {table.str(), {{"eval.csv", csv}, {"eval.json", cli::dumpJson(j)}}};
   }
 }
 
@@ -129,21 +130,19 @@ int main(int argc, char** argv) {
   app.add_flag("--bear-all", bearAll, "bear*: keep all images (default: drop the first 20)");
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
   app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(cli::integerAtLeast(1));
+  removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
     method.unet4d.pixelStride = stride;
     // Before any work (an evaluation may take hours): an output path that cannot be a folder.
-    if (!output.empty() && fs::exists(output) && !fs::is_directory(output))
+    if (!output.empty() && paths::exists(output) && !paths::isFolder(output))
       throw Error(output + ": exists and is not a folder");
     cli::prepareMethod(method);  // the model and device, before the inputs
-    if (!fs::is_directory(root)) throw ps::InputError(root + ": not a folder");
+    if (!paths::isFolder(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;
-    for (const auto& e : fs::directory_iterator(root)) {
-      if (!e.is_directory()) continue;
-      if (ps::isObjectFolder(e.path())) objects.push_back(e.path());
-    }
-    std::sort(objects.begin(), objects.end());
+    for (const auto& e : paths::listFolder(root))
+      if (paths::isFolder(e) && ps::isObjectFolder(e)) objects.push_back(e);
     if (objects.empty()) throw ps::InputError(root + ": no object folders (sub-folders with filenames.txt or lights.txt)");
 
     const size_t variants = cli::variantCount(method);
@@ -177,9 +176,17 @@ int main(int argc, char** argv) {
       progress.advance();
     }
     progress.finish();
+    std::vector<Report> reports;
     for (size_t v = 0; v < variants; ++v) {
-      const fs::path out = output.empty() || variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
-      report(root, method, v, rows[v], out);
+      reports.push_back(report(root, method, v, rows[v]));
+      std::cout << reports.back().table << std::flush;
+    }
+    if (!output.empty()) {
+      // One variant: OUT/eval.*; several: OUT/k_test_K/eval.* each, and an OUT/eval.* of an
+      // earlier one-variant run is removed (it would read as this run's result).
+      for (size_t v = 0; v < variants; ++v)
+        writeOutputFiles(variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v), reports[v].files);
+      if (variants > 1) writeOutputFiles(output, {}, {"eval.csv", "eval.json"});
     }
     return 0;
   });

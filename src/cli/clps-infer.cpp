@@ -1,7 +1,8 @@
 // clps-infer: normals of one object (a DiLiGenT-layout or generic-layout folder, docs/inputs.md)
 // by the chosen method; writes the normal map as 8- and 16-bit PNG and float .npy, and with ground
 // truth the angular-error map and statistics (JSON and one line on stdout). Every output file is
-// written atomically, and only after the whole input has been read and checked.
+// built in memory after the whole input has been read and checked, then all are written in one
+// step (writeOutputFiles).
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -25,15 +26,19 @@ int main(int argc, char** argv) {
   bool noTruth = false;
   double errorMax = 45.0;
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
-  app.add_option("-o,--output", output, "output folder (created; existing files of the same names are replaced)")->required();
+  app.add_option("-o,--output", output,
+                 "output folder (created; this tool's earlier outputs in it are replaced or, when this run does not "
+                 "produce them, removed)")
+      ->required();
   cli::addMethodOptions(app, method);
   cli::addDeviceOption(app, method.device);
-  app.add_option("--drop-first", load.dropFirst, "drop the first N images (DiLiGenT bear: 20)")->check(CLI::NonNegativeNumber);
+  app.add_option("--drop-first", load.dropFirst, "drop the first N images (DiLiGenT bear: 20)")->check(cli::integerAtLeast(0));
   app.add_option("--drop", load.dropImages, "drop these images (1-based positions, comma-separated)")->delimiter(',');
   app.add_flag("--flip-gt-y", load.flipNormalsY, "negate the ground truth's y component (vertical axis)");
   app.add_flag("--no-gt", noTruth, "ignore Normal_gt.mat even when present");
   app.add_option("--error-max", errorMax, "degrees at the top of the error map's colour scale")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(cli::positiveNumber());
+  removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
     if (cli::variantCount(method) != 1)
@@ -46,16 +51,18 @@ int main(int argc, char** argv) {
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
 
-    const fs::path out(output);
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");
-    fs::create_directories(out);
-    ps::writeNormalPng(out / "normal.png", normals, data.mask, data.width, data.height, 8);
-    ps::writeNormalPng(out / "normal16.png", normals, data.mask, data.width, data.height, 16);
-    ps::writeNpy(out / "normal.npy", normals, {static_cast<size_t>(data.height), static_cast<size_t>(data.width), 3});
+    // Every output is built in memory first (a failure, e.g. in the JSON, writes nothing), then
+    // written in one step; outputs of an earlier run that this one does not produce (error.png and
+    // stats.json after --no-gt) are removed, so the folder never mixes two runs.
+    std::vector<OutputFile> files = {
+        {"normal.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 8)},
+        {"normal16.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 16)},
+        {"normal.npy", ps::encodeNpy(normals, {static_cast<size_t>(data.height), static_cast<size_t>(data.width), 3})}};
+    std::vector<std::string> stale;
+    std::string line;
     if (data.hasNormals()) {
       const auto errors = ps::angularErrorMap(normals, data.normals, data.mask);
       const ps::ErrorStats stats = ps::errorStats(errors);
-      ps::writeErrorMapPng(out / "error.png", errors, data.width, data.height, errorMax);
       nlohmann::json j;
       j["object"] = data.name;
       j["input"] = input;
@@ -66,11 +73,15 @@ int main(int argc, char** argv) {
       j["dropped"] = load.dropImages;
       j["flip_gt_y"] = load.flipNormalsY;
       j["stats"] = ps::toJson(stats);
-      writeFileAtomically(out / "stats.json", j.dump(2) + "\n");
-      std::cout << ps::humanLine(data.name + " (" + m.name + ")", stats) << std::endl;
+      files.push_back({"error.png", ps::encodeErrorMapPng(errors, data.width, data.height, errorMax)});
+      files.push_back({"stats.json", cli::dumpJson(j)});
+      line = ps::humanLine(data.name + " (" + m.name + ")", stats);
     } else {
-      std::cout << data.name << " (" << m.name << "): no ground truth; normals written to " << out.string() << std::endl;
+      stale = {"error.png", "stats.json"};
+      line = data.name + " (" + m.name + "): no ground truth; normals written to " + output;
     }
+    writeOutputFiles(output, files, stale);
+    std::cout << line << std::endl;
     return 0;
   });
 }

@@ -16,27 +16,30 @@
 namespace clps::ps {
 namespace fs = std::filesystem;
 
-void writeNormalPng(const fs::path& path, const std::vector<float>& normals, const std::vector<uint8_t>& mask, int width,
-                    int height, int bits) {
+std::string encodeNormalPng(const std::vector<float>& normals, const std::vector<uint8_t>& mask, int width, int height,
+                            int bits) {
   const size_t px = static_cast<size_t>(width) * height;
-  if (normals.size() != 3 * px || mask.size() != px) throw Error("writeNormalPng: sizes differ for " + path.string());
+  if (normals.size() != 3 * px || mask.size() != px) throw Error("encodeNormalPng: sizes differ");
   std::vector<float> rgb(3 * px, 0.0f);
   for (size_t p = 0; p < px; ++p)
     if (mask[p])
       for (int k = 0; k < 3; ++k) rgb[3 * p + k] = 0.5f * (normals[3 * p + k] + 1.0f);
-  if (bits == 16) writePng16(path, rgb.data(), width, height, 3);
-  else if (bits == 8) writePng8(path, rgb.data(), width, height, 3);
-  else throw Error("writeNormalPng: bits must be 8 or 16");
+  return encodePng(rgb.data(), width, height, 3, bits);
 }
 
-void writeNpy(const fs::path& path, const std::vector<float>& data, const std::vector<size_t>& shape) {
+void writeNormalPng(const fs::path& path, const std::vector<float>& normals, const std::vector<uint8_t>& mask, int width,
+                    int height, int bits) {
+  writeFileAtomically(path, encodeNormalPng(normals, mask, width, height, bits));
+}
+
+std::string encodeNpy(const std::vector<float>& data, const std::vector<size_t>& shape) {
   size_t count = 1;
   std::string dims;
   for (size_t d : shape) {
     count *= d;
     dims += std::to_string(d) + ", ";
   }
-  if (count != data.size()) throw Error("writeNpy: shape does not match the data for " + path.string());
+  if (count != data.size()) throw Error("encodeNpy: the shape does not match the data");
   if (shape.size() == 1) dims.pop_back();  // "(n,)"
   else if (!dims.empty()) dims.resize(dims.size() - 2);
   std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
@@ -51,7 +54,11 @@ void writeNpy(const fs::path& path, const std::vector<float>& data, const std::v
   out += static_cast<char>(len >> 8);
   out += header;
   out.append(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));  // x86: little-endian
-  writeFileAtomically(path, out);
+  return out;
+}
+
+void writeNpy(const fs::path& path, const std::vector<float>& data, const std::vector<size_t>& shape) {
+  writeFileAtomically(path, encodeNpy(data, shape));
 }
 
 std::vector<float> readNpy(const fs::path& path, std::vector<size_t>& shape) {
@@ -89,9 +96,9 @@ void errorColour(double t, float rgb[3]) {
   rgb[0] = static_cast<float>(r), rgb[1] = static_cast<float>(g), rgb[2] = static_cast<float>(bl);
 }
 
-void writeErrorMapPng(const fs::path& path, const std::vector<float>& errors, int width, int height, double maxDegrees) {
-  if (errors.size() != static_cast<size_t>(width) * height) throw Error("writeErrorMapPng: size mismatch for " + path.string());
-  if (!(maxDegrees > 0)) throw Error("writeErrorMapPng: the scale maximum must be positive");
+std::string encodeErrorMapPng(const std::vector<float>& errors, int width, int height, double maxDegrees) {
+  if (errors.size() != static_cast<size_t>(width) * height) throw Error("encodeErrorMapPng: size mismatch");
+  if (!(maxDegrees > 0) || !std::isfinite(maxDegrees)) throw Error("error map: the scale maximum must be a positive number");
   const int legendW = 90, legendH = 200;
   const int outW = width + legendW, outH = std::max(height, legendH + 20);
   cv::Mat img(outH, outW, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -125,9 +132,11 @@ void writeErrorMapPng(const fs::path& path, const std::vector<float>& errors, in
   std::snprintf(buf, sizeof buf, "%g", maxDegrees / 2);
   label(buf, y0 + legendH / 2 + 4);
   label("0 deg", y0 + legendH);
-  writeFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), img)) throw Error("cannot write " + path.string());
-  });
+  return encodeImage(".png", img);
+}
+
+void writeErrorMapPng(const fs::path& path, const std::vector<float>& errors, int width, int height, double maxDegrees) {
+  writeFileAtomically(path, encodeErrorMapPng(errors, width, height, maxDegrees));
 }
 
 }  // namespace clps::ps

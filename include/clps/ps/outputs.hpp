@@ -8,15 +8,22 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace clps::ps {
 
+// The encode* forms return the file's bytes (for tools that build every output before writing any);
+// the write* forms write them atomically.
+
 // bits: 8 or 16. normals [height][width][3].
+std::string encodeNormalPng(const std::vector<float>& normals, const std::vector<uint8_t>& mask, int width, int height,
+                            int bits);
 void writeNormalPng(const std::filesystem::path& path, const std::vector<float>& normals, const std::vector<uint8_t>& mask,
                     int width, int height, int bits);
 
 // NumPy .npy, little-endian float32, C order, the given shape (e.g. {height, width, 3}).
+std::string encodeNpy(const std::vector<float>& data, const std::vector<size_t>& shape);
 void writeNpy(const std::filesystem::path& path, const std::vector<float>& data, const std::vector<size_t>& shape);
 // Reads what writeNpy writes (tests, tools); throws clps::Error for anything else.
 std::vector<float> readNpy(const std::filesystem::path& path, std::vector<size_t>& shape);
@@ -24,6 +31,7 @@ std::vector<float> readNpy(const std::filesystem::path& path, std::vector<size_t
 // Angular-error picture: errors in degrees ([height][width], negative = not evaluated, drawn dark
 // grey) on a colour scale from 0 (blue) to maxDegrees and above (red), with a legend bar to the
 // right labelled in degrees. 8-bit RGB PNG, (width + legend) x max(height, legend height).
+std::string encodeErrorMapPng(const std::vector<float>& errors, int width, int height, double maxDegrees = 45.0);
 void writeErrorMapPng(const std::filesystem::path& path, const std::vector<float>& errors, int width, int height,
                       double maxDegrees = 45.0);
 

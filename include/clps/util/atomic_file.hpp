@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace clps {
 
@@ -14,5 +15,23 @@ void writeFileAtomically(const std::filesystem::path& path, const std::function<
 
 // Convenience: the whole content at once.
 void writeFileAtomically(const std::filesystem::path& path, const std::string& content);
+
+// One output of a tool, built in memory before anything is written.
+struct OutputFile {
+  std::string name;   // file name inside the output folder
+  std::string bytes;  // the whole content
+};
+
+// A tool's outputs as one step: creates `folder` (clps::paths::createFolders), writes every file
+// to its temporary name, and only when all of them are written renames them into place; then
+// removes each of `stale` (names of outputs a previous run may have left that this run does not
+// produce). A failure before the renames leaves the folder as it was (temporaries removed).
+void writeOutputFiles(const std::filesystem::path& folder, const std::vector<OutputFile>& files,
+                      const std::vector<std::string>& stale = {});
+
+// Installs SIGINT and SIGTERM handlers that remove the temporary files being written at that
+// moment (by the functions above), then end the process by the same signal. For tools whose
+// signals otherwise end them (clps-infer, clps-eval, clps-render).
+void removeTemporariesOnSignal();
 
 }  // namespace clps
