@@ -120,9 +120,21 @@ __kernel void heatmap_decode(__global const float* maps, __global float* normals
   if (s >= n) return;
   __global const float* m = maps + (size_t)s * w * w;
   int best = 0;
-  float bestValue = m[0];
-  for (int i = 1; i < w * w; ++i)
-    if (m[i] > bestValue) bestValue = m[i], best = i;
+  float bestValue = m[0], lowest = m[0];
+  int finite = isfinite(m[0]);
+  for (int i = 1; i < w * w; ++i) {
+    const float v = m[i];
+    finite &= isfinite(v);
+    lowest = fmin(lowest, v);
+    if (v > bestValue) bestValue = v, best = i;
+  }
+  // A non-finite map decodes to NaN, a flat one (no peak) to zero, "no answer"; either would
+  // otherwise give the corner cell's normal (-0.707, -0.707, 0) as if it were a result.
+  if (!finite || !(bestValue > lowest)) {
+    const float v = finite ? 0.0f : NAN;
+    normals[3 * s] = normals[3 * s + 1] = normals[3 * s + 2] = v;
+    return;
+  }
   const int by = best / w, bx = best % w;
   float mass = 0.0f, mu = 0.0f, mv = 0.0f;
   float colSum[3] = {0.0f, 0.0f, 0.0f}, rowSum[3] = {0.0f, 0.0f, 0.0f};  // offsets -1, 0, 1

@@ -15,12 +15,17 @@
 #include "clps/ps/evaluation.hpp"
 #include "clps/render/scene_io.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
 
 namespace fs = std::filesystem;
 using namespace clps::render;
 
 namespace {
+
+// Bounds that keep a scene in memory: the side, and the float images of all its lights (4 GiB).
+constexpr int kMaxSize = 4096;
+constexpr double kMaxImageBytes = 4.0 * (1ull << 30);
 
 struct SceneOptions {
   std::string out, shape = "random", material = "mixed", layout = "diligent", set = "specular", lightFile;
@@ -52,6 +57,7 @@ SceneRequest sceneRequest(const SceneOptions& o) {
     for (auto& s : q.geometry.shapes) s.material = sampleMaterialField(rng, 0, 0, 0.5f * o.size, sampling);
   }
   if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
+  if (o.lights > 100000 && o.lightFile.empty()) throw clps::Error("--lights must be at most 100000");
   if (!o.lightFile.empty()) {
     q.lights = readLightDirections(o.lightFile);
   } else if (o.cap > 0) {
@@ -59,7 +65,15 @@ SceneRequest sceneRequest(const SceneOptions& o) {
   } else {
     q.lights = uniformHemisphere(o.lights, rng.uniform(0, 2 * M_PI), o.jitter, rng);
   }
+  const double bytes = double(q.lights.size()) * o.size * o.size * 3 * sizeof(float);
+  if (bytes > kMaxImageBytes)
+    throw clps::Error("--size " + std::to_string(o.size) + " with " + std::to_string(q.lights.size()) + " lights needs " +
+                      std::to_string(static_cast<long long>(bytes / (1 << 20))) + " MiB of images, more than the " +
+                      std::to_string(static_cast<long long>(kMaxImageBytes / (1 << 20))) + " MiB allowed");
   if (o.bits != 8 && o.bits != 16) throw clps::Error("--bits must be 8 or 16");
+  if (o.minIntensity > o.maxIntensity)
+    throw clps::Error("--min-intensity " + std::to_string(o.minIntensity) + " is above --max-intensity " +
+                      std::to_string(o.maxIntensity));
   q.minIntensity = o.minIntensity, q.maxIntensity = o.maxIntensity;
   q.colour = o.colour;
   q.render.castShadows = !o.noShadows;
@@ -99,10 +113,10 @@ struct SuiteOptions {
 };
 
 int runSuite(const SuiteOptions& o) {
-  if (fs::exists(fs::path(o.out) / "suite.json")) throw clps::Error(o.out + ": a suite is already there (suite.json)");
+  if (clps::paths::exists(fs::path(o.out) / "suite.json")) throw clps::Error(o.out + ": a suite is already there (suite.json)");
   std::vector<Vec3> diligent;
   if (!o.diligentLights.empty()) diligent = readLightDirections(o.diligentLights);
-  fs::create_directories(o.out);
+  clps::paths::createFolders(o.out);
   nlohmann::json listing = nlohmann::json::array(), errors = nlohmann::json::array();
   const auto entries = suiteEntries();
   clps::Progress progress("suite", entries.size());
@@ -111,7 +125,7 @@ int runSuite(const SuiteOptions& o) {
     q.threads = o.threads;
     const fs::path folder = fs::path(o.out) / e.name;
     const RenderedScene r = renderScene(q);
-    if (!fs::exists(folder)) clps::ps::writeDiligentFolder(folder, r.scene);
+    if (!clps::paths::exists(folder)) clps::ps::writeDiligentFolder(folder, r.scene);
     listing.push_back({{"name", e.name}, {"shape", e.name.substr(0, e.name.find('_'))}, {"material", familyName(e.family)},
                        {"lights", e.lightSet}, {"exposure", r.exposure}});
     if (o.evaluate) {
@@ -209,38 +223,43 @@ int main(int argc, char** argv) {
   CLI::App* scene = app.add_subcommand("scene", "render one scene into a new folder");
   scene->add_option("out", so.out, "output folder (must not exist)")->required();
   scene->add_option("--seed", so.seed, "scene seed (geometry, materials, lights, noise)");
-  scene->add_option("--size", so.size, "image side in pixels (default 256)");
+  scene->add_option("--size", so.size, "image side in pixels, 8 to 4096 (default 256)")->check(clps::cli::integerIn(8, kMaxSize));
   scene->add_option("--shape", so.shape, "random | sphere | turtle | bowl (default random)");
   scene->add_option("--material", so.material, "diffuse | specular | metallic | glossy | mixed | lambertian");
   scene->add_option("--lights", so.lights, "number of lights, uniform over the hemisphere (default 96)");
-  scene->add_option("--cap", so.cap, "spread the lights uniformly within this angle of the view axis (degrees)");
-  scene->add_option("--jitter", so.jitter, "random jitter of the uniform pattern (degrees)");
+  scene->add_option("--cap", so.cap, "spread the lights uniformly within this angle of the view axis (degrees, (0, 90])")
+      ->check(clps::cli::numberIn(0, 90, true));
+  scene->add_option("--jitter", so.jitter, "random jitter of the uniform pattern (degrees)")->check(clps::cli::numberIn(0, 90));
   scene->add_option("--light-file", so.lightFile, "render under these directions (rows 'x y z', e.g. light_directions.txt)");
-  scene->add_option("--min-intensity", so.minIntensity, "per-light intensities drawn in [min, max] (default 1)");
-  scene->add_option("--max-intensity", so.maxIntensity, "");
+  scene->add_option("--min-intensity", so.minIntensity, "per-light intensities drawn in [min, max] (default 1)")
+      ->check(clps::cli::positiveNumber());
+  scene->add_option("--max-intensity", so.maxIntensity, "")->check(clps::cli::positiveNumber());
   scene->add_flag("--colour", so.colour, "RGB materials and light colours (default grey)");
   scene->add_flag("--no-shadows", so.noShadows, "no cast shadows (attached shadows remain)");
   scene->add_flag("--no-interreflections", so.noInterreflections, "no inter-reflections");
   scene->add_flag("--no-saturation", so.noSaturation, "expose so that nothing saturates");
-  scene->add_option("--ambient", so.ambient, "ambient level, fraction of the mean light intensity");
+  scene->add_option("--ambient", so.ambient, "ambient level, fraction of the mean light intensity")
+      ->check(clps::cli::nonNegativeNumber());
   scene->add_option("--bits", so.bits, "quantisation: 8 or 16 (default 16)");
-  scene->add_option("--full-well", so.fullWell, "shot noise: electrons at full scale (0: none)");
-  scene->add_option("--read-noise", so.readNoise, "read noise, fraction of full scale (0: none)");
-  scene->add_option("--calibration-error", so.calibration, "written light directions off by ~this (degrees, Gaussian)");
-  scene->add_option("--intensity-error", so.calibrationIntensity, "written intensities off by ~this (relative, Gaussian)");
+  scene->add_option("--full-well", so.fullWell, "shot noise: electrons at full scale (0: none)")->check(clps::cli::nonNegativeNumber());
+  scene->add_option("--read-noise", so.readNoise, "read noise, fraction of full scale (0: none)")->check(clps::cli::nonNegativeNumber());
+  scene->add_option("--calibration-error", so.calibration, "written light directions off by ~this (degrees, Gaussian)")
+      ->check(clps::cli::nonNegativeNumber());
+  scene->add_option("--intensity-error", so.calibrationIntensity, "written intensities off by ~this (relative, Gaussian)")
+      ->check(clps::cli::nonNegativeNumber());
   scene->add_option("--layout", so.layout, "diligent | cyclesps (default diligent)");
   scene->add_option("--set", so.set, "CyclesPS image set name (images_<set>; default specular)");
-  scene->add_option("--threads", so.threads, "render threads (default: all cores)");
+  scene->add_option("--threads", so.threads, "render threads (default: all cores)")->check(clps::cli::integerIn(0, 1024));
   scene->callback([&] { chosen = [&] { return runScene(so); }; });
 
   SuiteOptions su;
   CLI::App* suite = app.add_subcommand("suite", "render the fixed synthetic test suite");
   suite->add_option("out", su.out, "output folder")->required();
-  suite->add_option("--size", su.size, "image side in pixels (default 256)");
+  suite->add_option("--size", su.size, "image side in pixels, 8 to 4096 (default 256)")->check(clps::cli::integerIn(8, kMaxSize));
   suite->add_option("--diligent-lights", su.diligentLights,
                     "light_directions.txt for the DiLiGenT-pattern scenes (default: 96 spread within 43 degrees)");
   suite->add_flag("--evaluate", su.evaluate, "solve each scene by least squares and report the angular errors");
-  suite->add_option("--threads", su.threads, "render threads (default: all cores)");
+  suite->add_option("--threads", su.threads, "render threads (default: all cores)")->check(clps::cli::integerIn(0, 1024));
   suite->callback([&] { chosen = [&] { return runSuite(su); }; });
 
   std::string object, set, out;
@@ -256,10 +275,11 @@ int main(int argc, char** argv) {
   CLI::App* sheet = app.add_subcommand("contact-sheet", "tile random training scenes under one light into a PNG");
   sheet->add_option("out", sheetOut, "output PNG")->required();
   sheet->add_option("--seed", sheetSeed, "seed");
-  sheet->add_option("--columns", columns, "tiles per row (default 6)");
-  sheet->add_option("--rows", rows, "rows (default 4; the last shows the test-suite shapes)");
-  sheet->add_option("--tile", tile, "tile side in pixels (default 96)");
+  sheet->add_option("--columns", columns, "tiles per row (default 6)")->check(clps::cli::integerIn(1, 64));
+  sheet->add_option("--rows", rows, "rows (default 4; the last shows the test-suite shapes)")->check(clps::cli::integerIn(1, 64));
+  sheet->add_option("--tile", tile, "tile side in pixels (default 96)")->check(clps::cli::integerIn(8, 1024));
   sheet->callback([&] { chosen = [&] { return runContactSheet(sheetOut, sheetSeed, columns, rows, tile); }; });
 
+  clps::removeTemporariesOnSignal();
   return clps::cli::run(app, argc, argv, [&] { return chosen ? chosen() : 0; });
 }

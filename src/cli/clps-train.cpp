@@ -3,6 +3,7 @@
 // SIGINT/SIGTERM; --resume continues exactly.
 #include <csignal>
 #include <filesystem>
+#include <cstdint>
 #include <iostream>
 
 #include "clps/cli/app.hpp"
@@ -11,6 +12,7 @@
 #include "clps/render/captured.hpp"
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
+#include "clps/util/paths.hpp"
 
 namespace {
 std::atomic<bool> gStop{false};
@@ -36,33 +38,37 @@ int main(int argc, char** argv) {
   int validationLights = 0;
   app.add_option("--validation-lights", validationLights,
                  "--evaluate: each validation sample sees a random subset of this many lights (default: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(clps::cli::integerAtLeast(0));
   app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
       ->check(CLI::ExistingFile);
   app.add_option("--data", dataPaths,
                  "train on these objects instead of rendered scenes: object folders (DiLiGenT or generic layout, "
                  "CyclesPS objects) or folders of them, with ground-truth normals (repeatable)");
-  app.add_option("--steps", o.maxSteps, "stop after this many steps in total");
-  app.add_option("--samples", o.maxSamples, "stop after this many samples in total");
-  app.add_option("--hours", hours, "stop after this many hours of training in total");
+  app.add_option("--steps", o.maxSteps, "stop after this many steps in total")->check(clps::cli::integerAtLeast(1));
+  app.add_option("--samples", o.maxSamples, "stop after this many samples in total")->check(clps::cli::integerAtLeast(1));
+  app.add_option("--hours", hours, "stop after this many hours of training in total")->check(clps::cli::positiveNumber());
   auto* batchOpt =
-      app.add_option("--batch", o.batch, "batch size (the paper: 768 over 3 GPUs)")->check(CLI::PositiveNumber);
+      app.add_option("--batch", o.batch, "batch size (the paper: 768 over 3 GPUs)")->check(clps::cli::integerIn(1, 1 << 20));
   auto* wOpt = app.add_option("--w", o.model.w, "observation-map size");
   auto* bOpt = app.add_option("--b", o.model.b, "spatial patch size (odd)");
   auto* fOpt = app.add_option("--f", o.model.f, "base channel count");
   auto* levelsOpt = app.add_option("--levels", o.model.levels, "U-Net poolings (B)");
   auto* convsOpt = app.add_option("--convs", o.model.convsPerLevel, "3x3 convolutions per U-Net level");
-  app.add_option("--lr", o.schedule.base, "initial learning rate");
-  app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples");
+  app.add_option("--lr", o.schedule.base, "initial learning rate")->check(clps::cli::positiveNumber());
+  app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples, in (0, 1]")
+      ->check(clps::cli::numberIn(0, 1, true));
   app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")
-      ->check(CLI::PositiveNumber);
+      ->check(clps::cli::integerAtLeast(1));
   auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights");
-  app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(CLI::PositiveNumber);
+  app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(clps::cli::integerIn(1, 1024));
   app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--validate-every", o.validateEverySteps, "steps between validations");
-  app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(CLI::PositiveNumber);
-  app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(CLI::PositiveNumber);
+      ->check(clps::cli::integerIn(1, 1 << 24));
+  app.add_option("--validate-every", o.validateEverySteps, "steps between validations (0: only at the end)")
+      ->check(clps::cli::integerAtLeast(0));
+  app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(clps::cli::positiveNumber());
+  app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(clps::cli::integerAtLeast(1));
+  bool overwrite = false;
+  app.add_flag("--overwrite", overwrite, "start afresh in an --out folder that holds a run (its files are replaced)");
   app.add_flag("--plot", o.plot, "write curves.png");
   clps::cli::addDeviceOption(app, device);
   for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
@@ -81,6 +87,13 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
+    // A folder that holds a run is not silently replaced: continue it, or say so.
+    if (resume.empty() && !overwrite)
+      for (const char* f : {"checkpoint.safetensors", "model.safetensors", "log.csv"})
+        if (clps::paths::exists(std::filesystem::path(out) / f))
+          throw clps::Error(out + " already holds a training run (" + f + "): continue it with --resume " +
+                            (std::filesystem::path(out) / "checkpoint.safetensors").string() +
+                            ", start afresh with --overwrite, or choose another --out");
     o.outDir = out;
     o.maxSeconds = hours * 3600;
     o.checkpointEverySeconds = checkpointMinutes * 60;
@@ -105,9 +118,18 @@ int main(int argc, char** argv) {
       keep(fOpt, m.config.f, o.model.f, "f");
       keep(levelsOpt, m.config.levels, o.model.levels, "levels");
       keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
-      if (m.trainingState.contains("batch")) keep(batchOpt, m.trainingState["batch"].get<int>(), o.batch, "batch");
+      // A checkpoint's field of the wrong type or range is the file's fault: named, exit 2.
+      auto field = [&](const char* key, uint64_t max) {
+        const auto& v = m.trainingState[key];
+        if (!v.is_number_unsigned() || v.get<uint64_t>() > max)
+          throw clps::Error(resume + ": training_state." + key + " is not an integer from 0 to " + std::to_string(max) +
+                            " (" + v.dump() + ")");
+        return v.get<uint64_t>();
+      };
+      if (m.trainingState.contains("batch"))
+        keep(batchOpt, static_cast<int>(field("batch", 1 << 20)), o.batch, "batch");
       if (m.trainingState.contains("seed")) {
-        const auto s = m.trainingState["seed"].get<uint64_t>();
+        const auto s = field("seed", UINT64_MAX);
         if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
         o.seed = s;
       }

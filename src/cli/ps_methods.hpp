@@ -14,12 +14,14 @@
 #include <string>
 #include <vector>
 
+#include "clps/cli/app.hpp"
 #include "clps/cli/decoder_option.hpp"
 #include "clps/infer/unet4d_estimator.hpp"
 #include "clps/ps/classical.hpp"
 #include "clps/runtime/context.hpp"
 #include "clps/runtime/device.hpp"
 #include "clps/runtime/error.hpp"
+#include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
 
 namespace clps::cli {
@@ -68,7 +70,7 @@ inline std::string variantName(const MethodOptions& o, size_t i) {
 inline void prepareMethod(MethodOptions& o) {
   if (o.method != "unet4d" || o.network) return;
   if (o.model.empty()) o.model = defaultModelPath();
-  if (!std::filesystem::exists(o.model))
+  if (!paths::exists(o.model))
     throw clps::Error(o.model + ": no such model file (pass --model FILE, or set CLPS_MODEL)");
   auto net = std::make_shared<MethodOptions::Network>();
   net->model = nn::ModelFile::load(o.model);
@@ -137,14 +139,14 @@ inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
   for (const auto& m : methodTable()) help += " " + m.name + " (" + m.description + ");";
   app.add_option("-m,--method", o.method, help)->capture_default_str();
   app.add_option("--robust-dark", o.robust.dropDarkest, "robust: fraction of each pixel's darkest observations dropped")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.95));
+      ->capture_default_str()->check(numberIn(0.0, 0.95));
   app.add_option("--robust-bright", o.robust.dropBrightest, "robust: fraction of each pixel's brightest observations dropped")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.95));
+      ->capture_default_str()->check(numberIn(0.0, 0.95));
   app.add_option("--model", o.model, "unet4d: weights file (default: $CLPS_MODEL, else the shipped model)");
   app.add_option("--k-test", o.kTests, "unet4d: rotations averaged (K_test); clps-eval takes several (one pass)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(integerIn(1, 4096));
   app.add_option("--tile", o.unet4d.tile, "unet4d: output pixels per tile side (memory grows with its square)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(integerIn(1, 4096));
   app.add_flag("--per-patch", o.unet4d.perPatch, "unet4d: evaluate every patch through the whole network (slower; the definition)");
   addDecoderOption(app, o.unet4d.decoding,
                    "unet4d: heat-map decoding, com (the paper's 5x5 centre of mass) or log-parabola (unbiased on the target)");

@@ -109,6 +109,21 @@ std::vector<std::vector<float>> Unet4dEstimator::estimateEnsembles(const ps::Pho
     perPatch(data, e, progress, t);
   else
     fullyConvolutional(data, e, progress, t);
+  // The decoder gives NaN for a non-finite heat-map and zero ("no answer") for a flat one: a model
+  // whose output is either everywhere is broken, and its normals are no result.
+  for (const auto& sum : e.sums) {
+    size_t nonFinite = 0, answered = 0;
+    for (size_t p = 0; p < data.pixels(); ++p) {
+      const double* v = &sum[3 * p];
+      nonFinite += !(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]));
+      answered += v[0] != 0 || v[1] != 0 || v[2] != 0;
+    }
+    if (nonFinite > 0)
+      throw clps::Error("unet4d: the model's heat-maps are not finite (NaN or infinity) at " + std::to_string(nonFinite) +
+                        " pixels: its weights are broken");
+    if (answered == 0 && !estimatedPixels(data, o_.pixelStride).empty())
+      throw clps::Error("unet4d: the model's heat-map is flat (no peak) at every pixel: its weights are degenerate");
+  }
   std::vector<std::vector<float>> normals;
   for (const auto& sum : e.sums) {
     normals.emplace_back(data.pixels() * 3, 0.0f);

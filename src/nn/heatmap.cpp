@@ -109,8 +109,15 @@ double heatmapLoss(const std::vector<double>& pred, const std::vector<double>& n
 
 std::array<double, 3> decodeHeatmap(const double* map, int w, HeatmapDecoding decoding) {
   int best = 0;
-  for (int i = 1; i < w * w; ++i)
+  bool finite = true;
+  double lowest = map[0];
+  for (int i = 0; i < w * w; ++i) {
+    finite &= std::isfinite(map[i]);
+    lowest = std::min(lowest, map[i]);
     if (map[i] > map[best]) best = i;
+  }
+  if (!finite) return {NAN, NAN, NAN};
+  if (!(map[best] > lowest)) return {0, 0, 0};  // flat: no peak, no answer
   const int by = best / w, bx = best % w;
   auto reflect = [w](int p) {
     if (p < 0) p = -p;

@@ -35,18 +35,41 @@ double LayerSpec::macsPerSample() const {
   }
 }
 
+namespace {
+// Bounds far beyond any useful network (the paper's: w 48, b 5, f 16, 539,296 parameters) that keep
+// a crafted configuration (f = 2^28 in a model file) from allocating without limit.
+constexpr int kMaxW = 512, kMaxB = 15, kMaxF = 1024, kMaxConvs = 16;
+constexpr double kMaxParameters = 1 << 28;  // 1 GiB of float32 weights
+std::vector<LayerSpec> layerTable(const ModelConfig& c);
+}  // namespace
+
 void ModelConfig::validate() const {
   auto fail = [](const std::string& what) { throw clps::Error("model configuration: " + what); };
-  if (b < 3 || b % 2 == 0) fail("b (spatial patch size) must be odd and >= 3, got " + std::to_string(b));
-  if (f < 1) fail("f must be >= 1, got " + std::to_string(f));
+  if (b < 3 || b % 2 == 0 || b > kMaxB)
+    fail("b (spatial patch size) must be odd, 3 to " + std::to_string(kMaxB) + ", got " + std::to_string(b));
+  if (f < 1 || f > kMaxF) fail("f must be 1 to " + std::to_string(kMaxF) + ", got " + std::to_string(f));
   if (levels < 1 || levels > 6) fail("levels (B) must be 1..6, got " + std::to_string(levels));
-  if (convsPerLevel < 1) fail("convs per level must be >= 1, got " + std::to_string(convsPerLevel));
-  if (w < 4 || w % (1 << levels) != 0)
-    fail("w must be a multiple of 2^B = " + std::to_string(1 << levels) + ", got " + std::to_string(w));
+  if (convsPerLevel < 1 || convsPerLevel > kMaxConvs)
+    fail("convs per level must be 1 to " + std::to_string(kMaxConvs) + ", got " + std::to_string(convsPerLevel));
+  if (w < 4 || w > kMaxW || w % (1 << levels) != 0)
+    fail("w must be a multiple of 2^B = " + std::to_string(1 << levels) + " up to " + std::to_string(kMaxW) + ", got " +
+         std::to_string(w));
+  double parameters = 0;
+  for (const auto& l : layerTable(*this)) parameters += static_cast<double>(l.weightCount());
+  if (parameters > kMaxParameters)
+    fail(describe() + " has " + std::to_string(static_cast<long long>(parameters)) + " parameters, more than the " +
+         std::to_string(static_cast<long long>(kMaxParameters)) + " allowed");
 }
 
 std::vector<LayerSpec> ModelConfig::layers() const {
   validate();
+  return layerTable(*this);
+}
+
+namespace {
+// The layers of a configuration whose fields are within the bounds above (no check here).
+std::vector<LayerSpec> layerTable(const ModelConfig& config) {
+  const int w = config.w, b = config.b, f = config.f, levels = config.levels, convsPerLevel = config.convsPerLevel;
   std::vector<LayerSpec> out;
   auto add = [&](std::string name, LayerKind kind, int cin, int cout, int kernel, int size, int spatialIn, bool relu) {
     LayerSpec s;
@@ -83,6 +106,7 @@ std::vector<LayerSpec> ModelConfig::layers() const {
   add("final_1x1", LayerKind::Conv1x1, f, 1, 1, w, 0, false);
   return out;
 }
+}  // namespace
 
 size_t ModelConfig::parameterCount() const {
   const auto l = layers();

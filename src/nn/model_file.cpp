@@ -1,5 +1,8 @@
 #include "clps/nn/model_file.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "clps/nn/safetensors.hpp"
 #include "clps/runtime/error.hpp"
 
@@ -60,11 +63,22 @@ ModelFile ModelFile::load(const std::filesystem::path& path, const ModelConfig* 
   m.weights.resize(m.config.parameterCount());
   const bool hasState = file.contains("optimizer/ms/" + m.config.layers().front().name);
   if (hasState) m.optimiserState.emplace(m.config.parameterCount());
+  // Weights that are not finite, or a layer that is all zero, give every pixel the same (corner)
+  // normal without any error downstream: refused here, naming the tensor.
   for (const auto& l : m.config.layers()) {
-    const auto w = file.floats("weights/" + l.name, shapeOf(l));
+    const std::string name = "weights/" + l.name;
+    const auto w = file.floats(name, shapeOf(l));
+    const auto bad = std::find_if(w.begin(), w.end(), [](float v) { return !std::isfinite(v); });
+    if (bad != w.end())
+      throw clps::Error(where + ": tensor \"" + name + "\" holds a NaN or infinity (element " +
+                        std::to_string(bad - w.begin()) + ")");
+    if (std::all_of(w.begin(), w.end(), [](float v) { return v == 0; }))
+      throw clps::Error(where + ": tensor \"" + name + "\" is all zero (a degenerate model)");
     std::copy(w.begin(), w.end(), m.weights.begin() + l.weightOffset);
     if (hasState) {
       const auto s = file.floats("optimizer/ms/" + l.name, shapeOf(l));
+      if (!std::all_of(s.begin(), s.end(), [](float v) { return std::isfinite(v) && v >= 0; }))
+        throw clps::Error(where + ": tensor \"optimizer/ms/" + l.name + "\" holds a negative or non-finite mean square");
       std::copy(s.begin(), s.end(), m.optimiserState->begin() + l.weightOffset);
     }
   }

@@ -2,15 +2,21 @@
 //   exit 0   success
 //   exit 2   bad input or environment (clps::Error: unreadable file, no device, bad option value)
 //   exit 1   anything else (a bug)
-// Usage errors print CLI11's message and the tool's usage (CLI11's own exit codes, non-zero).
+// Usage errors (an unknown option, a missing argument, a value out of range) print the message and
+// the tool's usage, and exit 2 too; --help exits 0.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <iostream>
+#include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "clps/runtime/error.hpp"
@@ -19,6 +25,72 @@ namespace clps::cli {
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitBug = 1;
+
+// ---- option values ----------------------------------------------------------------------------
+// Validators for numeric options, checked on the text as given (so "eight" is "not a number" and
+// not "out of range"); CLI11 prefixes the option's name: "--batch: must be an integer >= 1, got 0".
+
+// An integer in [lo, hi] (no fraction, no exponent, no trailing text).
+inline CLI::Validator integerIn(long long lo, long long hi) {
+  const std::string want = hi == std::numeric_limits<long long>::max()
+                               ? (lo == 1 ? "a positive integer" : "an integer >= " + std::to_string(lo))
+                               : "an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, want](std::string& text) -> std::string {
+        errno = 0;
+        char* end = nullptr;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (end == text.c_str() || *end != '\0') {
+          char* realEnd = nullptr;
+          std::strtod(text.c_str(), &realEnd);
+          return realEnd != text.c_str() && *realEnd == '\0' ? "must be " + want + ", got " + text
+                                                              : "not a number: '" + text + "'";
+        }
+        if (errno == ERANGE || v < lo || v > hi) return "must be " + want + ", got " + text;
+        return "";
+      },
+      want);
+}
+inline CLI::Validator integerAtLeast(long long lo) { return integerIn(lo, std::numeric_limits<long long>::max()); }
+
+// A finite real number in [lo, hi] (lowOpen: lo itself excluded). NaN and infinities are refused.
+inline CLI::Validator numberIn(double lo, double hi, bool lowOpen = false) {
+  auto fmt = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
+  const std::string want = hi == std::numeric_limits<double>::max()
+                               ? (lo == 0 && lowOpen ? "a positive number" : std::string("a number ") + (lowOpen ? "> " : ">= ") + fmt(lo))
+                               : std::string("a number in ") + (lowOpen ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, lowOpen, want](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return "not a number: '" + text + "'";
+        if (!std::isfinite(v) || v < lo || (lowOpen && v == lo) || v > hi) return "must be " + want + ", got " + text;
+        return "";
+      },
+      want);
+}
+inline CLI::Validator positiveNumber() { return numberIn(0, std::numeric_limits<double>::max(), true); }
+inline CLI::Validator nonNegativeNumber() { return numberIn(0, std::numeric_limits<double>::max()); }
+
+// ---- output text --------------------------------------------------------------------------------
+
+// JSON text of a tool's output file. Names come from the file system, where any bytes are allowed:
+// bytes that are not UTF-8 are written as U+FFFD instead of failing the dump.
+inline std::string dumpJson(const nlohmann::json& j) {
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+// One CSV field (RFC 4180): quoted, with quotes doubled, when it holds a comma, a quote or a line break.
+inline std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
 
 // Adds the --device option every device-using tool has; see clps/runtime/device.hpp.
 inline CLI::Option* addDeviceOption(CLI::App& app, std::string& selector) {
@@ -31,10 +103,16 @@ inline CLI::Option* addDeviceOption(CLI::App& app, std::string& selector) {
 inline int run(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    if (code != 0) std::cerr << "\n" << app.help();
-    return code;
+    app.exit(e);  // prints the message
+    std::cerr << "\n" << app.help();
+    return kExitBadInput;  // CLI11's own codes (105 for a range error) say nothing to a script
   }
   try {
     return body();

@@ -84,7 +84,9 @@ double heatmapLoss(const std::vector<double>& pred, const std::vector<double>& n
 // parabola through the logarithms of the window's three central column (row) sums around the
 // argmax: offset 0.5 (ln m[-1] - ln m[1]) / (ln m[-1] - 2 ln m[0] + ln m[1]) clamped to [-1, 1]
 // (exact for a sampled Gaussian); the centre of mass stays where the argmax lies on the map
-// border, a sum is not positive or the denominator is not negative.
+// border, a sum is not positive or the denominator is not negative. A map holding a NaN or an
+// infinity decodes to (NaN, NaN, NaN), a flat one (every cell equal: no peak) to (0, 0, 0), "no
+// answer" (the estimator refuses a model whose maps are either everywhere).
 std::array<double, 3> decodeHeatmap(const double* map, int w, HeatmapDecoding decoding = HeatmapDecoding::CentreOfMass);
 }  // namespace ref
 
