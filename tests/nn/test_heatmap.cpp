@@ -206,3 +206,35 @@ TEST(HeatmapDecoder, ReflectionAtTheBorderKeepsAPeakOnTheBorderCell) {
   EXPECT_NEAR(n[0], -1.0 / std::sqrt(1 + std::pow(2 * 3.0 / (w - 1) - 1, 2)), 1e-12);
   EXPECT_NEAR(n[2], 0.0, 1e-12);
 }
+
+// Issue 17, item 5: a flat heat-map (broken weights; every cell equal) decoded to the corner
+// cell's normal (-0.707, -0.707, 0) and a NaN one likewise, silently. Now a flat map gives zero
+// ("no answer") and a non-finite one NaN, on the device as in the reference.
+TEST(HeatmapDecoder, FlatAndNonFiniteMapsGiveNoCornerNormal) {
+  auto& ctx = testContext();
+  const int w = 8, n = 4;
+  std::vector<float> maps(static_cast<size_t>(n) * w * w, 0.0f);  // map 0: all zero
+  std::fill(maps.begin() + w * w, maps.begin() + 2 * w * w, 3.5f);  // map 1: flat at 3.5
+  maps[2 * w * w + 17] = NAN;                                       // map 2: one NaN
+  maps[3 * w * w + 5] = INFINITY;                                   // map 3: one infinity
+  cl::Buffer dm = upload(ctx, maps);
+  for (const HeatmapDecoding decoding : {HeatmapDecoding::CentreOfMass, HeatmapDecoding::LogParabola}) {
+    SCOPED_TRACE(decodingName(decoding));
+    CanaryBuffer out(ctx, 3 * n);
+    HeatmapDecoder(ctx, n, w, decoding).decode(dm, out.buffer());
+    const auto got = out.read();
+    for (int k = 0; k < n; ++k) {
+      const auto r = ref::decodeHeatmap(toDouble(maps).data() + static_cast<size_t>(k) * w * w, w, decoding);
+      for (int c = 0; c < 3; ++c) {
+        if (k < 2) {
+          EXPECT_EQ(got[3 * k + c], 0.0f) << "map " << k;
+          EXPECT_EQ(r[c], 0.0) << "map " << k;
+        } else {
+          EXPECT_TRUE(std::isnan(got[3 * k + c])) << "map " << k;
+          EXPECT_TRUE(std::isnan(r[c])) << "map " << k;
+        }
+      }
+    }
+    EXPECT_TRUE(out.canaryIntact("decoded normals"));
+  }
+}

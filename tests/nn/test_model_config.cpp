@@ -79,3 +79,32 @@ TEST(ModelConfig, GlorotUniformBoundsAndSpread) {
   EXPECT_EQ(wts, glorotUniformInit(c, 7));
   EXPECT_NE(wts, glorotUniformInit(c, 8));
 }
+
+// Issue 17, item 9: a crafted configuration (f = 2^28 in a model file) ended in std::vector's
+// length error; every field is bounded, and so is the parameter count, each named.
+TEST(ModelConfig, AbsurdValuesAreRejectedNamingTheBound) {
+  auto expectError = [](ModelConfig c, const std::string& expect) {
+    try {
+      c.validate();
+      ADD_FAILURE() << "accepted; expected " << expect;
+    } catch (const clps::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  ModelConfig c;
+  c.f = 1 << 28;
+  expectError(c, "f must be 1 to 1024, got 268435456");
+  c = ModelConfig{};
+  c.w = 1 << 20;
+  expectError(c, "up to 512");
+  c = ModelConfig{};
+  c.b = 101;
+  expectError(c, "b (spatial patch size) must be odd, 3 to 15");
+  c = ModelConfig{};
+  c.convsPerLevel = 1000;
+  expectError(c, "convs per level must be 1 to 16");
+  c = ModelConfig{};
+  c.f = 1024, c.levels = 6, c.w = 512;
+  expectError(c, "parameters, more than the 268435456 allowed");
+  EXPECT_THROW(ModelConfig::fromJson({{"w", 48}, {"b", 5}, {"f", 1 << 28}, {"levels", 3}, {"convs_per_level", 2}}), clps::Error);
+}

@@ -5,12 +5,14 @@
 // exit 2 naming the file, nothing written.
 // CLPS_TEST_LABEL_DEVICE
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "support/files.hpp"
@@ -219,5 +221,107 @@ TEST(ClpsEvalUnet4d, DecoderOptionIsRecordedAndCheckedBeforeAnyWork) {
   EXPECT_NE(bad.exitCode, 0);
   EXPECT_NE(bad.output.find("expected com or log-parabola"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(tmp / "bad"));
+  fs::remove_all(tmp);
+}
+
+namespace {
+
+// A copy of `from` with its safetensors header and data changed by `edit` (header JSON, data
+// bytes after the header), written to `to`: crafted files with a valid structure.
+void rewriteSafetensors(const fs::path& from, const fs::path& to,
+                        const std::function<void(nlohmann::json&, std::string&)>& edit) {
+  const std::string b = readFile(from);
+  uint64_t n = 0;
+  std::memcpy(&n, b.data(), 8);
+  nlohmann::json header = nlohmann::json::parse(b.substr(8, n));
+  std::string data = b.substr(8 + n);
+  edit(header, data);
+  std::string text = header.dump();
+  text.append((8 - text.size() % 8) % 8, ' ');
+  const uint64_t len = text.size();
+  std::string out(8, '\0');
+  std::memcpy(out.data(), &len, 8);
+  std::ofstream(to, std::ios::binary) << out << text << data;
+}
+
+// Sets every float of the tensors whose name starts with `prefix` to `value`.
+void fillTensors(nlohmann::json& header, std::string& data, const std::string& prefix, float value) {
+  for (const auto& [name, t] : header.items()) {
+    if (name.rfind(prefix, 0) != 0) continue;
+    const size_t begin = t["data_offsets"][0], end = t["data_offsets"][1];
+    for (size_t at = begin; at < end; at += 4) std::memcpy(&data[at], &value, 4);
+  }
+}
+
+}  // namespace
+
+// Issue 17, item 5: a model file with a valid header but NaN, zero or corrupted weights gave
+// every normal (-0.707, -0.707, 0), exit 0. Item 6/15: --model a FIFO hung, a folder was
+// "truncated safetensors file: 0 bytes". Item 9: a configuration with f = 2^28 ended in
+// std::vector's length error.
+TEST(ClpsInferUnet4d, BrokenWeightsAndAbsurdConfigurationsAreRefused) {
+  const fs::path model = smallModelDir() / "model.safetensors";
+  ASSERT_TRUE(fs::exists(model));
+  const fs::path tmp = clps::testing::freshTempDir("unet4d-broken");
+  clps::testing::writeLambertianSphere(tmp / "sphere");
+  rewriteSafetensors(model, tmp / "nan.safetensors", [](nlohmann::json& h, std::string& d) { fillTensors(h, d, "weights/", NAN); });
+  rewriteSafetensors(model, tmp / "zero.safetensors", [](nlohmann::json& h, std::string& d) { fillTensors(h, d, "weights/enc1_conv2", 0.0f); });
+  // Finite but absurd: every weight 1e30 overflows the forward pass to infinity.
+  rewriteSafetensors(model, tmp / "huge.safetensors", [](nlohmann::json& h, std::string& d) { fillTensors(h, d, "weights/", 1e30f); });
+  rewriteSafetensors(model, tmp / "f.safetensors", [](nlohmann::json& h, std::string&) {
+    auto config = nlohmann::json::parse(h["__metadata__"]["config"].get<std::string>());
+    config["f"] = 1 << 28;
+    h["__metadata__"]["config"] = config.dump();
+  });
+  fs::create_directory(tmp / "folder.safetensors");
+  ASSERT_EQ(mkfifo((tmp / "fifo.safetensors").c_str(), 0600), 0);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"nan", "holds a NaN or infinity"},
+      {"zero", "\"weights/enc1_conv2\" is all zero"},
+      {"huge", "unet4d: the model's heat-map"},  // overflowed: not finite, or flat after the ReLUs
+      {"f", "f must be 1 to 1024, got 268435456"},
+      {"folder", "folder.safetensors: cannot read (a folder)"},
+      {"fifo", "fifo.safetensors: cannot read (a FIFO)"},
+  };
+  for (const auto& [name, expect] : cases) {
+    SCOPED_TRACE(name);
+    const fs::path out = tmp / ("out-" + name);
+    const auto r = runTool("clps-infer", (tmp / "sphere").string() + " -o " + out.string() + " --method unet4d --k-test 1 --model " +
+                                             (tmp / (name + ".safetensors")).string(),
+                           "timeout 120 ");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  fs::remove_all(tmp);
+}
+
+// Item 9: a checkpoint whose training_state.batch is a string ended as an internal error.
+// Item 10: clps-train -o into a folder holding a run silently replaced it.
+TEST(ClpsTrain, RefusesAFolderHoldingARunAndCheckpointFieldsOfTheWrongType) {
+  const fs::path tmp = clps::testing::freshTempDir("train-guard");
+  const fs::path run = smallModelDir();
+  ASSERT_TRUE(fs::exists(run / "checkpoint.safetensors"));
+  fs::copy(run, tmp / "run", fs::copy_options::recursive);
+  const std::string log = readFile(tmp / "run" / "log.csv");
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --steps 1 --batch 4 --validation-samples 4";
+  const auto again = runTool("clps-train", "-o " + (tmp / "run").string() + small);
+  EXPECT_EQ(again.exitCode, 2) << again.output;
+  EXPECT_NE(again.err.find("already holds a training run"), std::string::npos) << again.output;
+  EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.output;
+  EXPECT_EQ(readFile(tmp / "run" / "log.csv"), log) << "the old run is untouched";
+  const auto fresh = runTool("clps-train", "-o " + (tmp / "run").string() + small + " --overwrite");
+  EXPECT_EQ(fresh.exitCode, 0) << fresh.output;
+
+  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
+    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
+    st["batch"] = "four";
+    h["__metadata__"]["training_state"] = st.dump();
+  });
+  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
+                                             " --steps 3");
+  EXPECT_EQ(bad.exitCode, 2) << bad.output;
+  EXPECT_NE(bad.err.find("training_state.batch is not an integer"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
   fs::remove_all(tmp);
 }

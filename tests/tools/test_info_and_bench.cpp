@@ -40,6 +40,16 @@ TEST(ClpsInfo, NoPlatformSaysHowToInstallPocl) {
   EXPECT_NE(r.output.find("pocl-opencl-icd"), std::string::npos) << r.output;
 }
 
+// Issue 17, item 15: an unwritable POCL_CACHE_DIR made PoCL fail to start, reported as "no OpenCL
+// platform found ... install PoCL" although PoCL is installed.
+TEST(ClpsInfo, UnwritablePoclCacheDirIsNamed) {
+  auto r = runTool("clps-info", "", "POCL_CACHE_DIR=/proc/clps-no-such-cache ");
+  if (r.exitCode == 0) GTEST_SKIP() << "this OpenCL platform starts without a PoCL cache: " << r.output;
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("POCL_CACHE_DIR=/proc/clps-no-such-cache cannot be created"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("pocl-opencl-icd"), std::string::npos) << "not the install hint: " << r.output;
+}
+
 TEST(ClpsInfo, UnknownOptionPrintsUsage) {
   auto r = runTool("clps-info", "--no-such-option");
   EXPECT_NE(r.exitCode, 0);
