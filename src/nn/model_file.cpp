@@ -20,11 +20,13 @@ void ModelFile::save(const std::filesystem::path& path) const {
   SafetensorsWriter out;
   out.setMetadata("format", kFormat);
   out.setMetadata("version", std::to_string(kVersion));
+  // Object names in the recipe come from the file system: bytes that are not UTF-8 become U+FFFD.
+  auto text = [](const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); };
   out.setMetadata("config", config.toJson().dump());
   out.setMetadata("step", std::to_string(step));
   out.setMetadata("samples_seen", std::to_string(samplesSeen));
-  out.setMetadata("data_recipe", dataRecipe.dump());
-  out.setMetadata("training_state", trainingState.dump());
+  out.setMetadata("data_recipe", text(dataRecipe));
+  out.setMetadata("training_state", text(trainingState));
   out.setMetadata("created_by", "clps");
   for (const auto& l : config.layers()) {
     out.add("weights/" + l.name, shapeOf(l), weights.data() + l.weightOffset, l.weightCount());

@@ -66,16 +66,8 @@ float parseNumber(const std::string& token, const std::string& file, int line) {
   return static_cast<float>(v);
 }
 
-// A text input: a regular file (a FIFO, device or folder is refused before it is opened) of at
-// most 64 MiB (the largest DiLiGenT list is a few kB; a link to /dev/zero must not fill memory).
+// The largest DiLiGenT list is a few kB; a text input of more is not one (readTextFile).
 constexpr size_t kMaxTextBytes = size_t{64} << 20;
-std::string readText(const fs::path& path) {
-  try {
-    return paths::readRegularFile(path, kMaxTextBytes);
-  } catch (const clps::Error& e) {
-    throw InputError(e.what());
-  }
-}
 
 // Throws InputError "<path>: cannot read (<why>)" unless `path` is a regular file.
 void requireRegularFile(const fs::path& path) {
@@ -93,6 +85,14 @@ void ensureOpenExrEnabled() {
 }
 
 }  // namespace
+
+std::string readTextFile(const fs::path& path) {
+  try {
+    return paths::readRegularFile(path, kMaxTextBytes);
+  } catch (const clps::Error& e) {
+    throw InputError(e.what());
+  }
+}
 
 std::vector<float> parseNumberRows(const std::string& text, const std::string& fileName, int columns,
                                    std::vector<int>* lines) {
@@ -448,15 +448,15 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
   std::string lightsFile;
   if (layout == Layout::Diligent) {
     const std::string f = folder.string();
-    auto d = parseDiligentLights(readText(folder / "filenames.txt"), readText(folder / "light_directions.txt"),
-                                 readText(folder / "light_intensities.txt"), f);
+    auto d = parseDiligentLights(readTextFile(folder / "filenames.txt"), readTextFile(folder / "light_directions.txt"),
+                                 readTextFile(folder / "light_intensities.txt"), f);
     files = std::move(d.files);
     directions = std::move(d.directions);
     intensities = std::move(d.intensities);
     data.warnings = std::move(d.warnings);
     lightsFile = (folder / "light_directions.txt").string();
   } else {
-    auto g = parseGenericLights(readText(folder / "lights.txt"), (folder / "lights.txt").string());
+    auto g = parseGenericLights(readTextFile(folder / "lights.txt"), (folder / "lights.txt").string());
     files = std::move(g.files);
     directions = std::move(g.directions);
     intensities = std::move(g.intensities);

@@ -8,13 +8,14 @@
 #include "clps/render/random.hpp"
 #include "clps/render/scene_io.hpp"
 #include "clps/runtime/error.hpp"
+#include "clps/util/paths.hpp"
 
 namespace fs = std::filesystem;
 
 namespace clps::render {
 namespace {
 
-bool isCyclesPsObject(const fs::path& p) { return fs::exists(p / "light.txt") && fs::exists(p / "gt_normal.tif"); }
+bool isCyclesPsObject(const fs::path& p) { return paths::exists(p / "light.txt") && paths::exists(p / "gt_normal.tif"); }
 
 void loadObject(const fs::path& p, std::vector<ps::PhotometricData>& out) {
   if (ps::isObjectFolder(p)) {
@@ -22,9 +23,9 @@ void loadObject(const fs::path& p, std::vector<ps::PhotometricData>& out) {
     return;
   }
   std::vector<std::string> sets;
-  for (const auto& e : fs::directory_iterator(p)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_directory() && name.rfind("images_", 0) == 0) sets.push_back(name);
+  for (const auto& e : paths::listFolder(p)) {
+    const std::string name = e.filename().string();
+    if (paths::isFolder(e) && name.rfind("images_", 0) == 0) sets.push_back(name);
   }
   std::sort(sets.begin(), sets.end());
   if (sets.empty()) throw clps::Error(p.string() + ": a CyclesPS object without images_<set>/ folders");
@@ -36,14 +37,14 @@ void loadObject(const fs::path& p, std::vector<ps::PhotometricData>& out) {
 std::vector<ps::PhotometricData> CapturedObjects::load(const std::vector<fs::path>& paths) {
   std::vector<ps::PhotometricData> out;
   for (const auto& p : paths) {
-    if (!fs::is_directory(p)) throw clps::Error(p.string() + ": not a folder");
+    if (!paths::isFolder(p)) throw clps::Error(p.string() + ": not a folder");
     if (ps::isObjectFolder(p) || isCyclesPsObject(p)) {
       loadObject(p, out);
       continue;
     }
     std::vector<fs::path> children;
-    for (const auto& e : fs::directory_iterator(p))
-      if (e.is_directory() && (ps::isObjectFolder(e.path()) || isCyclesPsObject(e.path()))) children.push_back(e.path());
+    for (const auto& e : paths::listFolder(p))
+      if (paths::isFolder(e) && (ps::isObjectFolder(e) || isCyclesPsObject(e))) children.push_back(e);
     std::sort(children.begin(), children.end());
     if (children.empty())
       throw clps::Error(p.string() + ": no object folders (DiLiGenT or generic layout, or CyclesPS objects) in it");

@@ -61,12 +61,8 @@ std::vector<Vec3> uniformCap(int count, double maxAngleDegrees, double azimuth) 
 }
 
 std::vector<Vec3> readLightDirections(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ps::InputError(path.string() + ": cannot open the light directions");
-  std::stringstream text;
-  text << in.rdbuf();
   std::vector<int> lines;
-  auto values = ps::parseNumberRows(text.str(), path.string(), 3, &lines);
+  auto values = ps::parseNumberRows(ps::readTextFile(path), path.string(), 3, &lines);
   std::vector<std::string> warnings;
   ps::checkLightDirections(values, path.string(), warnings, lines);
   std::vector<Vec3> out;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 
 namespace clps::render {
 namespace fs = std::filesystem;
@@ -89,12 +90,7 @@ void writeTiff16(const fs::path& path, const float* rgb, int width, int height) 
         const float v = std::clamp(rgb[(static_cast<size_t>(r) * width + c) * 3 + k], 0.0f, 1.0f);
         m.at<cv::Vec3w>(r, c)[2 - k] = static_cast<uint16_t>(std::lround(v * 65535.0f));
       }
-  writeFileAtomically(path, [&](const fs::path& tmp) {
-    // OpenCV picks the encoder from the extension: give the temporary name one.
-    const fs::path named = tmp.string() + ".tif";
-    if (!cv::imwrite(named.string(), m)) throw clps::Error("cannot write " + path.string());
-    fs::rename(named, tmp);
-  });
+  writeFileAtomically(path, ps::encodeImage(".tif", m));
 }
 
 void writeMask(const fs::path& path, const std::vector<uint8_t>& mask, int width, int height) {
@@ -110,10 +106,10 @@ std::string imagesFolder(const std::string& set) {
 void writeCyclesPsObject(const fs::path& folder, const std::string& set, const ps::SceneToWrite& s) {
   const int w = s.width, h = s.height;
   const size_t n = s.directions.size() / 3, plane = static_cast<size_t>(w) * h;
-  if (fs::exists(folder / imagesFolder(set))) throw clps::Error((folder / imagesFolder(set)).string() + ": already exists");
-  fs::create_directories(folder);
+  if (paths::exists(folder / imagesFolder(set))) throw clps::Error((folder / imagesFolder(set)).string() + ": already exists");
+  paths::createFolders(folder);
   const fs::path tmp = folder / (".tmp-" + std::to_string(getpid()) + "-" + imagesFolder(set));
-  fs::create_directories(tmp);
+  paths::createFolders(tmp);
   try {
     char name[32];
     std::vector<float> rgb(plane * 3);
@@ -163,17 +159,14 @@ void writeCyclesPsObject(const fs::path& folder, const std::string& set, const p
 ps::PhotometricData readCyclesPsObject(const fs::path& folder, const std::string& set) {
   const fs::path lightFile = folder / "light.txt", normalFile = folder / "gt_normal.tif";
   const fs::path images = folder / imagesFolder(set);
-  std::ifstream in(lightFile);
-  if (!in) throw ps::InputError(lightFile.string() + ": cannot open (not a CyclesPS object folder?)");
-  std::stringstream text;
-  text << in.rdbuf();
+  if (!paths::exists(lightFile)) throw ps::InputError(lightFile.string() + ": cannot open (not a CyclesPS object folder?)");
   std::vector<int> lines;
   ps::PhotometricData d;
-  d.lights = ps::parseNumberRows(text.str(), lightFile.string(), 3, &lines);
+  d.lights = ps::parseNumberRows(ps::readTextFile(lightFile), lightFile.string(), 3, &lines);
   ps::checkLightDirections(d.lights, lightFile.string(), d.warnings, lines);
   const int n = d.numLights();
   if (n == 0) throw ps::InputError(lightFile.string() + ": no lights");
-  if (!fs::is_directory(images)) throw ps::InputError(images.string() + ": no such image folder");
+  if (!paths::isFolder(images)) throw ps::InputError(images.string() + ": no such image folder");
   d.name = folder.filename().string() + "/" + imagesFolder(set);
   char name[32];
   for (int j = 0; j < n; ++j) {
@@ -198,7 +191,7 @@ ps::PhotometricData readCyclesPsObject(const fs::path& folder, const std::string
   const auto outline = ps::readMask(folder / "onboundary.png", d.width, d.height);
   d.mask.resize(d.pixels());
   for (size_t p = 0; p < d.pixels(); ++p) d.mask[p] = (inside[p] || outline[p]) ? 1 : 0;
-  if (fs::exists(normalFile)) {
+  if (paths::exists(normalFile)) {
     const ps::FloatImage nm = ps::readImage(normalFile);
     if (nm.width != d.width || nm.height != d.height || nm.channels != 3)
       throw ps::InputError(normalFile.string() + ": expected a " + std::to_string(d.width) + " x " +

@@ -36,6 +36,10 @@ class InputError : public clps::Error {
 
 // ---- text files (from memory) -------------------------------------------------------------
 
+// The whole of a text input: a regular file of at most 64 MiB (a FIFO, a device such as a link to
+// /dev/zero, or a folder is refused before it is read); InputError "<file>: cannot read (<why>)".
+std::string readTextFile(const std::filesystem::path& path);
+
 // A text file of rows of `columns` numbers each (light_directions.txt: 3, light_intensities.txt:
 // 3 or 1). Blank lines and lines starting with '#' are skipped. Throws InputError "<file>:<line>:
 // ..." for a wrong number of fields, a non-number, a NaN or infinity. Returns [rows][columns].
