@@ -1,7 +1,10 @@
 // Helpers shared by the tests of the element-wise and data-movement ops (tests/nn/test_{maxpool,
 // concat,activation,heatmap,rmsprop}.cpp): float/double conversion, device upload, and central
-// finite differences in double for checking the reference backward passes.
+// finite differences in double for checking the reference backward passes; bit-for-bit checks
+// against a replayed accumulation order (test_conv2d, test_transposed_conv2d).
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <functional>
@@ -23,6 +26,19 @@ inline cl::Buffer upload(cl::Context& ctx, const std::vector<float>& v) {
   cl::Buffer b(ctx, v.size() * sizeof(float));
   b.write(v);
   return b;
+}
+
+// Outputs that must equal, bit for bit, a reference replaying the kernel's own accumulation order
+// (issue 17: overlapping tiles must store the same bits): ADD_FAILUREs for the first few elements
+// i where got[i] != want(i), and the number of them.
+inline size_t bitMismatches(const std::vector<float>& got, const std::function<float(size_t)>& want) {
+  size_t mismatches = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    const float w = want(i);
+    if (got[i] != w && mismatches++ < 5)
+      ADD_FAILURE() << "element " << i << ": " << got[i] << " against " << w << " (another accumulation order)";
+  }
+  return mismatches;
 }
 
 // d f / d x_i by central differences, for every i.

@@ -7,15 +7,18 @@
 #include <vector>
 
 #include "clps/nn/conv2d.hpp"
+#include "ops_test_util.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
 using namespace clps::nn;
+using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
+using clps::testing::upload;
 using clps::testing::TestRng;
 
 namespace {
@@ -182,37 +185,28 @@ TEST(Conv2dDevice, EveryPixelGetsTheSameBitsWhateverItsTile) {
   for (const Conv2dShape s : {Conv2dShape{4, 8, 8, 8, 8, 3, false}, Conv2dShape{3, 8, 8, 4, 8, 3, false},
                               Conv2dShape{2, 11, 13, 16, 16, 3, false}, Conv2dShape{2, 7, 10, 8, 32, 3, false}}) {
     SCOPED_TRACE(s.describe());
-    Conv2d conv(ctx, s);
-    const auto x = rng.uniformVector(s.inputCount());
-    const auto w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
-    cl::Buffer xb(ctx, x.size() * 4), wb(ctx, w.size() * 4), yb(ctx, s.outputCount() * 4);
-    xb.write(x);
-    wb.write(w);
-    conv.forward(xb, wb, yb);
-    const auto y = yb.readAll<float>();
-    size_t mismatches = 0;
-    for (int n = 0; n < s.n; ++n)
-      for (int r = 0; r < s.h; ++r)
-        for (int c = 0; c < s.w; ++c)
-          for (int co = 0; co < s.cout; ++co) {
-            float acc = 0.0f;
-            for (int ky = 0; ky < 3; ++ky) {
-              const int rr = r + ky - 1;
-              if (rr < 0 || rr >= s.h) continue;
-              for (int ci = 0; ci < s.cin; ++ci)
-                for (int kx = 0; kx < 3; ++kx) {
-                  const int cc = c + kx - 1;
-                  const bool inside = cc >= 0 && cc < s.w;
-                  const float xv = x[((size_t(n) * s.h + rr) * s.w + (inside ? cc : c)) * s.cin + ci];
-                  const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
-                  acc = std::fma(xv, inside ? wv : wv * 0.0f, acc);
+    const auto x = rng.uniformVector(s.inputCount()), w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
+    cl::Buffer y(ctx, s.outputCount() * 4);
+    Conv2d(ctx, s).forward(upload(ctx, x), upload(ctx, w), y);
+    // Output element i = ((n * H + r) * W + c) * Cout + co.
+    EXPECT_EQ(bitMismatches(y.readAll<float>(), [&](size_t i) {
+                const int co = int(i % s.cout), c = int(i / s.cout % s.w), r = int(i / s.cout / s.w % s.h);
+                const size_t n = i / s.cout / s.w / s.h;
+                float acc = 0.0f;
+                for (int ky = 0; ky < 3; ++ky) {
+                  const int rr = r + ky - 1;
+                  if (rr < 0 || rr >= s.h) continue;
+                  for (int ci = 0; ci < s.cin; ++ci)
+                    for (int kx = 0; kx < 3; ++kx) {
+                      const int cc = c + kx - 1;
+                      const bool inside = cc >= 0 && cc < s.w;
+                      const float xv = x[((n * s.h + rr) * s.w + (inside ? cc : c)) * s.cin + ci];
+                      const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
+                      acc = std::fma(xv, inside ? wv : wv * 0.0f, acc);
+                    }
                 }
-            }
-            const float got = y[((size_t(n) * s.h + r) * s.w + c) * s.cout + co];
-            if (got != acc && mismatches++ < 5)
-              ADD_FAILURE() << "n " << n << " row " << r << " column " << c << " channel " << co << ": " << got
-                            << " against " << acc << " (differs in the last bits: another accumulation order)";
-          }
-    EXPECT_EQ(mismatches, 0u);
+                return acc;
+              }),
+              0u);
   }
 }

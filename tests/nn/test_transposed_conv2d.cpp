@@ -7,15 +7,18 @@
 #include <vector>
 
 #include "clps/nn/transposed_conv2d.hpp"
+#include "ops_test_util.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
 using namespace clps::nn;
+using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
+using clps::testing::upload;
 using clps::testing::TestRng;
 
 namespace {
@@ -210,37 +213,28 @@ TEST(TransposedConv2dDevice, BackwardDataGivesEveryPixelTheSameBitsWhateverItsTi
   for (const TransposedConv2dShape s : {TransposedConv2dShape{4, 4, 4, 16, 8, false}, TransposedConv2dShape{2, 5, 7, 8, 8, false},
                                         TransposedConv2dShape{2, 3, 11, 32, 16, false}}) {
     SCOPED_TRACE(std::to_string(s.h) + "x" + std::to_string(s.w) + " " + std::to_string(s.cin) + "->" + std::to_string(s.cout));
-    TransposedConv2d tconv(ctx, s);
     const int Ho = 2 * s.h, Wo = 2 * s.w;
-    const auto g = rng.uniformVector(s.outputCount());
-    const auto w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
-    cl::Buffer gb(ctx, g.size() * 4), wb(ctx, w.size() * 4), db(ctx, s.inputCount() * 4);
-    gb.write(g);
-    wb.write(w);
-    tconv.backwardData(gb, wb, db);
-    const auto d = db.readAll<float>();
-    size_t mismatches = 0;
-    for (int n = 0; n < s.n; ++n)
-      for (int i = 0; i < s.h; ++i)
-        for (int j = 0; j < s.w; ++j)
-          for (int ci = 0; ci < s.cin; ++ci) {
-            float acc = 0.0f;
-            for (int ky = 0; ky < 3; ++ky) {
-              const int oy = 2 * i + ky;
-              if (oy >= Ho) continue;
-              for (int co = 0; co < s.cout; ++co)
-                for (int kx = 0; kx < 3; ++kx) {
-                  const bool inside = 2 * j + kx < Wo;
-                  const float gv = g[((size_t(n) * Ho + oy) * Wo + (inside ? 2 * j + kx : 2 * j)) * s.cout + co];
-                  const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
-                  acc = std::fma(gv, inside ? wv : wv * 0.0f, acc);
+    const auto g = rng.uniformVector(s.outputCount()), w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
+    cl::Buffer d(ctx, s.inputCount() * 4);
+    TransposedConv2d(ctx, s).backwardData(upload(ctx, g), upload(ctx, w), d);
+    // dIn element i = ((n * H + row) * W + j) * Cin + ci.
+    EXPECT_EQ(bitMismatches(d.readAll<float>(), [&](size_t i) {
+                const int ci = int(i % s.cin), j = int(i / s.cin % s.w), row = int(i / s.cin / s.w % s.h);
+                const size_t n = i / s.cin / s.w / s.h;
+                float acc = 0.0f;
+                for (int ky = 0; ky < 3; ++ky) {
+                  const int oy = 2 * row + ky;
+                  if (oy >= Ho) continue;
+                  for (int co = 0; co < s.cout; ++co)
+                    for (int kx = 0; kx < 3; ++kx) {
+                      const bool inside = 2 * j + kx < Wo;
+                      const float gv = g[((n * Ho + oy) * Wo + (inside ? 2 * j + kx : 2 * j)) * s.cout + co];
+                      const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
+                      acc = std::fma(gv, inside ? wv : wv * 0.0f, acc);
+                    }
                 }
-            }
-            const float got = d[((size_t(n) * s.h + i) * s.w + j) * s.cin + ci];
-            if (got != acc && mismatches++ < 5)
-              ADD_FAILURE() << "n " << n << " row " << i << " column " << j << " channel " << ci << ": " << got
-                            << " against " << acc;
-          }
-    EXPECT_EQ(mismatches, 0u);
+                return acc;
+              }),
+              0u);
   }
 }

@@ -3,8 +3,11 @@
 // CLPS_TEST_LABEL_DEVICE
 #include <unistd.h>
 
+#include <atomic>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "clps/nn/model_file.hpp"
 #include "clps/train/trainer.hpp"
@@ -183,4 +186,62 @@ TEST(Trainer, EvaluatingAModelFileReproducesItsRecordedValidationError) {
                                                       o.validationSamples, 2, nn::HeatmapDecoding::CentreOfMass, 8);
   EXPECT_TRUE(std::isfinite(sparse) && sparse > 0 && sparse < 180);
   EXPECT_NE(sparse, again);
+}
+
+namespace {
+
+// Busy threads beside the training for as long as this lives (the load that exposed issue 17's race).
+class Load {
+ public:
+  explicit Load(int threads) {
+    for (int t = 0; t < threads; ++t)
+      threads_.emplace_back([this] {
+        volatile double x = 0;
+        while (!stop_.load(std::memory_order_relaxed)) x = x + 1;
+      });
+  }
+  ~Load() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace
+
+// The same seed gives the same training bits (docs/training.md), also with the machine loaded:
+// issue 17 found runs of w 16, f 4, levels 2, batch 8 parting after a few hundred steps under
+// load. The cause was in the U-Net's convolutions (kernels/conv2d.cl, transposed_conv2d.cl):
+// overlapping tiles stored the same pixel from two work-groups with different accumulation
+// orders, and PoCL's thread timing chose the survivor (tests/nn's *WhateverItsTile tests check
+// every pixel's bits deterministically; this one can only catch the race when it happens).
+TEST(Trainer, SameSeedGivesTheSameBitsWithTheMachineLoaded) {
+  TempDir dir("repro");
+  auto run = [&](const std::string& name, std::vector<float>& weights) {
+    auto o = smallOptions(dir.path / name);
+    o.model.levels = 2;
+    o.batch = 8;
+    o.validateEverySteps = 0;
+    o.maxSteps = 120;
+    train::Trainer trainer(clps::testing::testContext(), o);
+    const auto losses = trainer.run().losses;
+    weights = nn::ModelFile::load(dir.path / name / "model.safetensors").weights;
+    return losses;
+  };
+  std::vector<float> wa, wb;
+  std::vector<double> la, lb;
+  {
+    Load load(3);
+    la = run("a", wa);
+    lb = run("b", wb);
+  }
+  ASSERT_EQ(la.size(), lb.size());
+  for (size_t i = 0; i < la.size(); ++i)
+    ASSERT_EQ(std::memcmp(&la[i], &lb[i], sizeof(double)), 0)
+        << "the runs part at step " << i + 1 << ": loss " << la[i] << " against " << lb[i];
+  ASSERT_EQ(wa.size(), wb.size());
+  EXPECT_EQ(std::memcmp(wa.data(), wb.data(), wa.size() * sizeof(float)), 0) << "weights differ";
 }
