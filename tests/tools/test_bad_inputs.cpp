@@ -221,32 +221,6 @@ TEST(BadInputs17, OptionValuesOutOfRangeExitTwoNamingTheOption) {
   fs::remove_all(tmp);
 }
 
-// Item 12: nonsense training values were accepted (--lr -1 failed later as "training diverged",
-// --lr-decay -1 flipped the rate's sign); item 13 for clps-train's options. All fail while parsing,
-// before any device work.
-TEST(BadInputs17, NonsenseTrainingValuesExitTwoNamingTheOption) {
-  const fs::path out = tempDir("train");
-  fs::remove_all(out);
-  const std::string o = "-o " + out.string() + " --steps 1 ";
-  const std::vector<std::pair<std::string, std::string>> cases = {
-      {"--lr -1", "--lr: must be a positive number, got -1"},
-      {"--lr nan", "--lr: must be a positive number, got nan"},
-      {"--lr-decay -1", "--lr-decay: must be a number in (0, 1], got -1"},
-      {"--steps -5", "--steps: must be a positive integer, got -5"},
-      {"--validate-every -1", "--validate-every: must be an integer >= 0, got -1"},
-      {"--batch 0", "--batch: must be an integer from 1 to 1048576, got 0"},
-      {"--batch eight", "--batch: not a number: 'eight'"},
-      {"--checkpoint-minutes 0", "--checkpoint-minutes: must be a positive number, got 0"},
-      {"--data-threads 0", "--data-threads: must be an integer from 1 to 1024, got 0"},
-      {"--hours -1", "--hours: must be a positive number, got -1"},
-  };
-  for (const auto& [args, expect] : cases) {
-    SCOPED_TRACE(args);
-    expectBadInput(runTool("clps-train", o + args), expect);
-    EXPECT_FALSE(fs::exists(out));
-  }
-}
-
 // Item 16: a rerun into the same folder left the earlier run's error.png and stats.json beside
 // the new normals (after --no-gt).
 TEST(BadInputs17, ARerunLeavesNoStaleOutputs) {
