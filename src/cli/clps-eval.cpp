@@ -26,6 +26,7 @@
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
 #include "ps_methods.hpp"
 
@@ -61,9 +62,16 @@ std::string ordinal(int n) {
   return std::to_string(n) + suffix;
 }
 
-// The table on stdout and, when `out` is not empty, eval.csv and eval.json in it.
-void report(const std::string& root, const cli::MethodOptions& method, const std::string& subset, size_t variant,
-            const std::vector<Row>& rows, const fs::path& out) {
+// The table and each object's analysis tables (printed by the caller) and, to write when there is
+// an output folder, eval.csv, eval.json and each object's analysis.json and analysis.md; built in
+// memory so that nothing is written until every variant's files are ready.
+struct Report {
+  std::string table;
+  std::vector<OutputFile> files;
+  std::vector<std::pair<std::string, std::vector<OutputFile>>> objectFiles;  // (object, its files)
+};
+Report report(const std::string& root, const cli::MethodOptions& method, const std::string& subset, size_t variant,
+              const std::vector<Row>& rows) {
   Row mean{"mean", "", 0, {}, 0, {}, {}};
   for (const auto& r : rows) {
     mean.stats.mean += r.stats.mean / rows.size();
@@ -92,12 +100,22 @@ void report(const std::string& root, const cli::MethodOptions& method, const std
   };
   for (const auto& r : rows) print(r);
   print(mean);
-  std::cout << table.str() << std::flush;
+  Report result;
   auto analysisTitle = [&](const Row& r) { return r.object + ", " + cli::methodLabel(method, variant) + ", lights " + subset; };
-  for (const auto& r : rows)
-    if (r.analysis) std::cout << "\n" << ps::toMarkdown(*r.analysis, analysisTitle(r)) << std::flush;
+  for (const auto& r : rows) {
+    if (!r.analysis) continue;
+    const std::string tables = ps::toMarkdown(*r.analysis, analysisTitle(r));
+    table << "\n" << tables;
+    nlohmann::json a = {{"object", r.object}, {"method", method.method}};
+    cli::describeMethod(method, a, variant);
+    a.update(r.lights);
+    a["protocol"] = r.protocol;
+    a["analysis"] = ps::toJson(*r.analysis);
+    result.objectFiles.push_back({r.object, {{"analysis.json", cli::dumpJson(a)}, {"analysis.md", tables}}});
+  }
+  result.table = table.str();
 
-  if (!out.empty()) {
+  {
     std::string csv = "object,images,mean_deg,median_deg,under_10deg,under_20deg,under_30deg,pixels,protocol\n";
     nlohmann::json j;
     j["method"] = method.method;
@@ -106,9 +124,9 @@ void report(const std::string& root, const cli::MethodOptions& method, const std
     j["light_subset"] = subset;
     j["objects"] = nlohmann::json::array();
     for (const auto& r : rows) {
-      csv += r.object + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
+      csv += cli::csvField(r.object) + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
              "," + fixed(r.stats.under10, 4) + "," + fixed(r.stats.under20, 4) + "," + fixed(r.stats.under30, 4) + "," +
-             std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";
+             std::to_string(r.stats.pixels) + ",\"" + r.protocol + "\"\n";  // protocols hold commas: always quoted
       nlohmann::json o = ps::toJson(r.stats);
       o["object"] = r.object;
       o["images"] = r.images;
@@ -120,21 +138,8 @@ void report(const std::string& root, const cli::MethodOptions& method, const std
     csv += "mean,," + fixed(mean.stats.mean, 4) + "," + fixed(mean.stats.median, 4) + "," + fixed(mean.stats.under10, 4) +
            "," + fixed(mean.stats.under20, 4) + "," + fixed(mean.stats.under30, 4) + "," + std::to_string(mean.stats.pixels) + ",\n";
     j["mean"] = ps::toJson(mean.stats);
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(out.string() + ": exists and is not a folder");
-    fs::create_directories(out);
-    for (const auto& r : rows) {
-      if (!r.analysis) continue;
-      nlohmann::json a = {{"object", r.object}, {"method", method.method}};
-      cli::describeMethod(method, a, variant);
-      a.update(r.lights);
-      a["protocol"] = r.protocol;
-      a["analysis"] = ps::toJson(*r.analysis);
-      fs::create_directories(out / r.object);
-      writeFileAtomically(out / r.object / "analysis.json", a.dump(2) + "\n");
-      writeFileAtomically(out / r.object / "analysis.md", ps::toMarkdown(*r.analysis, analysisTitle(r)));
-    }
-    writeFileAtomically(out / "eval.csv", csv);
-    writeFileAtomically(out / "eval.json", j.dump(2) + "\n");
+    result.files = {{"eval.csv", csv}, {"eval.json", cli::dumpJson(j)}};
+    return result;
   }
 }
 
@@ -154,26 +159,24 @@ int main(int argc, char** argv) {
   app.add_flag("--bear-all", bearAll, "bear*: keep all images (default: drop the first 20)");
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
   app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(cli::integerAtLeast(1));
   cli::addLightSubsetOption(app, subsetSpec);
   app.add_flag("--analysis", analysis,
                "per object, the error analysis by brightest grey level, brightness decile, normal tilt and dark "
                "lights (stdout; with -o also OUT/<object>/analysis.json and analysis.md)");
+  removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
     const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
     method.unet4d.pixelStride = stride;
     // Before any work (an evaluation may take hours): an output path that cannot be a folder.
-    if (!output.empty() && fs::exists(output) && !fs::is_directory(output))
+    if (!output.empty() && paths::exists(output) && !paths::isFolder(output))
       throw Error(output + ": exists and is not a folder");
     cli::prepareMethod(method);  // the model and device, before the inputs
-    if (!fs::is_directory(root)) throw ps::InputError(root + ": not a folder");
+    if (!paths::isFolder(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;
-    for (const auto& e : fs::directory_iterator(root)) {
-      if (!e.is_directory()) continue;
-      if (ps::isObjectFolder(e.path())) objects.push_back(e.path());
-    }
-    std::sort(objects.begin(), objects.end());
+    for (const auto& e : paths::listFolder(root))
+      if (paths::isFolder(e) && ps::isObjectFolder(e)) objects.push_back(e);
     if (objects.empty()) throw ps::InputError(root + ": no object folders (sub-folders with filenames.txt or lights.txt)");
 
     const size_t variants = cli::variantCount(method);
@@ -214,9 +217,20 @@ int main(int argc, char** argv) {
       progress.advance();
     }
     progress.finish();
+    std::vector<Report> reports;
     for (size_t v = 0; v < variants; ++v) {
-      const fs::path out = output.empty() || variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
-      report(root, method, subset.spec, v, rows[v], out);
+      reports.push_back(report(root, method, subset.spec, v, rows[v]));
+      std::cout << reports.back().table << std::flush;
+    }
+    if (!output.empty()) {
+      // One variant: OUT/eval.*; several: OUT/k_test_K/eval.* each, and an OUT/eval.* of an
+      // earlier one-variant run is removed (it would read as this run's result).
+      for (size_t v = 0; v < variants; ++v) {
+        const fs::path folder = variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
+        for (const auto& [object, files] : reports[v].objectFiles) writeOutputFiles(folder / object, files);
+        writeOutputFiles(folder, reports[v].files);
+      }
+      if (variants > 1) writeOutputFiles(output, {}, {"eval.csv", "eval.json"});
     }
     return 0;
   });

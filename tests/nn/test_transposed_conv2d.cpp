@@ -7,15 +7,18 @@
 #include <vector>
 
 #include "clps/nn/transposed_conv2d.hpp"
+#include "ops_test_util.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
 using namespace clps::nn;
+using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
+using clps::testing::upload;
 using clps::testing::TestRng;
 
 namespace {
@@ -198,4 +201,40 @@ TEST(TransposedConv2dDevice, BadShapesAndBuffersAreClearErrors) {
   cl::Buffer small(ctx, (s.outputCount() - 1) * sizeof(float));
   EXPECT_THROW(conv.forward(x, w, small), Error);
   EXPECT_THROW(conv.backwardData(small, w, x), Error);
+}
+
+// Issue 17: as Conv2dDevice.EveryPixelGetsTheSameBitsWhateverItsTile, for backwardData, whose
+// column tiles overlap likewise: every pixel's sum in the kernel's own order (per row ky, per
+// output channel, taps kx = 0, 1, 2; the tap past the right edge reads column 2j with a zero
+// weight), replayed with std::fma, bitwise.
+TEST(TransposedConv2dDevice, BackwardDataGivesEveryPixelTheSameBitsWhateverItsTile) {
+  auto& ctx = testContext();
+  TestRng rng;
+  for (const TransposedConv2dShape s : {TransposedConv2dShape{4, 4, 4, 16, 8, false}, TransposedConv2dShape{2, 5, 7, 8, 8, false},
+                                        TransposedConv2dShape{2, 3, 11, 32, 16, false}}) {
+    SCOPED_TRACE(std::to_string(s.h) + "x" + std::to_string(s.w) + " " + std::to_string(s.cin) + "->" + std::to_string(s.cout));
+    const int Ho = 2 * s.h, Wo = 2 * s.w;
+    const auto g = rng.uniformVector(s.outputCount()), w = rng.uniformVector(s.weightCount(), -0.3f, 0.3f);
+    cl::Buffer d(ctx, s.inputCount() * 4);
+    TransposedConv2d(ctx, s).backwardData(upload(ctx, g), upload(ctx, w), d);
+    // dIn element i = ((n * H + row) * W + j) * Cin + ci.
+    EXPECT_EQ(bitMismatches(d.readAll<float>(), [&](size_t i) {
+                const int ci = int(i % s.cin), j = int(i / s.cin % s.w), row = int(i / s.cin / s.w % s.h);
+                const size_t n = i / s.cin / s.w / s.h;
+                float acc = 0.0f;
+                for (int ky = 0; ky < 3; ++ky) {
+                  const int oy = 2 * row + ky;
+                  if (oy >= Ho) continue;
+                  for (int co = 0; co < s.cout; ++co)
+                    for (int kx = 0; kx < 3; ++kx) {
+                      const bool inside = 2 * j + kx < Wo;
+                      const float gv = g[((n * Ho + oy) * Wo + (inside ? 2 * j + kx : 2 * j)) * s.cout + co];
+                      const float wv = w[((size_t(ky) * 3 + kx) * s.cin + ci) * s.cout + co];
+                      acc = std::fma(gv, inside ? wv : wv * 0.0f, acc);
+                    }
+                }
+                return acc;
+              }),
+              0u);
+  }
 }
