@@ -11,8 +11,10 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/ps/outputs.hpp"
+#include "clps/ps/surface_outputs.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "ps_methods.hpp"
+#include "surface_options.hpp"
 
 namespace fs = std::filesystem;
 using namespace clps;
@@ -22,7 +24,8 @@ int main(int argc, char** argv) {
   std::string input, output;
   cli::MethodOptions method;
   ps::LoadOptions load;
-  bool noTruth = false;
+  bool noTruth = false, depth = false, mesh = false;
+  cli::SurfaceOptions surface;
   double errorMax = 45.0;
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
   app.add_option("-o,--output", output, "output folder (created; existing files of the same names are replaced)")->required();
@@ -34,7 +37,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-gt", noTruth, "ignore Normal_gt.mat even when present");
   app.add_option("--error-max", errorMax, "degrees at the top of the error map's colour scale")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_flag("--depth", depth, "integrate the normals: depth.npy, depth16.png, depth_shaded.png, depth.json (docs/integration.md)");
+  app.add_flag("--mesh", mesh, "also the mesh: mesh.ply with vertex normals and albedo colours (implies --depth)");
+  cli::addSurfaceOptions(app, surface);
   return cli::run(app, argc, argv, [&] {
+    const ps::IntegrationOptions integration = cli::integrationOptions(surface);
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
     if (cli::variantCount(method) != 1)
       throw clps::Error("clps-infer takes one --k-test value (clps-eval evaluates several in one pass)");
@@ -45,6 +52,8 @@ int main(int argc, char** argv) {
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
+    ps::Surface surfaceOut;
+    if (depth || mesh) surfaceOut = ps::integrateNormals(normals, data.mask, data.width, data.height, integration);
 
     const fs::path out(output);
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");
@@ -52,6 +61,9 @@ int main(int argc, char** argv) {
     ps::writeNormalPng(out / "normal.png", normals, data.mask, data.width, data.height, 8);
     ps::writeNormalPng(out / "normal16.png", normals, data.mask, data.width, data.height, 16);
     ps::writeNpy(out / "normal.npy", normals, {static_cast<size_t>(data.height), static_cast<size_t>(data.width), 3});
+    if (depth || mesh)
+      ps::writeSurfaceFiles(out, surfaceOut, integration, normals, mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{},
+                            mesh);
     if (data.hasNormals()) {
       const auto errors = ps::angularErrorMap(normals, data.normals, data.mask);
       const ps::ErrorStats stats = ps::errorStats(errors);

@@ -3,6 +3,7 @@
 //   clps-render suite OUT          the fixed synthetic test suite (+ least-squares errors with --evaluate)
 //   clps-render from-cyclesps OBJECT SET OUT   a CyclesPS object rewritten in the DiLiGenT layout
 //   clps-render contact-sheet OUT.png           random training scenes tiled into one image
+//   clps-render capture OUT        an own capture: object, mirror and matte spheres, no light files (docs/capture.md)
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -13,6 +14,7 @@
 #include "clps/ps/classical.hpp"
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/evaluation.hpp"
+#include "clps/render/capture.hpp"
 #include "clps/render/scene_io.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "clps/util/progress.hpp"
@@ -198,6 +200,30 @@ int runContactSheet(const std::string& out, uint64_t seed, int columns, int rows
   return 0;
 }
 
+struct CaptureOptions {
+  SceneOptions scene;
+  double focal = 0, sphereRadius = 0, lightRadius = 2.5;
+};
+
+int runCapture(CaptureOptions o) {
+  if (!(o.scene.cap > 0) || o.scene.cap >= 90) throw clps::Error("--cap must be in (0, 90) degrees");
+  CaptureRequest q;
+  q.object = sceneRequest(o.scene);
+  const int size = o.scene.size;
+  for (CalibrationTarget* t : {&q.chrome, &q.matte}) {
+    // Off the image centre by a fraction of a pixel, so that no symmetry helps the fits.
+    t->col = 0.5 * (size - 1) + 0.37, t->row = 0.5 * (size - 1) - 0.21;
+    t->radius = o.sphereRadius > 0 ? o.sphereRadius : 0.4 * size;
+    t->camera.focal = o.focal;
+  }
+  q.chrome.kind = SphereTarget::Mirror, q.chrome.lightRadiusDeg = o.lightRadius;
+  q.matte.kind = SphereTarget::Matte;
+  writeRenderedCapture(o.scene.out, q);
+  std::cout << "wrote " << o.scene.out << ": object/, chrome/, matte/ (" << q.object.lights.size() << " lights, " << size
+            << " x " << size << "), truth/\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -260,6 +286,26 @@ int main(int argc, char** argv) {
   sheet->add_option("--rows", rows, "rows (default 4; the last shows the test-suite shapes)");
   sheet->add_option("--tile", tile, "tile side in pixels (default 96)");
   sheet->callback([&] { chosen = [&] { return runContactSheet(sheetOut, sheetSeed, columns, rows, tile); }; });
+
+  CaptureOptions co;
+  co.scene.shape = "turtle", co.scene.material = "diffuse", co.scene.lights = 24, co.scene.cap = 50;
+  co.scene.minIntensity = 0.5, co.scene.maxIntensity = 1.5;
+  CLI::App* cap = app.add_subcommand("capture", "render an own capture: object/, chrome/, matte/ images without light files, truth/");
+  cap->add_option("out", co.scene.out, "output folder (must not exist)")->required();
+  cap->add_option("--seed", co.scene.seed, "seed (materials, lights, intensities)");
+  cap->add_option("--size", co.scene.size, "image side in pixels (default 256)");
+  cap->add_option("--shape", co.scene.shape, "sphere | turtle | bowl | random (default turtle)");
+  cap->add_option("--material", co.scene.material, "the object's material family (default diffuse)");
+  cap->add_option("--lights", co.scene.lights, "number of lights (default 24)");
+  cap->add_option("--cap", co.scene.cap, "lights spread uniformly within this angle of the view axis (degrees, default 50)");
+  cap->add_option("--min-intensity", co.scene.minIntensity, "per-light intensities drawn in [min, max] (default 0.5..1.5)");
+  cap->add_option("--max-intensity", co.scene.maxIntensity, "");
+  cap->add_flag("--colour", co.scene.colour, "RGB materials and light colours");
+  cap->add_option("--focal", co.focal, "render the spheres through a pinhole of this focal length (pixels; the object stays orthographic)");
+  cap->add_option("--sphere-radius", co.sphereRadius, "the spheres' radius in pixels (default 0.4 x size)");
+  cap->add_option("--light-radius", co.lightRadius, "angular radius of each light seen in the mirror (degrees, default 2.5)");
+  cap->add_option("--threads", co.scene.threads, "render threads (default: all cores)");
+  cap->callback([&] { chosen = [&] { return runCapture(co); }; });
 
   return clps::cli::run(app, argc, argv, [&] { return chosen ? chosen() : 0; });
 }

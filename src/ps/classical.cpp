@@ -132,4 +132,22 @@ std::vector<float> solveRobust(const PhotometricData& data, const RobustOptions&
   return normals;
 }
 
+std::vector<float> albedoFromNormals(const PhotometricData& data, const std::vector<float>& normals) {
+  const size_t plane = data.pixels();
+  if (normals.size() != 3 * plane) throw Error("albedoFromNormals: the normals do not match " + data.name);
+  std::vector<float> albedo(plane, 0.0f);
+  for (size_t p = 0; p < plane; ++p) {
+    if (!data.mask[p]) continue;
+    double num = 0, den = 0;
+    for (int j = 0; j < data.numLights(); ++j) {
+      const double c = normals[3 * p] * data.lights[3 * j] + normals[3 * p + 1] * data.lights[3 * j + 1] +
+                       normals[3 * p + 2] * data.lights[3 * j + 2];
+      if (c <= 0.1) continue;
+      num += data.images[j * plane + p] * c, den += c * c;
+    }
+    if (den > 0) albedo[p] = static_cast<float>(num / den);
+  }
+  return albedo;
+}
+
 }  // namespace clps::ps

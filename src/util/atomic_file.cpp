@@ -37,4 +37,24 @@ void writeFileAtomically(const std::filesystem::path& path, const std::string& c
   });
 }
 
+void writeFolderAtomically(const std::filesystem::path& folder, const std::function<void(const std::filesystem::path&)>& writer) {
+  namespace fs = std::filesystem;
+  if (fs::exists(folder)) throw clps::Error(folder.string() + ": already exists (not overwritten)");
+  const fs::path parent = folder.parent_path().empty() ? fs::path(".") : folder.parent_path();
+  fs::create_directories(parent);
+  const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
+                                 folder.filename().string());
+  try {
+    fs::create_directory(tmp);
+    writer(tmp);
+    std::error_code ec;
+    fs::rename(tmp, folder, ec);
+    if (ec) throw clps::Error("cannot move " + tmp.string() + " to " + folder.string() + ": " + ec.message());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(tmp, ignored);
+    throw;
+  }
+}
+
 }  // namespace clps

@@ -1,5 +1,9 @@
 #include "support/files.hpp"
 
+#include <cstring>
+
+#include "support/run_tool.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -72,6 +76,56 @@ fs::path writeLambertianSphere(const fs::path& dir) {
   writePgm16(dir / "mask.pgm", kW, kH, mask);
   fs::rename(dir / "mask.pgm", dir / "mask.png");  // the reader goes by content, not extension
   return dir;
+}
+
+void writeNpyF32(const fs::path& p, const std::vector<size_t>& shape, const std::vector<float>& v) {
+  std::string dims;
+  for (size_t d : shape) dims += std::to_string(d) + ", ";
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
+  header.append(63 - (10 + header.size()) % 64, ' ');
+  header += "\n";
+  std::ofstream out(p, std::ios::binary);
+  out.write("\x93NUMPY\x01\x00", 8);
+  const char len[2] = {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
+  out.write(len, 2);
+  out << header;
+  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(float)));
+}
+
+std::vector<float> readNpyF32(const fs::path& p, std::vector<size_t>& shape) {
+  const std::string b = readFile(p);
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) return {};
+  const size_t len = static_cast<uint8_t>(b[8]) | (static_cast<size_t>(static_cast<uint8_t>(b[9])) << 8);
+  const std::string header = b.substr(10, len);
+  const size_t open = header.find("'shape': (") + 10, close = header.find(')', open);
+  std::string dims = header.substr(open, close - open);
+  std::replace(dims.begin(), dims.end(), ',', ' ');
+  std::istringstream in(dims);
+  shape.clear();
+  for (size_t d; in >> d;) shape.push_back(d);
+  std::vector<float> v((b.size() - 10 - len) / 4);
+  std::memcpy(v.data(), b.data() + 10 + len, v.size() * 4);
+  return v;
+}
+
+LightsFile readLightsFile(const fs::path& p) {
+  LightsFile f;
+  std::istringstream in(readFile(p));
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string name;
+    ls >> name;
+    f.names.push_back(name);
+    f.values.emplace_back();
+    for (double v; ls >> v;) f.values.back().push_back(v);
+  }
+  return f;
+}
+
+std::string readPlyWithPython(const fs::path& p) {
+  const auto r = runCommand("python3 '" CLPS_SOURCE_DIR "/tests/support/read_ply.py' '" + p.string() + "'");
+  return r.exitCode == 0 ? r.out : std::string();
 }
 
 }  // namespace clps::testing

@@ -23,4 +23,18 @@ constexpr int kSphereW = 41, kSphereH = 37;
 constexpr double kSphereRadius = 15.0;
 std::filesystem::path writeLambertianSphere(const std::filesystem::path& dir);
 
+// .npy float32 C-order arrays, read and written here independently of clps' own writer.
+void writeNpyF32(const std::filesystem::path& p, const std::vector<size_t>& shape, const std::vector<float>& v);
+std::vector<float> readNpyF32(const std::filesystem::path& p, std::vector<size_t>& shape);
+
+// A generic-layout lights file: per line the image name and the numbers after it (comments skipped).
+struct LightsFile {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> values;
+};
+LightsFile readLightsFile(const std::filesystem::path& p);
+
+// tests/support/read_ply.py on a PLY file: its JSON line (empty when python3 failed).
+std::string readPlyWithPython(const std::filesystem::path& p);
+
 }  // namespace clps::testing

@@ -20,11 +20,15 @@ std::string toolPath(const std::string& tool) {
 }
 
 ToolResult runTool(const std::string& tool, const std::string& args, const std::string& envPrefix) {
+  return runCommand(envPrefix + "'" + toolPath(tool) + "' " + args);
+}
+
+ToolResult runCommand(const std::string& commandLine) {
   namespace fs = std::filesystem;
   static int counter = 0;
   const fs::path errFile =
       fs::temp_directory_path() / ("clps-tool-stderr-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
-  const std::string cmd = envPrefix + "'" + toolPath(tool) + "' " + args + " 2>'" + errFile.string() + "'";
+  const std::string cmd = commandLine + " 2>'" + errFile.string() + "'";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) throw std::runtime_error("popen failed for: " + cmd);
   std::string out;

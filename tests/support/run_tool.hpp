@@ -16,6 +16,9 @@ struct ToolResult {
 // `args` is appended to the tool's path as shell text; `envPrefix` (e.g. "CLPS_DEVICE=x ") goes before it.
 ToolResult runTool(const std::string& tool, const std::string& args, const std::string& envPrefix = {});
 
+// Runs any shell command line the same way (e.g. python3 as an independent file reader).
+ToolResult runCommand(const std::string& commandLine);
+
 // Path of a built tool: "clps-info" -> "<build>/clps-info", "clps-bench" -> "<build>/bench/clps-bench".
 std::string toolPath(const std::string& tool);
 

@@ -22,4 +22,8 @@ struct RobustOptions {
 };
 std::vector<float> solveRobust(const PhotometricData& data, const RobustOptions& options = {});
 
+// Lambertian albedo given normals (any method's): per pixel the rho minimising
+// sum_j (I_j - rho n.l_j)^2 over the lights with n.l_j > 0.1; [height][width], 0 where none.
+std::vector<float> albedoFromNormals(const PhotometricData& data, const std::vector<float>& normals);
+
 }  // namespace clps::ps

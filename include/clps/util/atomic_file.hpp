@@ -15,4 +15,8 @@ void writeFileAtomically(const std::filesystem::path& path, const std::function<
 // Convenience: the whole content at once.
 void writeFileAtomically(const std::filesystem::path& path, const std::string& content);
 
+// A whole folder: writer(tmpFolder) fills a temporary sibling folder, which is then renamed to
+// `folder`. `folder` must not exist (clps::Error); if writer throws, the temporary folder is removed.
+void writeFolderAtomically(const std::filesystem::path& folder, const std::function<void(const std::filesystem::path&)>& writer);
+
 }  // namespace clps

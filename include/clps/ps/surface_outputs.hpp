@@ -1,0 +1,44 @@
+// Files of an integrated surface (docs/integration.md, "Outputs"), each written atomically:
+//   depth.npy          float32 [H][W], camera z (toward the camera), NaN outside the surface
+//   depth16.png        16-bit grey: 0 outside, value v in [1, 65535] inside with z = offset + scale v
+//   depth_shaded.png   8-bit grey: the surface's own normals (from the depth) lit from the upper left
+//   depth.json         what writeSurfaceFiles records (below)
+//   mesh.ply           binary little-endian PLY: a vertex per surface pixel (x, y, z, the given
+//                      normal, optionally an RGB colour), two triangles per 2 x 2 block of surface
+//                      pixels, counter-clockwise as the camera sees them
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "clps/ps/integration.hpp"
+
+namespace clps::ps {
+
+void writeDepthNpy(const std::filesystem::path& path, const Surface& surface);
+
+struct DepthPngScale {
+  double scale = 1, offset = 0;  // z = offset + scale * value
+};
+DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& surface);
+
+void writeShadedDepthPng(const std::filesystem::path& path, const Surface& surface);
+
+struct MeshCounts {
+  size_t vertices = 0, faces = 0;
+};
+// normals [H][W][3] (the vertex normals); albedo [H][W] grey (vertex colours: 255 at the 99th
+// percentile of the surface's albedo) or empty (no colours).
+MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& surface, const std::vector<float>& normals,
+                        const std::vector<float>& albedo = {});
+
+// The tools' outputs of a surface in `folder` (which exists): depth.npy, depth16.png,
+// depth_shaded.png, mesh.ply when `withMesh`, and depth.json (method, camera, components,
+// iterations, time, the PNG's scale and offset, the mesh's counts), which is also returned.
+nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& surface, const IntegrationOptions& options,
+                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh);
+
+}  // namespace clps::ps
