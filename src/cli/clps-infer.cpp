@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     ps::writeNpy(out / "normal.npy", normals, {static_cast<size_t>(data.height), static_cast<size_t>(data.width), 3});
     if (depth || mesh)
       ps::writeSurfaceFiles(out, surfaceOut, integration, normals, mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{},
-                            mesh);
+                            mesh, surface.shadedYaw);
     if (data.hasNormals()) {
       const auto errors = ps::angularErrorMap(normals, data.normals, data.mask);
       const ps::ErrorStats stats = ps::errorStats(errors);

@@ -1,6 +1,7 @@
 // clps-integrate: a surface from a normal map (docs/integration.md): the depth as .npy and 16-bit
 // PNG, a shaded picture of it and a PLY mesh. The normal map is a .npy (float32 [H][W][3], what
-// clps-infer writes) or a normal-map picture (8- or 16-bit RGB = (n + 1) / 2, conventions.md).
+// clps-infer writes), a MAT file like DiLiGenT's Normal_gt.mat (with --mask), or a normal-map
+// picture (8- or 16-bit RGB = (n + 1) / 2, conventions.md).
 // Everything is read and integrated before the output folder is created; each file is atomic.
 #include <cmath>
 #include <filesystem>
@@ -17,9 +18,16 @@ using namespace clps;
 
 namespace {
 
-// The normals [H][W][3] of a .npy or a normal-map picture; pixels of (near) zero length are unknown.
-std::vector<float> readNormals(const fs::path& path, int& width, int& height) {
+// The normals [H][W][3] of a .npy, a MAT file (Normal_gt.mat: its size from the mask) or a
+// normal-map picture; pixels of (near) zero length are unknown.
+std::vector<float> readNormals(const fs::path& path, const std::string& maskFile, int& width, int& height) {
   std::string ext = path.extension().string();
+  if (ext == ".mat") {
+    if (maskFile.empty()) throw ps::InputError(path.string() + ": a MAT file needs --mask (its size)");
+    const ps::FloatImage m = ps::readImage(maskFile);
+    width = m.width, height = m.height;
+    return ps::readNormalsMat(path, width, height);
+  }
   if (ext == ".npy") {
     std::vector<size_t> shape;
     std::vector<float> n = ps::readNpy(path, shape);
@@ -47,7 +55,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Integrate a normal map into a depth map and a mesh"};
   std::string input, output, maskFile;
   cli::SurfaceOptions surface;
-  app.add_option("normals", input, "normal map: .npy float32 [H][W][3] (clps-infer's normal.npy) or an RGB normal-map picture")
+  app.add_option("normals", input, "normal map: .npy float32 [H][W][3] (clps-infer's normal.npy), Normal_gt.mat (with --mask) or an RGB normal-map picture")
       ->required();
   app.add_option("-o,--output", output, "output folder (created; existing files of the same names are replaced)")->required();
   app.add_option("--mask", maskFile, "mask image (non-zero = integrate; default: the pixels with a normal)");
@@ -55,14 +63,14 @@ int main(int argc, char** argv) {
   return cli::run(app, argc, argv, [&] {
     const ps::IntegrationOptions options = cli::integrationOptions(surface);
     int w = 0, h = 0;
-    const std::vector<float> normals = readNormals(input, w, h);
+    const std::vector<float> normals = readNormals(input, maskFile, w, h);
     std::vector<uint8_t> mask(static_cast<size_t>(w) * h, 1);
     if (!maskFile.empty()) mask = ps::readMask(maskFile, w, h);
     const ps::Surface s = ps::integrateNormals(normals, mask, w, h, options);
     const fs::path out(output);
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");
     fs::create_directories(out);
-    const auto j = ps::writeSurfaceFiles(out, s, options, normals, {}, true);
+    const auto j = ps::writeSurfaceFiles(out, s, options, normals, {}, true, surface.shadedYaw);
     std::cout << input << ": " << j["pixels"] << " pixels in " << s.components << " component(s), " << j["method"].get<std::string>()
               << " integration in " << s.seconds << " s (" << s.iterations << " solves); mesh " << j["mesh"]["vertices"]
               << " vertices, " << j["mesh"]["faces"] << " faces; written to " << out.string() << std::endl;

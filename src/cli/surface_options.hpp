@@ -17,6 +17,7 @@ struct SurfaceOptions {
   double k = 2;
   double focal = 0;
   std::vector<double> principal;  // column, row
+  double shadedYaw = 0;           // depth_shaded.png's view, degrees about the vertical axis
 };
 
 inline void addSurfaceOptions(CLI::App& app, SurfaceOptions& o) {
@@ -28,6 +29,8 @@ inline void addSurfaceOptions(CLI::App& app, SurfaceOptions& o) {
       ->check(CLI::PositiveNumber);
   app.add_option("--principal", o.principal, "perspective camera: principal point column,row in pixels (default: the image centre)")
       ->delimiter(',')->expected(2);
+  app.add_option("--shaded-yaw", o.shadedYaw, "depth_shaded.png seen turned by this angle about the vertical axis (degrees)")
+      ->capture_default_str();
 }
 
 // Checked options (a bad method name is a clps::Error: exit 2 before any work).

@@ -48,26 +48,60 @@ DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& 
   return k;
 }
 
-void writeShadedDepthPng(const std::filesystem::path& path, const Surface& s) {
+void writeShadedDepthPng(const std::filesystem::path& path, const Surface& s, double yawDegrees) {
+  // The mesh's triangles (two per 2 x 2 block of surface pixels) turned about the vertical axis
+  // through the surface's centroid, drawn by the orthographic camera with a depth buffer, each
+  // lit by its own normal: what the depth says about the shape, not what the normals said.
+  std::vector<std::array<double, 3>> pt(s.z.size());
+  double centre[3] = {0, 0, 0};
+  size_t count = 0;
+  for (int r = 0; r < s.height; ++r)
+    for (int c = 0; c < s.width; ++c)
+      if (s.inside(r, c)) {
+        const auto p = s.point(r, c);
+        pt[at(s, r, c)] = {p[0], p[1], p[2]};
+        for (int k = 0; k < 3; ++k) centre[k] += p[k];
+        ++count;
+      }
+  for (double& v : centre) v /= std::max<size_t>(count, 1);
+  const double yaw = yawDegrees * M_PI / 180, cy = std::cos(yaw), sy = std::sin(yaw);
+  // Perspective surfaces are in units of d / f pixels at their median distance f: about pixels.
+  for (auto& p : pt) {
+    const double x = p[0] - centre[0], z = p[2] - centre[2];
+    p = {cy * x + sy * z + 0.5 * (s.width - 1), 0.5 * (s.height - 1) - (p[1] - centre[1]), -sy * x + cy * z};
+  }
   const double len = std::sqrt(1 + 1 + 1.5 * 1.5);
   const double light[3] = {-1 / len, 1 / len, 1.5 / len};  // from the upper left, toward the camera
   std::vector<float> grey(s.z.size(), 0.0f);
-  for (int r = 0; r < s.height; ++r)
-    for (int c = 0; c < s.width; ++c) {
-      if (!s.inside(r, c)) continue;
-      // Tangents from the neighbours on the surface (central where both exist, else one-sided).
-      auto tangent = [&](int r0, int c0, int r1, int c1) {
-        const bool in0 = r0 >= 0 && r0 < s.height && c0 >= 0 && c0 < s.width && s.inside(r0, c0);
-        const bool in1 = r1 >= 0 && r1 < s.height && c1 >= 0 && c1 < s.width && s.inside(r1, c1);
-        const auto a = in0 ? s.point(r0, c0) : s.point(r, c), b = in1 ? s.point(r1, c1) : s.point(r, c);
-        return std::array<double, 3>{b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-      };
-      const auto tx = tangent(r, c - 1, r, c + 1), ty = tangent(r + 1, c, r - 1, c);  // right, up
-      double n[3] = {tx[1] * ty[2] - tx[2] * ty[1], tx[2] * ty[0] - tx[0] * ty[2], tx[0] * ty[1] - tx[1] * ty[0]};
-      const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      const double shade = nl > 0 ? std::max(0.0, (n[0] * light[0] + n[1] * light[1] + n[2] * light[2]) / nl) : 0.0;
-      grey[at(s, r, c)] = static_cast<float>(0.08 + 0.92 * shade);
-    }
+  std::vector<double> zbuf(s.z.size(), -INFINITY);
+  auto triangle = [&](const std::array<double, 3>& a, const std::array<double, 3>& b, const std::array<double, 3>& c) {
+    // Face normal in (x right, y up, z toward the camera); p holds (column, row, z).
+    const double u[3] = {b[0] - a[0], a[1] - b[1], b[2] - a[2]}, v[3] = {c[0] - a[0], a[1] - c[1], c[2] - a[2]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(nl > 0)) return;
+    const float shade = static_cast<float>(0.08 + 0.92 * std::max(0.0, (n[0] * light[0] + n[1] * light[1] + n[2] * light[2]) / nl));
+    const int c0 = std::max(0, static_cast<int>(std::floor(std::min({a[0], b[0], c[0]})))),
+              c1 = std::min(s.width - 1, static_cast<int>(std::ceil(std::max({a[0], b[0], c[0]})))),
+              r0 = std::max(0, static_cast<int>(std::floor(std::min({a[1], b[1], c[1]})))),
+              r1 = std::min(s.height - 1, static_cast<int>(std::ceil(std::max({a[1], b[1], c[1]}))));
+    const double area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    if (std::fabs(area) < 1e-12) return;
+    for (int r = r0; r <= r1; ++r)
+      for (int col = c0; col <= c1; ++col) {
+        const double wb = ((col - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (r - a[1])) / area;
+        const double wc = ((b[0] - a[0]) * (r - a[1]) - (col - a[0]) * (b[1] - a[1])) / area, wa = 1 - wb - wc;
+        if (wa < -1e-9 || wb < -1e-9 || wc < -1e-9) continue;
+        const double z = wa * a[2] + wb * b[2] + wc * c[2];
+        if (z > zbuf[at(s, r, col)]) zbuf[at(s, r, col)] = z, grey[at(s, r, col)] = shade;
+      }
+  };
+  for (int r = 0; r + 1 < s.height; ++r)
+    for (int c = 0; c + 1 < s.width; ++c)
+      if (s.inside(r, c) && s.inside(r, c + 1) && s.inside(r + 1, c) && s.inside(r + 1, c + 1)) {
+        triangle(pt[at(s, r, c)], pt[at(s, r + 1, c)], pt[at(s, r + 1, c + 1)]);
+        triangle(pt[at(s, r, c)], pt[at(s, r + 1, c + 1)], pt[at(s, r, c + 1)]);
+      }
   writePng8(path, grey.data(), s.width, s.height, 1);
 }
 
@@ -128,7 +162,8 @@ MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, con
 }
 
 nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& s, const IntegrationOptions& o,
-                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh) {
+                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh,
+                                 double shadedYawDegrees) {
   nlohmann::json j;
   j["method"] = integrationMethodName(o.method);
   if (o.method == IntegrationMethod::Bilateral) j["k"] = o.k;
@@ -148,7 +183,7 @@ nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surf
   writeDepthNpy(folder / "depth.npy", s);
   const DepthPngScale k = writeDepthPng16(folder / "depth16.png", s);
   j["depth16_png"] = {{"scale", k.scale}, {"offset", k.offset}, {"formula", "z = offset + scale * value; value 0: outside"}};
-  writeShadedDepthPng(folder / "depth_shaded.png", s);
+  writeShadedDepthPng(folder / "depth_shaded.png", s, shadedYawDegrees);
   if (withMesh) {
     const MeshCounts m = writePlyMesh(folder / "mesh.ply", s, normals, albedo);
     j["mesh"] = {{"file", "mesh.ply"}, {"vertices", m.vertices}, {"faces", m.faces}, {"colours", !albedo.empty()}};

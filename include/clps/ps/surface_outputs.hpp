@@ -1,7 +1,8 @@
 // Files of an integrated surface (docs/integration.md, "Outputs"), each written atomically:
 //   depth.npy          float32 [H][W], camera z (toward the camera), NaN outside the surface
 //   depth16.png        16-bit grey: 0 outside, value v in [1, 65535] inside with z = offset + scale v
-//   depth_shaded.png   8-bit grey: the surface's own normals (from the depth) lit from the upper left
+//   depth_shaded.png   8-bit grey: the mesh drawn with a depth buffer, lit from the upper left by its
+//                      own face normals (the shape the depth gives), from the camera or turned
 //   depth.json         what writeSurfaceFiles records (below)
 //   mesh.ply           binary little-endian PLY: a vertex per surface pixel (x, y, z, the given
 //                      normal, optionally an RGB colour), two triangles per 2 x 2 block of surface
@@ -25,7 +26,9 @@ struct DepthPngScale {
 };
 DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& surface);
 
-void writeShadedDepthPng(const std::filesystem::path& path, const Surface& surface);
+// yawDegrees: the view turned about the vertical axis (0: the camera's own view; 60: from the
+// right of the object).
+void writeShadedDepthPng(const std::filesystem::path& path, const Surface& surface, double yawDegrees = 0);
 
 struct MeshCounts {
   size_t vertices = 0, faces = 0;
@@ -39,6 +42,7 @@ MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& surfac
 // depth_shaded.png, mesh.ply when `withMesh`, and depth.json (method, camera, components,
 // iterations, time, the PNG's scale and offset, the mesh's counts), which is also returned.
 nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& surface, const IntegrationOptions& options,
-                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh);
+                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh,
+                                 double shadedYawDegrees = 0);
 
 }  // namespace clps::ps
