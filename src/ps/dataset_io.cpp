@@ -522,13 +522,7 @@ void writeDiligentFolder(const fs::path& folder, const SceneToWrite& s) {
   if (n == 0 || s.images.size() != n * px * 3 || s.intensities.size() != 3 * n || s.mask.size() != px ||
       (!s.normals.empty() && s.normals.size() != 3 * px))
     throw Error("writeDiligentFolder: inconsistent scene sizes for " + folder.string());
-  if (fs::exists(folder)) throw Error(folder.string() + ": already exists (not overwritten)");
-  const fs::path parent = folder.parent_path().empty() ? fs::path(".") : folder.parent_path();
-  fs::create_directories(parent);
-  const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
-                                 folder.filename().string());
-  try {
-    fs::create_directory(tmp);
+  writeFolderAtomically(folder, [&](const fs::path& tmp) {
     std::string names;
     char name[32];
     for (size_t j = 0; j < n; ++j) {
@@ -541,14 +535,7 @@ void writeDiligentFolder(const fs::path& folder, const SceneToWrite& s) {
     writeNumberRows(tmp / "light_intensities.txt", s.intensities, 3);
     writeMaskPng(tmp / "mask.png", s.mask, s.width, s.height);
     if (!s.normals.empty()) writeNormalsMat(tmp / "Normal_gt.mat", s.normals, s.width, s.height);
-    std::error_code ec;
-    fs::rename(tmp, folder, ec);
-    if (ec) throw Error("cannot move " + tmp.string() + " to " + folder.string() + ": " + ec.message());
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 }  // namespace clps::ps

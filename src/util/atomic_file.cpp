@@ -8,14 +8,16 @@
 #include "clps/runtime/error.hpp"
 
 namespace clps {
+namespace {
 
-void writeFileAtomically(const std::filesystem::path& path,
-                         const std::function<void(const std::filesystem::path&)>& writer) {
-  namespace fs = std::filesystem;
-  // Keep the extension: writers such as cv::imwrite choose the format from it.
-  const fs::path tmp = path.parent_path() /
-                       (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
-                        path.filename().string());
+namespace fs = std::filesystem;
+
+// writer(tmp) on a unique temporary sibling of `path` (same extension: writers such as
+// cv::imwrite choose the format from it), then the rename; the temporary is removed on failure.
+void viaTemporarySibling(const fs::path& path, const std::function<void(const fs::path&)>& writer) {
+  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
+                                 path.filename().string());
   try {
     writer(tmp);
     std::error_code ec;
@@ -23,9 +25,16 @@ void writeFileAtomically(const std::filesystem::path& path,
     if (ec) throw clps::Error("cannot move " + tmp.string() + " to " + path.string() + ": " + ec.message());
   } catch (...) {
     std::error_code ignored;
-    fs::remove(tmp, ignored);
+    fs::remove_all(tmp, ignored);
     throw;
   }
+}
+
+}  // namespace
+
+void writeFileAtomically(const std::filesystem::path& path,
+                         const std::function<void(const std::filesystem::path&)>& writer) {
+  viaTemporarySibling(path, writer);
 }
 
 void writeFileAtomically(const std::filesystem::path& path, const std::string& content) {
@@ -38,23 +47,12 @@ void writeFileAtomically(const std::filesystem::path& path, const std::string& c
 }
 
 void writeFolderAtomically(const std::filesystem::path& folder, const std::function<void(const std::filesystem::path&)>& writer) {
-  namespace fs = std::filesystem;
   if (fs::exists(folder)) throw clps::Error(folder.string() + ": already exists (not overwritten)");
-  const fs::path parent = folder.parent_path().empty() ? fs::path(".") : folder.parent_path();
-  fs::create_directories(parent);
-  const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
-                                 folder.filename().string());
-  try {
+  if (!folder.parent_path().empty()) fs::create_directories(folder.parent_path());
+  viaTemporarySibling(folder, [&](const fs::path& tmp) {
     fs::create_directory(tmp);
     writer(tmp);
-    std::error_code ec;
-    fs::rename(tmp, folder, ec);
-    if (ec) throw clps::Error("cannot move " + tmp.string() + " to " + folder.string() + ": " + ec.message());
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 }  // namespace clps
