@@ -240,12 +240,16 @@ std::vector<uint8_t> detectSphereMask(const std::vector<FloatImage>& images) {
     const auto g = greyOf(im);
     for (size_t p = 0; p < plane; ++p) mx[p] = std::max(mx[p], g[p]);
   }
-  // Otsu's threshold on a 256-bin histogram of the maximum image.
-  const float top = *std::max_element(mx.begin(), mx.end());
+  // Otsu's threshold on a 256-bin histogram of the maximum image up to its 99th percentile (the
+  // mirror's highlights, bright and rare, would otherwise be the class Otsu separates).
+  std::vector<float> sorted(mx);
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(0.99 * (plane - 1)), sorted.end());
+  const float top = sorted[static_cast<size_t>(0.99 * (plane - 1))];
   std::vector<uint8_t> m(plane, 0);
   if (!(top > 0)) return m;
   std::vector<double> hist(256, 0.0);
-  for (const float v : mx) hist[std::min(255, static_cast<int>(v / top * 255))] += 1;
+  auto bin = [&](float v) { return std::min(255, static_cast<int>(v / top * 255)); };
+  for (const float v : mx) hist[bin(v)] += 1;
   double total = 0, sumAll = 0;
   for (int i = 0; i < 256; ++i) total += hist[i], sumAll += i * hist[i];
   double w0 = 0, sum0 = 0, best = -1;
@@ -257,7 +261,7 @@ std::vector<uint8_t> detectSphereMask(const std::vector<FloatImage>& images) {
     const double between = w0 * w1 * std::pow(sum0 / w0 - (sumAll - sum0) / w1, 2);
     if (between > best) best = between, threshold = t;
   }
-  for (size_t p = 0; p < plane; ++p) m[p] = static_cast<int>(mx[p] / top * 255) > threshold;
+  for (size_t p = 0; p < plane; ++p) m[p] = bin(mx[p]) > threshold;
   return m;
 }
 

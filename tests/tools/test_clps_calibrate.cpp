@@ -28,9 +28,11 @@ Errors compareLights(const fs::path& calibrated, const fs::path& truth, bool int
   EXPECT_EQ(c.names.size(), t.names.size());
   Errors e;
   for (size_t j = 0; j < std::min(c.names.size(), t.names.size()); ++j) {
-    double d = 0;
-    for (int k = 0; k < 3; ++k) d += c.values[j][k] * t.values[j][k];
-    const double deg = std::acos(std::min(1.0, d)) * 180 / M_PI;
+    // atan2(|a x b|, a . b): exact for small angles (acos of a rounded dot product is not).
+    const auto& a = c.values[j];
+    const auto& b = t.values[j];
+    const double x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
+    const double deg = std::atan2(std::sqrt(x * x + y * y + z * z), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) * 180 / M_PI;
     double worst = 0;
     for (int k = 3; k < 6 && intensities; ++k) worst = std::max(worst, std::fabs(c.values[j][k] / t.values[j][k] - 1));
     std::cout << "  light " << j + 1 << ": " << deg << " deg, intensity error " << 100 * worst << " %\n";
@@ -87,6 +89,14 @@ TEST(ClpsCalibrate, OrthographicCaptureGivesDirectionsWithinHalfADegreeAndIntens
   EXPECT_LT(j["lights"][0]["matte_residual"].get<double>(), 0.01);
   // The names are the chrome images relative to the output folder, so the file reads back there.
   EXPECT_EQ(readLightsFile(tmp / "out" / "lights.txt").names[0], "../cap/chrome/001.png");
+  // Without its mask the chrome sphere is detected (it reflects a dim room), as the matte one was.
+  fs::create_directories(tmp / "chrome-unmasked");
+  for (const auto& entry : fs::directory_iterator(cap / "chrome"))
+    if (entry.path().filename() != "mask.png") fs::copy_file(entry.path(), tmp / "chrome-unmasked" / entry.path().filename());
+  const auto d = runTool("clps-calibrate", (tmp / "chrome-unmasked").string() + " -o " + (tmp / "detected").string());
+  ASSERT_EQ(d.exitCode, 0) << d.output;
+  std::cout << "the same, the chrome sphere detected:\n";
+  EXPECT_LT(compareLights(tmp / "detected" / "lights.txt", cap / "truth" / "lights.txt", false).maxDeg, 0.5);
 }
 
 TEST(ClpsCalibrate, PerspectiveCaptureGivesDirectionsWithinHalfADegree) {

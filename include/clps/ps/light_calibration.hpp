@@ -2,7 +2,7 @@
 // sphere, relative intensities from a matte (Lambertian) sphere, for distant lights.
 //
 // Sphere: from its mask (the largest blob of a given mask, or detected: Otsu's threshold on the
-// brightest value of each pixel over the images). The outline points are the midpoints between
+// brightest value of each pixel over the images, up to its 99th percentile). The outline points are the midpoints between
 // mask pixels and their 4-neighbours outside it.
 //   orthographic  a circle fit (Kasa's algebraic fit) gives centre and radius in pixels;
 //   perspective   the outline's view rays r_i form the cone tangent to the sphere around its
@@ -56,7 +56,7 @@ struct CalibrationSphere {
 CalibrationSphere fitCalibrationSphere(const std::vector<uint8_t>& mask, int width, int height, const Camera& camera,
                                        const std::string& source);
 // A mask from the images themselves: Otsu's threshold on the per-pixel maximum over the images
-// (grey), the largest 8-connected blob, its holes filled.
+// (grey; its histogram up to the 99th percentile), the largest 8-connected blob, its holes filled.
 std::vector<uint8_t> detectSphereMask(const std::vector<FloatImage>& images);
 
 struct Highlight {
