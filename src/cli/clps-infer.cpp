@@ -15,8 +15,10 @@
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/ps/outputs.hpp"
+#include "clps/ps/surface_outputs.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "ps_methods.hpp"
+#include "surface_options.hpp"
 
 namespace fs = std::filesystem;
 using namespace clps;
@@ -26,7 +28,8 @@ int main(int argc, char** argv) {
   std::string input, output;
   cli::MethodOptions method;
   ps::LoadOptions load;
-  bool noTruth = false, analysis = false;
+  bool noTruth = false, analysis = false, depth = false, mesh = false;
+  cli::SurfaceOptions surface;
   double errorMax = 45.0;
   std::string subsetSpec = "all";
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
@@ -46,8 +49,12 @@ int main(int argc, char** argv) {
                "(analysis.json, analysis.md; needs ground truth)");
   app.add_option("--error-max", errorMax, "degrees at the top of the error map's colour scale")
       ->capture_default_str()->check(cli::positiveNumber());
+  app.add_flag("--depth", depth, "integrate the normals: depth.npy, depth16.png, depth_shaded.png, depth.json (docs/integration.md)");
+  app.add_flag("--mesh", mesh, "also the mesh: mesh.ply with vertex normals and albedo colours (implies --depth)");
+  cli::addSurfaceOptions(app, surface);
   removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
+    const ps::IntegrationOptions integration = cli::integrationOptions(surface);
     const cli::Method& m = cli::findMethod(method.method);  // before any work: a typo fails fast
     if (cli::variantCount(method) != 1)
       throw clps::Error("clps-infer takes one --k-test value (clps-eval evaluates several in one pass)");
@@ -64,15 +71,20 @@ int main(int argc, char** argv) {
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
+    ps::Surface surfaceOut;
+    if (depth || mesh) surfaceOut = ps::integrateNormals(normals, data.mask, data.width, data.height, integration);
 
     // Every output is built in memory first (a failure, e.g. in the JSON, writes nothing), then
     // written in one step; outputs of an earlier run that this one does not produce (error.png and
-    // stats.json after --no-gt) are removed, so the folder never mixes two runs.
+    // stats.json after --no-gt) are removed, so the folder never mixes two runs. The surface files
+    // (--depth, --mesh) follow, each written atomically, once the surface is integrated.
     std::vector<OutputFile> files = {
         {"normal.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 8)},
         {"normal16.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 16)},
         {"normal.npy", ps::encodeNpy(normals, {static_cast<size_t>(data.height), static_cast<size_t>(data.width), 3})}};
     std::vector<std::string> stale;
+    if (!depth && !mesh) stale = {"depth.npy", "depth16.png", "depth_shaded.png", "depth.json"};
+    if (!mesh) stale.push_back("mesh.ply");
     std::string line, tables;
     if (data.hasNormals()) {
       const auto errors = ps::angularErrorMap(normals, data.normals, data.mask);
@@ -99,13 +111,16 @@ int main(int argc, char** argv) {
         tables = ps::toMarkdown(a, data.name + ", " + cli::methodLabel(method) + ", lights " + subset.spec);
         files.push_back({"analysis.md", tables});
       } else {
-        stale = {"analysis.json", "analysis.md"};
+        for (const char* name : {"analysis.json", "analysis.md"}) stale.push_back(name);
       }
     } else {
-      stale = {"error.png", "stats.json", "analysis.json", "analysis.md"};
+      for (const char* name : {"error.png", "stats.json", "analysis.json", "analysis.md"}) stale.push_back(name);
       line = data.name + " (" + m.name + "): no ground truth; normals written to " + output;
     }
     writeOutputFiles(output, files, stale);
+    if (depth || mesh)
+      ps::writeSurfaceFiles(output, surfaceOut, integration, normals, mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{},
+                            mesh, surface.shadedYaw);
     std::cout << line << std::endl;
     if (!tables.empty()) std::cout << "\n" << tables << std::flush;
     return 0;

@@ -596,15 +596,7 @@ void writeDiligentFolder(const fs::path& folder, const SceneToWrite& s) {
       (!s.normals.empty() && s.normals.size() != 3 * px))
     throw Error("writeDiligentFolder: inconsistent scene sizes for " + folder.string());
   if (folder.empty()) throw Error("output folder: an empty path");
-  if (paths::exists(folder)) throw Error(folder.string() + ": already exists (not overwritten)");
-  const fs::path parent = folder.parent_path().empty() ? fs::path(".") : folder.parent_path();
-  paths::createFolders(parent);
-  const fs::path tmp = parent / (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()) + "-" +
-                                 folder.filename().string());
-  try {
-    std::error_code created;
-    fs::create_directory(tmp, created);
-    if (created) throw Error("cannot create " + folder.string() + " (its temporary " + tmp.string() + "): " + created.message());
+  writeFolderAtomically(folder, [&](const fs::path& tmp) {
     std::string names;
     char name[32];
     for (size_t j = 0; j < n; ++j) {
@@ -617,14 +609,7 @@ void writeDiligentFolder(const fs::path& folder, const SceneToWrite& s) {
     writeNumberRows(tmp / "light_intensities.txt", s.intensities, 3);
     writeMaskPng(tmp / "mask.png", s.mask, s.width, s.height);
     if (!s.normals.empty()) writeNormalsMat(tmp / "Normal_gt.mat", s.normals, s.width, s.height);
-    std::error_code ec;
-    fs::rename(tmp, folder, ec);
-    if (ec) throw Error("cannot move " + tmp.string() + " to " + folder.string() + ": " + ec.message());
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 }  // namespace clps::ps

@@ -34,4 +34,8 @@ void writeOutputFiles(const std::filesystem::path& folder, const std::vector<Out
 // signals otherwise end them (clps-infer, clps-eval, clps-render).
 void removeTemporariesOnSignal();
 
+// A whole folder: writer(tmpFolder) fills a temporary sibling folder, which is then renamed to
+// `folder`. `folder` must not exist (clps::Error); if writer throws, the temporary folder is removed.
+void writeFolderAtomically(const std::filesystem::path& folder, const std::function<void(const std::filesystem::path&)>& writer);
+
 }  // namespace clps
