@@ -92,7 +92,7 @@ void writeFileAtomically(const fs::path& path, const std::function<void(const fs
     moveIntoPlace(tmp, path);
   } catch (...) {
     std::error_code ignored;
-    fs::remove(tmp, ignored);
+    fs::remove_all(tmp, ignored);  // a file, or the temporary folder of writeFolderAtomically
     throw;
   }
 }
@@ -127,18 +127,12 @@ void writeOutputFiles(const fs::path& folder, const std::vector<OutputFile>& fil
 void writeFolderAtomically(const fs::path& folder, const std::function<void(const fs::path&)>& writer) {
   if (paths::exists(folder)) throw clps::Error(folder.string() + ": already exists (not overwritten)");
   if (!folder.parent_path().empty()) paths::createFolders(folder.parent_path());
-  const fs::path tmp = temporaryName(folder);
-  try {
+  writeFileAtomically(folder, [&](const fs::path& tmp) {
     std::error_code ec;
     fs::create_directory(tmp, ec);
-    if (ec) throw clps::Error("cannot create " + tmp.string() + ": " + ec.message());
+    if (ec) throw clps::Error("cannot create " + folder.string() + " (its temporary " + tmp.string() + "): " + ec.message());
     writer(tmp);
-    moveIntoPlace(tmp, folder);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 void removeTemporariesOnSignal() {
