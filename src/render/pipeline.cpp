@@ -18,11 +18,6 @@ PipelineConfig PipelineConfig::validation(uint64_t seed) {
   return c;
 }
 
-void Augmentation::useAllLights() {
-  minAngle = maxAngle = 90;
-  minLights = maxLights = denseMinLights = 1 << 20;
-  oneSidedChance = clusteredChance = spreadChance = sparseChance = 0;
-}
 
 namespace {
 

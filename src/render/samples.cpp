@@ -13,6 +13,12 @@ void keepIf(std::vector<int>& v, Keep keep) {
 
 }  // namespace
 
+void Augmentation::useAllLights() {
+  minAngle = maxAngle = 90;
+  minLights = maxLights = denseMinLights = 1 << 20;
+  oneSidedChance = clusteredChance = spreadChance = sparseChance = 0;
+}
+
 std::vector<int> spreadLights(const std::vector<Vec3>& lights, const std::vector<int>& candidates, int count) {
   if (count >= static_cast<int>(candidates.size())) return candidates;
   std::vector<int> chosen;
