@@ -158,6 +158,17 @@ TEST(Trainer, BadResumeAndOptionsAreClearErrors) {
   otherModel.model.f = 8;
   EXPECT_THROW(train::Trainer(clps::testing::testContext(), otherModel).run(), clps::Error);
 
+  // The same stream position under another recipe is other data: a resume must keep the recipe.
+  auto otherRecipe = fromModel;
+  otherRecipe.resumeFrom = dir.path / "checkpoint.safetensors";
+  otherRecipe.data.scenes.eightBitChance = 0.2;
+  try {
+    train::Trainer(clps::testing::testContext(), otherRecipe).run();
+    FAIL() << "no error";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("another data recipe"), std::string::npos) << e.what();
+  }
+
   auto noStop = smallOptions(dir.path);
   EXPECT_THROW(train::Trainer(clps::testing::testContext(), noStop), clps::Error);
 }
@@ -217,24 +228,6 @@ TEST(Trainer, InitStartsANewRunFromAModelsWeights) {
   resumed.resumeFrom = b.path / "checkpoint.safetensors";
   train::Trainer(clps::testing::testContext(), resumed).run();
   EXPECT_EQ(nn::ModelFile::load(b.path / "checkpoint.safetensors", &tuned.model).trainingState.at("initialised_from"), from);
-}
-
-// The same stream position under another recipe is other data: a resume must keep the recipe.
-TEST(Trainer, ResumeRefusesACheckpointOfAnotherDataRecipe) {
-  TempDir dir("recipe");
-  auto o = smallOptions(dir.path);
-  o.maxSteps = 1;
-  train::Trainer(clps::testing::testContext(), o).run();
-  auto other = smallOptions(dir.path);
-  other.maxSteps = 2;
-  other.resumeFrom = dir.path / "checkpoint.safetensors";
-  other.data.scenes.eightBitChance = 0.2;
-  try {
-    train::Trainer(clps::testing::testContext(), other).run();
-    FAIL() << "no error";
-  } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("another data recipe"), std::string::npos) << e.what();
-  }
 }
 
 namespace {
