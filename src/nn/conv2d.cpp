@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
-#include "nn/conv2d_launch.hpp"
+#include "nn/ops_common.hpp"
 
 namespace clps::nn {
 
@@ -70,13 +70,6 @@ size_t convLocalSize(const cl::Context& ctx, size_t items) {
   return local;
 }
 
-void requireFloats(const cl::Buffer& b, size_t count, const char* what, const std::string& op) {
-  if (!b) throw Error(op + ": " + what + " buffer is empty");
-  if (b.bytes() < count * sizeof(float))
-    throw Error(op + ": " + what + " buffer holds " + std::to_string(b.bytes() / sizeof(float)) + " floats, " +
-                std::to_string(count) + " needed");
-}
-
 size_t ConvWeightGradient::itemsPerSplit() const {
   return size_t(map_.k) * map_.k / tapsPerItem_ * ciBlocks_ * coTiles_;
 }
@@ -84,12 +77,12 @@ size_t ConvWeightGradient::itemsPerSplit() const {
 int ConvWeightGradient::splitsFor(int n) const {
   // Enough work-items for every core to take many work-groups...
   const int base = static_cast<int>(itemsPerSplit());
-  const int forItems = CLPS_DIV_UP_HOST(512, base);
+  const int forItems = detail::divUp(512, base);
   // ...and chunks small enough to stay in a core's L2 cache while all taps and channel blocks of
   // the chunk (consecutive work-items) read it: about 256 KiB of A and B rows per chunk.
   const double rowBytes = 4.0 * (double(map_.wa) * map_.cin + double(map_.bStride) * map_.wb * map_.cout);
   const int rowsPerChunk = std::max(1, int(256.0 * 1024 / rowBytes));
-  const int forCache = CLPS_DIV_UP_HOST(n * map_.r, rowsPerChunk);
+  const int forCache = detail::divUp(n * map_.r, rowsPerChunk);
   return std::max(1, std::min({std::max(forItems, forCache), maxSplits_, n * map_.r}));
 }
 
@@ -109,21 +102,21 @@ ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int max
   const ChannelVector rowVec = rowSharedA ? v : vin;  // the row kernel's vectors: the moving operand
   const int rowVecCount = rowSharedA ? map.cout : map.cin, rowBcCount = rowSharedA ? map.cin : map.cout;
   if (v.partial == 0 && map.cout >= 2 * v.width && map.cin >= 8) {
-    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, 8);
-    coTiles_ = CLPS_DIV_UP_HOST(map.cout, 2 * v.width);
+    ciBlocks_ = detail::divUp(map.cin, 8);
+    coTiles_ = detail::divUp(map.cout, 2 * v.width);
     o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=0 -DCONV_CI_BLK=8 -DCONV_GRAD_COV=2";
   } else if (rowShared && rowVec.partial == 0 && rowVecCount >= rowVec.width && rowBcCount >= 8) {
     kernelName = "conv2d_weight_grad_row";
     tapsPerItem_ = 3;
     // Items per tap row: broadcast blocks (ciBlocks_) x vector tiles (coTiles_).
-    ciBlocks_ = CLPS_DIV_UP_HOST(rowBcCount, 8);
-    coTiles_ = CLPS_DIV_UP_HOST(rowVecCount, rowVec.width);
+    ciBlocks_ = detail::divUp(rowBcCount, 8);
+    coTiles_ = detail::divUp(rowVecCount, rowVec.width);
     o << "-DCONV_VEC=" << rowVec.width << " -DCONV_CO_PARTIAL=0 -DCONV_ROW_SHARED_A=" << (rowSharedA ? 1 : 0)
       << " -DCONV_ROW_BC=8";
   } else {
     const int ciBlock = std::min(map.cin, 16);
-    ciBlocks_ = CLPS_DIV_UP_HOST(map.cin, ciBlock);
-    coTiles_ = CLPS_DIV_UP_HOST(map.cout, v.width);
+    ciBlocks_ = detail::divUp(map.cin, ciBlock);
+    coTiles_ = detail::divUp(map.cout, v.width);
     o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock
       << " -DCONV_GRAD_COV=1";
   }
@@ -149,7 +142,7 @@ void ConvWeightGradient::run(const cl::Buffer& a, const cl::Buffer& b, cl::Buffe
   if (splits > 1) {
     const int count = map_.k * map_.k * map_.cin * map_.cout;
     reduce_.setArgs(partials_, gradWeights, count, splits);
-    const size_t groups16 = CLPS_DIV_UP_HOST(size_t(count), 16);
+    const size_t groups16 = detail::divUp(size_t(count), 16);
     const size_t local = convLocalSize(ctx_, groups16);
     cl::launch(ctx_, reduce_, cl::roundUp(groups16, local), local);
   }
@@ -180,8 +173,8 @@ std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu, int
 }
 
 size_t forwardItems(const ConvForwardTiling& t, int channelsOut, int n, int h, int w) {
-  return size_t(CLPS_DIV_UP_HOST(channelsOut, t.vec.width)) * t.step * CLPS_DIV_UP_HOST(w, t.step * t.px) * h *
-         CLPS_DIV_UP_HOST(n, t.nb);
+  return size_t(detail::divUp(channelsOut, t.vec.width)) * t.step * detail::divUp(w, t.step * t.px) * h *
+         detail::divUp(n, t.nb);
 }
 
 detail::ConvWeightGradient::Map weightGradMap(const Conv2dShape& s) {
@@ -209,50 +202,39 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
 }
 
-int Conv2d::batch(int n) const {
-  if (n == 0) return shape_.n;
-  if (n < 0 || n > shape_.n)
-    throw Error("conv2d " + shape_.describe() + ": batch " + std::to_string(n) + " outside 1.." +
-                std::to_string(shape_.n));
-  return n;
-}
-
-void Conv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n) {
-  n = batch(n);
+void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(input, s.inputCount(), "input", "conv2d forward");
-  detail::requireFloats(weights, s.weightCount(), "weights", "conv2d forward");
-  detail::requireFloats(output, s.outputCount(), "output", "conv2d forward");
-  forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
+  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
+  detail::requireFloats(x, s.inputCount(), "conv2d forward", "x");
+  detail::requireFloats(weights, s.weightCount(), "conv2d forward", "weights");
+  detail::requireFloats(y, s.outputCount(), "conv2d forward", "y");
+  forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
 }
 
-void Conv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n) {
-  n = batch(n);
+void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "conv2d backwardData");
-  detail::requireFloats(weights, s.weightCount(), "weights", "conv2d backwardData");
-  detail::requireFloats(gradInput, s.inputCount(), "gradInput", "conv2d backwardData");
+  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
+  detail::requireFloats(dy, s.outputCount(), "conv2d backwardData", "dy");
+  detail::requireFloats(weights, s.weightCount(), "conv2d backwardData", "weights");
+  detail::requireFloats(dx, s.inputCount(), "conv2d backwardData", "dx");
   const int taps = s.kernel * s.kernel;
   transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   // The forward kernel with the roles of the channel counts swapped.
-  backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cout, s.cin);
+  backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cout, s.cin);
   const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
   cl::launch(ctx_, backwardData_, cl::roundUp(items, backwardLocal_), backwardLocal_);
 }
 
-void Conv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n) {
-  n = batch(n);
+void Conv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(input, s.inputCount(), "input", "conv2d backwardWeights");
-  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "conv2d backwardWeights");
-  detail::requireFloats(gradWeights, s.weightCount(), "gradWeights", "conv2d backwardWeights");
-  weightGradient_.run(input, gradOutput, gradWeights, n);
+  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
+  detail::requireFloats(x, s.inputCount(), "conv2d backwardWeights", "x");
+  detail::requireFloats(dy, s.outputCount(), "conv2d backwardWeights", "dy");
+  detail::requireFloats(dweights, s.weightCount(), "conv2d backwardWeights", "dweights");
+  weightGradient_.run(x, dy, dweights, n);
 }
 
 }  // namespace clps::nn

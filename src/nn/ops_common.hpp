@@ -1,12 +1,14 @@
-// Shared by the ops of src/nn: the element-wise and data-movement ops' local size (pool, concat,
-// activation, axpy, heat-map, rmsprop), buffer and index checks, and the 4D convolutions' channel
-// vectors (photometric, spatial, fused).
+// Shared by the ops of src/nn (the convention of include/clps/nn/op.hpp): the batch of a call,
+// buffer and index checks, the element-wise and data-movement ops' local size (pool, concat,
+// activation, axpy, heat-map, rmsprop), and the 4D convolutions' channel vectors (photometric,
+// spatial, fused).
 #pragma once
 
 #include <cstddef>
 #include <limits>
 #include <string>
 
+#include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
 #include "clps/runtime/error.hpp"
 
@@ -16,13 +18,31 @@ namespace clps::nn::detail {
 // give PoCL's CPU work-group loops enough iterations.
 constexpr size_t kOpsLocalSize = 64;
 
-inline void requireBytes(const cl::Buffer& b, size_t bytes, const char* op, const char* what) {
+// ceil(a / b) for a >= 0, b > 0, in the type the arguments promote to.
+template <class A, class B>
+constexpr auto divUp(A a, B b) {
+  return (a + b - 1) / b;
+}
+
+// The batch of one call (op.hpp): kBuiltBatch means the batch the op was built for; otherwise
+// 1..built, else a clps::Error naming the op.
+inline int callBatch(int n, int built, const std::string& op) {
+  if (n == kBuiltBatch) return built;
+  if (n < 1 || n > built)
+    throw clps::Error(op + ": batch " + std::to_string(n) + " outside 1.." + std::to_string(built) +
+                      " (the batch it was built for)");
+  return n;
+}
+
+// Throws clps::Error when buffer `what` of `op` is empty or holds fewer than `bytes` bytes.
+inline void requireBytes(const cl::Buffer& b, size_t bytes, const std::string& op, const char* what) {
+  if (bytes > 0 && !b) throw clps::Error(op + ": buffer " + what + " is empty");
   if (b.bytes() < bytes)
-    throw clps::Error(std::string(op) + ": buffer " + what + " holds " + std::to_string(b.bytes()) + " bytes, needs " +
+    throw clps::Error(op + ": buffer " + what + " holds " + std::to_string(b.bytes()) + " bytes, needs " +
                       std::to_string(bytes));
 }
 
-inline void requireFloats(const cl::Buffer& b, size_t floats, const char* op, const char* what) {
+inline void requireFloats(const cl::Buffer& b, size_t floats, const std::string& op, const char* what) {
   requireBytes(b, floats * sizeof(float), op, what);
 }
 

@@ -60,14 +60,6 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
 }
 
-int PhotometricConv::batch(int n) const {
-  if (n < 0) return shape_.n;
-  if (n < 1 || n > shape_.n)
-    throw clps::Error("PhotometricConv: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
-                      " (the batch it was built for)");
-  return n;
-}
-
 namespace {
 // The 'same' convolution of `in` with packed weights: shared by forward and backwardData.
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
@@ -82,7 +74,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
   detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
   detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
   detail::requireFloats(y, s.outputCount(), "PhotometricConv", "y");
@@ -94,7 +86,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
   detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
   detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
   detail::requireFloats(dx, s.inputCount(), "PhotometricConv", "dx");
@@ -106,7 +98,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
   detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
   detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
   detail::requireFloats(dweights, s.weightCount(), "PhotometricConv", "dweights");

@@ -81,14 +81,6 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * gradPartialCount * sizeof(float));
 }
 
-int SpatialConv::batch(int n) const {
-  if (n < 0) return shape_.n;
-  if (n < 1 || n > shape_.n)
-    throw clps::Error("SpatialConv: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
-                      " (the batch it was built for)");
-  return n;
-}
-
 namespace {
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
                 size_t cells, int oh, int ow, int batch, int outChannels, int vec) {
@@ -109,7 +101,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 
 void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
   detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
   detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
   detail::requireFloats(y, s.outputCount(), "SpatialConv", "y");
@@ -121,7 +113,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
 
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
   detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
   detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
   detail::requireFloats(dx, s.inputCount(), "SpatialConv", "dx");
@@ -133,7 +125,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = batch(n);
+  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
   detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
   detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
   detail::requireFloats(dweights, s.weightCount(), "SpatialConv", "dweights");

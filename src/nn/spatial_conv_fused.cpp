@@ -30,11 +30,7 @@ std::string d(const char* name, int v) {
 
 // The shape at batch n (default -1: the constructed one); n must lie in 1..the constructed batch.
 FusedConv4dShape withBatch(FusedConv4dShape s, int n, const char* op) {
-  if (n < 0) n = s.n;
-  if (n < 1 || n > s.n)
-    throw clps::Error(std::string(op) + ": batch " + std::to_string(n) + " outside 1.." + std::to_string(s.n) +
-                      " (the batch it was built for)");
-  s.n = n;
+  s.n = detail::callBatch(n, s.n, op);
   return s;
 }
 

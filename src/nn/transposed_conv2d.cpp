@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <sstream>
 
-#include "nn/conv2d_launch.hpp"
+#include "nn/ops_common.hpp"
 
 namespace clps::nn {
 
@@ -63,7 +63,7 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
       weightGradient_(ctx, weightGradMap(shape), shape.n) {
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
-  forwardTiles_ = CLPS_DIV_UP_HOST(shape.cout, fv.width);
+  forwardTiles_ = detail::divUp(shape.cout, fv.width);
   forwardNb_ = std::max(1, std::min(kForwardAccumulators / (4 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1); two channel vectors per work-item where
@@ -76,7 +76,7 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const int budget = backwardBv_ == 2 ? 24 : 16;
   backwardPx_ = std::max(1, std::min(shape.w / step, budget / backwardBv_));
   backwardNb_ = std::max(1, std::min(budget / (backwardPx_ * backwardBv_), shape.n));
-  backwardTiles_ = CLPS_DIV_UP_HOST(shape.cin, backwardBv_ * bv.width);
+  backwardTiles_ = detail::divUp(shape.cin, backwardBv_ * bv.width);
   backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false, shape.cout, backwardBv_);
   forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
@@ -88,57 +88,44 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
 }
 
 size_t TransposedConv2d::forwardItems(int n) const {
-  return size_t(forwardTiles_) * CLPS_DIV_UP_HOST(shape_.w, forwardPx_) * CLPS_DIV_UP_HOST(n, forwardNb_) * shape_.h;
+  return size_t(forwardTiles_) * detail::divUp(shape_.w, forwardPx_) * detail::divUp(n, forwardNb_) * shape_.h;
 }
 
 size_t TransposedConv2d::backwardItems(int n) const {
   const int step = shape_.w >= 2 ? 2 : 1;
-  return size_t(backwardTiles_) * 2 * CLPS_DIV_UP_HOST(shape_.w, step * backwardPx_) * shape_.h *
-         CLPS_DIV_UP_HOST(n, backwardNb_);
+  return size_t(backwardTiles_) * 2 * detail::divUp(shape_.w, step * backwardPx_) * shape_.h *
+         detail::divUp(n, backwardNb_);
 }
 
-int TransposedConv2d::batch(int n) const {
-  if (n == 0) return shape_.n;
-  if (n < 0 || n > shape_.n)
-    throw Error("transposed conv2d " + shape_.describe() + ": batch " + std::to_string(n) + " outside 1.." +
-                std::to_string(shape_.n));
-  return n;
-}
-
-void TransposedConv2d::forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n) {
-  n = batch(n);
+void TransposedConv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(input, s.inputCount(), "input", "transposed conv2d forward");
-  detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d forward");
-  detail::requireFloats(output, s.outputCount(), "output", "transposed conv2d forward");
-  forward_.setArgs(input, weights, output, n, s.h, s.w, s.cin, s.cout);
+  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
+  detail::requireFloats(x, s.inputCount(), "transposed conv2d forward", "x");
+  detail::requireFloats(weights, s.weightCount(), "transposed conv2d forward", "weights");
+  detail::requireFloats(y, s.outputCount(), "transposed conv2d forward", "y");
+  forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
   cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
 }
 
-void TransposedConv2d::backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput,
-                                    int n) {
-  n = batch(n);
+void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "transposed conv2d backwardData");
-  detail::requireFloats(weights, s.weightCount(), "weights", "transposed conv2d backwardData");
-  detail::requireFloats(gradInput, s.inputCount(), "gradInput", "transposed conv2d backwardData");
+  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
+  detail::requireFloats(dy, s.outputCount(), "transposed conv2d backwardData", "dy");
+  detail::requireFloats(weights, s.weightCount(), "transposed conv2d backwardData", "weights");
+  detail::requireFloats(dx, s.inputCount(), "transposed conv2d backwardData", "dx");
   transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
-  backwardData_.setArgs(gradOutput, transposedWeights_, gradInput, n, s.h, s.w, s.cin, s.cout);
+  backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cin, s.cout);
   cl::launch(ctx_, backwardData_, cl::roundUp(backwardItems(n), backwardLocal_), backwardLocal_);
 }
 
-void TransposedConv2d::backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput,
-                                       cl::Buffer& gradWeights, int n) {
-  n = batch(n);
+void TransposedConv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = n;
-  detail::requireFloats(input, s.inputCount(), "input", "transposed conv2d backwardWeights");
-  detail::requireFloats(gradOutput, s.outputCount(), "gradOutput", "transposed conv2d backwardWeights");
-  detail::requireFloats(gradWeights, s.weightCount(), "gradWeights", "transposed conv2d backwardWeights");
-  weightGradient_.run(input, gradOutput, gradWeights, n);
+  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
+  detail::requireFloats(x, s.inputCount(), "transposed conv2d backwardWeights", "x");
+  detail::requireFloats(dy, s.outputCount(), "transposed conv2d backwardWeights", "dy");
+  detail::requireFloats(dweights, s.weightCount(), "transposed conv2d backwardWeights", "dweights");
+  weightGradient_.run(x, dy, dweights, n);
 }
 
 }  // namespace clps::nn

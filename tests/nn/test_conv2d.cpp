@@ -167,7 +167,7 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
     conv.forward(x, w, small);
     FAIL() << "a too small output buffer was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("output"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("buffer y holds"), std::string::npos) << e.what();  // the parameter's name
   }
   cl::Buffer y(ctx, s.outputCount() * sizeof(float));
   EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for

@@ -12,12 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
-
-enum class ConvPass { Forward, BackwardData, BackwardWeights };
-const char* convPassName(ConvPass pass);  // "forward", "backward_data", "backward_weights"
 
 struct Conv2dShape {
   int n = 1, h = 1, w = 1;    // batch, image height, image width
@@ -84,14 +82,8 @@ class ConvWeightGradient {
 };
 }  // namespace detail
 
-// A convolution of one shape, built once: the constructor compiles (or fetches from the program
-// cache) its kernels and allocates its scratch buffers (transformed weights for backwardData,
-// partial sums for backwardWeights). The passes only set arguments and enqueue on ctx.queue():
-// they neither block nor allocate. Each pass takes the batch size of the call, `n` in
-// 1..shape().n (0 means shape().n), so one object serves every batch up to the one it was built
-// for; buffers must hold at least that batch. Buffers may be larger than needed (e.g. a conv4d
-// batch of N*b*b images with H = W = 48, C = 16 is just a Conv2d with n = N*b*b).
-// Not thread-safe (kernel arguments are state): one object per thread.
+// A convolution of one shape, built once (the op convention of clps/nn/op.hpp); its scratch
+// buffers hold the transformed weights of backwardData and the partial sums of backwardWeights.
 class Conv2d {
  public:
   using Shape = Conv2dShape;
@@ -99,12 +91,12 @@ class Conv2d {
 
   const Shape& shape() const { return shape_; }
 
-  // output [n][h][w][cout] = conv(input [n][h][w][cin], weights [k][k][cin][cout])
-  void forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n = 0);
-  // gradInput [n][h][w][cin] from gradOutput [n][h][w][cout]
-  void backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n = 0);
-  // gradWeights [k][k][cin][cout] from input and gradOutput
-  void backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n = 0);
+  // y [n][h][w][cout] = [relu](conv(x [n][h][w][cin], weights [k][k][cin][cout]))
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
+  // dx [n][h][w][cin] from dy [n][h][w][cout]
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
+  // dweights [k][k][cin][cout] from x and dy
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
 
   // The -D options each kernel was built with (for benchmark records and docs).
   const std::string& forwardOptions() const { return forwardOptions_; }
@@ -112,7 +104,6 @@ class Conv2d {
   const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
 
  private:
-  int batch(int n) const;
   cl::Context& ctx_;
   Shape shape_;
   size_t forwardLocal_, backwardLocal_, transformLocal_;
@@ -125,12 +116,12 @@ class Conv2d {
 
 // Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.
 namespace ref {
-std::vector<double> conv2dForward(const Conv2dShape& s, const std::vector<double>& input,
+std::vector<double> conv2dForward(const Conv2dShape& s, const std::vector<double>& x,
                                   const std::vector<double>& weights);
-std::vector<double> conv2dBackwardData(const Conv2dShape& s, const std::vector<double>& gradOutput,
+std::vector<double> conv2dBackwardData(const Conv2dShape& s, const std::vector<double>& dy,
                                        const std::vector<double>& weights);
-std::vector<double> conv2dBackwardWeights(const Conv2dShape& s, const std::vector<double>& input,
-                                          const std::vector<double>& gradOutput);
+std::vector<double> conv2dBackwardWeights(const Conv2dShape& s, const std::vector<double>& x,
+                                          const std::vector<double>& dy);
 }  // namespace ref
 
 }  // namespace clps::nn

@@ -9,6 +9,7 @@
 
 #include <vector>
 
+#include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -41,17 +42,15 @@ class PhotometricConv {
 
   const Shape& shape() const { return shape_; }
 
-  // Every call enqueues on ctx.queue() and returns without waiting; `n` (default: the
-  // constructed batch) may be any batch from 1 up to the constructed one. Outputs are overwritten.
+  // The passes of the op convention (clps/nn/op.hpp): enqueued, outputs overwritten, batch `n`.
   // y = conv(x, weights).
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = -1);
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
   // dx = gradient w.r.t. x given dy (layout of y).
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = -1);
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
   // dweights = gradient w.r.t. the weights given the forward input x and dy.
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = -1);
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
 
  private:
-  int batch(int n) const;
   cl::Context& ctx_;
   Shape shape_;
   int vecForward_ = 16, vecBackward_ = 16;  // output-channel vector widths of the two convolutions

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -46,17 +47,15 @@ class SpatialConv {
 
   const Shape& shape() const { return shape_; }
 
-  // Enqueue on ctx.queue() without waiting; `n` (default: the constructed batch) may be any batch
-  // from 1 up to the constructed one. Outputs are overwritten.
+  // The passes of the op convention (clps/nn/op.hpp): enqueued, outputs overwritten, batch `n`.
   // y = [relu](conv(x, weights)).
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = -1);
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
   // dx = gradient w.r.t. x given dy, the gradient w.r.t. the pre-ReLU output.
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = -1);
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
   // dweights = gradient w.r.t. the weights given the forward input x and the pre-ReLU dy.
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = -1);
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
 
  private:
-  int batch(int n) const;
   cl::Context& ctx_;
   Shape shape_;
   int vecForward_ = 16, vecBackward_ = 16;
@@ -100,7 +99,7 @@ class FusedConv4d {
   // per output cell and channel where the two need 169 at f = cout = 16, b = 5); else z stays in
   // a private ring of three spatial rows.
   void forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights, cl::Buffer& y,
-               int n = -1);
+               int n = kBuiltBatch);
   // Multiply-adds x 2 that forward does at the constructed batch (cin = 1: Shape::combinedFlops();
   // else Shape::flops(), the two ops').
   double flops() const;
@@ -127,7 +126,7 @@ class FirstConv4dBackward {
   // obsGradWeights [3][3][1][f], spatialGradWeights [3][3][f][cout] (overwritten).
   void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
                 const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights, cl::Buffer& spatialGradWeights,
-                int n = -1);
+                int n = kBuiltBatch);
   // Multiply-adds x 2 that it does (the correlations; the contractions are negligible), and the
   // FLOP of the passes it replaces: the spatial weight gradient from z, the spatial backwardData
   // and the photometric weight gradient of dz.

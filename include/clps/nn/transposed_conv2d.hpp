@@ -1,7 +1,7 @@
 // Transposed 2D convolution of the U-Net's decoder on the device (kernels/transposed_conv2d.cl)
 // and its scalar references: 3x3, stride 2, Keras Conv2DTranspose padding='same' (output exactly
 // 2H x 2W), no bias, optional fused ReLU in the forward pass.
-//   Layouts: input [N][H][W][Cin], output [N][2H][2W][Cout], weights [3][3][Cin][Cout].
+//   Layouts: x [N][H][W][Cin], y [N][2H][2W][Cout], weights [3][3][Cin][Cout].
 //   forward:          out[n][2i+ky][2j+kx][co] += in[n][i][j][ci] * w[ky][kx][ci][co]
 //                     for every (i, j, ky, kx) with 2i+ky < 2H and 2j+kx < 2W (then max(., 0) when relu)
 //   backwardData:     din[n][i][j][ci] = sum_{ky,kx,co, inside} dout[n][2i+ky][2j+kx][co] * w[ky][kx][ci][co]
@@ -39,8 +39,7 @@ struct TransposedConv2dShape {
   void validate() const;
 };
 
-// Built once per shape; same contract as Conv2d (no allocation or blocking per call; `n` per call
-// in 1..shape().n, 0 = shape().n).
+// Built once per shape (the op convention of clps/nn/op.hpp).
 class TransposedConv2d {
  public:
   using Shape = TransposedConv2dShape;
@@ -48,19 +47,18 @@ class TransposedConv2d {
 
   const Shape& shape() const { return shape_; }
 
-  // output [n][2h][2w][cout] from input [n][h][w][cin] and weights [3][3][cin][cout]
-  void forward(const cl::Buffer& input, const cl::Buffer& weights, cl::Buffer& output, int n = 0);
-  // gradInput [n][h][w][cin] from gradOutput [n][2h][2w][cout]
-  void backwardData(const cl::Buffer& gradOutput, const cl::Buffer& weights, cl::Buffer& gradInput, int n = 0);
-  // gradWeights [3][3][cin][cout]
-  void backwardWeights(const cl::Buffer& input, const cl::Buffer& gradOutput, cl::Buffer& gradWeights, int n = 0);
+  // y [n][2h][2w][cout] from x [n][h][w][cin] and weights [3][3][cin][cout]
+  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
+  // dx [n][h][w][cin] from dy [n][2h][2w][cout]
+  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
+  // dweights [3][3][cin][cout] from x and dy
+  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
 
   const std::string& forwardOptions() const { return forwardOptions_; }
   const std::string& backwardDataOptions() const { return backwardDataOptions_; }
   const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
 
  private:
-  int batch(int n) const;
   size_t forwardItems(int n) const;
   size_t backwardItems(int n) const;
   cl::Context& ctx_;
@@ -74,14 +72,12 @@ class TransposedConv2d {
 };
 
 namespace ref {
-std::vector<double> transposedConv2dForward(const TransposedConv2dShape& s, const std::vector<double>& input,
+std::vector<double> transposedConv2dForward(const TransposedConv2dShape& s, const std::vector<double>& x,
                                             const std::vector<double>& weights);
-std::vector<double> transposedConv2dBackwardData(const TransposedConv2dShape& s,
-                                                 const std::vector<double>& gradOutput,
+std::vector<double> transposedConv2dBackwardData(const TransposedConv2dShape& s, const std::vector<double>& dy,
                                                  const std::vector<double>& weights);
-std::vector<double> transposedConv2dBackwardWeights(const TransposedConv2dShape& s,
-                                                    const std::vector<double>& input,
-                                                    const std::vector<double>& gradOutput);
+std::vector<double> transposedConv2dBackwardWeights(const TransposedConv2dShape& s, const std::vector<double>& x,
+                                                    const std::vector<double>& dy);
 }  // namespace ref
 
 }  // namespace clps::nn

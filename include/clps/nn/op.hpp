@@ -1,0 +1,26 @@
+// The convention every op of include/clps/nn follows (docs/architecture.md, "Adding an op").
+//
+// - Built once per shape: the constructor validates the shape (Shape::validate(), a clps::Error
+//   naming the bad field), compiles or fetches its kernels and allocates its scratch buffers.
+// - The passes only set arguments and enqueue on ctx.queue(): they neither block nor allocate;
+//   outputs are overwritten unless a pass says it accumulates. Not thread-safe (kernel arguments
+//   are state): one object per thread.
+// - Passes and buffers are named alike everywhere: forward(x, weights, y),
+//   backwardData(dy, weights, dx), backwardWeights(x, dy, dweights); dy is the gradient w.r.t.
+//   the pre-ReLU output where the forward fuses a ReLU (the model applies ReLU's backward).
+// - The batch of a call: the last argument `n`, kBuiltBatch (the default) for the batch the op
+//   was built for, else 1..that batch; buffers must hold at least that batch and may be larger.
+// - The shape descriptor (a struct <Op>Shape) gives the element counts (inputCount, outputCount,
+//   weightCount), the FLOP and compulsory bytes of one pass, validate(); the scalar double
+//   references are in namespace ref, declared in the op's header and defined in src/nn/<op>_ref.cpp.
+#pragma once
+
+namespace clps::nn {
+
+// The batch an op was built for (the default `n` of every pass).
+constexpr int kBuiltBatch = 0;
+
+enum class ConvPass { Forward, BackwardData, BackwardWeights };
+const char* convPassName(ConvPass pass);  // "forward", "backward_data", "backward_weights"
+
+}  // namespace clps::nn
