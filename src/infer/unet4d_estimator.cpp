@@ -9,8 +9,6 @@
 #include <numeric>
 
 #include "clps/nn/heatmap.hpp"
-#include "clps/nn/photometric_conv.hpp"
-#include "clps/nn/spatial_conv.hpp"
 #include "clps/nn/unet4d.hpp"
 #include "clps/ps/device_observation_map.hpp"
 #include "clps/runtime/error.hpp"
@@ -33,10 +31,9 @@ void normaliseInto(const std::vector<double>& sum, std::vector<float>& out) {
   }
 }
 
-void checkInput(const ps::PhotometricData& data, const nn::ModelConfig& config) {
+void checkInput(const ps::PhotometricData& data) {
   data.checkConsistent();
   if (data.maskedPixels() == 0) throw clps::Error(data.name + ": the mask is empty");
-  (void)config;
 }
 
 // The masked pixels on the estimation grid (Unet4dOptions::pixelStride), row-major.
@@ -98,7 +95,7 @@ std::vector<float> Unet4dEstimator::estimate(const ps::PhotometricData& data, co
 std::vector<std::vector<float>> Unet4dEstimator::estimateEnsembles(const ps::PhotometricData& data,
                                                                    const std::vector<int>& kTests,
                                                                    const Progress& progress, EstimateTiming* timing) {
-  checkInput(data, model_.config);
+  checkInput(data);
   if (kTests.empty()) throw clps::Error("unet4d: no K_test given");
   for (int k : kTests)
     if (k < 1) throw clps::Error("unet4d: the number of rotations must be >= 1, got " + std::to_string(k));
@@ -171,190 +168,188 @@ void Unet4dEstimator::perPatch(const ps::PhotometricData& data, Ensembles& e, co
   }
 }
 
+namespace {
+
+// One rotation's sampling grid. The rotated image is sampled on the integer grid q (rows y0 ..
+// y0+gh-1, columns x0 .. x0+gw-1) about the image centre (cr, cc); original = centre + M (q - centre).
+struct RotationPlan {
+  ps::ViewRotation rot;
+  int y0 = 0, x0 = 0, gh = 0, gw = 0;
+  std::vector<uint8_t> needed;              // grid points some pixel's interpolation weighs above zero
+  std::vector<uint8_t> valid;               // grid points whose source position is inside the mask
+  std::vector<std::array<int, 2>> tiles;    // T x T tiles (top-left grid offsets) holding a needed point
+  // Grid position of the original pixel (row, col): the inverse of the sampling map.
+  std::array<double, 2> gridPosition(int row, int col, double cr, double cc) const {
+    const double dr = row - cr, dc = col - cc;
+    return {cr - rot.s * dc + rot.c * dr, cc + rot.c * dc + rot.s * dr};
+  }
+};
+
+RotationPlan planRotation(const ps::PhotometricData& data, const std::vector<std::array<int, 2>>& pixels,
+                          const ps::ViewRotation& rot, double cr, double cc, int T) {
+  RotationPlan p;
+  p.rot = rot;
+  std::vector<std::array<double, 2>> q(pixels.size());
+  double minR = 1e30, maxR = -1e30, minC = 1e30, maxC = -1e30;
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    q[i] = p.gridPosition(pixels[i][0], pixels[i][1], cr, cc);
+    minR = std::min(minR, q[i][0]), maxR = std::max(maxR, q[i][0]);
+    minC = std::min(minC, q[i][1]), maxC = std::max(maxC, q[i][1]);
+  }
+  p.y0 = static_cast<int>(std::floor(minR)), p.x0 = static_cast<int>(std::floor(minC));
+  p.gh = static_cast<int>(std::floor(maxR)) + 2 - p.y0, p.gw = static_cast<int>(std::floor(maxC)) + 2 - p.x0;
+  p.needed.assign(static_cast<size_t>(p.gh) * p.gw, 0);
+  // The grid points each pixel's bilinear interpolation gives a weight above zero (at
+  // multiples of 90 degrees, the one point it falls on).
+  for (const auto& [qr, qc] : q) {
+    const double fr = std::floor(qr), fc = std::floor(qc);
+    const int iy = static_cast<int>(fr) - p.y0, ix = static_cast<int>(fc) - p.x0;
+    for (int dy = 0; dy < (qr > fr ? 2 : 1); ++dy)
+      for (int dx = 0; dx < (qc > fc ? 2 : 1); ++dx) p.needed[static_cast<size_t>(iy + dy) * p.gw + ix + dx] = 1;
+  }
+  // A grid point's prediction is usable when its source position is inside the mask.
+  const double c = rot.c, s = rot.s;
+  p.valid.assign(p.needed.size(), 0);
+  for (int gy = 0; gy < p.gh; ++gy)
+    for (int gx = 0; gx < p.gw; ++gx) {
+      const double dr = p.y0 + gy - cr, dc = p.x0 + gx - cc;
+      const long col = std::lround(cc + c * dc - s * dr), row = std::lround(cr + s * dc + c * dr);
+      p.valid[static_cast<size_t>(gy) * p.gw + gx] = data.inMask(static_cast<int>(row), static_cast<int>(col));
+    }
+  for (int ty = 0; ty < p.gh; ty += T)
+    for (int tx = 0; tx < p.gw; tx += T) {
+      bool any = false;
+      for (int y = ty; y < std::min(ty + T, p.gh) && !any; ++y)
+        for (int x = tx; x < std::min(tx + T, p.gw) && !any; ++x) any = p.needed[static_cast<size_t>(y) * p.gw + x];
+      if (any) p.tiles.push_back({ty, tx});
+    }
+  return p;
+}
+
+// The U-Net works per grid point, so it runs on the points some pixel needs only (a tile's
+// others, off the mask or past the grid, were 22% of its work on DiLiGenT's ball at tile 24):
+// each tile's needed feature rows are gathered, run by run, and the U-Net runs when it holds a
+// full batch of T * T, and on the rest at the end of a rotation (flush).
+class GatheredUnet {
+ public:
+  GatheredUnet(cl::Context& ctx, nn::UNet4d& net, nn::HeatmapDecoding decoding, EstimateTiming& timing)
+      : net_(net),
+        rowBytes_(static_cast<size_t>(net.config().w) * net.config().w * net.config().f * sizeof(float)),
+        decoder_(ctx, net.batch(), net.config().w, decoding),
+        gathered_(ctx, net.inputCount() * sizeof(float)),
+        predicted_(ctx, static_cast<size_t>(net.batch()) * 3 * sizeof(float)),
+        timing_(timing) {
+    gathered_.fillZero();  // a rotation's last batch is not full: its unused rows stay finite
+    gatheredAt_.reserve(net.batch());
+  }
+  // The needed rows of one T x T tile of features (the front's output) at grid offset (ty, tx);
+  // predictions land in `grid` [gh][gw][3].
+  void addTile(const cl::Buffer& features, const RotationPlan& p, int ty, int tx, int T, std::vector<float>& grid) {
+    const size_t batch = static_cast<size_t>(net_.batch()), rowBytes = rowBytes_;
+    for (int y = 0; y < T && ty + y < p.gh; ++y) {
+      const size_t gridRow = static_cast<size_t>(ty + y) * p.gw + tx;
+      const int xEnd = std::min(T, p.gw - tx);
+      for (int x = 0; x < xEnd;) {
+        if (!p.needed[gridRow + x]) {
+          ++x;
+          continue;
+        }
+        int runEnd = x;
+        while (runEnd < xEnd && p.needed[gridRow + runEnd] && gatheredAt_.size() + (runEnd - x) < batch) ++runEnd;
+        // Same in-order queue: the copy completes before the next tile overwrites `features`.
+        gathered_.copyFrom(features, (runEnd - x) * rowBytes, (static_cast<size_t>(y) * T + x) * rowBytes,
+                           gatheredAt_.size() * rowBytes);
+        for (int i = x; i < runEnd; ++i) gatheredAt_.push_back(gridRow + i);
+        if (gatheredAt_.size() == batch) flush(grid);
+        x = runEnd;
+      }
+    }
+  }
+  // Runs the U-Net on the rows gathered so far.
+  void flush(std::vector<float>& grid) {
+    if (gatheredAt_.empty()) return;
+    net_.forward(gathered_);
+    decoder_.decode(net_.heatmap(), predicted_);
+    const auto out = predicted_.read<float>(gatheredAt_.size() * 3);
+    for (size_t i = 0; i < gatheredAt_.size(); ++i) std::copy_n(&out[3 * i], 3, &grid[3 * gatheredAt_[i]]);
+    timing_.networkPixels += static_cast<long long>(net_.batch());
+    gatheredAt_.clear();
+  }
+
+ private:
+  nn::UNet4d& net_;
+  size_t rowBytes_;  // one grid point's features [w][w][f]
+  nn::HeatmapDecoder decoder_;
+  cl::Buffer gathered_, predicted_;
+  std::vector<size_t> gatheredAt_;  // grid index of each gathered row
+  EstimateTiming& timing_;
+};
+
+// Each pixel's prediction under plan p: bilinear interpolation of the grid's normals at its
+// rotated position, over the neighbours whose source is in the mask (all four when none is).
+void addInterpolated(const RotationPlan& p, const std::vector<float>& grid, const std::vector<std::array<int, 2>>& pixels,
+                     double cr, double cc, int width, size_t angle, const std::function<void(size_t, size_t, const float*)>& add) {
+  for (const auto& pixel : pixels) {
+    const auto q = p.gridPosition(pixel[0], pixel[1], cr, cc);
+    const double qr = q[0] - p.y0, qc = q[1] - p.x0;
+    const int iy = static_cast<int>(std::floor(qr)), ix = static_cast<int>(std::floor(qc));
+    const double fy = qr - iy, fx = qc - ix;
+    float n[3] = {0, 0, 0};
+    double wsum = 0;
+    for (int pass = 0; pass < 2 && wsum == 0; ++pass)  // pass 1: ignore validity (no valid neighbour)
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          const size_t gi = static_cast<size_t>(iy + dy) * p.gw + ix + dx;
+          const double wgt = (dy ? fy : 1 - fy) * (dx ? fx : 1 - fx);
+          if (wgt <= 0 || (pass == 0 && !p.valid[gi])) continue;
+          for (int k = 0; k < 3; ++k) n[k] += static_cast<float>(wgt * grid[3 * gi + k]);
+          wsum += wgt;
+        }
+    const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+    if (len > 0) {
+      for (auto& v : n) v = static_cast<float>(v / len);
+      add(angle, static_cast<size_t>(pixel[0]) * width + pixel[1], n);
+    }
+  }
+}
+
+}  // namespace
+
 void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
                                          EstimateTiming& timing) {
   const auto& cfg = model_.config;
-  const int T = o_.tile, pairs = (cfg.b - 1) / 2, inSide = T + 2 * pairs, w = cfg.w, f = cfg.f;
-  const ps::MapGeometry g{w, cfg.b};
-  ps::DeviceObservationMaps maps(ctx_, data, g);
+  const int T = o_.tile, pairs = (cfg.b - 1) / 2, inSide = T + 2 * pairs;
+  const auto pixels = estimatedPixels(data, o_.pixelStride);
+  if (pixels.empty()) return;
+  ps::DeviceObservationMaps maps(ctx_, data, ps::MapGeometry{cfg.w, cfg.b});
   nn::UNet4d net(ctx_, cfg, T * T, nn::UNet4d::Mode::FeaturesInference);
   net.setWeights(model_.weights);
-
-  // The 4D part over one tile: (obs, spatial) pairs shrinking the spatial side by 2 each, the last
-  // writing the U-Net's input [T*T][w][w][f] directly. The first pair runs fused (its cin = 1
-  // photometric output is write-bound alone: 1.39x on `clps-bench conv4d`'s 34 x 34 tile,
-  // docs/kernels.md); the later pairs unfused (their fused tile form is slower).
-  struct Stage {
-    std::unique_ptr<nn::FusedConv4d> fused;
-    std::unique_ptr<nn::PhotometricConv> obs;
-    std::unique_ptr<nn::SpatialConv> spatial;
-    cl::Buffer obsWeights, spatialWeights, obsOut, spatialOut;
-    void forward(const cl::Buffer& in) {
-      if (fused) {
-        fused->forward(in, obsWeights, spatialWeights, spatialOut);
-      } else {
-        obs->forward(in, obsWeights, obsOut);
-        spatial->forward(obsOut, spatialWeights, spatialOut);
-      }
-    }
-  };
-  cl::Buffer tileMaps(ctx_, static_cast<size_t>(inSide) * inSide * w * w * sizeof(float));
-  cl::Buffer features(ctx_, net.inputCount() * sizeof(float));
-  std::vector<Stage> stages(pairs);
-  for (int k = 0; k < pairs; ++k) {
-    const int side = inSide - 2 * k;
-    Stage& s = stages[k];
-    if (k == 0) {
-      s.fused = std::make_unique<nn::FusedConv4d>(ctx_, nn::FusedConv4dShape{1, side, side, w, 1, f, f, true});
-    } else {
-      s.obs = std::make_unique<nn::PhotometricConv>(ctx_, nn::PhotometricConvShape{1, side, side, w, f, f});
-      nn::SpatialConvShape ss;
-      ss.n = 1, ss.bh = side, ss.bw = side, ss.w = w, ss.cin = f, ss.cout = f, ss.relu = true;
-      s.spatial = std::make_unique<nn::SpatialConv>(ctx_, ss);
-      s.obsOut = cl::Buffer(ctx_, static_cast<size_t>(side) * side * w * w * f * sizeof(float));
-    }
-    s.obsWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_obs");
-    s.spatialWeights = net.layerWeights("conv" + std::to_string(k + 1) + "_spatial");
-    s.spatialOut = k + 1 == pairs ? features
-                                  : cl::Buffer(ctx_, static_cast<size_t>(side - 2) * (side - 2) * w * w * f * sizeof(float));
-  }
-  nn::HeatmapDecoder decoder(ctx_, T * T, w, o_.decoding);
-  cl::Buffer predicted(ctx_, static_cast<size_t>(T) * T * 3 * sizeof(float));
+  // The 4D front over one tile, on the network's weights: [inSide][inSide][w][w] -> [T][T][w][w][f].
+  nn::Front4d front(ctx_, cfg, 1, inSide, false, net.layerParams());
+  cl::Buffer tileMaps(ctx_, front.inputCount() * sizeof(float));
+  GatheredUnet unet(ctx_, net, o_.decoding, timing);
 
   // An integer centre keeps rotations by multiples of 90 degrees exact index permutations.
   const double cr = std::floor((data.height - 1) / 2.0), cc = std::floor((data.width - 1) / 2.0);
-  const auto pixels = estimatedPixels(data, o_.pixelStride);
-  if (pixels.empty()) return;
-  std::vector<double> qRow(pixels.size()), qCol(pixels.size());
-
-  // Tiles of every rotation, counted first for the progress line.
-  struct Plan {
-    ps::ViewRotation rot;
-    int y0, x0, gh, gw;
-    std::vector<uint8_t> needed, valid;
-    std::vector<std::array<int, 2>> tiles;
-  };
-  std::vector<Plan> plans(e.angles.size());
-  size_t totalTiles = 0;
-  for (size_t a = 0; a < e.angles.size(); ++a) {
-    Plan& p = plans[a];
-    p.rot = e.angles[a].rot;
-    const double c = p.rot.c, s = p.rot.s;
-    double minR = 1e30, maxR = -1e30, minC = 1e30, maxC = -1e30;
-    for (size_t i = 0; i < pixels.size(); ++i) {
-      // Inverse of the tile's sampling map (original = centre + M (q - centre)).
-      const double dr = pixels[i][0] - cr, dc = pixels[i][1] - cc;
-      qCol[i] = cc + c * dc + s * dr;
-      qRow[i] = cr - s * dc + c * dr;
-      minR = std::min(minR, qRow[i]), maxR = std::max(maxR, qRow[i]);
-      minC = std::min(minC, qCol[i]), maxC = std::max(maxC, qCol[i]);
-    }
-    p.y0 = static_cast<int>(std::floor(minR)), p.x0 = static_cast<int>(std::floor(minC));
-    p.gh = static_cast<int>(std::floor(maxR)) + 2 - p.y0, p.gw = static_cast<int>(std::floor(maxC)) + 2 - p.x0;
-    p.needed.assign(static_cast<size_t>(p.gh) * p.gw, 0);
-    // The grid points each pixel's bilinear interpolation gives a weight above zero (at
-    // multiples of 90 degrees, the one point it falls on).
-    for (size_t i = 0; i < pixels.size(); ++i) {
-      const double fr = std::floor(qRow[i]), fc = std::floor(qCol[i]);
-      const int iy = static_cast<int>(fr) - p.y0, ix = static_cast<int>(fc) - p.x0;
-      for (int dy = 0; dy < (qRow[i] > fr ? 2 : 1); ++dy)
-        for (int dx = 0; dx < (qCol[i] > fc ? 2 : 1); ++dx) p.needed[static_cast<size_t>(iy + dy) * p.gw + ix + dx] = 1;
-    }
-    // A grid point's prediction is usable when its source position is inside the mask.
-    p.valid.assign(p.needed.size(), 0);
-    for (int gy = 0; gy < p.gh; ++gy)
-      for (int gx = 0; gx < p.gw; ++gx) {
-        const double dr = p.y0 + gy - cr, dc = p.x0 + gx - cc;
-        const long col = std::lround(cc + c * dc - s * dr), row = std::lround(cr + s * dc + c * dr);
-        p.valid[static_cast<size_t>(gy) * p.gw + gx] = data.inMask(static_cast<int>(row), static_cast<int>(col));
-      }
-    for (int ty = 0; ty < p.gh; ty += T)
-      for (int tx = 0; tx < p.gw; tx += T) {
-        bool any = false;
-        for (int y = ty; y < std::min(ty + T, p.gh) && !any; ++y)
-          for (int x = tx; x < std::min(tx + T, p.gw) && !any; ++x) any = p.needed[static_cast<size_t>(y) * p.gw + x];
-        if (any) p.tiles.push_back({ty, tx});
-      }
-    totalTiles += p.tiles.size();
+  std::vector<RotationPlan> plans;
+  size_t totalTiles = 0, done = 0;  // counted first for the progress line
+  for (const auto& angle : e.angles) {
+    plans.push_back(planRotation(data, pixels, angle.rot, cr, cc, T));
+    totalTiles += plans.back().tiles.size();
   }
-
-  // The U-Net works per grid point, so it runs on the points some pixel needs only (a tile's
-  // others, off the mask or past the grid, were 22% of its work on DiLiGenT's ball at tile 24): each
-  // tile's needed feature rows are gathered into `gathered`, run by run, and the U-Net runs when
-  // it holds a full batch of T * T, and on the rest at the end of a rotation.
-  const size_t batch = static_cast<size_t>(T) * T, rowBytes = static_cast<size_t>(w) * w * f * sizeof(float);
-  cl::Buffer gathered(ctx_, net.inputCount() * sizeof(float));
-  gathered.fillZero();  // a rotation's last batch is not full: its unused rows stay finite
-  std::vector<size_t> gatheredAt;  // grid index of each gathered row
-  gatheredAt.reserve(batch);
-  auto runUnet = [&](std::vector<float>& grid) {
-    if (gatheredAt.empty()) return;
-    net.forward(gathered);
-    decoder.decode(net.heatmap(), predicted);
-    const auto out = predicted.read<float>(gatheredAt.size() * 3);
-    for (size_t i = 0; i < gatheredAt.size(); ++i) std::copy_n(&out[3 * i], 3, &grid[3 * gatheredAt[i]]);
-    timing.networkPixels += static_cast<long long>(batch);
-    gatheredAt.clear();
-  };
-
-  size_t done = 0;
-  for (size_t a = 0; a < e.angles.size(); ++a) {
-    Plan& p = plans[a];
-    const double c = p.rot.c, s = p.rot.s;
+  for (size_t a = 0; a < plans.size(); ++a) {
+    const RotationPlan& p = plans[a];
     maps.setLights(p.rot);
     std::vector<float> grid(static_cast<size_t>(p.gh) * p.gw * 3, 0.0f);
     for (const auto& [ty, tx] : p.tiles) {
       maps.tile(p.y0 + ty - pairs, p.x0 + tx - pairs, inSide, inSide, cr, cc, p.rot, tileMaps);
-      const cl::Buffer* in = &tileMaps;
-      for (auto& st : stages) {
-        st.forward(*in);
-        in = &st.spatialOut;
-      }
-      for (int y = 0; y < T && ty + y < p.gh; ++y) {
-        const size_t gridRow = static_cast<size_t>(ty + y) * p.gw + tx;
-        const int xEnd = std::min(T, p.gw - tx);
-        for (int x = 0; x < xEnd;) {
-          if (!p.needed[gridRow + x]) {
-            ++x;
-            continue;
-          }
-          int runEnd = x;
-          while (runEnd < xEnd && p.needed[gridRow + runEnd] && gatheredAt.size() + (runEnd - x) < batch) ++runEnd;
-          // Same in-order queue: the copy completes before the next tile overwrites `features`.
-          gathered.copyFrom(features, (runEnd - x) * rowBytes, (static_cast<size_t>(y) * T + x) * rowBytes,
-                            gatheredAt.size() * rowBytes);
-          for (int i = x; i < runEnd; ++i) gatheredAt.push_back(gridRow + i);
-          if (gatheredAt.size() == batch) runUnet(grid);
-          x = runEnd;
-        }
-      }
+      front.forward(tileMaps);
+      unet.addTile(front.output(), p, ty, tx, T, grid);
       if (progress) progress(++done, totalTiles);
     }
-    runUnet(grid);
-    // Each pixel: bilinear interpolation of the predicted normals at its rotated-grid position.
-    for (size_t i = 0; i < pixels.size(); ++i) {
-      const double dr = pixels[i][0] - cr, dc = pixels[i][1] - cc;
-      const double qc = cc + c * dc + s * dr - p.x0, qr = cr - s * dc + c * dr - p.y0;
-      const int iy = static_cast<int>(std::floor(qr)), ix = static_cast<int>(std::floor(qc));
-      const double fy = qr - iy, fx = qc - ix;
-      float n[3] = {0, 0, 0};
-      double wsum = 0;
-      for (int pass = 0; pass < 2 && wsum == 0; ++pass)  // pass 1: ignore validity (no valid neighbour)
-        for (int dy = 0; dy < 2; ++dy)
-          for (int dx = 0; dx < 2; ++dx) {
-            const size_t gi = static_cast<size_t>(iy + dy) * p.gw + ix + dx;
-            const double wgt = (dy ? fy : 1 - fy) * (dx ? fx : 1 - fx);
-            if (wgt <= 0 || (pass == 0 && !p.valid[gi])) continue;
-            for (int k = 0; k < 3; ++k) n[k] += static_cast<float>(wgt * grid[3 * gi + k]);
-            wsum += wgt;
-          }
-      const size_t px = static_cast<size_t>(pixels[i][0]) * data.width + pixels[i][1];
-      const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
-      if (len > 0) {
-        for (auto& v : n) v = static_cast<float>(v / len);
-        e.add(a, px, n);
-      }
-    }
+    unet.flush(grid);
+    addInterpolated(p, grid, pixels, cr, cc, data.width, a,
+                    [&](size_t angle, size_t px, const float* n) { e.add(angle, px, n); });
   }
 }
 

@@ -1,3 +1,8 @@
+// The network of docs/method.md, forward and backward, in order (include/clps/nn/unet4d.hpp):
+//   Front4d         the separable 4D front: x [n][b][b][w][w][1] -> skip 1 [n][w][w][f]
+//   UNet4d          encoder (pool, convs), bottleneck, decoder (tconv, concat, convs), final 1x1
+// Each constructor builds its ops and buffers once, in the order forward() runs them; backward()
+// runs the same list in reverse. Layer names are those of ModelConfig::layers() (the weights file's).
 #include "clps/nn/unet4d.hpp"
 
 #include <chrono>
@@ -13,67 +18,192 @@
 
 namespace clps::nn {
 
-// One weighted layer: its op, its weight views, its output and the gradient w.r.t. that output.
-// `input` / `gradInput` point at the producer's buffers (gradInput null: not needed, e.g. for the
-// network's input).
-struct UNet4d::Node {
-  LayerSpec spec;
-  std::unique_ptr<PhotometricConv> obs;
-  std::unique_ptr<SpatialConv> spatial;
-  std::unique_ptr<Conv2d> conv;
-  std::unique_ptr<TransposedConv2d> tconv;
-  std::unique_ptr<Relu> relu;  // backward of the ReLU fused into the forward pass
-  cl::Buffer weights, gradWeights;
-  const cl::Buffer* input = nullptr;
-  cl::Buffer* gradInput = nullptr;
-  cl::Buffer* output = nullptr;
-  cl::Buffer* gradOutput = nullptr;
-  // The first 4D pair's spatial node: the pair's forward fused (FusedConv4d), from the network
-  // input with the photometric node's weights, and in training its backward (FirstConv4dBackward),
-  // both weight gradients from the network input and gradOutput. The photometric node then has no
-  // op and no output: z and its gradient never reach memory.
-  std::unique_ptr<FusedConv4d> fusedForward;
-  std::unique_ptr<FirstConv4dBackward> fusedBackward;
-  const cl::Buffer* networkInput = nullptr;
-  cl::Buffer photometricWeights, photometricGradWeights;
+void StepTimer::timed(const std::string& name, const std::function<void()>& step) {
+  ctx_.finish();
+  const auto t0 = std::chrono::steady_clock::now();
+  step();
+  ctx_.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (auto& t : times_)
+    if (t.name == name) {
+      t.seconds += seconds;
+      return;
+    }
+  times_.push_back({name, seconds});
+}
 
-  void forward() {
-    if (obs) obs->forward(*input, weights, *output);
-    if (fusedForward) fusedForward->forward(*networkInput, photometricWeights, weights, *output);
-    if (spatial) spatial->forward(*input, weights, *output);
-    if (conv) conv->forward(*input, weights, *output);
-    if (tconv) tconv->forward(*input, weights, *output);
+namespace {
+// The layer of the table named `name` (the graph below asks by the names of model_config.hpp).
+const LayerSpec& specOf(const std::vector<LayerSpec>& layers, const std::string& name) {
+  for (const auto& l : layers)
+    if (l.name == name) return l;
+  throw clps::Error("UNet4d: internal error, no layer " + name + " in the layer table");
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The separable 4D front
+
+// One (conv{k}_obs, conv{k}_spatial) pair at neighbourhood side s:
+//   x [n][s][s][w][w][cin] -> z [n][s][s][w][w][f] -> y = relu(spatial(z)) [n][s-2][s-2][w][w][f]
+struct Front4d::Pair {
+  std::string obsName, spatialName;
+  LayerParams obs, spatial;
+  // The first pair (cin = 1): both convolutions as one op each way; z and dz never exist.
+  std::unique_ptr<FusedConv4d> fused;
+  std::unique_ptr<FirstConv4dBackward> fusedBackward;
+  // Later pairs: the two ops, z and (training) dz in memory.
+  std::unique_ptr<PhotometricConv> photometric;
+  std::unique_ptr<SpatialConv> spatialConv;
+  cl::Buffer z, dz;
+  cl::Buffer y, dy;            // dy: d loss / d y, then in place d loss / d (pre-ReLU output)
+  std::unique_ptr<Relu> relu;  // training: ReLU's backward
+};
+
+Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int side, bool training,
+                 const LayerParamsOf& params)
+    : idle_(ctx) {
+  config.validate();
+  if (batch < 1 || side < config.b)
+    throw clps::Error("Front4d: batch must be >= 1 and side >= b = " + std::to_string(config.b) + ", got " +
+                      std::to_string(batch) + " and " + std::to_string(side));
+  const int n = batch, w = config.w, f = config.f, pairs = (config.b - 1) / 2;
+  auto floats = [&](size_t count) { return cl::Buffer(ctx, count * sizeof(float)); };
+  for (int k = 1, s = side; k <= pairs; ++k, s -= 2) {
+    auto p = std::make_unique<Pair>();
+    p->obsName = "conv" + std::to_string(k) + "_obs";
+    p->spatialName = "conv" + std::to_string(k) + "_spatial";
+    p->obs = params(p->obsName);
+    p->spatial = params(p->spatialName);
+    const size_t outCount = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * f;
+    if (k == 1) {  // one input channel: the fused forms
+      const FusedConv4dShape shape{n, s, s, w, 1, f, f, true};
+      p->fused = std::make_unique<FusedConv4d>(ctx, shape);
+      if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
+    } else {
+      p->photometric = std::make_unique<PhotometricConv>(ctx, PhotometricConvShape{n, s, s, w, f, f});
+      p->spatialConv = std::make_unique<SpatialConv>(ctx, SpatialConvShape{n, s, s, w, f, f, true});
+      p->z = floats(p->photometric->shape().outputCount());
+      if (training) p->dz = floats(p->photometric->shape().outputCount());
+    }
+    p->y = floats(outCount);
+    if (training) {
+      p->dy = floats(outCount);
+      p->relu = std::make_unique<Relu>(ctx, outCount);
+    }
+    pairs_.push_back(std::move(p));
   }
-  void backward() {
-    if (relu) relu->backward(*output, *gradOutput, *gradOutput);  // in place: d pre-activation
-    if (obs) {
-      obs->backwardWeights(*input, *gradOutput, gradWeights);
-      if (gradInput) obs->backwardData(*gradOutput, weights, *gradInput);
+  inputCount_ = static_cast<size_t>(n) * side * side * w * w;
+}
+
+Front4d::~Front4d() = default;
+
+size_t Front4d::inputCount() const { return inputCount_; }
+size_t Front4d::outputCount() const { return pairs_.back()->y.bytes() / sizeof(float); }
+const cl::Buffer& Front4d::output() const { return pairs_.back()->y; }
+cl::Buffer& Front4d::gradOutput() { return pairs_.back()->dy; }
+
+void Front4d::forward(const cl::Buffer& x, StepTimer* timer) {
+  StepTimer& t = timer ? *timer : idle_;
+  const cl::Buffer* in = &x;
+  for (auto& p : pairs_) {
+    if (p->fused) {
+      t.run(p->spatialName, "forward (fused with obs)",
+            [&] { p->fused->forward(*in, p->obs.weights, p->spatial.weights, p->y); });
+    } else {
+      t.run(p->obsName, "forward", [&] { p->photometric->forward(*in, p->obs.weights, p->z); });
+      t.run(p->spatialName, "forward", [&] { p->spatialConv->forward(p->z, p->spatial.weights, p->y); });
     }
-    if (fusedBackward)
-      fusedBackward->backward(*networkInput, *gradOutput, photometricWeights, weights, photometricGradWeights,
-                              gradWeights);
-    if (spatial) {
-      spatial->backwardWeights(*input, *gradOutput, gradWeights);
-      if (gradInput) spatial->backwardData(*gradOutput, weights, *gradInput);
+    in = &p->y;
+  }
+}
+
+void Front4d::backward(const cl::Buffer& x, StepTimer* timer) {
+  if (!pairs_.front()->relu) throw clps::Error("Front4d::backward: the front was built for inference");
+  StepTimer& t = timer ? *timer : idle_;
+  for (size_t k = pairs_.size(); k-- > 0;) {
+    Pair& p = *pairs_[k];
+    const cl::Buffer& in = k == 0 ? x : pairs_[k - 1]->y;
+    cl::Buffer* dIn = k == 0 ? nullptr : &pairs_[k - 1]->dy;  // the observation maps need none
+    if (p.fused) {
+      t.run(p.spatialName, "backward (fused with obs)", [&] {
+        p.relu->backward(p.y, p.dy, p.dy);
+        p.fusedBackward->backward(in, p.dy, p.obs.weights, p.spatial.weights, p.obs.gradients, p.spatial.gradients);
+      });
+    } else {
+      t.run(p.spatialName, "backward", [&] {
+        p.relu->backward(p.y, p.dy, p.dy);
+        p.spatialConv->backwardWeights(p.z, p.dy, p.spatial.gradients);
+        p.spatialConv->backwardData(p.dy, p.spatial.weights, p.dz);
+      });
+      t.run(p.obsName, "backward", [&] {
+        p.photometric->backwardWeights(in, p.dz, p.obs.gradients);
+        if (dIn) p.photometric->backwardData(p.dz, p.obs.weights, *dIn);
+      });
     }
-    if (conv) {
-      conv->backwardWeights(*input, *gradOutput, gradWeights);
-      if (gradInput) conv->backwardData(*gradOutput, weights, *gradInput);
+  }
+}
+
+const cl::Buffer* Front4d::activation(const std::string& layerName) const {
+  for (const auto& p : pairs_) {
+    if (layerName == p->spatialName) return &p->y;
+    if (layerName == p->obsName) {
+      if (p->fused) throw clps::Error("Front4d: layer " + layerName + " keeps no activation (the first pair runs fused)");
+      return &p->z;
     }
-    if (tconv) {
-      tconv->backwardWeights(*input, *gradOutput, gradWeights);
-      if (gradInput) tconv->backwardData(*gradOutput, weights, *gradInput);
-    }
+  }
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The U-Net
+
+// A weighted 2D layer (Conv2d or TransposedConv2d): x -> y = [relu](op(x)). Its input x and the
+// gradient w.r.t. it, dx, are the producer's y and dy (dx null: not needed).
+template <class Op>
+struct UNet4d::Layer {
+  std::string name;
+  std::unique_ptr<Op> op;
+  LayerParams params;
+  const cl::Buffer* x = nullptr;
+  cl::Buffer* dx = nullptr;
+  cl::Buffer y, dy;            // dy: d loss / d y, then in place d loss / d (pre-ReLU output)
+  std::unique_ptr<Relu> relu;  // training with a ReLU: its backward
+
+  void forward(StepTimer& t) {
+    t.run(name, "forward", [&] { op->forward(*x, params.weights, y); });
+  }
+  void backward(StepTimer& t) {
+    t.run(name, "backward", [&] {
+      if (relu) relu->backward(y, dy, dy);
+      op->backwardWeights(*x, dy, params.gradients);
+      if (dx) op->backwardData(dy, params.weights, *dx);
+    });
   }
 };
 
-UNet4d::~UNet4d() = default;
+// Encoder level l (l = B: the bottleneck): pooled = maxpool(skip l), then convolutions.
+struct UNet4d::EncoderLevel {
+  std::string poolName;  // "pool<l>"
+  std::unique_ptr<MaxPool2x2> pool;
+  const cl::Buffer* skip = nullptr;  // the level's input, skip l
+  cl::Buffer* dSkip = nullptr;
+  cl::Buffer pooled, dPooled;
+  std::vector<Layer<Conv2d>> convs;
+};
 
-cl::Buffer& UNet4d::allocate(size_t floats) {
-  buffers_.push_back(std::make_unique<cl::Buffer>(ctx_, floats * sizeof(float)));
-  return *buffers_.back();
-}
+// Decoder level l: joined = concat(relu(tconv(previous)), skip l), then convolutions.
+struct UNet4d::DecoderLevel {
+  std::string concatName;  // "concat<l>"
+  Layer<TransposedConv2d> up;
+  std::unique_ptr<ChannelConcat> concat;
+  const cl::Buffer* skip = nullptr;
+  cl::Buffer* dSkip = nullptr;
+  cl::Buffer joined, dJoined;
+  std::vector<Layer<Conv2d>> convs;
+};
+
+UNet4d::~UNet4d() = default;
 
 size_t UNet4d::inputCount() const {
   const size_t perSample = mode_ == Mode::FeaturesInference ? static_cast<size_t>(config_.w) * config_.w * config_.f
@@ -83,7 +213,7 @@ size_t UNet4d::inputCount() const {
 size_t UNet4d::heatmapCount() const { return static_cast<size_t>(batch_) * config_.w * config_.w; }
 
 UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode)
-    : ctx_(ctx), config_(config), batch_(batch), mode_(mode), layers_(config.layers()) {
+    : ctx_(ctx), config_(config), batch_(batch), mode_(mode), layers_(config.layers()), timer_(ctx) {
   if (batch < 1) throw clps::Error("UNet4d: batch must be >= 1");
   const size_t align = std::max<size_t>(ctx.device().memBaseAddrAlignBytes / sizeof(float), 1);
   for (const auto& l : layers_) {
@@ -97,140 +227,141 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
 
   const int n = batch, w = config.w;
   const bool training = mode == Mode::Training;
-  size_t next = 0;  // index into layers_
-  // Gradient buffers exist only when training; in the inference modes every grad pointer is null.
-  auto allocateGrad = [&](size_t floats) -> cl::Buffer* { return training ? &allocate(floats) : nullptr; };
-  auto makeNode = [&](const cl::Buffer* input, cl::Buffer* gradInput, size_t outFloats, cl::Buffer* gradOutput,
-                      bool gradOutputNeeded = true) -> Node& {
-    auto node = std::make_unique<Node>();
-    node->spec = layers_.at(next);
-    node->weights = weights_.view(deviceOffsets_[next] * sizeof(float), node->spec.weightCount() * sizeof(float));
-    node->gradWeights = gradients_.view(deviceOffsets_[next] * sizeof(float), node->spec.weightCount() * sizeof(float));
-    ++next;
-    node->input = input;
-    node->gradInput = gradInput;
-    node->output = outFloats ? &allocate(outFloats) : nullptr;
-    node->gradOutput = gradOutput ? gradOutput : gradOutputNeeded ? allocateGrad(outFloats) : nullptr;
-    if (node->spec.relu && training) node->relu = std::make_unique<Relu>(ctx_, outFloats);
-    Node* raw = node.get();
-    nodes_.push_back(std::move(node));
-    steps_.push_back({raw->spec.name, [raw] { raw->forward(); }, [raw] { raw->backward(); }});
-    return *raw;
+  auto floats = [&](size_t count) { return cl::Buffer(ctx, count * sizeof(float)); };
+  auto gradFloats = [&](size_t count) { return training ? floats(count) : cl::Buffer(); };
+  size_t used = 0;  // layers of the table built so far (checked against the table at the end)
+  // A layer of the table, by the name this graph expects at that point.
+  auto layer = [&](const std::string& name, auto op, const cl::Buffer* x, cl::Buffer* dx, size_t outCount) {
+    using Op = typename decltype(op)::element_type;
+    Layer<Op> l;
+    l.name = name;
+    l.op = std::move(op);
+    l.params = params(name);
+    l.x = x;
+    l.dx = training ? dx : nullptr;
+    l.y = floats(outCount);
+    l.dy = gradFloats(outCount);
+    if (specOf(layers_, name).relu && training) l.relu = std::make_unique<Relu>(ctx, outCount);
+    ++used;
+    return l;
+  };
+  auto conv = [&](const std::string& name, const cl::Buffer* x, cl::Buffer* dx, int size) {
+    const LayerSpec& spec = specOf(layers_, name);
+    const Conv2dShape s{n, size, size, spec.cin, spec.cout, spec.kernel, spec.relu};
+    return layer(name, std::make_unique<Conv2d>(ctx, s), x, dx, s.outputCount());
   };
 
-  // --- the separable 4D part: (obs, spatial) pairs, b -> b-2 -> ... -> 1
-  cl::Buffer* cur = &input_;
-  cl::Buffer* gradCur = nullptr;  // no gradient w.r.t. the data
-  int s = config.b, channels = 1;
-  // The last spatial output is skip 1; its gradient buffer is shared with the decoder's
-  // concatenation (written there) and the first pool's backward (accumulated there).
-  std::vector<cl::Buffer*> skip(config.levels + 1), gradSkip(config.levels + 1);
-  if (mode == Mode::FeaturesInference) {  // the 4D part runs elsewhere: skip its layers
-    while (next < layers_.size() && (layers_[next].kind == LayerKind::PhotometricConv ||
-                                     layers_[next].kind == LayerKind::SpatialConv))
-      ++next;
-    s = 1;
-    channels = config.f;
+  // 1. The 4D front, its output skip 1 [n][w][w][f] (FeaturesInference: the input is skip 1).
+  const cl::Buffer* skip = &input_;
+  cl::Buffer* dSkip = nullptr;
+  if (mode != Mode::FeaturesInference) {
+    front_ = std::make_unique<Front4d>(ctx, config, n, config.b, training, layerParams());
+    skip = &front_->output();
+    dSkip = training ? &front_->gradOutput() : nullptr;
   }
-  while (s > 1) {
-    const size_t mapsOut = static_cast<size_t>(n) * s * s * w * w;
-    // The first pair runs fused in every mode: its input (the observation maps, one channel)
-    // needs no gradient, so its backward needs neither z nor dz (FirstConv4dBackward).
-    const bool firstPair = cur == &input_ && channels == 1;
-    Node& obs = makeNode(cur, gradCur, firstPair ? 0 : mapsOut * config.f, nullptr, !firstPair);
-    if (!firstPair) obs.obs = std::make_unique<PhotometricConv>(ctx_, PhotometricConvShape{n, s, s, w, channels, config.f});
-    const size_t spatialOut = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * config.f;
-    Node& sp = makeNode(obs.output, obs.gradOutput, spatialOut, nullptr);
-    if (firstPair) {
-      const FusedConv4dShape fs{n, s, s, w, 1, config.f, config.f, true};
-      sp.fusedForward = std::make_unique<FusedConv4d>(ctx_, fs);
-      if (training) sp.fusedBackward = std::make_unique<FirstConv4dBackward>(ctx_, fs);
-      sp.networkInput = cur;
-      sp.photometricWeights = obs.weights;
-      sp.photometricGradWeights = obs.gradWeights;
-    } else {
-      SpatialConvShape ss;
-      ss.n = n, ss.bh = s, ss.bw = s, ss.w = w, ss.cin = config.f, ss.cout = config.f, ss.relu = true;
-      sp.spatial = std::make_unique<SpatialConv>(ctx_, ss);
-    }
-    cur = sp.output;
-    gradCur = sp.gradOutput;
-    channels = config.f;
-    s -= 2;
-  }
-  skip[1] = cur;
-  gradSkip[1] = gradCur;
+  used += 2 * ((config.b - 1) / 2);
 
-  // --- U-Net encoder and bottleneck: level l = 1 .. B, pool then convs
-  int size = w;
-  auto addConvs = [&](int count, int outChannels) {
-    for (int c = 0; c < count; ++c) {
-      const LayerSpec& spec = layers_.at(next);
-      Conv2dShape cs;
-      cs.n = n, cs.h = size, cs.w = size, cs.cin = spec.cin, cs.cout = spec.cout, cs.kernel = 3, cs.relu = true;
-      Node& node = makeNode(cur, gradCur, cs.outputCount(), nullptr);
-      node.conv = std::make_unique<Conv2d>(ctx_, cs);
-      cur = node.output;
-      gradCur = node.gradOutput;
-    }
-    channels = outChannels;
-  };
+  // 2-3. Encoder levels l = 1 .. B-1 (enc<l>_conv<c>) and the bottleneck l = B (bott_conv<c>):
+  // maxpool skip l, then convsPerLevel 3x3 convolutions + ReLU; each level's output is skip l+1.
+  int size = w, channels = config.f;
   for (int l = 1; l <= config.levels; ++l) {
-    const ImageShape in{n, size, size, channels};
-    auto pool = std::make_shared<MaxPool2x2>(ctx_, in);
+    auto level = std::make_unique<EncoderLevel>();
+    level->poolName = "pool" + std::to_string(l);
+    level->pool = std::make_unique<MaxPool2x2>(ctx, ImageShape{n, size, size, channels});
+    level->skip = skip;
+    level->dSkip = dSkip;
+    level->pooled = floats(level->pool->outShape().count());
+    level->dPooled = gradFloats(level->pool->outShape().count());
     size /= 2;
-    cl::Buffer& pooled = allocate(pool->outShape().count());
-    cl::Buffer* gradPooled = allocateGrad(pool->outShape().count());
-    cl::Buffer* poolIn = skip[l];
-    cl::Buffer* gradPoolIn = gradSkip[l];
-    MaxPool2x2* p = pool.get();
-    ops_.push_back(pool);
-    steps_.push_back({"pool" + std::to_string(l), [p, poolIn, &pooled] { p->forward(*poolIn, pooled); },
-                      [p, poolIn, gradPooled, gradPoolIn] { p->backward(*poolIn, *gradPooled, *gradPoolIn, true); }});
-    cur = &pooled;
-    gradCur = gradPooled;
-    addConvs(config.convsPerLevel, config.f << l);
-    if (l < config.levels) {
-      skip[l + 1] = cur;
-      gradSkip[l + 1] = gradCur;
+    const cl::Buffer* x = &level->pooled;
+    cl::Buffer* dx = &level->dPooled;
+    level->convs.reserve(config.convsPerLevel);  // no reallocation: x and dx point into it
+    for (int c = 1; c <= config.convsPerLevel; ++c) {
+      const std::string prefix = l < config.levels ? "enc" + std::to_string(l) + "_" : "bott_";
+      level->convs.push_back(conv(prefix + "conv" + std::to_string(c), x, dx, size));
+      x = &level->convs.back().y;
+      dx = &level->convs.back().dy;
     }
+    channels = level->convs.back().op->shape().cout;
+    skip = x;
+    dSkip = training ? dx : nullptr;
+    encoder_.push_back(std::move(level));
   }
 
-  // --- decoder: level l = B .. 1: tconv + ReLU, concat with skip l, convs
+  // 4. Decoder levels l = B .. 1: dec<l>_tconv (3x3 stride 2 + ReLU) to f*2^(l-1) channels,
+  // concatenated with skip l, then convsPerLevel 3x3 convolutions + ReLU (dec<l>_conv<c>).
+  const cl::Buffer* x = skip;  // the bottleneck's output
+  cl::Buffer* dx = dSkip;
   for (int l = config.levels; l >= 1; --l) {
-    const int outChannels = config.f << (l - 1);
-    TransposedConv2dShape ts;
-    ts.n = n, ts.h = size, ts.w = size, ts.cin = channels, ts.cout = outChannels, ts.relu = true;
-    Node& up = makeNode(cur, gradCur, ts.outputCount(), nullptr);
-    up.tconv = std::make_unique<TransposedConv2d>(ctx_, ts);
+    auto level = std::make_unique<DecoderLevel>();
+    const std::string name = "dec" + std::to_string(l) + "_tconv";
+    const LayerSpec& spec = specOf(layers_, name);
+    const TransposedConv2dShape ts{n, size, size, spec.cin, spec.cout, spec.relu};
+    level->up = layer(name, std::make_unique<TransposedConv2d>(ctx, ts), x, dx, ts.outputCount());
     size *= 2;
-    auto concat = std::make_shared<ChannelConcat>(ctx_, ImageShape{n, size, size, outChannels},
-                                                  ImageShape{n, size, size, outChannels});
-    cl::Buffer& joined = allocate(concat->outShape().count());
-    cl::Buffer* gradJoined = allocateGrad(concat->outShape().count());
-    ChannelConcat* c = concat.get();
-    ops_.push_back(concat);
-    cl::Buffer *a = up.output, *gradA = up.gradOutput, *b = skip[l], *gradB = gradSkip[l];
-    steps_.push_back({"concat" + std::to_string(l), [c, a, b, &joined] { c->forward(*a, *b, joined); },
-                      // The decoder's use of skip l comes last in the forward pass, so its backward
-                      // runs first and overwrites; the pool's backward then accumulates.
-                      [c, gradJoined, gradA, gradB] { c->backward(*gradJoined, *gradA, *gradB, false); }});
-    cur = &joined;
-    gradCur = gradJoined;
-    channels = 2 * outChannels;
-    addConvs(config.convsPerLevel, outChannels);
+    const EncoderLevel& matching = *encoder_[l - 1];  // its input is skip l
+    level->skip = matching.skip;
+    level->dSkip = matching.dSkip;
+    level->concatName = "concat" + std::to_string(l);
+    const ImageShape half{n, size, size, spec.cout};
+    level->concat = std::make_unique<ChannelConcat>(ctx, half, half);
+    level->joined = floats(level->concat->outShape().count());
+    level->dJoined = gradFloats(level->concat->outShape().count());
+    x = &level->joined;
+    dx = &level->dJoined;
+    level->convs.reserve(config.convsPerLevel);  // no reallocation: x and dx point into it
+    for (int c = 1; c <= config.convsPerLevel; ++c) {
+      level->convs.push_back(conv("dec" + std::to_string(l) + "_conv" + std::to_string(c), x, dx, size));
+      x = &level->convs.back().y;
+      dx = &level->convs.back().dy;
+    }
+    decoder_.push_back(std::move(level));
   }
 
-  // --- final 1x1 conv f -> 1: the heat-map
-  {
-    Conv2dShape cs;
-    cs.n = n, cs.h = w, cs.w = w, cs.cin = config.f, cs.cout = 1, cs.kernel = 1, cs.relu = false;
-    Node& fin = makeNode(cur, gradCur, cs.outputCount(), nullptr);
-    fin.conv = std::make_unique<Conv2d>(ctx_, cs);
-    heatmap_ = fin.output;
-  }
-  if (next != layers_.size()) throw clps::Error("UNet4d: internal error, layer table and graph disagree");
+  // 5. final_1x1: f -> 1, no ReLU: the heat-map [n][w][w].
+  final_ = std::make_unique<Layer<Conv2d>>(conv("final_1x1", x, dx, w));
+  if (used != layers_.size()) throw clps::Error("UNet4d: internal error, layer table and graph disagree");
 }
+
+void UNet4d::forward(const cl::Buffer& input) {
+  if (input.bytes() < inputCount() * sizeof(float))
+    throw clps::Error("UNet4d::forward: input buffer holds " + std::to_string(input.bytes() / 4) + " floats, need " +
+                      std::to_string(inputCount()));
+  input_ = input;
+  if (front_) front_->forward(input, &timer_);  // 1. -> skip 1
+  for (auto& level : encoder_) {                 // 2-3. encoder, bottleneck
+    timer_.run(level->poolName, "forward", [&] { level->pool->forward(*level->skip, level->pooled); });
+    for (auto& conv : level->convs) conv.forward(timer_);
+  }
+  for (auto& level : decoder_) {  // 4. decoder
+    level->up.forward(timer_);
+    timer_.run(level->concatName, "forward", [&] { level->concat->forward(level->up.y, *level->skip, level->joined); });
+    for (auto& conv : level->convs) conv.forward(timer_);
+  }
+  final_->forward(timer_);  // 5. the heat-map
+}
+
+void UNet4d::backward(const cl::Buffer& gradHeatmap) {
+  if (mode_ != Mode::Training) throw clps::Error("UNet4d::backward: the network was built for inference");
+  final_->dy.copyFrom(gradHeatmap, heatmapCount() * sizeof(float));
+  final_->backward(timer_);  // 5.
+  for (auto level = decoder_.rbegin(); level != decoder_.rend(); ++level) {  // 4. decoder, l = 1 .. B
+    auto& d = **level;
+    for (auto conv = d.convs.rbegin(); conv != d.convs.rend(); ++conv) conv->backward(timer_);
+    // The decoder's use of skip l comes last in the forward pass, so its backward runs first and
+    // overwrites d skip; the pool's backward then accumulates into it.
+    timer_.run(d.concatName, "backward", [&] { d.concat->backward(d.dJoined, d.up.dy, *d.dSkip, false); });
+    d.up.backward(timer_);
+  }
+  for (auto level = encoder_.rbegin(); level != encoder_.rend(); ++level) {  // 3-2. bottleneck, encoder
+    auto& e = **level;
+    for (auto conv = e.convs.rbegin(); conv != e.convs.rend(); ++conv) conv->backward(timer_);
+    timer_.run(e.poolName, "backward", [&] { e.pool->backward(*e.skip, e.dPooled, *e.dSkip, true); });
+  }
+  front_->backward(input_, &timer_);  // 1.
+}
+
+const cl::Buffer& UNet4d::heatmap() const { return final_->y; }
 
 void UNet4d::setWeights(const std::vector<float>& dense) {
   if (dense.size() != config_.parameterCount())
@@ -238,7 +369,6 @@ void UNet4d::setWeights(const std::vector<float>& dense) {
                       std::to_string(config_.parameterCount()) + " parameters (" + config_.describe() + ")");
   weights_.write(deviceFromDense(dense));
 }
-
 
 std::vector<float> UNet4d::denseFromDevice(const std::vector<float>& deviceLayout) const {
   if (deviceLayout.size() != deviceCount_) throw clps::Error("UNet4d::denseFromDevice: wrong size");
@@ -256,63 +386,34 @@ std::vector<float> UNet4d::deviceFromDense(const std::vector<float>& dense) cons
   return device;
 }
 
-std::vector<float> UNet4d::weights() const {
-  return denseFromDevice(weights_.readAll<float>());
-}
-std::vector<float> UNet4d::gradients() const {
-  return denseFromDevice(gradients_.readAll<float>());
-}
+std::vector<float> UNet4d::weights() const { return denseFromDevice(weights_.readAll<float>()); }
+std::vector<float> UNet4d::gradients() const { return denseFromDevice(gradients_.readAll<float>()); }
 
-void UNet4d::forward(const cl::Buffer& input) {
-  if (input.bytes() < inputCount() * sizeof(float))
-    throw clps::Error("UNet4d::forward: input buffer holds " + std::to_string(input.bytes() / 4) + " floats, need " +
-                      std::to_string(inputCount()));
-  input_ = input;
-  for (size_t i = 0; i < steps_.size(); ++i) runStep(i, true);
-}
-
-void UNet4d::setProfiling(bool on) {
-  profiling_ = on;
-  times_.clear();
-  for (const auto& s : steps_) {
-    times_.push_back({s.name + " forward", 0});
-    times_.push_back({s.name + " backward", 0});
-  }
-}
-
-void UNet4d::runStep(size_t index, bool forward) {
-  const Step& s = steps_[index];
-  if (!profiling_) return forward ? s.forward() : s.backward();
-  ctx_.finish();
-  const auto t0 = std::chrono::steady_clock::now();
-  forward ? s.forward() : s.backward();
-  ctx_.finish();
-  times_[2 * index + (forward ? 0 : 1)].seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-const cl::Buffer& UNet4d::heatmap() const { return *heatmap_; }
-
-void UNet4d::backward(const cl::Buffer& gradHeatmap) {
-  if (mode_ != Mode::Training) throw clps::Error("UNet4d::backward: the network was built for inference");
-  nodes_.back()->gradOutput->copyFrom(gradHeatmap, heatmapCount() * sizeof(float));
-  for (size_t i = steps_.size(); i-- > 0;) runStep(i, false);
-}
-
-cl::Buffer UNet4d::layerWeights(const std::string& layerName) const {
+LayerParams UNet4d::params(const std::string& layerName) const {
   for (size_t i = 0; i < layers_.size(); ++i)
-    if (layers_[i].name == layerName)
-      return weights_.view(deviceOffsets_[i] * sizeof(float), layers_[i].weightCount() * sizeof(float));
+    if (layers_[i].name == layerName) {
+      const size_t offset = deviceOffsets_[i] * sizeof(float), bytes = layers_[i].weightCount() * sizeof(float);
+      return {weights_.view(offset, bytes), gradients_.view(offset, bytes)};
+    }
   throw clps::Error("UNet4d: no layer named " + layerName);
 }
 
+LayerParamsOf UNet4d::layerParams() const {
+  return [this](const std::string& layerName) { return params(layerName); };
+}
+
 const cl::Buffer& UNet4d::activation(const std::string& layerName) const {
-  for (const auto& n : nodes_)
-    if (n->spec.name == layerName) {
-      if (!n->output)  // the first photometric convolution's, fused away
-        throw clps::Error("UNet4d: layer " + layerName + " keeps no activation (the first pair runs fused)");
-      return *n->output;
-    }
+  if (front_)
+    if (const cl::Buffer* a = front_->activation(layerName)) return *a;
+  for (const auto& e : encoder_)
+    for (const auto& c : e->convs)
+      if (c.name == layerName) return c.y;
+  for (const auto& d : decoder_) {
+    if (d->up.name == layerName) return d->up.y;
+    for (const auto& c : d->convs)
+      if (c.name == layerName) return c.y;
+  }
+  if (final_->name == layerName) return final_->y;
   throw clps::Error("UNet4d: no layer named " + layerName);
 }
 

@@ -1,5 +1,7 @@
-// The whole network of docs/method on the device: the separable 4D part, the bias-free U-Net and
-// its heat-map output, forward and backward, for one batch size fixed at construction.
+// The network of docs/method.md on the device, forward and backward, for one batch size fixed at
+// construction: the separable 4D front (Front4d), the bias-free U-Net and its heat-map output.
+// src/nn/unet4d.cpp lists the layers in order: Front4d::forward and backward, then
+// UNet4d::forward and backward; the constructors build what they run, once.
 //
 // All weights live in one flat device buffer (and their gradients in another), each layer at an
 // offset aligned for sub-buffer views, so the optimiser updates every parameter with one kernel.
@@ -17,13 +19,87 @@
 
 namespace clps::nn {
 
+class Conv2d;
+
+// One layer's weights and weight gradients: views into a network's flat buffers.
+struct LayerParams {
+  cl::Buffer weights, gradients;
+};
+using LayerParamsOf = std::function<LayerParams(const std::string& layerName)>;
+
+// Wall time per named step, summed since the last reset, when on; each timed step then waits for
+// the queue before and after, so a profiled pass is slower than an unprofiled one. Off, run()
+// only calls the step.
+class StepTimer {
+ public:
+  struct StepTime {
+    std::string name;  // "enc1_conv1 forward", "pool2 backward", ...
+    double seconds = 0;
+  };
+  explicit StepTimer(cl::Context& ctx) : ctx_(ctx) {}
+  void reset(bool on) {
+    on_ = on;
+    times_.clear();
+  }
+  template <class Step>
+  void run(const std::string& name, const char* pass, Step&& step) {
+    if (!on_) return step();
+    timed(name + " " + pass, step);
+  }
+  const std::vector<StepTime>& times() const { return times_; }
+
+ private:
+  void timed(const std::string& name, const std::function<void()>& step);
+  cl::Context& ctx_;
+  bool on_ = false;
+  std::vector<StepTime> times_;  // in the order the steps first ran
+};
+
+// The separable 4D front (docs/method.md, network step 1): (b-1)/2 pairs conv{k}_obs (3x3 'same'
+// over the map axes) and conv{k}_spatial (3x3 'valid' over the neighbourhood axes, ReLU), each
+// pair shrinking the neighbourhood grid by 2:
+//   x [n][side][side][w][w][1] -> y [n][side-b+1][side-b+1][w][w][f]
+// side = b: one sample per patch (UNet4d; y is skip 1); side = T + b - 1: a T x T tile of pixels
+// evaluated fully-convolutionally (Unet4dEstimator), neighbours sharing the work.
+// The fused forms are chosen here, once: the first pair (one input channel) runs as one
+// FusedConv4d forward and, in training, one FirstConv4dBackward, so its intermediate and that
+// intermediate's gradient never reach memory; later pairs run as their two ops (their fused tile
+// form measured slower, docs/kernels.md).
+class Front4d {
+ public:
+  // `params` gives each front layer's weights (and, when training, gradients) by name.
+  Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int side, bool training,
+          const LayerParamsOf& params);
+  ~Front4d();
+  Front4d(const Front4d&) = delete;
+  Front4d& operator=(const Front4d&) = delete;
+
+  size_t inputCount() const;   // batch * side * side * w * w
+  size_t outputCount() const;  // batch * (side-b+1)^2 * w * w * f
+  void forward(const cl::Buffer& x, StepTimer* timer = nullptr);
+  // Every front weight gradient from gradOutput() (d loss / d output(), turned in place into the
+  // gradient w.r.t. the last ReLU's input); x is the last forward's. Training only.
+  void backward(const cl::Buffer& x, StepTimer* timer = nullptr);
+  const cl::Buffer& output() const;
+  cl::Buffer& gradOutput();
+  // A front layer's output (conv{k}_spatial: after its ReLU); null when `layerName` is no front
+  // layer; throws for the first pair's conv1_obs, whose output never exists (fused).
+  const cl::Buffer* activation(const std::string& layerName) const;
+
+ private:
+  struct Pair;
+  std::vector<std::unique_ptr<Pair>> pairs_;
+  size_t inputCount_ = 0;
+  StepTimer idle_;  // when the caller times nothing
+};
+
 class UNet4d {
  public:
   enum class Mode {
     Training,   // input: patches [batch][b][b][w][w][1]; forward and backward
     Inference,  // input: patches; forward only (no gradient buffers: half the memory)
-    // input: the 4D part's output [batch][w][w][f], computed elsewhere (fully-convolutional image
-    // inference, nn/image_inference.hpp); forward only; the 4D layers' weights still live here.
+    // input: the 4D front's output [batch][w][w][f], computed by a Front4d elsewhere (the
+    // fully-convolutional path of Unet4dEstimator, on this network's layerParams()); forward only.
     FeaturesInference,
   };
   UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode = Mode::Training);
@@ -57,31 +133,26 @@ class UNet4d {
   // (overwritten). Needs the activations of the last forward().
   void backward(const cl::Buffer& gradHeatmap);
 
-  // Per-step wall times (seconds, summed since the last reset) when profiling is on: every op
-  // then waits for its own completion, so the total is slower than an unprofiled run.
-  void setProfiling(bool on);
-  struct StepTime {
-    std::string name;  // "enc1_conv1 forward", "pool2 backward", ...
-    double seconds = 0;
-  };
-  const std::vector<StepTime>& stepTimes() const { return times_; }
+  // Per-step wall times (seconds, summed since the last reset) when profiling is on (StepTimer).
+  using StepTime = StepTimer::StepTime;
+  void setProfiling(bool on) { timer_.reset(on); }
+  const std::vector<StepTime>& stepTimes() const { return timer_.times(); }
 
-  // The device weights of one layer (a view into deviceWeights()).
-  cl::Buffer layerWeights(const std::string& layerName) const;
+  // One layer's views into deviceWeights() and deviceGradients(); layerParams() binds them by name
+  // (for a Front4d built on these weights).
+  LayerParams params(const std::string& layerName) const;
+  LayerParamsOf layerParams() const;
+  cl::Buffer layerWeights(const std::string& layerName) const { return params(layerName).weights; }
 
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging;
   // throws for conv1_obs (the first pair runs fused in every mode, that output never exists).
   const cl::Buffer& activation(const std::string& layerName) const;
 
  private:
-  struct Node;
-  struct Step {
-    std::string name;
-    std::function<void()> forward, backward;
-  };
-  void runStep(size_t index, bool forward);
-  bool profiling_ = false;
-  std::vector<StepTime> times_;  // 2 per step: forward then backward
+  template <class Op>
+  struct Layer;
+  struct EncoderLevel;
+  struct DecoderLevel;
   cl::Context& ctx_;
   ModelConfig config_;
   int batch_;
@@ -91,12 +162,11 @@ class UNet4d {
   size_t deviceCount_ = 0;
   cl::Buffer weights_, gradients_;
   cl::Buffer input_;  // the buffer of the current forward() (a retained handle, not a copy)
-  std::vector<std::unique_ptr<Node>> nodes_;
-  std::vector<std::shared_ptr<void>> ops_;  // pools, concatenations: owned here, used by steps_
-  std::vector<std::unique_ptr<cl::Buffer>> buffers_;
-  std::vector<Step> steps_;
-  const cl::Buffer* heatmap_ = nullptr;
-  cl::Buffer& allocate(size_t floats);
+  StepTimer timer_;
+  std::unique_ptr<Front4d> front_;  // null in FeaturesInference
+  std::vector<std::unique_ptr<EncoderLevel>> encoder_;  // levels 1 .. B (B: the bottleneck)
+  std::vector<std::unique_ptr<DecoderLevel>> decoder_;  // levels B .. 1
+  std::unique_ptr<Layer<Conv2d>> final_;  // final_1x1: the heat-map
 };
 
 }  // namespace clps::nn
