@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -35,6 +34,152 @@ void appendBounded(std::vector<std::pair<int64_t, double>>& curve, int64_t step,
     for (size_t i = 0; i < curve.size(); i += 2) half.push_back(curve[i]);
     curve.swap(half);
   }
+}
+
+// Where a run stands: what a checkpoint stores beside the weights and the optimiser state.
+struct RunState {
+  int64_t steps = 0, samples = 0, nextBatch = 0;
+  double elapsedBefore = 0;  // seconds of the run before this process
+  std::vector<std::pair<int64_t, double>> lossCurve;
+  std::vector<ValidationPoint> validation;
+  nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
+};
+
+// A checkpoint's state, after checking that it continues this run's data stream exactly.
+RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
+  const std::string from = o.resumeFrom.string();
+  if (!m.optimiserState)
+    throw clps::Error("cannot resume from " + from + ": it holds no optimiser state (a model, not a checkpoint)");
+  const auto& st = m.trainingState;
+  RunState r;
+  try {
+    if (st.at("batch").get<int>() != o.batch || st.at("seed").get<uint64_t>() != o.seed)
+      throw clps::Error("cannot resume from " + from + ": it was trained with batch " +
+                        std::to_string(st.at("batch").get<int>()) + " and seed " +
+                        std::to_string(st.at("seed").get<uint64_t>()) +
+                        "; resume with the same values so the data stream continues exactly");
+    // The data source is part of the stream: resuming must keep it.
+    const bool wasCaptured = m.dataRecipe.contains("objects");
+    if (wasCaptured != static_cast<bool>(o.data.captured) ||
+        (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o.data.captured->names()))
+      throw clps::Error("the training data differ from the checkpoint's (" + from + ": " +
+                        (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
+                        "); resume with the same --data");
+    // So is the recipe: the same stream position under another recipe is other data.
+    const nlohmann::json recipe = Trainer::dataRecipe(o.data);
+    if (m.dataRecipe != recipe)
+      throw clps::Error("cannot resume from " + from + ": it was trained on another data recipe (the file's: " +
+                        m.dataRecipe.dump() + "; this build's: " + recipe.dump() +
+                        "); start a new run from its weights with --init");
+    if (st.contains("initialised_from")) r.initialisedFrom = st["initialised_from"];
+    r.steps = st.at("step").get<int64_t>();
+    r.samples = st.at("samples_seen").get<int64_t>();
+    r.nextBatch = st.at("next_batch").get<int64_t>();
+    r.elapsedBefore = st.at("elapsed_seconds").get<double>();
+    for (const auto& v : st.at("validation"))
+      r.validation.push_back({v.at(0).get<int64_t>(), v.at(1).get<int64_t>(), v.at(2).get<double>(), v.at(3).get<double>()});
+    for (const auto& p : st.at("loss_curve")) r.lossCurve.emplace_back(p.at(0).get<int64_t>(), p.at(1).get<double>());
+  } catch (const nlohmann::json::exception& e) {
+    throw clps::Error("cannot resume from " + from + ": bad training state: " + e.what());
+  }
+  return r;
+}
+
+// The run's starting point: a checkpoint (--resume), another model's weights (--init: a fresh
+// optimiser state and data stream), or Glorot-uniform weights; loaded into `step`.
+RunState startingState(const TrainerOptions& o, nn::TrainingStep& step) {
+  if (!o.resumeFrom.empty()) {
+    const auto m = nn::ModelFile::load(o.resumeFrom, &o.model);
+    RunState r = resumedState(o, m);
+    step.net().setWeights(m.weights);
+    step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
+    return r;
+  }
+  RunState r;
+  if (!o.initFrom.empty()) {
+    const auto m = nn::ModelFile::load(o.initFrom, &o.model);
+    step.net().setWeights(m.weights);
+    r.initialisedFrom = {{"file", o.initFrom.filename().string()}, {"step", m.step}, {"samples_seen", m.samplesSeen}};
+  } else {
+    step.net().setWeights(nn::glorotUniformInit(o.model, o.seed));
+  }
+  return r;
+}
+
+const char* kCsvHeader = "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
+
+// log.csv, appended to on a resume. The log keeps the lines up to the checkpoint's step: after a
+// crash it may run past it, and the resumed run writes those steps again. (A log from another
+// folder is not carried over.)
+std::ofstream openLog(const std::filesystem::path& csvPath, bool resuming, int64_t steps) {
+  if (resuming) {
+    std::ifstream old(csvPath);
+    std::string kept = kCsvHeader, line;
+    while (std::getline(old, line))
+      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && std::stoll(line) <= steps)
+        kept += line + "\n";
+    writeFileAtomically(csvPath, kept);
+  }
+  std::ofstream csv(csvPath, resuming ? std::ios::app : std::ios::trunc);
+  if (!csv) throw clps::Error("cannot write " + csvPath.string());
+  if (!resuming) csv << kCsvHeader;
+  return csv;
+}
+
+// The model file of the run now: weights, and with `withState` the optimiser state and the
+// training state a resume continues from.
+nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const RunState& r, int64_t nextBatch,
+                       double elapsed, bool withState) {
+  nn::ModelFile m;
+  m.config = o.model;
+  m.weights = step.net().weights();
+  if (withState) m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
+  m.step = r.steps;
+  m.samplesSeen = r.samples;
+  m.dataRecipe = Trainer::dataRecipe(o.data);
+  nlohmann::json val = nlohmann::json::array(), curve = nlohmann::json::array();
+  for (const auto& v : r.validation) val.push_back({v.step, v.samples, v.seconds, v.meanAngularError});
+  for (const auto& p : r.lossCurve) curve.push_back({p.first, p.second});
+  m.trainingState = {{"step", r.steps},
+                     {"samples_seen", r.samples},
+                     {"next_batch", nextBatch},
+                     {"batch", o.batch},
+                     {"seed", o.seed},
+                     {"learning_rate", o.schedule.at(r.samples)},
+                     {"schedule", {{"base", o.schedule.base}, {"decay", o.schedule.decay}, {"every_samples", o.schedule.everySamples}}},
+                     {"elapsed_seconds", elapsed},
+                     {"validation", val},
+                     {"loss_curve", curve}};
+  if (!r.initialisedFrom.is_null()) m.trainingState["initialised_from"] = r.initialisedFrom;
+  return m;
+}
+
+// The steps since the last log row.
+struct LogWindow {
+  Clock::time_point start = Clock::now();
+  int64_t samples = 0;
+  double loss = 0;
+  int steps = 0;
+};
+
+// The progress line on stderr: rate, loss, learning rate, last validation, time, estimate left.
+std::string progressLine(const TrainerOptions& o, const RunState& r, double rate, double meanLoss, double lr,
+                         double elapsed, int64_t firstStep) {
+  std::ostringstream line;
+  line << "step " << r.steps << " | " << r.samples << " samples | " << std::fixed << std::setprecision(1) << rate
+       << " samples/s | loss " << std::setprecision(5) << meanLoss << " | lr " << std::scientific
+       << std::setprecision(2) << lr << std::fixed;
+  if (!r.validation.empty())
+    line << " | val " << std::setprecision(2) << r.validation.back().meanAngularError << " deg (step "
+         << r.validation.back().step << ")";
+  line << " | " << hms(elapsed) << " elapsed";
+  double left = -1;
+  const double perStep = (elapsed - r.elapsedBefore) / std::max<int64_t>(1, r.steps - firstStep);
+  if (o.maxSteps > 0) left = (o.maxSteps - r.steps) * perStep;
+  if (o.maxSamples > 0) left = std::max(left, (o.maxSamples - r.samples) / double(o.batch) * perStep);
+  if (o.maxSeconds > 0) left = left < 0 ? o.maxSeconds - elapsed : std::min(left, o.maxSeconds - elapsed);
+  if (left >= 0) line << ", ~" << hms(left) << " left";
+  return line.str();
 }
 
 }  // namespace
@@ -99,141 +244,51 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   fs::create_directories(o_.outDir, ec);
   if (ec) throw clps::Error("cannot create the output folder " + o_.outDir.string() + ": " + ec.message());
   const fs::path checkpointPath = o_.outDir / "checkpoint.safetensors";
-  const fs::path csvPath = o_.outDir / "log.csv";
 
   nn::TrainingStep step(ctx_, o_.model, o_.batch);
-  TrainerResult result;
-  int64_t steps = 0, samples = 0, nextBatch = 0;
-  double elapsedBefore = 0;
-  std::vector<std::pair<int64_t, double>> lossCurve;
-  nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
-
-  if (!o_.resumeFrom.empty()) {
-    const auto m = nn::ModelFile::load(o_.resumeFrom, &o_.model);
-    if (!m.optimiserState)
-      throw clps::Error("cannot resume from " + o_.resumeFrom.string() + ": it holds no optimiser state (a model, not a checkpoint)");
-    const auto& st = m.trainingState;
-    try {
-      if (st.at("batch").get<int>() != o_.batch || st.at("seed").get<uint64_t>() != o_.seed)
-        throw clps::Error("cannot resume from " + o_.resumeFrom.string() + ": it was trained with batch " +
-                          std::to_string(st.at("batch").get<int>()) + " and seed " +
-                          std::to_string(st.at("seed").get<uint64_t>()) +
-                          "; resume with the same values so the data stream continues exactly");
-      // The data source is part of the stream: resuming must keep it.
-      const bool wasCaptured = m.dataRecipe.contains("objects");
-      if (wasCaptured != static_cast<bool>(o_.data.captured) ||
-          (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o_.data.captured->names()))
-        throw clps::Error("the training data differ from the checkpoint's (" + o_.resumeFrom.string() + ": " +
-                          (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
-                          "); resume with the same --data");
-      // So is the recipe: the same stream position under another recipe is other data.
-      const nlohmann::json recipe = dataRecipe(o_.data);
-      if (m.dataRecipe != recipe)
-        throw clps::Error("cannot resume from " + o_.resumeFrom.string() +
-                          ": it was trained on another data recipe (the file's: " + m.dataRecipe.dump() +
-                          "; this build's: " + recipe.dump() + "); start a new run from its weights with --init");
-      if (st.contains("initialised_from")) initialisedFrom = st["initialised_from"];
-      steps = st.at("step").get<int64_t>();
-      samples = st.at("samples_seen").get<int64_t>();
-      nextBatch = st.at("next_batch").get<int64_t>();
-      elapsedBefore = st.at("elapsed_seconds").get<double>();
-      for (const auto& v : st.at("validation"))
-        result.validation.push_back({v.at(0).get<int64_t>(), v.at(1).get<int64_t>(), v.at(2).get<double>(), v.at(3).get<double>()});
-      for (const auto& p : st.at("loss_curve")) lossCurve.emplace_back(p.at(0).get<int64_t>(), p.at(1).get<double>());
-    } catch (const nlohmann::json::exception& e) {
-      throw clps::Error("cannot resume from " + o_.resumeFrom.string() + ": bad training state: " + e.what());
-    }
-    step.net().setWeights(m.weights);
-    step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
-  } else if (!o_.initFrom.empty()) {
-    // Fine-tuning: another run's weights, a fresh optimiser state and data stream.
-    const auto m = nn::ModelFile::load(o_.initFrom, &o_.model);
-    step.net().setWeights(m.weights);
-    initialisedFrom = {{"file", o_.initFrom.filename().string()}, {"step", m.step}, {"samples_seen", m.samplesSeen}};
-  } else {
-    step.net().setWeights(nn::glorotUniformInit(o_.model, o_.seed));
-  }
-
-  render::BatchPipeline pipeline(o_.data, nextBatch);
+  RunState r = startingState(o_, step);
+  render::BatchPipeline pipeline(o_.data, r.nextBatch);
   const ValidationSet validation(validationConfig(o_.seed, o_.data.maps, o_.dataThreads), o_.validationSamples);
-
-  static const char* kCsvHeader = "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
-  if (!o_.resumeFrom.empty()) {
-    // The log keeps the lines up to the checkpoint's step: after a crash it may run past it, and
-    // the resumed run writes those steps again. (A log from another folder is not carried over.)
-    std::ifstream old(csvPath);
-    std::string kept = kCsvHeader, line;
-    while (std::getline(old, line))
-      if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && std::stoll(line) <= steps)
-        kept += line + "\n";
-    writeFileAtomically(csvPath, kept);
-  }
-  std::ofstream csv(csvPath, o_.resumeFrom.empty() ? std::ios::trunc : std::ios::app);
-  if (!csv) throw clps::Error("cannot write " + csvPath.string());
-  if (o_.resumeFrom.empty()) csv << kCsvHeader;
+  std::ofstream csv = openLog(o_.outDir / "log.csv", !o_.resumeFrom.empty(), r.steps);
 
   const auto start = Clock::now();
-  auto elapsed = [&] { return elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };
-  std::function<void(const fs::path&, bool)> saveCheckpoint;
+  auto elapsed = [&] { return r.elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };
+  auto save = [&](const fs::path& path, bool withState) {
+    snapshot(o_, step, r, pipeline.nextBatchIndex(), elapsed(), withState).save(path);
+  };
   // best.safetensors: the weights of the lowest validation error so far (model selection on the
   // synthetic validation set; after a resume, "so far" includes the history before it).
   auto validate = [&] {
     const double err = validation.meanAngularError(ctx_, step.net());
     bool best = true;
-    for (const auto& v : result.validation) best &= err < v.meanAngularError;
-    result.validation.push_back({steps, samples, elapsed(), err});
-    if (best && steps > 0) saveCheckpoint(o_.outDir / "best.safetensors", false);
+    for (const auto& v : r.validation) best &= err < v.meanAngularError;
+    r.validation.push_back({r.steps, r.samples, elapsed(), err});
+    if (best && r.steps > 0) save(o_.outDir / "best.safetensors", false);
     return err;
-  };
-  saveCheckpoint = [&](const fs::path& path, bool withState) {
-    nn::ModelFile m;
-    m.config = o_.model;
-    m.weights = step.net().weights();
-    if (withState) m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
-    m.step = steps;
-    m.samplesSeen = samples;
-    m.dataRecipe = dataRecipe(o_.data);
-    nlohmann::json val = nlohmann::json::array(), curve = nlohmann::json::array();
-    for (const auto& v : result.validation) val.push_back({v.step, v.samples, v.seconds, v.meanAngularError});
-    for (const auto& p : lossCurve) curve.push_back({p.first, p.second});
-    m.trainingState = {{"step", steps},
-                       {"samples_seen", samples},
-                       {"next_batch", pipeline.nextBatchIndex()},
-                       {"batch", o_.batch},
-                       {"seed", o_.seed},
-                       {"learning_rate", o_.schedule.at(samples)},
-                       {"schedule", {{"base", o_.schedule.base}, {"decay", o_.schedule.decay}, {"every_samples", o_.schedule.everySamples}}},
-                       {"elapsed_seconds", elapsed()},
-                       {"validation", val},
-                       {"loss_curve", curve}};
-    if (!initialisedFrom.is_null()) m.trainingState["initialised_from"] = initialisedFrom;
-    m.save(path);
   };
   // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
   // and, on request, the curves.
   auto saveAll = [&] {
-    saveCheckpoint(checkpointPath, true);
-    saveCheckpoint(o_.outDir / "model.safetensors", false);
-    if (o_.plot) plotCurves(o_.outDir / "curves.png", lossCurve, result.validation);
+    save(checkpointPath, true);
+    save(o_.outDir / "model.safetensors", false);
+    if (o_.plot) plotCurves(o_.outDir / "curves.png", r.lossCurve, r.validation);
   };
 
-  if (result.validation.empty()) {
+  if (r.validation.empty()) {
     const double err = validate();
     if (!o_.quiet) std::cerr << "validation before training: " << std::fixed << std::setprecision(2) << err << " deg mean angular error on "
                              << validation.size() << " samples\n";
   }
 
+  TrainerResult result;
   cl::Buffer input(ctx_, step.net().inputCount() * sizeof(float));
   cl::Buffer normals(ctx_, static_cast<size_t>(o_.batch) * 3 * sizeof(float));
   render::Batch batch;
-  auto lastCheckpoint = Clock::now(), lastLine = Clock::now(), windowStart = Clock::now();
-  int64_t windowSamples = 0;
-  double windowLoss = 0;
-  int windowSteps = 0;
-  const int64_t firstStep = steps;
-
+  auto lastCheckpoint = Clock::now(), lastLine = Clock::now();
+  LogWindow window;
+  const int64_t firstStep = r.steps;
   auto done = [&] {
-    return (o_.maxSteps > 0 && steps >= o_.maxSteps) || (o_.maxSamples > 0 && samples >= o_.maxSamples) ||
+    return (o_.maxSteps > 0 && r.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r.samples >= o_.maxSamples) ||
            (o_.maxSeconds > 0 && elapsed() >= o_.maxSeconds);
   };
   while (!done()) {
@@ -244,48 +299,33 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
     pipeline.next(batch);
     input.write(batch.maps);
     normals.write(batch.normals);
-    const double lr = o_.schedule.at(samples);
+    const double lr = o_.schedule.at(r.samples);
     step.run(input, normals, static_cast<float>(lr));
     const double loss = step.lastLoss();
     if (!std::isfinite(loss))
-      throw clps::Error("training diverged: the loss is " + std::to_string(loss) + " at step " + std::to_string(steps + 1));
-    ++steps;
-    samples += o_.batch;
+      throw clps::Error("training diverged: the loss is " + std::to_string(loss) + " at step " + std::to_string(r.steps + 1));
+    ++r.steps;
+    r.samples += o_.batch;
     result.losses.push_back(loss);
     result.lastLoss = loss;
-    windowLoss += loss, ++windowSteps, windowSamples += o_.batch;
+    window.loss += loss, ++window.steps, window.samples += o_.batch;
 
-    const bool validateNow = o_.validateEverySteps > 0 && steps % o_.validateEverySteps == 0;
-    double valErr = -1;
-    if (validateNow) valErr = validate();
-    if (steps % o_.logEverySteps == 0 || validateNow) {
-      const double rate = windowSamples / std::chrono::duration<double>(Clock::now() - windowStart).count();
-      const double meanLoss = windowLoss / windowSteps;
-      appendBounded(lossCurve, steps, meanLoss);
-      csv << steps << ',' << samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
+    const bool validateNow = o_.validateEverySteps > 0 && r.steps % o_.validateEverySteps == 0;
+    const double valErr = validateNow ? validate() : -1;
+    if (r.steps % o_.logEverySteps == 0 || validateNow) {
+      const double rate = window.samples / std::chrono::duration<double>(Clock::now() - window.start).count();
+      const double meanLoss = window.loss / window.steps;
+      appendBounded(r.lossCurve, r.steps, meanLoss);
+      csv << r.steps << ',' << r.samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
           << std::scientific << std::setprecision(4) << lr << ',' << meanLoss << ',' << std::fixed << std::setprecision(2)
           << rate << ',';
       if (valErr >= 0) csv << std::setprecision(3) << valErr;
       csv << '\n' << std::flush;
       if (!o_.quiet && (validateNow || Clock::now() - lastLine > std::chrono::seconds(5))) {
         lastLine = Clock::now();
-        std::ostringstream line;
-        line << "step " << steps << " | " << samples << " samples | " << std::fixed << std::setprecision(1) << rate
-             << " samples/s | loss " << std::setprecision(5) << meanLoss << " | lr " << std::scientific
-             << std::setprecision(2) << lr << std::fixed;
-        if (!result.validation.empty())
-          line << " | val " << std::setprecision(2) << result.validation.back().meanAngularError << " deg (step "
-               << result.validation.back().step << ")";
-        line << " | " << hms(elapsed()) << " elapsed";
-        double left = -1;
-        const double perStep = (elapsed() - elapsedBefore) / std::max<int64_t>(1, steps - firstStep);
-        if (o_.maxSteps > 0) left = (o_.maxSteps - steps) * perStep;
-        if (o_.maxSamples > 0) left = std::max(left, (o_.maxSamples - samples) / double(o_.batch) * perStep);
-        if (o_.maxSeconds > 0) left = left < 0 ? o_.maxSeconds - elapsed() : std::min(left, o_.maxSeconds - elapsed());
-        if (left >= 0) line << ", ~" << hms(left) << " left";
-        std::cerr << line.str() << std::endl;
+        std::cerr << progressLine(o_, r, rate, meanLoss, lr, elapsed(), firstStep) << std::endl;
       }
-      windowStart = Clock::now(), windowSamples = 0, windowLoss = 0, windowSteps = 0;
+      window = LogWindow{};
     }
     if (std::chrono::duration<double>(Clock::now() - lastCheckpoint).count() >= o_.checkpointEverySeconds) {
       saveAll();
@@ -293,13 +333,14 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
     }
   }
 
-  if (!result.interrupted && (result.validation.empty() || result.validation.back().step != steps)) validate();
+  if (!result.interrupted && (r.validation.empty() || r.validation.back().step != r.steps)) validate();
   saveAll();
-  result.steps = steps;
-  result.samples = samples;
+  result.steps = r.steps;
+  result.samples = r.samples;
   result.seconds = elapsed();
+  result.validation = r.validation;
   if (!o_.quiet)
-    std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << steps << " (" << samples
+    std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r.steps << " (" << r.samples
               << " samples, " << hms(result.seconds) << "); checkpoint: " << checkpointPath.string()
               << (result.interrupted ? " (resume with --resume " + checkpointPath.string() + ")" : "") << "\n";
   return result;
