@@ -3,7 +3,6 @@
 // backwardWeights, at the chosen batch sizes; JSON records with the fraction of the FMA peak
 // measured in the same run (measurePeak).
 #include <algorithm>
-#include <ctime>
 #include <iostream>
 #include <memory>
 #include <random>
@@ -28,47 +27,6 @@ struct Options {
   bool cpuTime = true;  // also report cpu_time_fraction_of_fma_peak
 };
 
-// The machine is shared, and wall-clock speed on a loaded machine says more about the neighbours
-// than about the kernel. Process CPU time (PoCL's worker threads are threads of this process) is
-// what the kernel itself consumed: the ratio of the op's FLOP per CPU-second to the FMA-peak
-// kernel's FLOP per CPU-second is a fraction of peak that other processes disturb far less
-// (they still share caches and memory bandwidth). Reported next to the wall-clock fraction.
-double cpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
-// FLOP per CPU-second of fn (which does `flop` FLOP per call and blocks), best of `rounds`.
-double flopPerCpuSecond(const std::function<void()>& fn, double flop, int rounds, double minSeconds) {
-  fn();  // warm-up
-  double best = 0;
-  for (int r = 0; r < rounds; ++r) {
-    int calls = 0;
-    const double c0 = cpuSeconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    do {
-      fn();
-      ++calls;
-    } while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < minSeconds);
-    best = std::max(best, flop * calls / (cpuSeconds() - c0));
-  }
-  return best;
-}
-
-struct CpuPeak {
-  double flopPerCpuSecond = 0;
-  explicit CpuPeak(cl::Context& ctx) {
-    cl::Kernel k = ctx.kernel("peak", "fma_peak");
-    const size_t local = 16, global = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local);
-    const int iters = 4000;
-    cl::Buffer out(ctx, global * sizeof(float));
-    k.setArgs(out, iters, 0.999f, 0.001f);
-    flopPerCpuSecond = clps::bench::flopPerCpuSecond([&] { cl::launch(ctx, k, global, local).wait(); },
-                                                     2.0 * 16 * 12 * iters * double(global), 3, 0.2);
-  }
-};
-
 cl::Buffer randomBuffer(cl::Context& ctx, size_t count, std::mt19937& rng) {
   std::uniform_real_distribution<float> u(-1.f, 1.f);
   std::vector<float> v(count);
@@ -81,7 +39,7 @@ cl::Buffer randomBuffer(cl::Context& ctx, size_t count, std::mt19937& rng) {
 // Times the three passes of `op` (Conv2d or TransposedConv2d) on random data.
 template <typename Op>
 void benchOp(cl::Context& ctx, Op& op, const std::string& family, const nn::LayerSpec& layer, const Options& o,
-             const Peak& peak, const CpuPeak& cpuPeak, nlohmann::json& records) {
+             const Peak& peak, double peakPerCpuSecond, nlohmann::json& records) {
   const auto& s = op.shape();
   std::mt19937 rng(1234);
   cl::Buffer x = randomBuffer(ctx, s.inputCount(), rng), w = randomBuffer(ctx, s.weightCount(), rng);
@@ -116,7 +74,7 @@ void benchOp(cl::Context& ctx, Op& op, const std::string& family, const nn::Laye
     j["options"] = options;
     if (o.cpuTime)
       j["cpu_time_fraction_of_fma_peak"] =
-          flopPerCpuSecond([&] { run(), ctx.finish(); }, r.flop, 3, o.seconds / 3) / cpuPeak.flopPerCpuSecond;
+          flopPerCpuSecond([&] { run(), ctx.finish(); }, r.flop, 3, o.seconds / 3) / peakPerCpuSecond;
     std::cerr << r.name << " " << s.describe() << ": " << j["gflops"].get<double>() << " GFLOP/s, "
               << j["fraction_of_fma_peak"].get<double>() << " of peak";
     if (o.cpuTime) std::cerr << ", by CPU time " << j["cpu_time_fraction_of_fma_peak"].get<double>();
@@ -131,7 +89,8 @@ int run(const Options& o) {
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx);
   std::cerr << "FMA peak " << peak.deviceFmaGflops << " GFLOP/s\n";
-  const CpuPeak cpuPeak(ctx);
+  // The CPU-time fraction (harness.hpp, processCpuSeconds) divides by the same probe.
+  const double peakPerCpuSecond = fmaPeakPerCpuSecond(ctx, 0.6);
   nn::ModelConfig config;
   config.f = o.f;
   config.w = o.w;
@@ -148,11 +107,11 @@ int run(const Options& o) {
         continue;
       if (conv) {
         nn::Conv2d op(ctx, {batch, layer.outSize, layer.outSize, layer.cin, layer.cout, layer.kernel, layer.relu});
-        benchOp(ctx, op, layer.kernel == 3 ? "conv2d_3x3" : "conv2d_1x1", layer, o, peak, cpuPeak, records);
+        benchOp(ctx, op, layer.kernel == 3 ? "conv2d_3x3" : "conv2d_1x1", layer, o, peak, peakPerCpuSecond, records);
       } else {
         nn::TransposedConv2d op(ctx,
                                 {batch, layer.outSize / 2, layer.outSize / 2, layer.cin, layer.cout, layer.relu});
-        benchOp(ctx, op, "tconv2d_3x3_s2", layer, o, peak, cpuPeak, records);
+        benchOp(ctx, op, "tconv2d_3x3_s2", layer, o, peak, peakPerCpuSecond, records);
       }
     }
   }

@@ -3,7 +3,6 @@
 // default model's shapes (w = 48, b = 5, f = 16) for each batch asked, and the forward passes of
 // the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6. JSON on stdout
 // with the FMA peak of the same run.
-#include <sys/resource.h>
 
 #include <iostream>
 #include <memory>
@@ -25,33 +24,7 @@ struct Options {
   bool backward = true;
   std::string only;  // run only the layers whose name contains this
   double peakSeconds = 0.5;
-
 };
-
-// CPU seconds this process has used (all threads, user + system).
-double processCpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-// The FMA peak kernel's FLOP per CPU-second of this process (kernels/peak.cl, the probe of
-// measurePeak). On a machine shared with other jobs, wall-clock GFLOP/s fall with the share of
-// the cores this process gets; FLOP per CPU-second of a kernel over that of the peak kernel is a
-// load-independent estimate of the fraction of peak (reported next to the wall-clock fraction).
-double fmaPeakPerCpuSecond(cl::Context& ctx, double seconds) {
-  cl::Kernel k = ctx.kernel("peak", "fma_peak");
-  const size_t local = 16;
-  const size_t global = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local);
-  const int iters = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 20000 : 200000;
-  cl::Buffer out(ctx, global * sizeof(float));
-  k.setArgs(out, iters, 0.999f, 0.001f);
-  cl::launch(ctx, k, global, local).wait();  // warm-up (code generation)
-  const double cpu0 = processCpuSeconds();
-  const Timing t = timeIt([&] { cl::launch(ctx, k, global, local).wait(); }, 3, seconds);
-  const double cpu = processCpuSeconds() - cpu0;
-  return 2.0 * 16 * 12 * static_cast<double>(iters) * global * (t.reps + 1) / cpu * 1e-9;
-}
 
 // Device buffers holding small non-zero values (no denormals, no NaN).
 cl::Buffer filled(cl::Context& ctx, size_t count, float value) {
@@ -166,7 +139,7 @@ int run(const Options& o) {
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx, o.peakSeconds);
-  const double peakPerCpu = fmaPeakPerCpuSecond(ctx, o.peakSeconds);
+  const double peakPerCpu = fmaPeakPerCpuSecond(ctx, o.peakSeconds) * 1e-9;  // GFLOP per CPU-second
   std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s, " << peakPerCpu << " GFLOP per CPU-second\n";
   Records out;
   const int b2 = o.b - 2;

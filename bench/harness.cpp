@@ -1,6 +1,7 @@
 #include "harness.hpp"
 
 #include <algorithm>
+#include <ctime>
 #include <numeric>
 
 namespace clps::bench {
@@ -29,6 +30,45 @@ Timing timeIt(const std::function<void()>& fn, int minReps, double minSeconds, i
   t.median = samples[samples.size() / 2];
   t.mean = std::accumulate(samples.begin(), samples.end(), 0.0) / samples.size();
   return t;
+}
+
+FmaProbe::FmaProbe(cl::Context& ctx) : ctx_(ctx), kernel_(ctx.kernel("peak", "fma_peak")) {
+  // Enough work-items to fill every compute unit many times over; each does 12 chains of 16-lane
+  // FMAs per iteration.
+  global_ = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local_);
+  const int iters = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 20000 : 200000;
+  out_ = cl::Buffer(ctx, global_ * sizeof(float));
+  kernel_.setArgs(out_, iters, 0.999f, 0.001f);
+  flop_ = 2.0 * 16 * 12 * static_cast<double>(iters) * static_cast<double>(global_);
+}
+
+void FmaProbe::run() { cl::launch(ctx_, kernel_, global_, local_).wait(); }
+
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+double flopPerCpuSecond(const std::function<void()>& fn, double flop, int rounds, double minSeconds) {
+  fn();  // warm-up
+  double best = 0;
+  for (int r = 0; r < rounds; ++r) {
+    int calls = 0;
+    const double c0 = processCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    do {
+      fn();
+      ++calls;
+    } while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < minSeconds);
+    best = std::max(best, flop * calls / (processCpuSeconds() - c0));
+  }
+  return best;
+}
+
+double fmaPeakPerCpuSecond(cl::Context& ctx, double seconds) {
+  FmaProbe probe(ctx);
+  return flopPerCpuSecond([&] { probe.run(); }, probe.flop(), 3, seconds / 3);
 }
 
 nlohmann::json Peak::toJson() const {

@@ -46,6 +46,32 @@ struct Peak {
 };
 Peak measurePeak(cl::Context& ctx, double secondsPerProbe = 0.5);
 
+// The FMA probe (kernels/peak.cl, fma_peak), one launch of one length: what measurePeak times and
+// what every fraction of peak divides by.
+class FmaProbe {
+ public:
+  explicit FmaProbe(cl::Context& ctx);
+  void run();                           // one launch, blocking
+  double flop() const { return flop_; }  // per launch
+
+ private:
+  cl::Context& ctx_;
+  cl::Kernel kernel_;
+  cl::Buffer out_;
+  size_t local_ = 16, global_ = 0;
+  double flop_ = 0;
+};
+
+// CPU seconds of this process (PoCL's worker threads are its threads). The machine may be shared,
+// and wall-clock speed on a loaded machine says more about the neighbours than about the kernel:
+// FLOP per CPU-second of an op over that of the FMA probe is a fraction of peak that other
+// processes disturb far less (they still share caches and memory bandwidth).
+double processCpuSeconds();
+// FLOP per CPU-second of fn (`flop` per call; fn blocks), best of `rounds` of at least minSeconds.
+double flopPerCpuSecond(const std::function<void()>& fn, double flop, int rounds, double minSeconds);
+// The FMA probe's FLOP per CPU-second, over about `seconds`.
+double fmaPeakPerCpuSecond(cl::Context& ctx, double seconds);
+
 // One kernel measurement. `flop` and `bytes` are per call (bytes: compulsory traffic, each
 // input read once and each output written once).
 struct KernelRecord {

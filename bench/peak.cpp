@@ -48,15 +48,9 @@ double measureHostFma(int threads, double seconds) {
 }
 
 double measureDeviceFma(cl::Context& ctx, double seconds) {
-  cl::Kernel k = ctx.kernel("peak", "fma_peak");
-  const size_t local = 16;
-  // Enough work-items to fill every compute unit many times over.
-  const size_t global = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local);
-  const int iters = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 20000 : 200000;
-  cl::Buffer out(ctx, global * sizeof(float));
-  k.setArgs(out, iters, 0.999f, 0.001f);
-  const Timing t = timeIt([&] { cl::launch(ctx, k, global, local).wait(); }, 3, seconds);
-  return 2.0 * 16 * 12 * static_cast<double>(iters) * global / t.min * 1e-9;
+  FmaProbe probe(ctx);
+  const Timing t = timeIt([&] { probe.run(); }, 3, seconds);
+  return probe.flop() / t.min * 1e-9;
 }
 
 std::pair<double, double> measureDeviceBandwidth(cl::Context& ctx, double seconds) {

@@ -2,7 +2,6 @@
 // (clps::render::BatchPipeline), for each requested number of worker threads, measured as the
 // consumer sees it (batches taken from the queue per second of wall time, after a warm-up batch),
 // and per second of process CPU time (samples_per_cpu_s: robust to other load on the machine).
-#include <sys/resource.h>
 
 #include <chrono>
 #include <iostream>
@@ -20,12 +19,6 @@ struct Options {
   int batch = 32, w = 48, b = 5;
   uint64_t seed = 1;
 };
-
-double processCpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 nlohmann::json measure(const Options& o, int threads) {
   render::PipelineConfig config;
