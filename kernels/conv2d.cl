@@ -67,26 +67,8 @@
 #define VLOAD CONV_CAT(vload, CONV_VEC)
 #define VSTORE CONV_CAT(vstore, CONV_VEC)
 
-// CONV_VEC consecutive channels at p (lanes past CONV_CO_PARTIAL read as zero and touch nothing).
-inline vec_t conv_load_channels(__global const float* p) {
-#if CONV_CO_PARTIAL
-  float t[CONV_VEC];
-  for (int j = 0; j < CONV_VEC; ++j) t[j] = j < CONV_CO_PARTIAL ? p[j] : 0.0f;
-  return VLOAD(0, t);
-#else
-  return VLOAD(0, p);
-#endif
-}
-
-inline void conv_store_channels(vec_t v, __global float* p) {
-#if CONV_CO_PARTIAL
-  float t[CONV_VEC];
-  VSTORE(v, 0, t);
-  for (int j = 0; j < CONV_CO_PARTIAL; ++j) p[j] = t[j];
-#else
-  VSTORE(v, 0, p);
-#endif
-}
+// CONV_VEC consecutive channels, lanes past CONV_CO_PARTIAL masked (common.clh).
+CLPS_DEFINE_CHANNEL_IO(conv, CONV_VEC, CONV_CO_PARTIAL)
 
 // First channel of channel tile `tile` of width `width`, shifted back so that it ends at `count`.
 inline int conv_tile_start(int tile, int width, int count) {

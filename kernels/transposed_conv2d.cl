@@ -71,25 +71,8 @@
 #define VLOAD TCONV_CAT(vload, TCONV_VEC)
 #define VSTORE TCONV_CAT(vstore, TCONV_VEC)
 
-inline vec_t tconv_load_channels(__global const float* p) {
-#if TCONV_CO_PARTIAL
-  float t[TCONV_VEC];
-  for (int j = 0; j < TCONV_VEC; ++j) t[j] = j < TCONV_CO_PARTIAL ? p[j] : 0.0f;
-  return VLOAD(0, t);
-#else
-  return VLOAD(0, p);
-#endif
-}
-
-inline void tconv_store_channels(vec_t v, __global float* p) {
-#if TCONV_CO_PARTIAL
-  float t[TCONV_VEC];
-  VSTORE(v, 0, t);
-  for (int j = 0; j < TCONV_CO_PARTIAL; ++j) p[j] = t[j];
-#else
-  VSTORE(v, 0, p);
-#endif
-}
+// TCONV_VEC consecutive channels, lanes past TCONV_CO_PARTIAL masked (common.clh).
+CLPS_DEFINE_CHANNEL_IO(tconv, TCONV_VEC, TCONV_CO_PARTIAL)
 
 inline int tconv_tile_start(int tile, int width, int count) {
 #if TCONV_CO_PARTIAL
