@@ -2,7 +2,7 @@
 // counts that are not multiples of the vector width, the kink, finite differences, canaries.
 // CLPS_TEST_LABEL_DEVICE
 #include "clps/nn/activation.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;

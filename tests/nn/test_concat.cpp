@@ -2,7 +2,7 @@
 // finite differences, the skip-accumulation flag, canaries.
 // CLPS_TEST_LABEL_DEVICE
 #include "clps/nn/concat.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;

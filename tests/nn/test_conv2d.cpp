@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "clps/nn/conv2d.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
@@ -15,45 +15,14 @@ using namespace clps::nn;
 using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
+using clps::testing::expectAllNear;
+using clps::testing::finiteDifferenceGradient;
+using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
 using clps::testing::upload;
 using clps::testing::TestRng;
-
-namespace {
-
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
-
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
-
-// Central finite differences of L(v) = <g, f(v)> at v, in double.
-template <typename F>
-std::vector<double> numericGradient(std::vector<double> v, const std::vector<double>& g, F f) {
-  const double h = 1e-5;
-  std::vector<double> grad(v.size());
-  for (size_t i = 0; i < v.size(); ++i) {
-    const double keep = v[i];
-    v[i] = keep + h;
-    const double up = dot(g, f(v));
-    v[i] = keep - h;
-    const double down = dot(g, f(v));
-    v[i] = keep;
-    grad[i] = (up - down) / (2 * h);
-  }
-  return grad;
-}
-
-void expectClose(const std::vector<double>& a, const std::vector<double>& b, const char* what) {
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-7 + 1e-7 * std::abs(b[i])) << what << " at " << i;
-}
-
-}  // namespace
 
 TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
@@ -63,12 +32,12 @@ TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
     const auto x = toDouble(rng.uniformVector(s.inputCount()));
     const auto w = toDouble(rng.uniformVector(s.weightCount()));
     const auto g = toDouble(rng.uniformVector(s.outputCount()));
-    expectClose(ref::conv2dBackwardData(s, g, w),
-                numericGradient(x, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }),
-                "d/dx");
-    expectClose(ref::conv2dBackwardWeights(s, x, g),
-                numericGradient(w, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }),
-                "d/dw");
+    expectAllNear(ref::conv2dBackwardData(s, g, w),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }, x, g, 1e-5),
+                1e-7, 1e-7, "d/dx");
+    expectAllNear(ref::conv2dBackwardWeights(s, x, g),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }, w, g, 1e-5),
+                1e-7, 1e-7, "d/dw");
   }
 }
 

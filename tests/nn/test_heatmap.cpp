@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "clps/nn/heatmap.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;

@@ -4,7 +4,7 @@
 #include <array>
 
 #include "clps/nn/maxpool.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;

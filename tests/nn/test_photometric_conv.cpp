@@ -7,20 +7,21 @@
 
 #include "clps/nn/photometric_conv.hpp"
 #include "support/harness.hpp"
+#include "support/ops.hpp"
 
 using namespace clps;
 using clps::nn::PhotometricConv;
 using clps::nn::PhotometricConvShape;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
+using clps::testing::finiteDifferenceGradient;
+using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
 using clps::testing::TestRng;
 
 namespace {
-
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
 
 std::string describe(const PhotometricConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
@@ -96,29 +97,15 @@ TEST(PhotometricConv, SmallerBatchThanBuilt) {
 TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const PhotometricConvShape s{1, 1, 2, 4, 2, 3};
-  std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
+  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
+  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
   const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  auto loss = [&] {
-    const auto y = nn::ref::photometricConvForward(s, x, w);
-    double l = 0;
-    for (size_t i = 0; i < y.size(); ++i) l += y[i] * g[i];
-    return l;
-  };
   const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
   const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const double eps = 1e-4;
-  auto fd = [&](std::vector<double>& p, size_t i) {
-    const double keep = p[i];
-    p[i] = keep + eps;
-    const double up = loss();
-    p[i] = keep - eps;
-    const double down = loss();
-    p[i] = keep;
-    return (up - down) / (2 * eps);
-  };
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], fd(x, i), 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], fd(w, i), 1e-8) << "dw[" << i << "]";
+  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
+  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
+  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
 }
 
 TEST(PhotometricConv, BadShapesAndBuffersAreClearErrors) {

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "clps/nn/rmsprop.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "clps/nn/transposed_conv2d.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
@@ -15,6 +15,10 @@ using namespace clps::nn;
 using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
+using clps::testing::dot;
+using clps::testing::expectAllNear;
+using clps::testing::finiteDifferenceGradient;
+using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
@@ -22,14 +26,6 @@ using clps::testing::upload;
 using clps::testing::TestRng;
 
 namespace {
-
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
-
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
 
 // TensorFlow's conv2d(stride 2, padding 'SAME') of y [n][Hin][Win][cout] with kernel
 // k[ky][kx][cout][cin] (written from TF's definition, independently of our op): output size
@@ -52,27 +48,6 @@ std::vector<double> tfConvStride2Same(int n, int Hin, int Win, int cout, int cin
                     y[((size_t(b) * Hin + yy) * Win + xx) * cout + c] * k[((ky * 3 + kx) * cout + c) * cin + d];
           }
   return out;
-}
-
-template <typename F>
-std::vector<double> numericGradient(std::vector<double> v, const std::vector<double>& g, F f) {
-  const double h = 1e-5;
-  std::vector<double> grad(v.size());
-  for (size_t i = 0; i < v.size(); ++i) {
-    const double keep = v[i];
-    v[i] = keep + h;
-    const double up = dot(g, f(v));
-    v[i] = keep - h;
-    const double down = dot(g, f(v));
-    v[i] = keep;
-    grad[i] = (up - down) / (2 * h);
-  }
-  return grad;
-}
-
-void expectClose(const std::vector<double>& a, const std::vector<double>& b, const char* what) {
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-7 + 1e-7 * std::abs(b[i])) << what << " at " << i;
 }
 
 }  // namespace
@@ -120,12 +95,12 @@ TEST(TransposedConv2dReference, BackwardMatchesFiniteDifferences) {
   const auto x = toDouble(rng.uniformVector(s.inputCount()));
   const auto w = toDouble(rng.uniformVector(s.weightCount()));
   const auto g = toDouble(rng.uniformVector(s.outputCount()));
-  expectClose(ref::transposedConv2dBackwardData(s, g, w),
-              numericGradient(x, g, [&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, v, w); }),
-              "d/dx");
-  expectClose(ref::transposedConv2dBackwardWeights(s, x, g),
-              numericGradient(w, g, [&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, x, v); }),
-              "d/dw");
+  expectAllNear(ref::transposedConv2dBackwardData(s, g, w),
+              finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, v, w); }, x, g, 1e-5),
+              1e-7, 1e-7, "d/dx");
+  expectAllNear(ref::transposedConv2dBackwardWeights(s, x, g),
+              finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, x, v); }, w, g, 1e-5),
+              1e-7, 1e-7, "d/dw");
 }
 
 namespace {

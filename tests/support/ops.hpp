@@ -1,12 +1,12 @@
-// Helpers shared by the tests of the element-wise and data-movement ops (tests/nn/test_{maxpool,
-// concat,activation,heatmap,rmsprop}.cpp): float/double conversion, device upload, and central
-// finite differences in double for checking the reference backward passes; bit-for-bit checks
-// against a replayed accumulation order (test_conv2d, test_transposed_conv2d).
+// Helpers shared by the op tests (tests/nn/test_*.cpp): float/double conversion, device upload,
+// central finite differences in double for checking the reference backward passes, and
+// bit-for-bit checks against a replayed accumulation order (test_conv2d, test_transposed_conv2d).
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <random>
 #include <vector>
@@ -55,6 +55,28 @@ inline std::vector<double> finiteDifferenceGradient(const std::function<double(c
     g[i] = (up - down) / (2 * h);
   }
   return g;
+}
+
+inline double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+// d L / d v of L(v) = <g, f(v)> by central differences in double: what a linear op's reference
+// backward (given the output gradient g) must equal.
+inline std::vector<double> finiteDifferenceGradient(const std::function<std::vector<double>(const std::vector<double>&)>& f,
+                                                    const std::vector<double>& v, const std::vector<double>& g,
+                                                    double h) {
+  return finiteDifferenceGradient([&](const std::vector<double>& u) { return dot(g, f(u)); }, v, h);
+}
+
+// Fatal failure at the first i where |a[i] - b[i]| > atol + rtol |b[i]| (references against
+// finite differences, both in double).
+inline void expectAllNear(const std::vector<double>& a, const std::vector<double>& b, double atol, double rtol,
+                          const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], atol + rtol * std::abs(b[i])) << what << " at " << i;
 }
 
 // Distinct values: a shuffled grid of `n` values spaced `step` apart, never 0. Inputs to max-pool
