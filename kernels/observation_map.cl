@@ -1,4 +1,4 @@
-// Observation maps (../shared/docs/method.md; scalar reference: src/ps/observation_map.cpp).
+// Observation maps (docs/method.md; scalar reference: src/ps/observation_map.cpp).
 //
 // Inputs (uploaded once per object by clps::ps::DeviceObservationMaps):
 //   values  [H][W][L] float  every light's grey value / intensity, pixel-major (one pixel's L

@@ -10,7 +10,7 @@ using namespace clps::nn;
 
 TEST(ModelConfig, DefaultsMatchThePaper) {
   ModelConfig c;
-  EXPECT_EQ(c.parameterCount(), 539296u);  // method.md
+  EXPECT_EQ(c.parameterCount(), 539296u);  // docs/method.md
   EXPECT_NEAR(c.macsPerSample() / 1e6, 189, 1);
   EXPECT_NEAR(c.macs4dPerSample() / 1e6, 109, 0.5);
   const auto layers = c.layers();

@@ -1,5 +1,5 @@
 // Normal estimation with a trained network: K_test rotations about the view axis, each decoded
-// with the sub-cell centre of mass, rotated back and averaged (method.md).
+// with the sub-cell centre of mass, rotated back and averaged (docs/method.md).
 //
 // Two evaluation paths give the same answer for rotations by multiples of 90 degrees:
 //  - fullyConvolutional (default): the image is rotated by t about its centre (the observation

@@ -1,4 +1,4 @@
-// The network of docs/method (Honzatko et al. 2021) as a configuration and a table of layers.
+// The network of docs/method.md (Honzatko et al. 2021) as a configuration and a table of layers.
 // Defaults are the paper's: w = 48, b = 5, f = 16, B = 3 poolings, two convolutions per level,
 // 539,296 parameters, about 189 M multiply-accumulates per sample.
 //

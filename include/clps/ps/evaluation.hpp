@@ -1,4 +1,4 @@
-// Angular error against ground truth, the way the field reports it (../shared/docs/method.md):
+// Angular error against ground truth, the way the field reports it (docs/method.md):
 // per pixel the angle in degrees between the estimated and the true normal, over the pixels inside
 // the mask that have a ground-truth normal (non-zero); mean, median, fraction under 10/20/30 deg.
 #pragma once

@@ -5,7 +5,7 @@
 // Conventions (docs/conventions.md): directions in camera coordinates, x right, y up, z toward the
 // camera; images are stored row 0 at the top, so image "up" is +y (row index grows toward -y).
 //
-// Observation map of one pixel (w x w, one channel; ../shared/docs/method.md):
+// Observation map of one pixel (w x w, one channel; docs/method.md):
 //   cell of a direction d: u = round((d_x + 1)(w - 1) / 2), v = round((d_y + 1)(w - 1) / 2)
 //   (round half away from zero; clamped to [0, w-1] for |d_x|, |d_y| a rounding error above 1),
 //   O[v][u] = I_j / L_j for every light j (the data below already holds I_j / L_j); empty cells 0.
@@ -42,7 +42,7 @@ namespace clps::ps {
 struct PhotometricData {
   int width = 0, height = 0;
   // [numLights][height][width]: grey value of each pixel under light j, already divided by the
-  // light's intensity (grey = mean over R, G, B of channel / channel intensity; method.md).
+  // light's intensity (grey = mean over R, G, B of channel / channel intensity; docs/method.md).
   std::vector<float> images;
   // [numLights][3]: unit light directions (x right, y up, z toward the camera).
   std::vector<float> lights;

@@ -2,7 +2,7 @@
 // derivatives), surface details, materials varying over Voronoi cells, and their rasterisation
 // into a SurfaceGrid seen by an orthographic camera.
 //
-// Units and axes: one unit = one pixel. World x right, y up, z toward the camera (method.md); the
+// Units and axes: one unit = one pixel. World x right, y up, z toward the camera (docs/method.md); the
 // grid's row r, column c has its centre at x = c - (W-1)/2, y = (H-1)/2 - r. A surface is a height
 // z(x, y); its normal is (-dz/dx, -dz/dy, 1) normalised. Several shapes form a scene by union:
 // the highest surface at (x, y) is the visible one, so overlapping shapes give depth

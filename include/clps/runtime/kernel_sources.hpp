@@ -17,7 +17,7 @@ std::string kernelSource(const std::string& fileName);
 std::vector<std::string> kernelFamilies();
 
 // The per-device-class -D macros (tile sizes, vector widths) programs are built with. The table
-// lives in src/runtime/device_defines.cpp; CLPS_DEFINES="NAME=V NAME2=V2" overrides entries.
+// lives in src/runtime/kernel_sources.cpp; CLPS_DEFINES="NAME=V NAME2=V2" overrides entries.
 std::string deviceDefines(const DeviceInfo& device);
 
 }  // namespace clps::cl
