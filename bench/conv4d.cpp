@@ -10,6 +10,7 @@
 
 #include "clps/cli/app.hpp"
 #include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/conv4d_fused.hpp"
 #include "clps/nn/spatial_conv.hpp"
 #include "harness.hpp"
 

@@ -4,7 +4,7 @@
 // a private (stack, L1-resident) ring of three spatial rows. For the network's first pair
 // (FU_CIN = 1) the host runs conv4d_first_forward instead (the pair as one 4D convolution with
 // combined weights: fewer FLOPs); that pair's backward (below) needs only x, not z.
-// Host side: src/nn/spatial_conv_fused.cpp; section in docs/kernels.md.
+// Host side: src/nn/conv4d_fused.cpp; section in docs/kernels.md.
 //
 // Layouts (docs/kernels.md):
 //   x   [N][FU_BH][FU_BW][W][W][FU_CIN]

@@ -41,19 +41,4 @@ void Axpy::run(cl::Buffer& dst, const cl::Buffer& src, float alpha) {
   cl::launch(ctx_, kernel_, groupsOf16(count_), detail::kOpsLocalSize);
 }
 
-namespace ref {
-
-std::vector<double> reluForward(const std::vector<double>& x) {
-  std::vector<double> y(x.size());
-  for (size_t i = 0; i < x.size(); ++i) y[i] = x[i] > 0 ? x[i] : 0.0;
-  return y;
-}
-
-std::vector<double> reluBackward(const std::vector<double>& y, const std::vector<double>& dy) {
-  std::vector<double> dx(y.size());
-  for (size_t i = 0; i < y.size(); ++i) dx[i] = y[i] > 0 ? dy[i] : 0.0;
-  return dx;
-}
-
-}  // namespace ref
 }  // namespace clps::nn

@@ -22,15 +22,4 @@ void RmsProp::step(cl::Buffer& params, const cl::Buffer& grads, float learningRa
   cl::launch(ctx_, kernel_, (count_ + 15) / 16, detail::kOpsLocalSize);
 }
 
-namespace ref {
-
-void rmsPropStep(std::vector<double>& params, const std::vector<double>& grads, std::vector<double>& ms,
-                 double learningRate, double rho, double epsilon) {
-  for (size_t i = 0; i < params.size(); ++i) {
-    ms[i] = rho * ms[i] + (1 - rho) * grads[i] * grads[i];
-    params[i] -= learningRate * grads[i] / (std::sqrt(ms[i]) + epsilon);
-  }
-}
-
-}  // namespace ref
 }  // namespace clps::nn

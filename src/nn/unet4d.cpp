@@ -10,6 +10,7 @@
 #include "clps/nn/activation.hpp"
 #include "clps/nn/concat.hpp"
 #include "clps/nn/conv2d.hpp"
+#include "clps/nn/conv4d_fused.hpp"
 #include "clps/nn/maxpool.hpp"
 #include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"

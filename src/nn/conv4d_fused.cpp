@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <string>
 
-#include "clps/nn/spatial_conv.hpp"
+#include "clps/nn/conv4d_fused.hpp"
 #include "clps/runtime/error.hpp"
 #include "nn/ops_common.hpp"
 
@@ -143,24 +143,5 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
 }
 
-namespace ref {
-std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
-                                                         const std::vector<double>& dy,
-                                                         const std::vector<double>& spatialWeights) {
-  return photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights));
-}
-
-std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
-                                                     const std::vector<double>& dy,
-                                                     const std::vector<double>& obsWeights) {
-  return spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), dy);
-}
-
-std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                       const std::vector<double>& obsWeights,
-                                       const std::vector<double>& spatialWeights) {
-  return spatialConvForward(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), spatialWeights);
-}
-}  // namespace ref
 
 }  // namespace clps::nn
