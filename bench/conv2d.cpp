@@ -11,6 +11,7 @@
 
 #include "clps/cli/app.hpp"
 #include "clps/nn/conv2d.hpp"
+#include "clps/nn/layer_shapes.hpp"
 #include "clps/nn/model_config.hpp"
 #include "clps/nn/transposed_conv2d.hpp"
 #include "harness.hpp"
@@ -106,11 +107,10 @@ int run(const Options& o) {
       if (!seen.insert({int(layer.kind), layer.cin, layer.cout, layer.outSize, layer.kernel, layer.relu}).second)
         continue;
       if (conv) {
-        nn::Conv2d op(ctx, {batch, layer.outSize, layer.outSize, layer.cin, layer.cout, layer.kernel, layer.relu});
+        nn::Conv2d op(ctx, nn::conv2dShape(layer, batch));
         benchOp(ctx, op, layer.kernel == 3 ? "conv2d_3x3" : "conv2d_1x1", layer, o, peak, peakPerCpuSecond, records);
       } else {
-        nn::TransposedConv2d op(ctx,
-                                {batch, layer.outSize / 2, layer.outSize / 2, layer.cin, layer.cout, layer.relu});
+        nn::TransposedConv2d op(ctx, nn::transposedConv2dShape(layer, batch));
         benchOp(ctx, op, "tconv2d_3x3_s2", layer, o, peak, peakPerCpuSecond, records);
       }
     }

@@ -204,10 +204,8 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
 
 void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
-  detail::requireFloats(x, s.inputCount(), "conv2d forward", "x");
-  detail::requireFloats(weights, s.weightCount(), "conv2d forward", "weights");
-  detail::requireFloats(y, s.outputCount(), "conv2d forward", "y");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "conv2d");
   forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
@@ -215,10 +213,8 @@ void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer&
 
 void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
-  detail::requireFloats(dy, s.outputCount(), "conv2d backwardData", "dy");
-  detail::requireFloats(weights, s.weightCount(), "conv2d backwardData", "weights");
-  detail::requireFloats(dx, s.inputCount(), "conv2d backwardData", "dx");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "conv2d");
   const int taps = s.kernel * s.kernel;
   transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
@@ -230,10 +226,8 @@ void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::B
 
 void Conv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "conv2d " + shape_.describe());
-  detail::requireFloats(x, s.inputCount(), "conv2d backwardWeights", "x");
-  detail::requireFloats(dy, s.outputCount(), "conv2d backwardWeights", "dy");
-  detail::requireFloats(dweights, s.weightCount(), "conv2d backwardWeights", "dweights");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "conv2d");
   weightGradient_.run(x, dy, dweights, n);
 }
 

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
@@ -25,12 +26,18 @@ constexpr auto divUp(A a, B b) {
 }
 
 // The batch of one call (op.hpp): kBuiltBatch means the batch the op was built for; otherwise
-// 1..built, else a clps::Error naming the op.
-inline int callBatch(int n, int built, const std::string& op) {
+// 1..built, else a clps::Error naming the op (`op`: a name, or a callable returning one, called
+// only to report the error).
+template <class OpName>
+int callBatch(int n, int built, const OpName& op) {
   if (n == kBuiltBatch) return built;
-  if (n < 1 || n > built)
-    throw clps::Error(op + ": batch " + std::to_string(n) + " outside 1.." + std::to_string(built) +
+  if (n < 1 || n > built) {
+    std::string name;
+    if constexpr (std::is_invocable_v<OpName>) name = op();
+    else name = op;
+    throw clps::Error(name + ": batch " + std::to_string(n) + " outside 1.." + std::to_string(built) +
                       " (the batch it was built for)");
+  }
   return n;
 }
 
@@ -44,6 +51,23 @@ inline void requireBytes(const cl::Buffer& b, size_t bytes, const std::string& o
 
 inline void requireFloats(const cl::Buffer& b, size_t floats, const std::string& op, const char* what) {
   requireBytes(b, floats * sizeof(float), op, what);
+}
+
+// The three buffers of one pass of a convolution, by their roles in op.hpp: forward(x, weights,
+// y), backwardData(dy, weights, dx), backwardWeights(x, dy, dweights); `s` is the shape at the
+// call's batch. The message ("<op> <pass>: buffer <name> holds ...") is built only on failure.
+template <class Shape>
+void requirePassBuffers(ConvPass pass, const Shape& s, const cl::Buffer& first, const cl::Buffer& second,
+                        const cl::Buffer& out, const char* op) {
+  const size_t in = s.inputCount(), weights = s.weightCount(), y = s.outputCount();
+  size_t floats[3] = {in, weights, y};
+  const char* names[3] = {"x", "weights", "y"};
+  if (pass == ConvPass::BackwardData) floats[0] = y, floats[2] = in, names[0] = "dy", names[2] = "dx";
+  if (pass == ConvPass::BackwardWeights) floats[1] = y, floats[2] = weights, names[1] = "dy", names[2] = "dweights";
+  const cl::Buffer* buffers[3] = {&first, &second, &out};
+  for (int i = 0; i < 3; ++i)
+    if (!*buffers[i] || buffers[i]->bytes() < floats[i] * sizeof(float))
+      requireFloats(*buffers[i], floats[i], std::string(op) + " " + convPassName(pass), names[i]);
 }
 
 // The 4D convolutions' channel vectors: the smallest of 4, 8, 16 lanes that holds c, else 16

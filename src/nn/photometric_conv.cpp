@@ -75,9 +75,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
-  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
-  detail::requireFloats(y, s.outputCount(), "PhotometricConv", "y");
+  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -87,9 +85,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
-  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
-  detail::requireFloats(dx, s.inputCount(), "PhotometricConv", "dx");
+  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -99,9 +95,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
-  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
-  detail::requireFloats(dweights, s.weightCount(), "PhotometricConv", "dweights");
+  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "PhotometricConv");
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;

@@ -102,9 +102,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
-  detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
-  detail::requireFloats(y, s.outputCount(), "SpatialConv", "y");
+  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "SpatialConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -114,9 +112,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
-  detail::requireFloats(weights, s.weightCount(), "SpatialConv", "weights");
-  detail::requireFloats(dx, s.inputCount(), "SpatialConv", "dx");
+  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "SpatialConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -126,9 +122,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requireFloats(x, s.inputCount(), "SpatialConv", "x");
-  detail::requireFloats(dy, s.outputCount(), "SpatialConv", "dy");
-  detail::requireFloats(dweights, s.weightCount(), "SpatialConv", "dweights");
+  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "SpatialConv");
   const int units = s.n * unitsPerSample_;
   const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
   const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;

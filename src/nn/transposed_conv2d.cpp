@@ -99,20 +99,16 @@ size_t TransposedConv2d::backwardItems(int n) const {
 
 void TransposedConv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
-  detail::requireFloats(x, s.inputCount(), "transposed conv2d forward", "x");
-  detail::requireFloats(weights, s.weightCount(), "transposed conv2d forward", "weights");
-  detail::requireFloats(y, s.outputCount(), "transposed conv2d forward", "y");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "transposed conv2d");
   forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
   cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
 }
 
 void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
-  detail::requireFloats(dy, s.outputCount(), "transposed conv2d backwardData", "dy");
-  detail::requireFloats(weights, s.weightCount(), "transposed conv2d backwardData", "weights");
-  detail::requireFloats(dx, s.inputCount(), "transposed conv2d backwardData", "dx");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "transposed conv2d");
   transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cin, s.cout);
@@ -121,10 +117,8 @@ void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weig
 
 void TransposedConv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, "transposed conv2d " + shape_.describe());
-  detail::requireFloats(x, s.inputCount(), "transposed conv2d backwardWeights", "x");
-  detail::requireFloats(dy, s.outputCount(), "transposed conv2d backwardWeights", "dy");
-  detail::requireFloats(dweights, s.weightCount(), "transposed conv2d backwardWeights", "dweights");
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
+  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "transposed conv2d");
   weightGradient_.run(x, dy, dweights, n);
 }
 

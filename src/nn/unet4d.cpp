@@ -11,6 +11,7 @@
 #include "clps/nn/concat.hpp"
 #include "clps/nn/conv2d.hpp"
 #include "clps/nn/conv4d_fused.hpp"
+#include "clps/nn/layer_shapes.hpp"
 #include "clps/nn/maxpool.hpp"
 #include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"
@@ -68,7 +69,8 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
   if (batch < 1 || side < config.b)
     throw clps::Error("Front4d: batch must be >= 1 and side >= b = " + std::to_string(config.b) + ", got " +
                       std::to_string(batch) + " and " + std::to_string(side));
-  const int n = batch, w = config.w, f = config.f, pairs = (config.b - 1) / 2;
+  const int n = batch, w = config.w, pairs = (config.b - 1) / 2;
+  const std::vector<LayerSpec> layers = config.layers();
   auto floats = [&](size_t count) { return cl::Buffer(ctx, count * sizeof(float)); };
   for (int k = 1, s = side; k <= pairs; ++k, s -= 2) {
     auto p = std::make_unique<Pair>();
@@ -76,14 +78,16 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
     p->spatialName = "conv" + std::to_string(k) + "_spatial";
     p->obs = params(p->obsName);
     p->spatial = params(p->spatialName);
-    const size_t outCount = static_cast<size_t>(n) * (s - 2) * (s - 2) * w * w * f;
-    if (k == 1) {  // one input channel: the fused forms
-      const FusedConv4dShape shape{n, s, s, w, 1, f, f, true};
+    const PhotometricConvShape obsShape = photometricConvShape(specOf(layers, p->obsName), n, s);
+    const SpatialConvShape spatialShape = spatialConvShape(specOf(layers, p->spatialName), n, s);
+    const size_t outCount = spatialShape.outputCount();
+    if (obsShape.cin == 1) {  // one input channel (the first pair): the fused forms
+      const FusedConv4dShape shape{n, s, s, w, 1, obsShape.cout, spatialShape.cout, spatialShape.relu};
       p->fused = std::make_unique<FusedConv4d>(ctx, shape);
       if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
     } else {
-      p->photometric = std::make_unique<PhotometricConv>(ctx, PhotometricConvShape{n, s, s, w, f, f});
-      p->spatialConv = std::make_unique<SpatialConv>(ctx, SpatialConvShape{n, s, s, w, f, f, true});
+      p->photometric = std::make_unique<PhotometricConv>(ctx, obsShape);
+      p->spatialConv = std::make_unique<SpatialConv>(ctx, spatialShape);
       p->z = floats(p->photometric->shape().outputCount());
       if (training) p->dz = floats(p->photometric->shape().outputCount());
     }
@@ -247,8 +251,8 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
     return l;
   };
   auto conv = [&](const std::string& name, const cl::Buffer* x, cl::Buffer* dx, int size) {
-    const LayerSpec& spec = specOf(layers_, name);
-    const Conv2dShape s{n, size, size, spec.cin, spec.cout, spec.kernel, spec.relu};
+    const Conv2dShape s = conv2dShape(specOf(layers_, name), n);
+    if (s.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
     return layer(name, std::make_unique<Conv2d>(ctx, s), x, dx, s.outputCount());
   };
 
@@ -296,15 +300,15 @@ UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode
   for (int l = config.levels; l >= 1; --l) {
     auto level = std::make_unique<DecoderLevel>();
     const std::string name = "dec" + std::to_string(l) + "_tconv";
-    const LayerSpec& spec = specOf(layers_, name);
-    const TransposedConv2dShape ts{n, size, size, spec.cin, spec.cout, spec.relu};
+    const TransposedConv2dShape ts = transposedConv2dShape(specOf(layers_, name), n);
+    if (ts.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
     level->up = layer(name, std::make_unique<TransposedConv2d>(ctx, ts), x, dx, ts.outputCount());
     size *= 2;
     const EncoderLevel& matching = *encoder_[l - 1];  // its input is skip l
     level->skip = matching.skip;
     level->dSkip = matching.dSkip;
     level->concatName = "concat" + std::to_string(l);
-    const ImageShape half{n, size, size, spec.cout};
+    const ImageShape half{n, size, size, ts.cout};
     level->concat = std::make_unique<ChannelConcat>(ctx, half, half);
     level->joined = floats(level->concat->outShape().count());
     level->dJoined = gradFloats(level->concat->outShape().count());

@@ -1,0 +1,24 @@
+// The op shape of each layer of a model (ModelConfig::layers()) at a batch: the one description
+// of a layer that the network builds its ops from (src/nn/unet4d.cpp), that clps-bench conv2d
+// and conv4d time, and that tests/nn/test_layer_shapes.cpp checks against the references.
+// Each throws clps::Error when the layer is of another kind.
+#pragma once
+
+#include "clps/nn/conv2d.hpp"
+#include "clps/nn/model_config.hpp"
+#include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/spatial_conv.hpp"
+#include "clps/nn/transposed_conv2d.hpp"
+
+namespace clps::nn {
+
+// Conv3x3, Conv1x1: [n][outSize][outSize][cin] -> [n][outSize][outSize][cout].
+Conv2dShape conv2dShape(const LayerSpec& layer, int n);
+// TransposedConv3x3: [n][outSize/2][outSize/2][cin] -> [n][outSize][outSize][cout].
+TransposedConv2dShape transposedConv2dShape(const LayerSpec& layer, int n);
+// The 4D front's layers over a side x side neighbourhood grid (side 0: the layer's own, spatialIn
+// of a patch; a fully-convolutional tile passes its own).
+PhotometricConvShape photometricConvShape(const LayerSpec& layer, int n, int side = 0);
+SpatialConvShape spatialConvShape(const LayerSpec& layer, int n, int side = 0);
+
+}  // namespace clps::nn

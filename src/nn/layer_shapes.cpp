@@ -1,0 +1,36 @@
+#include "clps/nn/layer_shapes.hpp"
+
+#include <string>
+
+#include "clps/runtime/error.hpp"
+
+namespace clps::nn {
+namespace {
+void requireKind(const LayerSpec& l, bool ok, const char* wanted) {
+  if (!ok) throw clps::Error("layer " + l.name + " is a " + layerKindName(l.kind) + ", not a " + wanted);
+}
+}  // namespace
+
+Conv2dShape conv2dShape(const LayerSpec& l, int n) {
+  requireKind(l, l.kind == LayerKind::Conv3x3 || l.kind == LayerKind::Conv1x1, "2D convolution");
+  return {n, l.outSize, l.outSize, l.cin, l.cout, l.kernel, l.relu};
+}
+
+TransposedConv2dShape transposedConv2dShape(const LayerSpec& l, int n) {
+  requireKind(l, l.kind == LayerKind::TransposedConv3x3, "transposed convolution");
+  return {n, l.outSize / 2, l.outSize / 2, l.cin, l.cout, l.relu};
+}
+
+PhotometricConvShape photometricConvShape(const LayerSpec& l, int n, int side) {
+  requireKind(l, l.kind == LayerKind::PhotometricConv, "photometric convolution");
+  const int s = side > 0 ? side : l.spatialIn;
+  return {n, s, s, l.outSize, l.cin, l.cout};
+}
+
+SpatialConvShape spatialConvShape(const LayerSpec& l, int n, int side) {
+  requireKind(l, l.kind == LayerKind::SpatialConv, "spatial convolution");
+  const int s = side > 0 ? side : l.spatialIn;
+  return {n, s, s, l.outSize, l.cin, l.cout, l.relu};
+}
+
+}  // namespace clps::nn
