@@ -14,13 +14,6 @@
 
 using namespace clps;
 using namespace clps::nn;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::testContext;
-using clps::testing::toDouble;
-using clps::testing::TestRng;
 
 namespace {
 
@@ -30,31 +23,12 @@ ModelConfig smallConfig() {
   return c;
 }
 
-// The three passes of `Op` built for shape s, against the references, with canaries.
+// The three passes of `Op` built for shape s against the references, weights at the scale of a
+// Glorot draw (1 / sqrt(fan-in)), as in the network.
 template <class Op, class Shape, class Forward, class BackwardData, class BackwardWeights>
 void checkPasses(const Shape& s, Forward forward, BackwardData backwardData, BackwardWeights backwardWeights) {
-  auto& ctx = testContext();
-  TestRng rng;
-  Op op(ctx, s);
-  const auto x = rng.uniformVector(s.inputCount());
-  const float scale = 1.f / std::sqrt(static_cast<float>(s.weightCount() / s.cout));  // as a Glorot draw
-  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
-  const auto dy = rng.uniformVector(s.outputCount());
-  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
-  bx.write(x);
-  bw.write(w);
-  bdy.write(dy);
-  op.forward(bx, bw, by.buffer());
-  op.backwardData(bdy, bw, bdx.buffer());
-  op.backwardWeights(bx, bdy, bdw.buffer());
-  ctx.finish();
-  EXPECT_TRUE(compareNear("forward", by.read(), forward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", bdx.read(), backwardData(s, toDouble(dy), toDouble(w)), kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(), backwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
-  EXPECT_TRUE(by.canaryIntact("y"));
-  EXPECT_TRUE(bdx.canaryIntact("dx"));
-  EXPECT_TRUE(bdw.canaryIntact("dweights"));
+  const float scale = 1.f / std::sqrt(static_cast<float>(s.weightCount() / s.cout));
+  clps::testing::checkPassesAgainstReferences<Op>(s, s.n, forward, backwardData, backwardWeights, scale);
 }
 
 }  // namespace

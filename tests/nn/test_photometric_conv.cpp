@@ -28,41 +28,13 @@ std::string describe(const PhotometricConvShape& s) {
          " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout);
 }
 
-// Runs the three passes at batch `n` of a PhotometricConv built for `built` and compares each
-// with the reference; every output buffer carries a canary.
+// The three passes at batch `n` of a PhotometricConv built for `built` against the references,
+// with canaries (clps::testing::checkPassesAgainstReferences).
 void checkAgainstReference(const PhotometricConvShape& built, int n) {
   SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  auto& ctx = testContext();
-  TestRng rng;
-  PhotometricConv conv(ctx, built);
-  PhotometricConvShape s = built;
-  s.n = n;
-  const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount());
-  const auto dy = rng.uniformVector(s.outputCount());
-  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
-  bx.write(x);
-  bw.write(w);
-  bdy.write(dy);
-
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
-  conv.forward(bx, bw, by.buffer(), n);
-  conv.backwardData(bdy, bw, bdx.buffer(), n);
-  conv.backwardWeights(bx, bdy, bdw.buffer(), n);
-  ctx.finish();
-
-  EXPECT_TRUE(compareNear("forward", by.read(), nn::ref::photometricConvForward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", bdx.read(),
-                          nn::ref::photometricConvBackwardData(s, toDouble(dy), toDouble(w)), kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(),
-                          nn::ref::photometricConvBackwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
-  EXPECT_TRUE(by.canaryIntact("forward y"));
-  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
-  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
-  // Inputs are read-only.
-  EXPECT_TRUE(bx.canaryIntact("x"));
-  EXPECT_TRUE(bdy.canaryIntact("dy"));
-  EXPECT_EQ(bx.read(), x);
+  clps::testing::checkPassesAgainstReferences<PhotometricConv>(built, n, nn::ref::photometricConvForward,
+                                                               nn::ref::photometricConvBackwardData,
+                                                               nn::ref::photometricConvBackwardWeights);
 }
 
 }  // namespace

@@ -31,42 +31,13 @@ std::string describe(const SpatialConvShape& s) {
 
 void checkAgainstReference(const SpatialConvShape& built, int n) {
   SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  auto& ctx = testContext();
-  TestRng rng;
-  SpatialConv conv(ctx, built);
-  SpatialConvShape s = built;
-  s.n = n;
-  const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount());
-  const auto dy = rng.uniformVector(s.outputCount());
-  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
-  bx.write(x);
-  bw.write(w);
-  bdy.write(dy);
-
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
-  conv.forward(bx, bw, by.buffer(), n);
-  conv.backwardData(bdy, bw, bdx.buffer(), n);
-  conv.backwardWeights(bx, bdy, bdw.buffer(), n);
-  ctx.finish();
-
-  const auto yRef = nn::ref::spatialConvForward(s, toDouble(x), toDouble(w));
-  EXPECT_TRUE(compareNear("forward", by.read(), yRef, kForwardTol));
-  if (s.relu) {  // the reference really clamps (else the check above proves nothing about ReLU)
+  const auto yRef = clps::testing::checkPassesAgainstReferences<SpatialConv>(
+      built, n, nn::ref::spatialConvForward, nn::ref::spatialConvBackwardData, nn::ref::spatialConvBackwardWeights);
+  if (built.relu) {  // the reference really clamps (else the forward check proves nothing about ReLU)
     size_t zeros = 0;
     for (double v : yRef) zeros += v == 0.0;
     EXPECT_GT(zeros, yRef.size() / 4);
   }
-  EXPECT_TRUE(compareNear("backwardData", bdx.read(), nn::ref::spatialConvBackwardData(s, toDouble(dy), toDouble(w)),
-                          kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(),
-                          nn::ref::spatialConvBackwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
-  EXPECT_TRUE(by.canaryIntact("forward y"));
-  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
-  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
-  EXPECT_TRUE(bx.canaryIntact("x"));
-  EXPECT_TRUE(bdy.canaryIntact("dy"));
-  EXPECT_EQ(bx.read(), x);
 }
 
 }  // namespace

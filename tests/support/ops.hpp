@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "clps/runtime/context.hpp"
+#include "support/harness.hpp"
 
 namespace clps::testing {
 
@@ -86,6 +87,45 @@ inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64
   for (size_t i = 0; i < n; ++i) v[i] = (static_cast<double>(i) - n / 2.0 + 0.25) * step;
   std::shuffle(v.begin(), v.end(), rng);
   return v;
+}
+
+// The three passes of an op (include/clps/nn/op.hpp) built for `built`, called at batch n <= built.n,
+// on random inputs (weights uniform in [-weightScale, weightScale]) against its references
+// forward(s, x, w), backwardData(s, dy, w), backwardWeights(s, x, dy) at the call's shape s: the
+// passes within kForwardTol / kBackwardTol, no write past any output (canaries), the inputs
+// untouched. Returns the reference forward output, for checks particular to the op.
+template <class Op, class Shape, class Forward, class BackwardData, class BackwardWeights>
+std::vector<double> checkPassesAgainstReferences(const Shape& built, int n, Forward forward,
+                                                 BackwardData backwardData, BackwardWeights backwardWeights,
+                                                 float weightScale = 1.f) {
+  auto& ctx = testContext();
+  TestRng rng;
+  Op op(ctx, built);
+  Shape s = built;
+  s.n = n;
+  const auto x = rng.uniformVector(s.inputCount());
+  const auto w = rng.uniformVector(s.weightCount(), -weightScale, weightScale);
+  const auto dy = rng.uniformVector(s.outputCount());
+  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
+  bx.write(x);
+  bw.write(w);
+  bdy.write(dy);
+  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
+  op.forward(bx, bw, by.buffer(), n);
+  op.backwardData(bdy, bw, bdx.buffer(), n);
+  op.backwardWeights(bx, bdy, bdw.buffer(), n);
+  ctx.finish();
+  const auto yRef = forward(s, toDouble(x), toDouble(w));
+  EXPECT_TRUE(compareNear("forward", by.read(), yRef, kForwardTol));
+  EXPECT_TRUE(compareNear("backwardData", bdx.read(), backwardData(s, toDouble(dy), toDouble(w)), kBackwardTol));
+  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(), backwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
+  EXPECT_TRUE(by.canaryIntact("forward y"));
+  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
+  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
+  EXPECT_TRUE(bx.canaryIntact("x"));  // inputs are read-only
+  EXPECT_TRUE(bdy.canaryIntact("dy"));
+  EXPECT_EQ(bx.read(), x);
+  return yRef;
 }
 
 }  // namespace clps::testing
