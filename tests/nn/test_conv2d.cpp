@@ -58,39 +58,11 @@ namespace {
 // the reference, with a canary after each output.
 void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
   SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  auto& ctx = testContext();
-  Conv2d conv(ctx, built);
-  Conv2dShape s = built;
-  s.n = callN;
-  const auto x = rng.uniformVector(s.inputCount());
   // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of K*K*Cin unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(s.kernel * s.kernel * s.cin));
-  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
-  const auto g = rng.uniformVector(s.outputCount());
-  CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
-  CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());
-  dx.write(x);
-  dw.write(w);
-  dy.write(g);
-  // Outputs start as garbage: the passes must overwrite, not accumulate.
-  y.write(std::vector<float>(s.outputCount(), 123.f));
-  dxOut.write(std::vector<float>(s.inputCount(), 123.f));
-  dwOut.write(std::vector<float>(s.weightCount(), 123.f));
-
-  conv.forward(dx, dw, y.buffer(), callN);
-  conv.backwardData(dy, dw, dxOut.buffer(), callN);
-  conv.backwardWeights(dx, dy, dwOut.buffer(), callN);
-  ctx.finish();
-
-  EXPECT_TRUE(compareNear("forward", y.read(), ref::conv2dForward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", dxOut.read(), ref::conv2dBackwardData(s, toDouble(g), toDouble(w)),
-                          kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", dwOut.read(), ref::conv2dBackwardWeights(s, toDouble(x), toDouble(g)),
-                          kBackwardTol));
-  EXPECT_TRUE(y.canaryIntact("forward output"));
-  EXPECT_TRUE(dxOut.canaryIntact("backwardData output"));
-  EXPECT_TRUE(dwOut.canaryIntact("backwardWeights output"));
+  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
+  const float scale = 1.f / std::sqrt(float(built.kernel * built.kernel * built.cin));
+  clps::testing::checkPassesAgainstReferences<Conv2d>(built, callN, ref::conv2dForward, ref::conv2dBackwardData,
+                                                  ref::conv2dBackwardWeights, scale, &rng);
 }
 
 }  // namespace

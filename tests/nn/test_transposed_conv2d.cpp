@@ -107,38 +107,12 @@ namespace {
 
 void checkDevice(const TransposedConv2dShape& built, int callN, TestRng& rng) {
   SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  auto& ctx = testContext();
-  TransposedConv2d conv(ctx, built);
-  TransposedConv2dShape s = built;
-  s.n = callN;
-  const auto x = rng.uniformVector(s.inputCount());
-  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network.
-  const float scale = 1.f / std::sqrt(float(9 * s.cin));
-  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
-  const auto g = rng.uniformVector(s.outputCount());
-  CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
-  CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());
-  dx.write(x);
-  dw.write(w);
-  dy.write(g);
-  y.write(std::vector<float>(s.outputCount(), 123.f));
-  dxOut.write(std::vector<float>(s.inputCount(), 123.f));
-  dwOut.write(std::vector<float>(s.weightCount(), 123.f));
-
-  conv.forward(dx, dw, y.buffer(), callN);
-  conv.backwardData(dy, dw, dxOut.buffer(), callN);
-  conv.backwardWeights(dx, dy, dwOut.buffer(), callN);
-  ctx.finish();
-
-  EXPECT_TRUE(
-      compareNear("forward", y.read(), ref::transposedConv2dForward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", dxOut.read(),
-                          ref::transposedConv2dBackwardData(s, toDouble(g), toDouble(w)), kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", dwOut.read(),
-                          ref::transposedConv2dBackwardWeights(s, toDouble(x), toDouble(g)), kBackwardTol));
-  EXPECT_TRUE(y.canaryIntact("forward output"));
-  EXPECT_TRUE(dxOut.canaryIntact("backwardData output"));
-  EXPECT_TRUE(dwOut.canaryIntact("backwardWeights output"));
+  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
+  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
+  const float scale = 1.f / std::sqrt(float(9 * built.cin));
+  clps::testing::checkPassesAgainstReferences<TransposedConv2d>(
+      built, callN, ref::transposedConv2dForward, ref::transposedConv2dBackwardData,
+      ref::transposedConv2dBackwardWeights, scale, &rng);
 }
 
 }  // namespace

@@ -93,19 +93,22 @@ inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64
 // on random inputs (weights uniform in [-weightScale, weightScale]) against its references
 // forward(s, x, w), backwardData(s, dy, w), backwardWeights(s, x, dy) at the call's shape s: the
 // passes within kForwardTol / kBackwardTol, no write past any output (canaries), the inputs
-// untouched. Returns the reference forward output, for checks particular to the op.
+// untouched. Outputs start as CanaryBuffer's sentinel: a pass that accumulates instead of
+// overwriting, or skips an element, fails. Draws from `rng` when given, else from a TestRng of the
+// test's name. Returns the reference forward output, for checks particular to the op.
 template <class Op, class Shape, class Forward, class BackwardData, class BackwardWeights>
 std::vector<double> checkPassesAgainstReferences(const Shape& built, int n, Forward forward,
                                                  BackwardData backwardData, BackwardWeights backwardWeights,
-                                                 float weightScale = 1.f) {
+                                                 float weightScale = 1.f, TestRng* rng = nullptr) {
   auto& ctx = testContext();
-  TestRng rng;
+  TestRng ownRng;
+  TestRng& random = rng ? *rng : ownRng;
   Op op(ctx, built);
   Shape s = built;
   s.n = n;
-  const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount(), -weightScale, weightScale);
-  const auto dy = rng.uniformVector(s.outputCount());
+  const auto x = random.uniformVector(s.inputCount());
+  const auto w = random.uniformVector(s.weightCount(), -weightScale, weightScale);
+  const auto dy = random.uniformVector(s.outputCount());
   CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
   bx.write(x);
   bw.write(w);
