@@ -60,14 +60,6 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
 }
 
-int PhotometricConv::batch(int n) const {
-  if (n < 0) return shape_.n;
-  if (n < 1 || n > shape_.n)
-    throw clps::Error("PhotometricConv: batch " + std::to_string(n) + " outside 1.." + std::to_string(shape_.n) +
-                      " (the batch it was built for)");
-  return n;
-}
-
 namespace {
 // The 'same' convolution of `in` with packed weights: shared by forward and backwardData.
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
@@ -82,10 +74,8 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   Shape s = shape_;
-  s.n = batch(n);
-  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
-  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
-  detail::requireFloats(y, s.outputCount(), "PhotometricConv", "y");
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
+  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -94,10 +84,8 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   Shape s = shape_;
-  s.n = batch(n);
-  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
-  detail::requireFloats(weights, s.weightCount(), "PhotometricConv", "weights");
-  detail::requireFloats(dx, s.inputCount(), "PhotometricConv", "dx");
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
+  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
@@ -106,10 +94,8 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   Shape s = shape_;
-  s.n = batch(n);
-  detail::requireFloats(x, s.inputCount(), "PhotometricConv", "x");
-  detail::requireFloats(dy, s.outputCount(), "PhotometricConv", "dy");
-  detail::requireFloats(dweights, s.weightCount(), "PhotometricConv", "dweights");
+  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
+  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "PhotometricConv");
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "clps/nn/conv2d.hpp"
-#include "ops_test_util.hpp"
+#include "support/ops.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
@@ -15,45 +15,14 @@ using namespace clps::nn;
 using clps::testing::bitMismatches;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
+using clps::testing::expectAllNear;
+using clps::testing::finiteDifferenceGradient;
+using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
 using clps::testing::upload;
 using clps::testing::TestRng;
-
-namespace {
-
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
-
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
-
-// Central finite differences of L(v) = <g, f(v)> at v, in double.
-template <typename F>
-std::vector<double> numericGradient(std::vector<double> v, const std::vector<double>& g, F f) {
-  const double h = 1e-5;
-  std::vector<double> grad(v.size());
-  for (size_t i = 0; i < v.size(); ++i) {
-    const double keep = v[i];
-    v[i] = keep + h;
-    const double up = dot(g, f(v));
-    v[i] = keep - h;
-    const double down = dot(g, f(v));
-    v[i] = keep;
-    grad[i] = (up - down) / (2 * h);
-  }
-  return grad;
-}
-
-void expectClose(const std::vector<double>& a, const std::vector<double>& b, const char* what) {
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-7 + 1e-7 * std::abs(b[i])) << what << " at " << i;
-}
-
-}  // namespace
 
 TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
@@ -63,12 +32,12 @@ TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
     const auto x = toDouble(rng.uniformVector(s.inputCount()));
     const auto w = toDouble(rng.uniformVector(s.weightCount()));
     const auto g = toDouble(rng.uniformVector(s.outputCount()));
-    expectClose(ref::conv2dBackwardData(s, g, w),
-                numericGradient(x, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }),
-                "d/dx");
-    expectClose(ref::conv2dBackwardWeights(s, x, g),
-                numericGradient(w, g, [&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }),
-                "d/dw");
+    expectAllNear(ref::conv2dBackwardData(s, g, w),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }, x, g, 1e-5),
+                1e-7, 1e-7, "d/dx");
+    expectAllNear(ref::conv2dBackwardWeights(s, x, g),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }, w, g, 1e-5),
+                1e-7, 1e-7, "d/dw");
   }
 }
 
@@ -89,39 +58,11 @@ namespace {
 // the reference, with a canary after each output.
 void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
   SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  auto& ctx = testContext();
-  Conv2d conv(ctx, built);
-  Conv2dShape s = built;
-  s.n = callN;
-  const auto x = rng.uniformVector(s.inputCount());
   // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of K*K*Cin unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(s.kernel * s.kernel * s.cin));
-  const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
-  const auto g = rng.uniformVector(s.outputCount());
-  CanaryBuffer dx(ctx, s.inputCount()), dy(ctx, s.outputCount()), dw(ctx, s.weightCount());
-  CanaryBuffer y(ctx, s.outputCount()), dxOut(ctx, s.inputCount()), dwOut(ctx, s.weightCount());
-  dx.write(x);
-  dw.write(w);
-  dy.write(g);
-  // Outputs start as garbage: the passes must overwrite, not accumulate.
-  y.write(std::vector<float>(s.outputCount(), 123.f));
-  dxOut.write(std::vector<float>(s.inputCount(), 123.f));
-  dwOut.write(std::vector<float>(s.weightCount(), 123.f));
-
-  conv.forward(dx, dw, y.buffer(), callN);
-  conv.backwardData(dy, dw, dxOut.buffer(), callN);
-  conv.backwardWeights(dx, dy, dwOut.buffer(), callN);
-  ctx.finish();
-
-  EXPECT_TRUE(compareNear("forward", y.read(), ref::conv2dForward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", dxOut.read(), ref::conv2dBackwardData(s, toDouble(g), toDouble(w)),
-                          kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", dwOut.read(), ref::conv2dBackwardWeights(s, toDouble(x), toDouble(g)),
-                          kBackwardTol));
-  EXPECT_TRUE(y.canaryIntact("forward output"));
-  EXPECT_TRUE(dxOut.canaryIntact("backwardData output"));
-  EXPECT_TRUE(dwOut.canaryIntact("backwardWeights output"));
+  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
+  const float scale = 1.f / std::sqrt(float(built.kernel * built.kernel * built.cin));
+  clps::testing::checkPassesAgainstReferences<Conv2d>(built, callN, ref::conv2dForward, ref::conv2dBackwardData,
+                                                  ref::conv2dBackwardWeights, scale, &rng);
 }
 
 }  // namespace
@@ -167,7 +108,7 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
     conv.forward(x, w, small);
     FAIL() << "a too small output buffer was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("output"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("buffer y holds"), std::string::npos) << e.what();  // the parameter's name
   }
   cl::Buffer y(ctx, s.outputCount() * sizeof(float));
   EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for

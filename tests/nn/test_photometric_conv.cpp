@@ -7,12 +7,15 @@
 
 #include "clps/nn/photometric_conv.hpp"
 #include "support/harness.hpp"
+#include "support/ops.hpp"
 
 using namespace clps;
 using clps::nn::PhotometricConv;
 using clps::nn::PhotometricConvShape;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
+using clps::testing::finiteDifferenceGradient;
+using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::testContext;
@@ -20,48 +23,18 @@ using clps::testing::TestRng;
 
 namespace {
 
-std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
-
 std::string describe(const PhotometricConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
          " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout);
 }
 
-// Runs the three passes at batch `n` of a PhotometricConv built for `built` and compares each
-// with the reference; every output buffer carries a canary.
+// The three passes at batch `n` of a PhotometricConv built for `built` against the references,
+// with canaries (clps::testing::checkPassesAgainstReferences).
 void checkAgainstReference(const PhotometricConvShape& built, int n) {
   SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  auto& ctx = testContext();
-  TestRng rng;
-  PhotometricConv conv(ctx, built);
-  PhotometricConvShape s = built;
-  s.n = n;
-  const auto x = rng.uniformVector(s.inputCount());
-  const auto w = rng.uniformVector(s.weightCount());
-  const auto dy = rng.uniformVector(s.outputCount());
-  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
-  bx.write(x);
-  bw.write(w);
-  bdy.write(dy);
-
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
-  conv.forward(bx, bw, by.buffer(), n);
-  conv.backwardData(bdy, bw, bdx.buffer(), n);
-  conv.backwardWeights(bx, bdy, bdw.buffer(), n);
-  ctx.finish();
-
-  EXPECT_TRUE(compareNear("forward", by.read(), nn::ref::photometricConvForward(s, toDouble(x), toDouble(w)), kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", bdx.read(),
-                          nn::ref::photometricConvBackwardData(s, toDouble(dy), toDouble(w)), kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(),
-                          nn::ref::photometricConvBackwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
-  EXPECT_TRUE(by.canaryIntact("forward y"));
-  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
-  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
-  // Inputs are read-only.
-  EXPECT_TRUE(bx.canaryIntact("x"));
-  EXPECT_TRUE(bdy.canaryIntact("dy"));
-  EXPECT_EQ(bx.read(), x);
+  clps::testing::checkPassesAgainstReferences<PhotometricConv>(built, n, nn::ref::photometricConvForward,
+                                                               nn::ref::photometricConvBackwardData,
+                                                               nn::ref::photometricConvBackwardWeights);
 }
 
 }  // namespace
@@ -96,29 +69,15 @@ TEST(PhotometricConv, SmallerBatchThanBuilt) {
 TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const PhotometricConvShape s{1, 1, 2, 4, 2, 3};
-  std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
+  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
+  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
   const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  auto loss = [&] {
-    const auto y = nn::ref::photometricConvForward(s, x, w);
-    double l = 0;
-    for (size_t i = 0; i < y.size(); ++i) l += y[i] * g[i];
-    return l;
-  };
   const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
   const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const double eps = 1e-4;
-  auto fd = [&](std::vector<double>& p, size_t i) {
-    const double keep = p[i];
-    p[i] = keep + eps;
-    const double up = loss();
-    p[i] = keep - eps;
-    const double down = loss();
-    p[i] = keep;
-    return (up - down) / (2 * eps);
-  };
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], fd(x, i), 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], fd(w, i), 1e-8) << "dw[" << i << "]";
+  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
+  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
+  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
 }
 
 TEST(PhotometricConv, BadShapesAndBuffersAreClearErrors) {
