@@ -8,11 +8,16 @@ option(CLPS_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" 
 option(CLPS_NATIVE "Compile host hot loops for this machine's vector ISA (-march=native)" ON)
 option(CLPS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLPS_BUILD_BENCH "Build clps-bench" ON)
+option(CLPS_PYTHON "Build the Python module clps (pyproject.toml turns this on; docs/python.md)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent code everywhere: the Python module links the same static libraries, and with
+# the same flags in every Release build the package build reuses the tools' objects from ccache
+# (Debian's compiler builds PIE executables anyway, so the tools' code is the same kind).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -103,6 +108,9 @@ add_subdirectory(src/cli)
 
 if(CLPS_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CLPS_PYTHON)
+  add_subdirectory(python)
 endif()
 if(CLPS_BUILD_TESTS)
   enable_testing()

@@ -25,72 +25,11 @@ using namespace clps::render;
 
 namespace {
 
-// Bounds that keep a scene in memory: the side, and the float images of all its lights (4 GiB).
-constexpr int kMaxSize = 4096;
-constexpr double kMaxImageBytes = 4.0 * (1ull << 30);
-
-struct SceneOptions {
-  std::string out, shape = "random", material = "mixed", layout = "diligent", set = "specular", lightFile;
-  uint64_t seed = 1;
-  int size = 256, lights = 96, bits = 16, threads = 0;
-  double cap = 0, jitter = 0, minIntensity = 1, maxIntensity = 1, ambient = 0, calibration = 0, calibrationIntensity = 0;
-  double fullWell = 0, readNoise = 0;
-  bool colour = false, noShadows = false, noInterreflections = false, noSaturation = false;
+// The scene's own options (clps::render::SceneOptions) and where it goes.
+struct SceneOptions : clps::render::SceneOptions {
+  std::string out, layout = "diligent", set = "specular";
 };
-
-SuiteShape parseShape(const std::string& s) {
-  if (s == "sphere") return SuiteShape::Sphere;
-  if (s == "turtle") return SuiteShape::Turtle;
-  if (s == "bowl") return SuiteShape::Bowl;
-  throw clps::Error("unknown shape '" + s + "' (expected random, sphere, turtle or bowl)");
-}
-
-SceneRequest sceneRequest(const SceneOptions& o) {
-  SceneRequest q;
-  q.width = q.height = o.size;
-  SceneSampling sampling;
-  sampling.family = parseMaterialFamily(o.material);
-  sampling.colour = o.colour;
-  Rng rng(hashSeed(o.seed, 0x5ce7e));
-  if (o.shape == "random") {
-    q.geometry = sampleScene(rng, o.size, sampling);
-  } else {
-    q.geometry = suiteShape(parseShape(o.shape), o.size);
-    for (auto& s : q.geometry.shapes) s.material = sampleMaterialField(rng, 0, 0, 0.5f * o.size, sampling);
-  }
-  if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
-  if (o.lights > 100000 && o.lightFile.empty()) throw clps::Error("--lights must be at most 100000");
-  if (!o.lightFile.empty()) {
-    q.lights = readLightDirections(o.lightFile);
-  } else if (o.cap > 0) {
-    q.lights = uniformCap(o.lights, o.cap, rng.uniform(0, 2 * M_PI));
-  } else {
-    q.lights = uniformHemisphere(o.lights, rng.uniform(0, 2 * M_PI), o.jitter, rng);
-  }
-  const double bytes = double(q.lights.size()) * o.size * o.size * 3 * sizeof(float);
-  if (bytes > kMaxImageBytes)
-    throw clps::Error("--size " + std::to_string(o.size) + " with " + std::to_string(q.lights.size()) + " lights needs " +
-                      std::to_string(static_cast<long long>(bytes / (1 << 20))) + " MiB of images, more than the " +
-                      std::to_string(static_cast<long long>(kMaxImageBytes / (1 << 20))) + " MiB allowed");
-  if (o.bits != 8 && o.bits != 16) throw clps::Error("--bits must be 8 or 16");
-  if (o.minIntensity > o.maxIntensity)
-    throw clps::Error("--min-intensity " + std::to_string(o.minIntensity) + " is above --max-intensity " +
-                      std::to_string(o.maxIntensity));
-  q.minIntensity = o.minIntensity, q.maxIntensity = o.maxIntensity;
-  q.colour = o.colour;
-  q.render.castShadows = !o.noShadows;
-  q.render.interreflections = !o.noInterreflections;
-  q.ambient = static_cast<float>(o.ambient);
-  q.sensor.bits = o.bits;
-  q.sensor.fullWell = o.fullWell;
-  q.sensor.readNoise = o.readNoise;
-  if (o.noSaturation) q.exposureQuantile = 1.0, q.exposureLevel = 0.95;
-  q.calibrationDegrees = o.calibration;
-  q.calibrationIntensity = o.calibrationIntensity;
-  q.seed = o.seed;
-  q.threads = o.threads;
-  return q;
-}
+constexpr int kMaxSize = kMaxSceneSize;
 
 int runScene(const SceneOptions& o) {
   const RenderedScene r = renderScene(sceneRequest(o));

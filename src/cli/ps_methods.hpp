@@ -26,17 +26,11 @@
 
 namespace clps::cli {
 
-// The model clps ships (models/, docs/model-card.md); $CLPS_MODEL overrides it.
-inline std::string defaultModelPath() {
-  if (const char* e = std::getenv("CLPS_MODEL"); e && *e) return e;
-  return CLPS_SOURCE_DIR "/models/clps-default.safetensors";
-}
-
 struct MethodOptions {
   std::string method = "lstsq";
   std::string device;  // for methods that run on an OpenCL device
   ps::RobustOptions robust;
-  std::string model;   // unet4d: weights file (empty: defaultModelPath())
+  std::string model;   // unet4d: weights file (empty: infer::defaultModelPath())
   infer::Unet4dOptions unet4d;
   std::vector<int> kTests{12};  // unet4d: one ensemble per value, computed in one pass (clps-eval)
 
@@ -74,7 +68,7 @@ inline std::string methodLabel(const MethodOptions& o, size_t i = 0) {
 // Loads what `o.method` needs before the inputs are read (the unet4d model and device).
 inline void prepareMethod(MethodOptions& o) {
   if (o.method != "unet4d" || o.network) return;
-  if (o.model.empty()) o.model = defaultModelPath();
+  if (o.model.empty()) o.model = infer::defaultModelPath();
   if (!paths::exists(o.model))
     throw clps::Error(o.model + ": no such model file (pass --model FILE, or set CLPS_MODEL)");
   auto net = std::make_shared<MethodOptions::Network>();

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -16,6 +17,11 @@
 #include "clps/runtime/error.hpp"
 
 namespace clps::infer {
+
+std::string defaultModelPath(const std::string& shipped) {
+  if (const char* e = std::getenv("CLPS_MODEL"); e && *e) return e;
+  return shipped;
+}
 namespace {
 
 // Adds rotateAboutViewAxis(n, -t) to acc: the prediction made in the rotated frame, rotated back.

@@ -204,16 +204,12 @@ DiligentLights parseDiligentLights(const std::string& filenamesText, const std::
 
 // ---- images -------------------------------------------------------------------------------
 
-FloatImage readImage(const fs::path& path) {
-  ensureOpenExrEnabled();
-  requireRegularFile(path);  // a name from a file list may also be too long or otherwise invalid for the OS
-  cv::Mat m;
-  try {
-    m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw InputError(path.string() + ": cannot decode image: " + e.what());
-  }
-  if (m.empty()) throw InputError(path.string() + ": cannot decode image (unreadable or not PNG/TIFF/EXR)");
+namespace {
+
+// The float channels of a decoded image or a caller's array (8-bit / 255, 16-bit / 65535, float
+// as stored; through OpenCV's convertTo in both cases, so an array and the file holding the same
+// pixels give the same floats). `bgr`: the channels are in OpenCV's B, G, R(, A) order (files).
+FloatImage toFloatImage(const cv::Mat& m, bool bgr, const std::string& what) {
   double scale;
   int bitDepth;
   switch (m.depth()) {
@@ -221,10 +217,10 @@ FloatImage readImage(const fs::path& path) {
     case CV_16U: scale = 1.0 / 65535, bitDepth = 16; break;
     case CV_32F: scale = 1.0, bitDepth = 32; break;
     case CV_64F: scale = 1.0, bitDepth = 64; break;
-    default: throw InputError(path.string() + ": unsupported pixel type (need 8/16-bit integer or float)");
+    default: throw InputError(what + ": unsupported pixel type (need 8/16-bit integer or float)");
   }
   const int ch = m.channels();
-  if (ch != 1 && ch != 3 && ch != 4) throw InputError(path.string() + ": unsupported channel count " + std::to_string(ch));
+  if (ch != 1 && ch != 3 && ch != 4) throw InputError(what + ": unsupported channel count " + std::to_string(ch));
   cv::Mat f;
   m.convertTo(f, CV_MAKETYPE(CV_32F, ch), scale);
   FloatImage out;
@@ -239,20 +235,35 @@ FloatImage readImage(const fs::path& path) {
     for (int c = 0; c < f.cols; ++c) {
       if (ch == 1) {
         dst[c] = src[c];
-      } else {  // OpenCV's BGR(A) -> RGB
-        dst[3 * c] = src[ch * c + 2];
+      } else {  // to R, G, B (alpha dropped)
+        dst[3 * c] = src[ch * c + (bgr ? 2 : 0)];
         dst[3 * c + 1] = src[ch * c + 1];
-        dst[3 * c + 2] = src[ch * c];
+        dst[3 * c + 2] = src[ch * c + (bgr ? 0 : 2)];
       }
     }
   }
   for (size_t i = 0; i < out.data.size(); ++i)
     if (!std::isfinite(out.data[i])) {
       const size_t px = i / out.channels;
-      throw InputError(path.string() + ": non-finite value (NaN or infinity) at row " + std::to_string(px / out.width) +
+      throw InputError(what + ": non-finite value (NaN or infinity) at row " + std::to_string(px / out.width) +
                        ", column " + std::to_string(px % out.width));
     }
   return out;
+}
+
+}  // namespace
+
+FloatImage readImage(const fs::path& path) {
+  ensureOpenExrEnabled();
+  requireRegularFile(path);  // a name from a file list may also be too long or otherwise invalid for the OS
+  cv::Mat m;
+  try {
+    m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(path.string() + ": cannot decode image: " + e.what());
+  }
+  if (m.empty()) throw InputError(path.string() + ": cannot decode image (unreadable or not PNG/TIFF/EXR)");
+  return toFloatImage(m, true, path.string());
 }
 
 std::vector<uint8_t> readMask(const fs::path& path, int expectWidth, int expectHeight) {
@@ -365,6 +376,26 @@ Layout detectLayout(const fs::path& folder) {
 
 namespace {
 
+// One image's grey values divided by its light's intensity `L` (RGB) into dst ([H][W]), and the
+// grey values before the division into `raw` when given (method.md; grey = mean of R, G, B).
+void divideByIntensity(const FloatImage& img, const float* L, float* dst, float* raw, const std::string& what) {
+  const double inv[3] = {1.0 / L[0], 1.0 / L[1], 1.0 / L[2]};
+  const double invMean = 3.0 / (L[0] + L[1] + L[2]);
+  const size_t pixels = static_cast<size_t>(img.width) * img.height;
+  for (size_t p = 0; p < pixels; ++p) {
+    if (img.channels == 1) {
+      dst[p] = static_cast<float>(img.data[p] * invMean);
+      if (raw) raw[p] = img.data[p];
+    } else {
+      const float* s = &img.data[3 * p];
+      dst[p] = static_cast<float>((s[0] * inv[0] + s[1] * inv[1] + s[2] * inv[2]) / 3.0);
+      if (raw) raw[p] = static_cast<float>((double(s[0]) + s[1] + s[2]) / 3.0);
+    }
+    if (!std::isfinite(dst[p]))  // a float image's large value over a small intensity
+      throw InputError(what + ": pixel " + std::to_string(p) + " divided by its light's intensity is not a finite float");
+  }
+}
+
 // Decodes the images into data.images ([n][H][W], grey / intensity) on several threads, and
 // data.rawImages (grey before the division) when asked. The first image fixes the size and the
 // bit depth; every other must match the size (and the mask, checked by the caller).
@@ -388,23 +419,8 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
       throw InputError(path.string() + ": image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
                        ", " + files[0] + " is " + std::to_string(data.width) + " x " + std::to_string(data.height));
     if (img.bitDepth != first.bitDepth) mixedDepths = true;
-    const float* L = &intensities[3 * j];
-    const double inv[3] = {1.0 / L[0], 1.0 / L[1], 1.0 / L[2]};
-    const double invMean = 3.0 / (L[0] + L[1] + L[2]);
-    float* dst = data.images.data() + j * data.pixels();
-    float* raw = data.rawImages.empty() ? nullptr : data.rawImages.data() + j * data.pixels();
-    for (size_t p = 0; p < data.pixels(); ++p) {
-      if (img.channels == 1) {
-        dst[p] = static_cast<float>(img.data[p] * invMean);
-        if (raw) raw[p] = img.data[p];
-      } else {
-        const float* s = &img.data[3 * p];
-        dst[p] = static_cast<float>((s[0] * inv[0] + s[1] * inv[1] + s[2] * inv[2]) / 3.0);
-        if (raw) raw[p] = static_cast<float>((double(s[0]) + s[1] + s[2]) / 3.0);
-      }
-      if (!std::isfinite(dst[p]))  // a float image's large value over a small intensity
-        throw InputError(path.string() + ": pixel " + std::to_string(p) + " divided by its light's intensity is not a finite float");
-    }
+    divideByIntensity(img, &intensities[3 * j], data.images.data() + j * data.pixels(),
+                      data.rawImages.empty() ? nullptr : data.rawImages.data() + j * data.pixels(), path.string());
   };
   auto worker = [&] {
     for (size_t j; (j = next++) < n;) {
@@ -448,6 +464,17 @@ std::vector<bool> keptImages(size_t n, const LoadOptions& options, const std::st
   return keep;
 }
 
+}  // namespace
+
+namespace {
+// All zero inside the mask: nothing to score against (and a score of "0 pixels" would read as a
+// result). Zero normals at some mask pixels stay allowed: they are not evaluated.
+void requireTruthInMask(const PhotometricData& data, const std::string& what) {
+  bool any = false;
+  for (size_t p = 0; p < data.pixels() && !any; ++p)
+    any = data.mask[p] && (data.normals[3 * p] != 0 || data.normals[3 * p + 1] != 0 || data.normals[3 * p + 2] != 0);
+  if (!any) throw InputError(what + " is zero at every pixel of the mask (no ground truth)");
+}
 }  // namespace
 
 PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
@@ -501,14 +528,89 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
   const fs::path normalsPath = folder / "Normal_gt.mat";
   if (options.loadNormals && paths::exists(normalsPath)) {
     data.normals = readNormalsMat(normalsPath, data.width, data.height);
-    // All zero inside the mask: nothing to score against (and a score of "0 pixels" would read as
-    // a result). Zero normals at some mask pixels stay allowed: they are not evaluated.
-    bool any = false;
-    for (size_t p = 0; p < data.pixels() && !any; ++p)
-      any = data.mask[p] && (data.normals[3 * p] != 0 || data.normals[3 * p + 1] != 0 || data.normals[3 * p + 2] != 0);
-    if (!any) throw InputError(normalsPath.string() + ": Normal_gt is zero at every pixel of the mask (no ground truth)");
+    requireTruthInMask(data, normalsPath.string() + ": Normal_gt");
     if (options.flipNormalsY)
       for (size_t p = 0; p < data.pixels(); ++p) data.normals[3 * p + 1] = -data.normals[3 * p + 1];
+  }
+  data.checkConsistent();
+  return data;
+}
+
+namespace {
+std::string shapeText(const std::vector<size_t>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+}  // namespace
+
+PhotometricData fromArrays(const ArrayInput& in) {
+  const auto& is = in.imageShape;
+  if ((is.size() != 3 && is.size() != 4) || (is.size() == 4 && is[3] != 3))
+    throw InputError("images: shape " + shapeText(is) + "; expected [L, H, W] (grey) or [L, H, W, 3] (RGB)");
+  if (is[0] == 0 || is[1] == 0 || is[2] == 0) throw InputError("images: shape " + shapeText(is) + " holds no pixel");
+  if (is[1] > 65536 || is[2] > 65536) throw InputError("images: shape " + shapeText(is) + ": larger than 65536 pixels a side");
+  const size_t n = is[0];
+  const int height = static_cast<int>(is[1]), width = static_cast<int>(is[2]);
+  const int channels = is.size() == 4 ? 3 : 1;
+  auto expect = [](const std::string& what, const std::vector<size_t>& shape, const std::vector<size_t>& want,
+                   const std::string& meaning) {
+    if (shape != want) throw InputError(what + ": shape " + shapeText(shape) + "; expected " + shapeText(want) + " (" + meaning + ")");
+  };
+
+  PhotometricData data;
+  data.name = in.name;
+  data.width = width, data.height = height;
+  expect("lights", in.lightShape, {n, 3}, "one direction per image");
+  std::vector<float> directions = in.lights;
+  checkLightDirections(directions, "lights", data.warnings);
+  std::vector<float> intensities(3 * n, 1.0f);
+  if (!in.intensityShape.empty()) {
+    if (in.intensityShape.size() == 1) {
+      expect("intensities", in.intensityShape, {n}, "one per image, or [L, 3] for R, G, B");
+      for (size_t j = 0; j < n; ++j) intensities[3 * j] = intensities[3 * j + 1] = intensities[3 * j + 2] = in.intensities[j];
+    } else {
+      expect("intensities", in.intensityShape, {n, 3}, "R, G, B per image, or [L] for one per image");
+      intensities = in.intensities;
+    }
+    checkIntensities(intensities, "intensities");
+  }
+
+  const size_t plane = data.pixels();
+  data.images.assign(n * plane, 0.0f);
+  int cvDepth = CV_32F;
+  switch (in.imageType) {
+    case PixelType::U8: cvDepth = CV_8U, data.bitDepth = 8; break;
+    case PixelType::U16: cvDepth = CV_16U, data.bitDepth = 16; break;
+    case PixelType::F32: cvDepth = CV_32F, data.bitDepth = 32; break;
+    case PixelType::F64: cvDepth = CV_64F, data.bitDepth = 64; break;
+  }
+  const size_t imageBytes = plane * channels * CV_ELEM_SIZE1(cvDepth);
+  for (size_t j = 0; j < n; ++j) {
+    const std::string what = "images[" + std::to_string(j) + "]";
+    // A header over the caller's pixels (no copy); toFloatImage converts as for a file.
+    const cv::Mat m(height, width, CV_MAKETYPE(cvDepth, channels),
+                    const_cast<char*>(static_cast<const char*>(in.images) + j * imageBytes));
+    divideByIntensity(toFloatImage(m, false, what), &intensities[3 * j], data.images.data() + j * plane, nullptr, what);
+  }
+  data.lights = std::move(directions);
+
+  if (in.maskShape.empty()) {
+    data.mask.assign(plane, 1);
+  } else {
+    expect("mask", in.maskShape, {is[1], is[2]}, "[H, W] of the images");
+    data.mask.resize(plane);
+    for (size_t p = 0; p < plane; ++p) data.mask[p] = in.mask[p] != 0;
+  }
+  if (data.maskedPixels() == 0) throw InputError("mask: the mask is empty (no pixel inside)");
+  if (!in.normalShape.empty()) {
+    expect("normals", in.normalShape, {is[1], is[2], 3}, "[H, W, 3] of the images");
+    for (size_t i = 0; i < in.normals.size(); ++i)
+      if (!std::isfinite(in.normals[i]))
+        throw InputError("normals: non-finite normal at row " + std::to_string(i / 3 / width) + ", column " +
+                         std::to_string(i / 3 % width));
+    data.normals = in.normals;
+    requireTruthInMask(data, "normals");
   }
   data.checkConsistent();
   return data;

@@ -105,35 +105,51 @@ void writeShadedDepthPng(const std::filesystem::path& path, const Surface& s, do
   writePng8(path, grey.data(), s.width, s.height, 1);
 }
 
-MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, const std::vector<float>& normals,
-                        const std::vector<float>& albedo) {
+Mesh buildMesh(const Surface& s, const std::vector<float>& normals, const std::vector<float>& albedo) {
   const size_t plane = static_cast<size_t>(s.width) * s.height;
   if (normals.size() != 3 * plane || (!albedo.empty() && albedo.size() != plane))
-    throw Error("writePlyMesh: normals or albedo do not match the surface for " + path.string());
+    throw Error("the mesh's normals or albedo do not match the surface (" + std::to_string(s.width) + " x " +
+                std::to_string(s.height) + ")");
+  Mesh m;
   std::vector<int> vertex(plane, -1);
-  MeshCounts k;
   for (size_t p = 0; p < plane; ++p)
-    if (s.component[p] >= 0) vertex[p] = static_cast<int>(k.vertices++);
-  std::vector<std::array<int, 3>> faces;
+    if (s.component[p] >= 0) {
+      vertex[p] = static_cast<int>(m.pixel.size());
+      m.pixel.push_back(static_cast<int32_t>(p));
+    }
   for (int r = 0; r + 1 < s.height; ++r)
     for (int c = 0; c + 1 < s.width; ++c) {
       const int a = vertex[at(s, r, c)], b = vertex[at(s, r, c + 1)], cl = vertex[at(s, r + 1, c)], d = vertex[at(s, r + 1, c + 1)];
       if (a < 0 || b < 0 || cl < 0 || d < 0) continue;
-      faces.push_back({a, cl, d});  // top-left, bottom-left, bottom-right: counter-clockwise from +z
-      faces.push_back({a, d, b});
+      m.faces.insert(m.faces.end(), {a, cl, d});  // top-left, bottom-left, bottom-right: counter-clockwise from +z
+      m.faces.insert(m.faces.end(), {a, d, b});
     }
-  k.faces = faces.size();
   float white = 1;
   if (!albedo.empty()) {
     std::vector<float> v;
-    for (size_t p = 0; p < plane; ++p)
-      if (vertex[p] >= 0 && std::isfinite(albedo[p])) v.push_back(albedo[p]);
+    for (const int32_t p : m.pixel)
+      if (std::isfinite(albedo[p])) v.push_back(albedo[p]);
     if (!v.empty()) {
       const size_t q = std::min(v.size() - 1, static_cast<size_t>(0.99 * v.size()));
       std::nth_element(v.begin(), v.begin() + q, v.end());
       white = v[q] > 0 ? v[q] : 1;
     }
   }
+  for (const int32_t p : m.pixel) {
+    for (const float v : s.point(p / s.width, p % s.width)) m.vertices.push_back(v);
+    for (int i = 0; i < 3; ++i) m.normals.push_back(normals[3 * p + i]);
+    if (!albedo.empty()) {
+      const float a = std::isfinite(albedo[p]) ? albedo[p] / white : 0.0f;
+      m.grey.push_back(static_cast<uint8_t>(std::lround(255.0f * std::clamp(a, 0.0f, 1.0f))));
+    }
+  }
+  return m;
+}
+
+MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, const std::vector<float>& normals,
+                        const std::vector<float>& albedo) {
+  const Mesh m = buildMesh(s, normals, albedo);
+  MeshCounts k{m.pixel.size(), m.faces.size() / 3};
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment clps: integrated surface, camera coordinates "
                     "(x right, y up, z toward the camera)\nelement vertex " + std::to_string(k.vertices) +
                     "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
@@ -141,21 +157,15 @@ MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, con
   if (!albedo.empty()) out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   out += "element face " + std::to_string(k.faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
   out.reserve(out.size() + k.vertices * 27 + k.faces * 13);
-  for (int r = 0; r < s.height; ++r)
-    for (int c = 0; c < s.width; ++c) {
-      const size_t p = at(s, r, c);
-      if (vertex[p] < 0) continue;
-      for (const float v : s.point(r, c)) append(out, v);
-      for (int i = 0; i < 3; ++i) append(out, normals[3 * p + i]);
-      if (!albedo.empty()) {
-        const float a = std::isfinite(albedo[p]) ? albedo[p] / white : 0.0f;
-        const auto g = static_cast<uint8_t>(std::lround(255.0f * std::clamp(a, 0.0f, 1.0f)));
-        for (int i = 0; i < 3; ++i) append(out, g);
-      }
-    }
-  for (const auto& f : faces) {
+  for (size_t v = 0; v < k.vertices; ++v) {
+    for (int i = 0; i < 3; ++i) append(out, m.vertices[3 * v + i]);
+    for (int i = 0; i < 3; ++i) append(out, m.normals[3 * v + i]);
+    if (!albedo.empty())
+      for (int i = 0; i < 3; ++i) append(out, m.grey[v]);
+  }
+  for (size_t f = 0; f < k.faces; ++f) {
     append(out, static_cast<uint8_t>(3));
-    for (const int i : f) append(out, i);
+    for (int i = 0; i < 3; ++i) append(out, m.faces[3 * f + i]);
   }
   writeFileAtomically(path, out);
   return k;

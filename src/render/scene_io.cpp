@@ -11,6 +11,8 @@
 #include <random>
 #include <sstream>
 
+#include "clps/render/lights.hpp"
+#include "clps/render/random.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "clps/util/paths.hpp"
 
@@ -252,6 +254,79 @@ SceneRequest suiteRequest(const SuiteEntry& e, int size, const std::vector<Vec3>
   uint64_t nameHash = 1469598103934665603ull;  // FNV-1a: stable everywhere, unlike std::hash
   for (char ch : e.name) nameHash = (nameHash ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
   q.seed = hashSeed(kSuiteSeed, nameHash);
+  return q;
+}
+
+// ---- a scene from the tool's options ----------------------------------------------------
+
+// Bounds that keep a scene in memory: the float images of all its lights (4 GiB).
+constexpr double kMaxImageBytes = 4.0 * (1ull << 30);
+
+namespace {
+SuiteShape parseShape(const std::string& s) {
+  if (s == "sphere") return SuiteShape::Sphere;
+  if (s == "turtle") return SuiteShape::Turtle;
+  if (s == "bowl") return SuiteShape::Bowl;
+  throw clps::Error("unknown shape '" + s + "' (expected random, sphere, turtle or bowl)");
+}
+}  // namespace
+
+SceneRequest sceneRequest(const SceneOptions& o) {
+  // The tool's option checks (CLI11 validators there), repeated for callers that are not the tool.
+  auto require = [](bool ok, const std::string& message) {
+    if (!ok) throw clps::Error(message);
+  };
+  require(o.size >= 8 && o.size <= kMaxSceneSize, "--size must be 8 to " + std::to_string(kMaxSceneSize));
+  require(o.cap >= 0 && o.cap <= 90, "--cap must be in (0, 90] degrees (0: the whole hemisphere)");
+  require(o.jitter >= 0 && o.jitter <= 90, "--jitter must be in [0, 90] degrees");
+  require(o.minIntensity > 0 && o.maxIntensity > 0, "--min-intensity and --max-intensity must be positive");
+  require(o.ambient >= 0 && o.fullWell >= 0 && o.readNoise >= 0 && o.calibration >= 0 && o.calibrationIntensity >= 0,
+          "--ambient, --full-well, --read-noise, --calibration-error and --intensity-error must be >= 0");
+  require(o.threads >= 0 && o.threads <= 1024, "--threads must be 0 to 1024");
+
+  SceneRequest q;
+  q.width = q.height = o.size;
+  SceneSampling sampling;
+  sampling.family = parseMaterialFamily(o.material);
+  sampling.colour = o.colour;
+  Rng rng(hashSeed(o.seed, 0x5ce7e));
+  if (o.shape == "random") {
+    q.geometry = sampleScene(rng, o.size, sampling);
+  } else {
+    q.geometry = suiteShape(parseShape(o.shape), o.size);
+    for (auto& s : q.geometry.shapes) s.material = sampleMaterialField(rng, 0, 0, 0.5f * o.size, sampling);
+  }
+  if (o.lights < 1 && o.lightFile.empty()) throw clps::Error("--lights must be >= 1");
+  if (o.lights > 100000 && o.lightFile.empty()) throw clps::Error("--lights must be at most 100000");
+  if (!o.lightFile.empty()) {
+    q.lights = readLightDirections(o.lightFile);
+  } else if (o.cap > 0) {
+    q.lights = uniformCap(o.lights, o.cap, rng.uniform(0, 2 * M_PI));
+  } else {
+    q.lights = uniformHemisphere(o.lights, rng.uniform(0, 2 * M_PI), o.jitter, rng);
+  }
+  const double bytes = double(q.lights.size()) * o.size * o.size * 3 * sizeof(float);
+  if (bytes > kMaxImageBytes)
+    throw clps::Error("--size " + std::to_string(o.size) + " with " + std::to_string(q.lights.size()) + " lights needs " +
+                      std::to_string(static_cast<long long>(bytes / (1 << 20))) + " MiB of images, more than the " +
+                      std::to_string(static_cast<long long>(kMaxImageBytes / (1 << 20))) + " MiB allowed");
+  if (o.bits != 8 && o.bits != 16) throw clps::Error("--bits must be 8 or 16");
+  if (o.minIntensity > o.maxIntensity)
+    throw clps::Error("--min-intensity " + std::to_string(o.minIntensity) + " is above --max-intensity " +
+                      std::to_string(o.maxIntensity));
+  q.minIntensity = o.minIntensity, q.maxIntensity = o.maxIntensity;
+  q.colour = o.colour;
+  q.render.castShadows = !o.noShadows;
+  q.render.interreflections = !o.noInterreflections;
+  q.ambient = static_cast<float>(o.ambient);
+  q.sensor.bits = o.bits;
+  q.sensor.fullWell = o.fullWell;
+  q.sensor.readNoise = o.readNoise;
+  if (o.noSaturation) q.exposureQuantile = 1.0, q.exposureLevel = 0.95;
+  q.calibrationDegrees = o.calibration;
+  q.calibrationIntensity = o.calibrationIntensity;
+  q.seed = o.seed;
+  q.threads = o.threads;
   return q;
 }
 

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "clps/nn/heatmap.hpp"
@@ -27,6 +28,10 @@
 #include "clps/runtime/context.hpp"
 
 namespace clps::infer {
+
+// The model used when none is named: $CLPS_MODEL when set, else `shipped` (the tools: the model in
+// the source tree, models/, docs/model-card.md; the Python package: its installed copy).
+std::string defaultModelPath(const std::string& shipped = CLPS_SOURCE_DIR "/models/clps-default.safetensors");
 
 struct Unet4dOptions {
   int rotations = 12;      // K_test: rotations by 360/K degrees

@@ -105,6 +105,28 @@ Layout detectLayout(const std::filesystem::path& folder);
 bool isObjectFolder(const std::filesystem::path& folder);
 PhotometricData loadFolder(const std::filesystem::path& folder, const LoadOptions& options = {});
 
+// An object given as arrays in memory (the Python package's clps.Input.from_arrays), checked as
+// loadFolder checks files; each problem is an InputError naming the argument ("images", "lights",
+// "intensities", "mask", "normals") and, for a row of lights, its 1-based row ("lights:3: ...").
+//   images       C-order pixels of shape [L][H][W] (grey) or [L][H][W][3] (R, G, B), as 8- or
+//                16-bit integers (fractions of full scale, as in files) or floats (as stored)
+//   lights       [L][3] directions (normalised with a warning when not unit, as files are)
+//   intensities  [L] (one per light), [L][3] (R, G, B) or empty (all 1)
+//   mask         [H][W], non-zero = inside, or empty (every pixel inside)
+//   normals      [H][W][3] ground truth or empty
+enum class PixelType { U8, U16, F32, F64 };
+struct ArrayInput {
+  PixelType imageType = PixelType::F32;
+  const void* images = nullptr;
+  std::vector<size_t> imageShape;
+  std::vector<float> lights, intensities, normals;
+  std::vector<size_t> lightShape, intensityShape, normalShape;
+  std::vector<uint8_t> mask;
+  std::vector<size_t> maskShape;
+  std::string name = "arrays";
+};
+PhotometricData fromArrays(const ArrayInput& input);
+
 // Reads one image as float channels in [0, 1] (8-bit / 255, 16-bit / 65535, float as stored),
 // in R, G, B order (alpha dropped); channels() is 1 or 3. Throws InputError naming the file.
 struct FloatImage {

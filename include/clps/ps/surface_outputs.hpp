@@ -30,6 +30,18 @@ DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& 
 // right of the object).
 void writeShadedDepthPng(const std::filesystem::path& path, const Surface& surface, double yawDegrees = 0);
 
+// The mesh of a surface: a vertex per surface pixel (row-major), two triangles per 2 x 2 block of
+// surface pixels, counter-clockwise as the camera sees them (what mesh.ply holds).
+struct Mesh {
+  std::vector<float> vertices;     // [V][3] camera coordinates (Surface::point)
+  std::vector<float> normals;      // [V][3] the given normals at those pixels
+  std::vector<uint8_t> grey;       // [V] albedo colour (255 at the 99th percentile), empty without albedo
+  std::vector<int32_t> faces;      // [F][3] vertex indices
+  std::vector<int32_t> pixel;      // [V] the pixel (row * width + col) of each vertex
+};
+// normals [H][W][3] (the vertex normals); albedo [H][W] grey or empty (no colours).
+Mesh buildMesh(const Surface& surface, const std::vector<float>& normals, const std::vector<float>& albedo = {});
+
 struct MeshCounts {
   size_t vertices = 0, faces = 0;
 };

@@ -34,6 +34,20 @@ struct SceneRequest {
   int threads = 0;
 };
 
+// A scene as clps-render scene and the Python package's clps.render_scene describe it (the tool's
+// options, docs/renderer.md); sceneRequest checks every value (clps::Error naming the option as
+// the tool spells it, e.g. "--lights must be >= 1") and builds the request.
+constexpr int kMaxSceneSize = 4096;
+struct SceneOptions {
+  std::string shape = "random", material = "mixed", lightFile;
+  uint64_t seed = 1;
+  int size = 256, lights = 96, bits = 16, threads = 0;
+  double cap = 0, jitter = 0, minIntensity = 1, maxIntensity = 1, ambient = 0, calibration = 0, calibrationIntensity = 0;
+  double fullWell = 0, readNoise = 0;
+  bool colour = false, noShadows = false, noInterreflections = false, noSaturation = false;
+};
+SceneRequest sceneRequest(const SceneOptions& options);
+
 struct RenderedScene {
   ps::SceneToWrite scene;  // images [n][h][w][3] in [0, 1], WRITTEN directions and intensities
   std::vector<Vec3> renderedDirections;
