@@ -4,8 +4,8 @@
 set -euo pipefail
 
 packages=(
-  # toolchain
-  g++ cmake make pkg-config git
+  # toolchain; ccache: scripts/test.sh compiles the library once for the tools and the Python package
+  g++ cmake make pkg-config git ccache
   # OpenCL: headers, ICD loader, PoCL (the CPU driver), clinfo for diagnosis
   opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
   # numerics, images, MAT files, JSON, command lines
@@ -13,6 +13,8 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   # tests: GoogleTest; clang + its runtime for the libFuzzer targets
   libgtest-dev clang libclang-rt-14-dev
+  # the Python package (docs/python.md): headers to build the module, venv for its test environment
+  python3-dev python3-venv
 )
 
 missing=()

@@ -3,7 +3,11 @@
 #   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device);
 #   2. an AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/: the host-side tests
 #      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
-#   3. the libFuzzer targets for a bounded time (build-fuzz/, clang).
+#   3. the libFuzzer targets for a bounded time (build-fuzz/, clang);
+#   4. the Python package: built by pip in a fresh virtual environment (build-python/), its pytest
+#      tests against the tools of step 1 (docs/python.md).
+# Every build goes through ccache: the package's build compiles the library with the flags of
+# step 1 and so reuses its objects, and a second run of this script recompiles only what changed.
 # Exits non-zero when anything fails. Tests that cannot run here (e.g. no DiLiGenT data) are
 # reported as skipped by ctest, never dropped silently.
 set -euo pipefail
@@ -16,14 +20,14 @@ scripts/bootstrap.sh
 phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
 
 phase "build (Release, -Werror)"
-scripts/build.sh
+scripts/build.sh -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
 phase "tests (all)"
 (cd build && ctest --output-on-failure -j"$jobs")
 
 phase "sanitizer build (ASan + UBSan), host-side tests"
 # -O1 -g1: sanitizer builds compile faster and still report file:line.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF >/dev/null
+  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
 # Only what the host tests need: their executables and the tools they run (device tests are not
 # run under ASan, so building them there would only cost CI time).
 host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
@@ -34,9 +38,14 @@ if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   phase "fuzz targets (libFuzzer, bounded time)"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCLPS_FUZZ=ON \
-    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON >/dev/null
+    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
 fi
+
+phase "Python package (pip install . in a fresh virtual environment, pytest)"
+python_start=$(date +%s)
+scripts/python-test.sh
+echo "Python package: built and tested in $(( $(date +%s) - python_start )) s"
 
 echo "== all tests passed in $(( $(date +%s) - start )) s =="
