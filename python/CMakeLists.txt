@@ -9,3 +9,6 @@ pybind11_add_module(_clps MODULE src/module.cpp)
 target_link_libraries(_clps PRIVATE clps_infer clps_render clps_ps clps_nn clps_core)
 install(TARGETS _clps LIBRARY DESTINATION clps COMPONENT python)
 install(FILES ${PROJECT_SOURCE_DIR}/models/clps-default.safetensors DESTINATION clps/models COMPONENT python)
+# PYBIND11_MODULE is a variadic macro called without its optional arguments, which -Wpedantic
+# reports in C++17 (and -Werror would make fatal).
+target_compile_options(_clps PRIVATE -Wno-pedantic)
