@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 python=${CLPS_TEST_PYTHON:-/usr/bin/python3}  # the interpreter the package is built for
-venv=build-python/venv
+venv=build-python-venv
 
 rm -rf "$venv"
 "$python" -m venv "$venv"

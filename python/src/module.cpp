@@ -156,16 +156,20 @@ Input fromArrays(const py::handle& images, const py::handle& lights, const py::o
   const py::array imgs = py::array::ensure(images);
   if (!imgs) throw ps::InputError("images: expected a numpy array");
   ps::ArrayInput in;
-  const auto dt = imgs.dtype();
-  if (dt.is(py::dtype::of<uint8_t>())) in.imageType = ps::PixelType::U8;
-  else if (dt.is(py::dtype::of<uint16_t>())) in.imageType = ps::PixelType::U16;
-  else if (dt.is(py::dtype::of<float>())) in.imageType = ps::PixelType::F32;
-  else if (dt.is(py::dtype::of<double>())) in.imageType = ps::PixelType::F64;
+  // By kind and size, not dtype identity: a big-endian or otherwise equivalent dtype is the same
+  // type, converted below to native order (and C order) only when it is not already.
+  const char kind = imgs.dtype().kind();
+  const auto size = imgs.dtype().itemsize();
+  constexpr int kFlags = py::array::c_style | py::array::forcecast;
+  py::array c;
+  if (kind == 'u' && size == 1) in.imageType = ps::PixelType::U8, c = py::array_t<uint8_t, kFlags>::ensure(imgs);
+  else if (kind == 'u' && size == 2) in.imageType = ps::PixelType::U16, c = py::array_t<uint16_t, kFlags>::ensure(imgs);
+  else if (kind == 'f' && size == 4) in.imageType = ps::PixelType::F32, c = py::array_t<float, kFlags>::ensure(imgs);
+  else if (kind == 'f' && size == 8) in.imageType = ps::PixelType::F64, c = py::array_t<double, kFlags>::ensure(imgs);
   else
-    throw ps::InputError("images: dtype " + std::string(py::str(dt)) +
+    throw ps::InputError("images: dtype " + std::string(py::str(imgs.dtype())) +
                          " is not supported (uint8 and uint16: fractions of full scale; float32 and float64: as stored)");
-  // C order and native byte order: a copy only when the caller's array is not already.
-  const py::array c = py::array::ensure(imgs, py::array::c_style | py::array::forcecast);
+  if (!c) throw ps::InputError("images: cannot be read as a C-order array of its dtype");
   in.images = c.data();
   in.imageShape = shapeOf(c);
   in.lights = floatValues(lights, "lights", in.lightShape);

@@ -56,9 +56,10 @@ def diligent():
 
 @pytest.fixture(scope="session")
 def sphere_folder(tmp_path_factory):
-    """A small rendered sphere in the DiLiGenT layout (24 x 24, 20 specular lights, ground truth)."""
+    """A small rendered sphere in the DiLiGenT layout (16 x 16, 20 specular lights, ground truth):
+    small because unet4d evaluates about 50 pixels a second on a busy 2-core machine."""
     folder = tmp_path_factory.mktemp("scenes") / "sphere"
-    clps.render_scene(seed=7, size=24, shape="sphere", material="specular", lights=20, cap=60).save(str(folder))
+    clps.render_scene(seed=7, size=16, shape="sphere", material="specular", lights=20, cap=60).save(str(folder))
     return folder
 
 

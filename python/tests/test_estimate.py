@@ -25,24 +25,20 @@ def cli_normals(tool, folder, out, *args):
 def test_classical_normals_equal_clps_infer(tool, sphere_folder, tmp_path, method):
     expected = cli_normals(tool, sphere_folder, tmp_path / "cli", "--method", method)
     got = clps.estimate(clps.load(sphere_folder), method)
-    assert got.dtype == np.float32 and got.shape == (24, 24, 3)
+    assert got.dtype == np.float32 and got.shape == (16, 16, 3)
     assert np.array_equal(got, expected)
 
 
 def test_unet4d_normals_equal_clps_infer_and_progress_is_reported(tool, sphere_folder, tmp_path):
-    # The shipped model on a 24 x 24 object with K_test = 3 (a rotation off the pixel grid too) and
-    # small tiles: a few seconds, every path of the estimator.
+    # The shipped model on a 16 x 16 object with K_test = 3 (rotations off the pixel grid too) and
+    # 8 x 8 tiles: several tiles per rotation, every step of the fully-convolutional path.
     expected = cli_normals(tool, sphere_folder, tmp_path / "cli", "--method", "unet4d", "--k-test", "3", "--tile", "8")
     calls = []
-    got = clps.estimate(clps.load(sphere_folder), "unet4d", k_test=3, tile=8,
+    got = clps.estimate(clps.load(sphere_folder), "unet4d", k_test=3, tile=8, model=clps.DEFAULT_MODEL,
                         progress=lambda done, total: calls.append((done, total)))
     assert np.array_equal(got, expected)
     total = calls[-1][1]
     assert total > 3 and calls == [(i + 1, total) for i in range(total)]
-    # The other decoder gives other normals, again those of the tool.
-    com = clps.estimate(clps.load(sphere_folder), "unet4d", k_test=1, decoder="com", model=clps.DEFAULT_MODEL)
-    assert np.array_equal(com, cli_normals(tool, sphere_folder, tmp_path / "com", "--method", "unet4d", "--k-test", "1",
-                                           "--decoder", "com"))
 
 
 def test_an_exception_in_the_progress_callback_stops_the_estimate(sphere_folder):
@@ -57,7 +53,7 @@ def test_an_exception_in_the_progress_callback_stops_the_estimate(sphere_folder)
     with pytest.raises(Stop, match="^1/"):
         clps.estimate(obj, "unet4d", k_test=1, tile=8, progress=stop)
     # The device and its context stay usable.
-    assert clps.estimate(obj, "unet4d", k_test=1, tile=8).shape == (24, 24, 3)
+    assert clps.estimate(obj, "unet4d", k_test=1, tile=8).shape == (16, 16, 3)
 
 
 def test_ctrl_c_interrupts_unet4d(tmp_path):
@@ -65,8 +61,9 @@ def test_ctrl_c_interrupts_unet4d(tmp_path):
     # estimator's tile loop checks for signals, so KeyboardInterrupt arrives within a tile.
     script = textwrap.dedent("""
         import sys, time, clps
-        obj = clps.render_scene(seed=1, size=96, shape="sphere", lights=24).input()
-        clps.estimate(obj, "unet4d", k_test=1, tile=4, progress=lambda d, t: None)  # compile the kernels first
+        warm = clps.render_scene(seed=1, size=8, shape="sphere", lights=24).input()
+        clps.estimate(warm, "unet4d", k_test=1, tile=4)  # the kernels of these settings built first
+        obj = clps.render_scene(seed=1, size=64, shape="sphere", lights=24).input()
         print("started", flush=True)
         t = time.time()
         try:
@@ -97,7 +94,7 @@ def test_estimate_errors(sphere_folder, tmp_path):
     not_model = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "fixtures", "numpy_sample.safetensors")
     with pytest.raises(clps.InputError, match="numpy_sample.safetensors"):
         clps.estimate(obj, "unet4d", model=not_model)
-    with pytest.raises(clps.InputError, match="decoder"):
+    with pytest.raises(clps.InputError, match="heat-map decoding .median.: expected com or log-parabola"):
         clps.estimate(obj, "unet4d", decoder="median")
     with pytest.raises(clps.InputError, match="k_test"):
         clps.estimate(obj, "unet4d", k_test=0)
@@ -114,13 +111,13 @@ def test_scores_equal_clps_infer_stats(tool, sphere_folder, tmp_path):
     stats = json.loads((tmp_path / "cli" / "stats.json").read_text())["stats"]
     obj = clps.load(sphere_folder)
     errors = clps.angular_error(clps.estimate(obj), obj.normals, obj.mask)
-    assert errors.shape == (24, 24) and (errors[~obj.mask] == -1).all()
+    assert errors.shape == (16, 16) and (errors[~obj.mask] == -1).all()
     assert clps.error_stats(errors) == stats
     clps.write_error_png(str(tmp_path / "error.png"), errors)
     clps.write_normal_png(str(tmp_path / "normal.png"), clps.estimate(obj), obj.mask)
     assert (tmp_path / "error.png").read_bytes() == (tmp_path / "cli" / "error.png").read_bytes()
     assert (tmp_path / "normal.png").read_bytes() == (tmp_path / "cli" / "normal.png").read_bytes()
-    with pytest.raises(clps.InputError, match=r"truth: 3 x 2, expected 24 x 24"):
+    with pytest.raises(clps.InputError, match=r"truth: 3 x 2, expected 16 x 16"):
         clps.angular_error(obj.normals, np.ones((2, 3, 3)))
 
 

@@ -16,11 +16,11 @@ def test_error_classes_are_value_and_runtime_errors():
 
 def test_load_reads_the_folder_the_renderer_wrote(sphere_folder):
     obj = clps.load(sphere_folder)
-    assert (obj.width, obj.height, obj.num_lights) == (24, 24, 20)
-    assert obj.images.dtype == np.float32 and obj.images.shape == (20, 24, 24)
+    assert (obj.width, obj.height, obj.num_lights) == (16, 16, 20)
+    assert obj.images.dtype == np.float32 and obj.images.shape == (20, 16, 16)
     assert obj.lights.shape == (20, 3) and np.allclose(np.linalg.norm(obj.lights, axis=1), 1, atol=1e-6)
-    assert obj.mask.dtype == np.bool_ and 100 < obj.mask.sum() < 24 * 24
-    assert obj.normals.shape == (24, 24, 3)
+    assert obj.mask.dtype == np.bool_ and 100 < obj.mask.sum() < 16 * 16
+    assert obj.normals.shape == (16, 16, 3)
     assert obj.image_numbers == list(range(1, 21))
     assert clps.load(sphere_folder, ground_truth=False).normals is None
     assert clps.load(sphere_folder, drop_first=5).num_lights == 15
@@ -37,12 +37,14 @@ def test_arrays_of_a_files_pixels_give_the_files_input(sphere_folder, tmp_path):
                               min_intensity=0.5, max_intensity=2)
     scene.save(str(tmp_path / "s"))
     from_files = clps.load(tmp_path / "s")
-    from_arrays = clps.from_arrays(quantised(scene), scene.lights, scene.intensities, scene.mask, scene.normals)
+    # The lights as the files hold them (six decimals), parsed as the library parses them (strtod).
+    lights = np.loadtxt(tmp_path / "s" / "light_directions.txt").astype(np.float32)
+    intensities = np.loadtxt(tmp_path / "s" / "light_intensities.txt").astype(np.float32)
+    from_arrays = clps.from_arrays(quantised(scene), lights, intensities, scene.mask, scene.normals)
     # Bit for bit: the same conversion (OpenCV's), division by the intensity and grey reduction.
     assert np.array_equal(from_arrays.images, from_files.images)
+    assert np.array_equal(from_arrays.lights, from_files.lights)
     assert np.array_equal(from_arrays.mask, from_files.mask)
-    # Directions: the files hold them with six decimals.
-    assert np.allclose(from_arrays.lights, from_files.lights, atol=2e-6)
 
 
 def test_array_forms_and_dtypes():
@@ -58,6 +60,7 @@ def test_array_forms_and_dtypes():
     assert np.allclose(clps.from_arrays(u8, lights).images, u8 / 255, rtol=1e-6)
     u16 = (grey * 65535).astype(np.uint16)
     assert np.allclose(clps.from_arrays(u16, lights).images, u16 / 65535, rtol=1e-6)
+    assert np.array_equal(clps.from_arrays(u16.astype(">u2"), lights).images, clps.from_arrays(u16, lights).images)
     assert np.allclose(clps.from_arrays(grey.astype(np.float64), lights).images, grey)
     # A non-contiguous view is read as numpy indexes it.
     assert np.array_equal(clps.from_arrays(grey[:, ::-1, :], lights).images, grey[:, ::-1, :])
@@ -85,7 +88,7 @@ GOOD = dict(images=np.ones((3, 4, 5), np.float32), lights=np.array([[0, 0, 1], [
     (dict(lights=np.array([[0, 0, 1], [0, 0, 1], [0, 1, -1]])), r"lights:3: light direction has z <= 0"),
     (dict(lights=np.array([[0, 0, 1], [np.nan, 0, 1], [0, 1, 1]])), "lights:2: light direction is not finite"),
     (dict(intensities=[1, -1, 1]), "intensities:2: light intensity must be a positive number"),
-    (dict(intensities=[1, 1e-40, 1]), "intensities:2: light intensity 1e-40 is below 1e-30"),
+    (dict(intensities=[1, 1e-40, 1]), r"intensities:2: light intensity \S+ is below 1e-30 \(too small to divide by\)"),
     (dict(intensities=np.ones((3, 2))), r"intensities: shape \(3, 2\); expected \(3, 3\)"),
     (dict(intensities=[1, 1]), r"intensities: shape \(2,\); expected \(3,\)"),
     (dict(mask=np.zeros((4, 5))), "mask: the mask is empty"),

@@ -59,7 +59,7 @@ def test_integrate_equals_clps_integrate(tool, sphere_folder, tmp_path):
     tool("clps-integrate", tmp_path / "normals.npy", "-o", tmp_path / "cli")
     surface = clps.integrate(normals)
     assert np.array_equal(surface.depth, read_npy(tmp_path / "cli" / "depth.npy"), equal_nan=True)
-    assert surface.depth.shape == (24, 24) and np.isnan(surface.depth[~obj.mask]).all()
+    assert surface.depth.shape == (16, 16) and np.isnan(surface.depth[~obj.mask]).all()
     assert surface.components == 1 and surface.iterations >= 1
     mesh = surface.mesh()
     summary = json.loads((tmp_path / "cli" / "depth.json").read_text())

@@ -26,12 +26,12 @@ using namespace clps::render;
 namespace {
 
 // The scene's own options (clps::render::SceneOptions) and where it goes.
-struct SceneOptions : clps::render::SceneOptions {
+struct SceneCommand : clps::render::SceneOptions {
   std::string out, layout = "diligent", set = "specular";
 };
 constexpr int kMaxSize = kMaxSceneSize;
 
-int runScene(const SceneOptions& o) {
+int runScene(const SceneCommand& o) {
   const RenderedScene r = renderScene(sceneRequest(o));
   if (o.layout == "diligent") {
     clps::ps::writeDiligentFolder(o.out, r.scene);
@@ -154,7 +154,7 @@ int runContactSheet(const std::string& out, uint64_t seed, int columns, int rows
 }
 
 struct CaptureOptions {
-  SceneOptions scene;
+  SceneCommand scene;
   double focal = 0, sphereRadius = 0, lightRadius = 2.5;
 };
 
@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::function<int()> chosen;
 
-  SceneOptions so;
+  SceneCommand so;
   CLI::App* scene = app.add_subcommand("scene", "render one scene into a new folder");
   scene->add_option("out", so.out, "output folder (must not exist)")->required();
   scene->add_option("--seed", so.seed, "scene seed (geometry, materials, lights, noise)");
