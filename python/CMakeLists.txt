@@ -5,7 +5,10 @@
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.12 CONFIG REQUIRED)
 
-pybind11_add_module(_clps MODULE src/module.cpp)
+# NO_EXTRAS: without pybind11's link-time optimisation, whose link compiles the module again (half a
+# minute here, every build, even when ccache has its object); the library's objects are not LTO
+# anyway. scikit-build-core strips the installed module (install.strip).
+pybind11_add_module(_clps MODULE NO_EXTRAS src/module.cpp)
 target_link_libraries(_clps PRIVATE clps_infer clps_render clps_ps clps_nn clps_core)
 install(TARGETS _clps LIBRARY DESTINATION clps COMPONENT python)
 install(FILES ${PROJECT_SOURCE_DIR}/models/clps-default.safetensors DESTINATION clps/models COMPONENT python)

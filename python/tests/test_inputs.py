@@ -68,7 +68,7 @@ def test_array_forms_and_dtypes():
 
 def test_a_non_unit_direction_is_normalised_with_a_warning():
     with pytest.warns(UserWarning, match="lights:2: warning: light direction has length 2"):
-        obj = clps.from_arrays(np.ones((3, 2, 2), np.float32), [[0, 0, 1], [0, 0, 2], [0, 1, 1]])
+        obj = clps.from_arrays(np.ones((3, 2, 2), np.float32), [[0, 0, 1], [0, 0, 2], [0, 0.6, 0.8]])
     assert np.allclose(obj.lights[1], [0, 0, 1])
 
 
