@@ -20,6 +20,9 @@ import os
 import warnings
 from typing import Callable, Optional, Sequence, Union
 
+import numpy as np
+import numpy.typing as npt
+
 from . import _clps
 from ._clps import (  # noqa: F401  (re-exported)
     Device,
@@ -70,7 +73,9 @@ def load(folder: Union[str, os.PathLike], *, drop_first: int = 0, drop: Sequence
     return _warn(_clps._load(os.fspath(folder), drop_first, list(drop), flip_gt_y, ground_truth, light_subset))
 
 
-def from_arrays(images, lights, intensities=None, mask=None, normals=None, *, name: str = "arrays") -> Input:
+def from_arrays(images: npt.ArrayLike, lights: npt.ArrayLike, intensities: Optional[npt.ArrayLike] = None,
+                mask: Optional[npt.ArrayLike] = None, normals: Optional[npt.ArrayLike] = None, *,
+                name: str = "arrays") -> Input:
     """Builds an input from arrays, checked as the tools check files.
 
     images       [L, H, W] (grey) or [L, H, W, 3] (RGB); uint8 or uint16 (fractions of full scale,
@@ -92,7 +97,7 @@ def estimate(input: Input, method: str = "lstsq", *, device: DeviceSelector = No
              model: Optional[Union[str, os.PathLike]] = None, k_test: int = 12,
              decoder: str = "log-parabola", tile: int = 24, per_patch: bool = False,
              robust_dark: float = 0.25, robust_bright: float = 0.10,
-             progress: Optional[Callable[[int, int], None]] = None):
+             progress: Optional[Callable[[int, int], None]] = None) -> npt.NDArray[np.float32]:
     """Surface normals of `input`, float32 [H, W, 3], unit inside the mask, zero outside.
 
     method "lstsq" (Woodham's least squares), "robust" (least squares without each pixel's
@@ -138,7 +143,7 @@ def render_scene(*, seed: int = 1, size: int = 256, shape: str = "random", mater
     return _clps._render_scene(o)
 
 
-def integrate(normals, mask=None, *, method: str = "bilateral", k: float = 2.0,
+def integrate(normals: npt.ArrayLike, mask: Optional[npt.ArrayLike] = None, *, method: str = "bilateral", k: float = 2.0,
               focal: Optional[float] = None, principal: Optional[Sequence[float]] = None,
               max_iterations: int = 150, tolerance: float = 1e-4) -> Surface:
     """Integrates a normal map [H, W, 3] into a surface (depth and mesh), as clps-integrate does.

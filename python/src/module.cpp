@@ -123,7 +123,8 @@ std::map<int, std::unique_ptr<OpenDevice>>& openDevices() {
 std::string selectorOf(const py::object& device) {
   if (device.is_none()) return {};
   if (py::isinstance<py::bool_>(device)) throw ps::InputError("device: expected an index or a name, not a bool");
-  if (py::isinstance<py::int_>(device)) return std::to_string(device.cast<long long>());
+  if (py::isinstance<py::int_>(device) || PyIndex_Check(device.ptr()))  // numpy integers too
+    return std::to_string(py::int_(device).cast<long long>());
   if (py::isinstance<py::str>(device)) {
     const std::string s = device.cast<std::string>();
     if (s.empty()) throw ps::InputError("device: an empty selector");

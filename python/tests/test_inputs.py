@@ -130,7 +130,7 @@ def test_device_selectors(monkeypatch):
     assert devs and all(d.index == i for i, d in enumerate(devs))
     chosen = clps.select_device()
     assert chosen.reason and chosen.label
-    assert clps.select_device(0).index == 0
+    assert clps.select_device(0).index == clps.select_device(np.int64(0)).index == 0
     assert clps.select_device(devs[-1].label.upper()).index == devs[-1].index  # substrings, any case
     monkeypatch.setenv("CLPS_DEVICE", str(devs[-1].index))
     assert clps.select_device().reason == f"CLPS_DEVICE={devs[-1].index}"

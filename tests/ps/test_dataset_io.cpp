@@ -142,6 +142,54 @@ TEST(DatasetIo, DiligentRoundTripKeepsValuesLightsMaskAndNormals) {
     }
 }
 
+// fromArrays (the Python package's input): the pixels of a folder's 16-bit PNGs given as arrays
+// give the folder's data bit for bit; wrong shapes and values name the argument.
+TEST(DatasetIo, ArraysOfTheFilesPixelsGiveTheLoadedDataAndBadArraysNameTheArgument) {
+  TempDir tmp;
+  auto scene = lambertianSphere(9, 7, 3.0, ringOfLights(4, 30));
+  scene.intensities[4] = 2.0f;
+  const fs::path dir = tmp.path() / "obj";
+  writeDiligentFolder(dir, scene);
+  const auto d = loadFolder(dir, quiet());
+  std::vector<uint16_t> pixels(scene.images.size());
+  for (size_t i = 0; i < pixels.size(); ++i)
+    pixels[i] = static_cast<uint16_t>(std::round(std::clamp(scene.images[i], 0.f, 1.f) * 65535));
+  ArrayInput in;
+  in.imageType = PixelType::U16;
+  in.images = pixels.data();
+  in.imageShape = {4, 7, 9, 3};
+  in.lights = scene.directions;
+  in.lightShape = {4, 3};
+  in.intensities = scene.intensities;
+  in.intensityShape = {4, 3};
+  in.mask = scene.mask;
+  in.maskShape = {7, 9};
+  in.normals = scene.normals;
+  in.normalShape = {7, 9, 3};
+  const auto a = fromArrays(in);
+  EXPECT_EQ(a.images, d.images);
+  EXPECT_EQ(a.mask, d.mask);
+  EXPECT_EQ(a.normals, d.normals);
+  EXPECT_EQ(a.bitDepth, 16);
+
+  auto bad = [&](auto change, const std::string& fragment) {
+    ArrayInput b = in;
+    change(b);
+    expectInputError([&] { fromArrays(b); }, {fragment});
+  };
+  bad([](ArrayInput& b) { b.imageShape = {4, 7, 9, 4}; }, "images: shape (4, 7, 9, 4); expected [L, H, W]");
+  bad([](ArrayInput& b) { b.lightShape = {3, 3}; }, "lights: shape (3, 3); expected (4, 3)");
+  bad([](ArrayInput& b) { b.lights[5] = -1; }, "lights:2: light direction has z <= 0");
+  bad([](ArrayInput& b) { b.intensities[0] = 0; }, "intensities:1: light intensity must be a positive number");
+  bad([](ArrayInput& b) { b.intensityShape = {4}; }, "intensities: shape (4,); expected (4, 3)");
+  bad([](ArrayInput& b) { std::fill(b.mask.begin(), b.mask.end(), 0); }, "mask: the mask is empty");
+  bad([](ArrayInput& b) { b.maskShape = {9, 7}; }, "mask: shape (9, 7); expected (7, 9)");
+  bad([](ArrayInput& b) { std::fill(b.normals.begin(), b.normals.end(), 0.f); }, "normals is zero at every pixel of the mask");
+  std::vector<float> inf(4 * 7 * 9, INFINITY);
+  bad([&](ArrayInput& b) { b.imageType = PixelType::F32, b.images = inf.data(), b.imageShape = {4, 7, 9}; },
+      "images[0]: non-finite value (NaN or infinity) at row 0, column 0");
+}
+
 TEST(DatasetIo, GenericLayoutReadsEveryFormatAndDefaultsIntensitiesAndMask) {
   TempDir tmp;
   const fs::path dir = tmp.path();
