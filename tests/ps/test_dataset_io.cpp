@@ -181,7 +181,7 @@ TEST(DatasetIo, ArraysOfTheFilesPixelsGiveTheLoadedDataAndBadArraysNameTheArgume
   bad([](ArrayInput& b) { b.lightShape = {3, 3}; }, "lights: shape (3, 3); expected (4, 3)");
   bad([](ArrayInput& b) { b.lights[5] = -1; }, "lights:2: light direction has z <= 0");
   bad([](ArrayInput& b) { b.intensities[0] = 0; }, "intensities:1: light intensity must be a positive number");
-  bad([](ArrayInput& b) { b.intensityShape = {4}; }, "intensities: shape (4,); expected (4, 3)");
+  bad([](ArrayInput& b) { b.intensityShape = {4, 1}; }, "intensities: shape (4, 1); expected (4, 3)");
   bad([](ArrayInput& b) { std::fill(b.mask.begin(), b.mask.end(), 0); }, "mask: the mask is empty");
   bad([](ArrayInput& b) { b.maskShape = {9, 7}; }, "mask: shape (9, 7); expected (7, 9)");
   bad([](ArrayInput& b) { std::fill(b.normals.begin(), b.normals.end(), 0.f); }, "normals is zero at every pixel of the mask");
