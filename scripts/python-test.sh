@@ -21,6 +21,9 @@ cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:FILEPATH=//p' build/CMakeCache.txt 2>/dev/nu
 export CMAKE_GENERATOR="Unix Makefiles" CMAKE_BUILD_PARALLEL_LEVEL="$(nproc)"
 command -v ccache >/dev/null && export CMAKE_CXX_COMPILER_LAUNCHER=ccache
 export SKBUILD_CMAKE_DEFINE="CLPS_WERROR=ON"  # scikit-build-core's -C cmake.define (Debian's pip 23.0 has no -C)
+# The build folder beside build/, at the same depth: ccache with a base_dir hashes paths relative
+# to the build folder, so only there are the compile commands those of scripts/build.sh.
+export SKBUILD_BUILD_DIR=build-python
 # The build requirements go into the venv itself (--no-build-isolation): pip's isolated build
 # environment is a new temporary folder each time, and pybind11's headers from there would make
 # the module's compile command new each time, so ccache could never reuse it.
