@@ -356,7 +356,9 @@ PYBIND11_MODULE(_clps, m) {
       "The device clps uses: `device` (an index or a case-insensitive substring of \"platform / device\"), "
       "else $CLPS_DEVICE, else the first GPU, else the first device.");
 
-  py::class_<Input>(m, "Input", "One object: grey images divided by the light intensities, lights, mask, optional ground truth.")
+  py::class_<Input>(m, "Input",
+                    "One object: grey images divided by the light intensities, lights, mask, optional ground truth "
+                    "(each property returns a new numpy copy).")
       .def_property_readonly("images", [](const Input& i) {
         return toArray(i.data.images, {static_cast<size_t>(i.data.numLights()), static_cast<size_t>(i.data.height),
                                        static_cast<size_t>(i.data.width)});
