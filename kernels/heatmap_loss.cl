@@ -100,8 +100,10 @@ __kernel void heatmap_mse_reduce(__global const float* partial, __global float* 
 //     central column (row) sums, m[-1], m[0], m[1]: exact for a sampled Gaussian (its column sums
 //     are Gaussian in x), offset clamped to [-1, 1]; that axis falls back to the centre of mass
 //     at the map border or where a sum is not positive or the parabola does not open downwards.
+// abs() rather than `p < 0 ? -p : p`: LLVM turns that select into the intrinsic llvm.abs.i32,
+// which Oclgrind cannot run; the built-in is the same single instruction on PoCL.
 inline int reflect_index(int p, const int w) {
-  if (p < 0) p = -p;
+  p = (int)abs(p);
   if (p > w - 1) p = 2 * (w - 1) - p;
   return p;
 }

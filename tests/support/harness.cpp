@@ -44,14 +44,38 @@ double normalisedMse(const float* actual, const double* ref, size_t n) {
   return compareNear(what, actual, std::vector<double>(ref.begin(), ref.end()), tol, maxShown);
 }
 
+namespace {
+
+std::unique_ptr<cl::Context>& contextSlot() {
+  static std::unique_ptr<cl::Context> ctx;
+  return ctx;
+}
+
+// Releases the shared context when the tests are done, before main returns: OpenCL objects
+// released from a static destructor (an exit handler) run after the implementation's own static
+// state is gone, and Oclgrind (LLVM) and vendors' drivers then crash at exit.
+class ReleaseTestContext : public ::testing::Environment {
+ public:
+  void TearDown() override { contextSlot().reset(); }
+};
+[[maybe_unused]] ::testing::Environment* const kReleaseTestContext =
+    ::testing::AddGlobalTestEnvironment(new ReleaseTestContext);
+
+}  // namespace
+
 cl::Context& testContext() {
-  static std::unique_ptr<cl::Context> ctx = [] {
+  auto& ctx = contextSlot();
+  if (!ctx) {
     auto choice = cl::selectDevice();
     std::cerr << "[clps test] device [" << choice.device.index << "] " << choice.device.label() << " ("
               << choice.reason << ")\n";
-    return std::make_unique<cl::Context>(choice.device);
-  }();
+    ctx = std::make_unique<cl::Context>(choice.device);
+  }
   return *ctx;
+}
+
+bool onSimulator() {
+  return testContext().device().platformName.find("Oclgrind") != std::string::npos;
 }
 
 CanaryBuffer::CanaryBuffer(cl::Context& ctx, size_t count)

@@ -35,8 +35,14 @@ double normalisedMse(const float* actual, const double* ref, size_t n);
 ::testing::AssertionResult compareNear(const std::string& what, const std::vector<float>& actual,
                                        const std::vector<float>& ref, Tolerance tol, size_t maxShown = 8);
 
-// The OpenCL context all tests of this process share (created on first use).
+// The OpenCL context all tests of this process share (created on first use; released by a
+// global test environment's TearDown, before main returns).
 cl::Context& testContext();
+
+// True when testContext() runs on Oclgrind, the OpenCL simulator (scripts/oclgrind-tests.sh):
+// every work-item is interpreted, thousands of times slower than PoCL, so tests pick their
+// smaller shapes there (still not multiples of any tile or vector width).
+bool onSimulator();
 
 // A device buffer of `count` floats followed by kCanary floats holding a sentinel value.
 class CanaryBuffer {
