@@ -12,10 +12,13 @@
 //   backwardWeights:  dW[ky][kx][ci][co] = sum_{n,y,x} in[n][y+ky-P][x+kx-P][ci] * dOut[n][y][x][co]
 //
 // Vectorisation: output channels are innermost, so one CONV_VEC-wide vector holds CONV_VEC output
-// channels; input values are broadcast scalars. Tiles that would run past the channel or pixel
-// count are shifted back to end at the last one ("overlapping tiles": they recompute, and write
-// again, identical values), so no tile needs a tail loop. Only when Cout < CONV_VEC are lanes
-// masked (CONV_CO_PARTIAL = the number of valid lanes, a compile-time constant).
+// channels; input values are broadcast scalars. A last tile that would run past the channel or
+// pixel count is shifted back to end at the last one, so that every load stays inside its tensor
+// and no tile needs a tail loop; it stores only the channels and pixels that the tiles before it
+// do not (conv_owned_from): no two work-items store the same element (a data race, even with
+// equal values; Oclgrind reports it, scripts/oclgrind-tests.sh). Its full-width vectors cost what
+// a padded tile would. Only when Cout < CONV_VEC are lanes masked (CONV_CO_PARTIAL = the number
+// of valid lanes, a compile-time constant).
 //
 // Macros (all have defaults below; the host sets them per shape, src/nn/conv2d.cpp):
 //   CONV_VEC         4, 8 or 16: output channels per vector
@@ -97,6 +100,22 @@ inline int conv_tile_start(int tile, int width, int count) {
 #endif
 }
 
+// The first element of a tile (or of one vector of it) that starts at `start` that this
+// work-item stores: the tiles before it own everything below `owned` (tile * width), so a
+// shifted-back last tile skips start .. owned-1. 0 for every other tile.
+inline int conv_owned_from(int start, int owned) { return max(owned - start, 0); }
+
+// conv_store_channels for lanes first .. CONV_VEC-1 only (first = 0: the whole vector).
+inline void conv_store_channels_from(vec_t v, __global float* p, const int first) {
+  if (first == 0) {
+    conv_store_channels(v, p);
+  } else {
+    float t[CONV_VEC];
+    VSTORE(v, 0, t);
+    for (int j = first; j < CONV_VEC; ++j) p[j] = t[j];
+  }
+}
+
 // Forward convolution (also backwardData on transformed weights).
 // Launch: 1-D, global >= coTiles * CONV_STEP * xTiles * H * nBlocks (guarded), any local size;
 // work-item order: channel tile fastest, then phase, pixel tile along W, row y, image block.
@@ -132,7 +151,9 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
   const int nBlock = rest / H;
   const int co0 = conv_tile_start(coTile, CONV_VEC, Cout);
   const int x0 = min(xTile * span, W - span) + phase;
-  // Images of this item; past the batch, the last image again (identical values written twice).
+  // A shifted-back last tile stores channels from coTile * CONV_VEC and pixels from xTile * span.
+  const int coFirst = conv_owned_from(co0, coTile * CONV_VEC), xOwned = xTile * span;
+  // Images of this item; past the batch, the last image again (computed, not stored).
   int image[CONV_NB];
 #pragma unroll
   for (int b = 0; b < CONV_NB; ++b) image[b] = min(nBlock * CONV_NB + b, N - 1);
@@ -198,13 +219,15 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
 
 #pragma unroll
   for (int b = 0; b < CONV_NB; ++b) {
+    if (nBlock * CONV_NB + b >= N) break;
     __global float* dst = out + ((size_t)(image[b] * H + y) * W + x0) * Cout + co0;
 #pragma unroll
     for (int m = 0; m < CONV_PX; ++m) {
+      if (x0 + CONV_STEP * m < xOwned) continue;
 #if CONV_RELU
-      conv_store_channels(fmax(acc[b][m], (vec_t)(0.0f)), dst + (size_t)m * CONV_STEP * Cout);
+      conv_store_channels_from(fmax(acc[b][m], (vec_t)(0.0f)), dst + (size_t)m * CONV_STEP * Cout, coFirst);
 #else
-      conv_store_channels(acc[b][m], dst + (size_t)m * CONV_STEP * Cout);
+      conv_store_channels_from(acc[b][m], dst + (size_t)m * CONV_STEP * Cout, coFirst);
 #endif
     }
   }
@@ -308,11 +331,17 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
     }
   }
 
+  // A shifted-back last tile or block stores what the ones before it do not.
   __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
+  const int ciFirst = conv_owned_from(ci0, ciBlock * CONV_CI_BLK);
 #pragma unroll
-  for (int v = 0; v < CONV_GRAD_COV; ++v)
+  for (int v = 0; v < CONV_GRAD_COV; ++v) {
+    const int coFirst = conv_owned_from(co0 + v * CONV_VEC, coTile * tileWidth);
+    if (coFirst >= CONV_VEC) continue;
 #pragma unroll
-    for (int i = 0; i < CONV_CI_BLK; ++i) conv_store_channels(acc[v][i], dst + (size_t)i * Cout + v * CONV_VEC);
+    for (int i = 0; i < CONV_CI_BLK; ++i)
+      if (i >= ciFirst) conv_store_channels_from(acc[v][i], dst + (size_t)i * Cout + v * CONV_VEC, coFirst);
+  }
 }
 
 // The same weight gradient for one tap row ky and all three taps kx of a 3x3 kernel per
@@ -349,6 +378,8 @@ __kernel void conv2d_weight_grad_row(__global const float* restrict a, __global 
   const int v0 = min(vecTile * CONV_VEC, vecCount - CONV_VEC);
   const int s0 = min(bcBlock * CONV_ROW_BC, bcCount - CONV_ROW_BC);
   const int ci0 = CONV_ROW_SHARED_A ? s0 : v0, co0 = CONV_ROW_SHARED_A ? v0 : s0;
+  // A shifted-back last tile or block stores what the ones before it do not.
+  const int vFirst = conv_owned_from(v0, vecTile * CONV_VEC), sFirst = conv_owned_from(s0, bcBlock * CONV_ROW_BC);
 
   // Rows depend on ky only; columns on kx: the interior [cIn0, cIn1) is inside for all three.
   ConvGradRange g[3];
@@ -414,12 +445,13 @@ __kernel void conv2d_weight_grad_row(__global const float* restrict a, __global 
     __global float* dst = partial + (((size_t)split * 9 + ky * 3 + kx) * Cin + ci0) * Cout + co0;
 #pragma unroll
     for (int j = 0; j < CONV_ROW_BC; ++j) {
+      if (j < sFirst) continue;
 #if CONV_ROW_SHARED_A
-      VSTORE(acc[kx][j], 0, dst + (size_t)j * Cout);
+      conv_store_channels_from(acc[kx][j], dst + (size_t)j * Cout, vFirst);
 #else
       float lanes[CONV_VEC];
       VSTORE(acc[kx][j], 0, lanes);
-      for (int l = 0; l < CONV_VEC; ++l) dst[(size_t)l * Cout + j] = lanes[l];
+      for (int l = vFirst; l < CONV_VEC; ++l) dst[(size_t)l * Cout + j] = lanes[l];
 #endif
     }
   }

@@ -138,9 +138,11 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
   const int i = p / SC_NJB;
   if (i >= SC_OH || blk >= SC_CBLOCKS || n >= batch) return;
   // The last column block and the last cell block are shifted back to end at the last column and
-  // cell: they recompute (and store) identical values of their neighbours, so there is no tail code.
-  const int j0 = SC_NJB == 1 ? 0 : min((p % SC_NJB) * SC_PJ, SC_OW - SC_PJ);
-  const int c0 = min(blk * SC_R, SC_CELLS - SC_R);
+  // cell, so there is no tail code: they recompute values of their neighbours and store only the
+  // columns from jOwned and the cells from cOwned (no two work-items store the same element).
+  const int jOwned = (p % SC_NJB) * SC_PJ, cOwned = blk * SC_R;
+  const int j0 = SC_NJB == 1 ? 0 : min(jOwned, SC_OW - SC_PJ);
+  const int c0 = min(cOwned, SC_CELLS - SC_R);
   // Cell offsets through min() (a no-op here): with provably constant strides LLVM's SLP
   // vectoriser merges the broadcasts of consecutive input channels into one vector load and
   // permutes it, which competes with the FMAs for the same port.
@@ -186,10 +188,12 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
   const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
 #pragma unroll
   for (int jr = 0; jr < SC_PJ; ++jr) {
+    if (j0 + jr < jOwned) continue;
     const size_t pos = ((size_t)n * SC_OH + i) * SC_OW + j0 + jr;
     __global float* yp = y + ((size_t)pos * SC_CELLS + c0) * SC_COUT + cb * SC_VEC;
 #pragma unroll
     for (int r = 0; r < SC_R; ++r) {
+      if (c0 + r < cOwned) continue;
       floatV out = acc[jr][r];
       if (SC_RELU) out = fmax(out, (floatV)(0.0f));
       sc_store_channels(out, yp + r * SC_COUT, valid);

@@ -99,6 +99,22 @@ inline int tconv_tile_start(int tile, int width, int count) {
 #endif
 }
 
+// As in kernels/conv2d.cl: a last tile shifted back to end at the channel, column or image count
+// keeps its loads inside the tensors and stores only what the tiles before it do not (the
+// elements from `owned` on), so no two work-items store the same element.
+inline int tconv_owned_from(int start, int owned) { return max(owned - start, 0); }
+
+// tconv_store_channels for lanes first .. TCONV_VEC-1 only (first = 0: the whole vector).
+inline void tconv_store_channels_from(vec_t v, __global float* p, const int first) {
+  if (first == 0) {
+    tconv_store_channels(v, p);
+  } else {
+    float t[TCONV_VEC];
+    VSTORE(v, 0, t);
+    for (int j = first; j < TCONV_VEC; ++j) p[j] = t[j];
+  }
+}
+
 // Channel ci of the forward's input window: xv[p + 1] = in[row][b0 + p] for p < TCONV_PX, xv[0]
 // = in[row][b0 - 1] (zero at the left edge); src points at in[row][b0].
 inline void tconv_input_window(__global const float* src, const int ci, const int Cin, const bool hasLeft,
@@ -110,8 +126,9 @@ inline void tconv_input_window(__global const float* src, const int ci, const in
 
 // Forward. Launch: 1-D, global >= coTiles * bTiles * nBlocks * H (guarded); order: channel tile
 // fastest, then column tile, then input row (nBlock * H + a). Each work-item: input row a, input
-// columns b0..b0+PX-1 (tiles shifted back to end at W) of TCONV_NB images (the last block shifted
-// back likewise), one TCONV_VEC channel tile: the 2 x 2*PX output pixels rows 2a, 2a+1, columns
+// columns b0..b0+PX-1 (tiles shifted back to end at W; such a tile stores only the columns from
+// bTile * PX) of TCONV_NB images (images past the batch are computed again, not stored), one
+// TCONV_VEC channel tile: the 2 x 2*PX output pixels rows 2a, 2a+1, columns
 // 2b0 .. 2b0+2PX-1 of each image, 4*PX*NB vector accumulators; every weight vector loaded feeds
 // PX*NB pixels. Two passes over Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
 __kernel void tconv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
@@ -133,6 +150,7 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
   const int a = rowBlock % H, nBlock = rowBlock / H;
   const int co0 = tconv_tile_start(coTile, TCONV_VEC, Cout);
   const int b0 = min(bTile * TCONV_PX, W - TCONV_PX);
+  const int coFirst = tconv_owned_from(co0, coTile * TCONV_VEC), bOwned = bTile * TCONV_PX;
   const bool hasLeft = b0 > 0;
   const size_t tapStride = (size_t)Cin * Cout;  // distance between w[ky][kx] and the next tap
   int row[TCONV_NB];                            // n * H + a of each image
@@ -198,10 +216,12 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
   const int Wo = 2 * W;
 #pragma unroll
   for (int m = 0; m < TCONV_NB; ++m) {
+    if (nBlock * TCONV_NB + m >= N) break;
     __global float* even = out + ((size_t)(2 * row[m]) * Wo + 2 * b0) * Cout + co0;  // row 2a of the image
     __global float* odd = even + (size_t)Wo * Cout;                                  // row 2a+1
 #pragma unroll
     for (int p = 0; p < TCONV_PX; ++p) {
+      if (b0 + p < bOwned) continue;
       vec_t v00 = ee[m][p], v01 = eo[m][p], v10 = oe[m][p], v11 = oo[m][p];
 #if TCONV_RELU
       v00 = fmax(v00, (vec_t)(0.0f));
@@ -209,10 +229,10 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
       v10 = fmax(v10, (vec_t)(0.0f));
       v11 = fmax(v11, (vec_t)(0.0f));
 #endif
-      tconv_store_channels(v00, even + (size_t)(2 * p) * Cout);
-      tconv_store_channels(v01, even + (size_t)(2 * p + 1) * Cout);
-      tconv_store_channels(v10, odd + (size_t)(2 * p) * Cout);
-      tconv_store_channels(v11, odd + (size_t)(2 * p + 1) * Cout);
+      tconv_store_channels_from(v00, even + (size_t)(2 * p) * Cout, coFirst);
+      tconv_store_channels_from(v01, even + (size_t)(2 * p + 1) * Cout, coFirst);
+      tconv_store_channels_from(v10, odd + (size_t)(2 * p) * Cout, coFirst);
+      tconv_store_channels_from(v11, odd + (size_t)(2 * p + 1) * Cout, coFirst);
     }
   }
 }
@@ -251,6 +271,8 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
   const int nBlock = rest / H;
   const int ci0 = tconv_tile_start(ciTile, TCONV_BV * TCONV_VEC, Cin);
   const int j0 = min(jTile * span, W - span) + phase;
+  // A shifted-back last tile stores channels from ciTile * TCONV_BV * TCONV_VEC, pixels from jTile * span.
+  const int ciOwned = ciTile * TCONV_BV * TCONV_VEC, jOwned = jTile * span;
   const int jLast = j0 + step * (TCONV_PX - 1);
   const bool hasRight = jLast < W - 1;
   const int Ho = 2 * H, Wo = 2 * W;
@@ -317,11 +339,17 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
 
 #pragma unroll
   for (int b = 0; b < TCONV_NB; ++b) {
+    if (nBlock * TCONV_NB + b >= N) break;
     __global float* dst = dIn + ((size_t)(image[b] * H + i) * W + j0) * Cin + ci0;
 #pragma unroll
-    for (int m = 0; m < TCONV_PX; ++m)
+    for (int m = 0; m < TCONV_PX; ++m) {
+      if (j0 + step * m < jOwned) continue;
 #pragma unroll
-      for (int v = 0; v < TCONV_BV; ++v)
-        tconv_store_channels(acc[b][m][v], dst + (size_t)m * step * Cin + v * TCONV_VEC);
+      for (int v = 0; v < TCONV_BV; ++v) {
+        const int first = tconv_owned_from(ci0 + v * TCONV_VEC, ciOwned);
+        if (first < TCONV_VEC)
+          tconv_store_channels_from(acc[b][m][v], dst + (size_t)m * step * Cin + v * TCONV_VEC, first);
+      }
+    }
   }
 }

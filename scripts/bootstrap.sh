@@ -8,6 +8,8 @@ packages=(
   g++ cmake make pkg-config git
   # OpenCL: headers, ICD loader, PoCL (the CPU driver), clinfo for diagnosis
   opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
+  # the OpenCL simulator the "oclgrind" tests run on (scripts/oclgrind-tests.sh)
+  oclgrind
   # numerics, images, MAT files, JSON, command lines
   libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libmatio-dev
   nlohmann-json3-dev libcli11-dev

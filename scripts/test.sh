@@ -3,7 +3,9 @@
 #   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device);
 #   2. an AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/: the host-side tests
 #      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
-#   3. the libFuzzer targets for a bounded time (build-fuzz/, clang).
+#   3. the libFuzzer targets for a bounded time (build-fuzz/, clang);
+#   4. the device tests once more on Oclgrind, the OpenCL simulator, with its race and API checks
+#      (scripts/oclgrind-tests.sh: any report fails).
 # Exits non-zero when anything fails. Tests that cannot run here (e.g. no DiLiGenT data) are
 # reported as skipped by ctest, never dropped silently.
 set -euo pipefail
@@ -17,8 +19,8 @@ phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
 
 phase "build (Release, -Werror)"
 scripts/build.sh
-phase "tests (all)"
-(cd build && ctest --output-on-failure -j"$jobs")
+phase "tests (all but the Oclgrind pass)"
+(cd build && ctest --output-on-failure -j"$jobs" -LE oclgrind)
 
 phase "sanitizer build (ASan + UBSan), host-side tests"
 # -O1 -g1: sanitizer builds compile faster and still report file:line.
@@ -38,5 +40,8 @@ if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
 fi
+
+phase "device tests on Oclgrind (races, API errors)"
+scripts/oclgrind-tests.sh
 
 echo "== all tests passed in $(( $(date +%s) - start )) s =="

@@ -10,6 +10,11 @@ target_include_directories(clps_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clps_testing PUBLIC clps_core GTest::gtest)
 target_compile_definitions(clps_testing PUBLIC CLPS_BIN_DIR="${CMAKE_BINARY_DIR}")
 
+# Test cases left out of the "oclgrind" label (a gtest negative filter per executable), each for
+# the reason given: on the simulator every work-item is interpreted (PoCL runs them thousands of
+# times faster), and CI gives the whole Oclgrind pass about three minutes.
+# (none yet)
+
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
   foreach(src ${tests})
@@ -28,6 +33,16 @@ foreach(area core nn ps render train infer tools)
       set(label device)
     endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label};${area}" TIMEOUT 900)
+    # "oclgrind": every device test executable once more, whole, on the Oclgrind simulator with
+    # its race and API checks (scripts/oclgrind-run.sh; any report fails it). Not part of "device".
+    if(uses_device)
+      set(filter "")
+      if(DEFINED CLPS_OCLGRIND_SKIP_${name})
+        set(filter "--gtest_filter=-${CLPS_OCLGRIND_SKIP_${name}}")
+      endif()
+      add_test(NAME oclgrind:${name} COMMAND ${PROJECT_SOURCE_DIR}/scripts/oclgrind-run.sh $<TARGET_FILE:${name}> ${filter})
+      set_tests_properties(oclgrind:${name} PROPERTIES LABELS oclgrind TIMEOUT 900)
+    endif()
   endforeach()
 endforeach()
 

@@ -17,6 +17,7 @@ using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
+using clps::testing::onSimulator;
 using clps::testing::testContext;
 using clps::testing::upload;
 using clps::testing::TestRng;
@@ -137,9 +138,13 @@ TEST(Conv2dDevice, OddSizesAndChannelCounts) {
 
 TEST(Conv2dDevice, UNetLikeShapes) {
   TestRng rng;
-  for (const Conv2dShape& s : {Conv2dShape{2, 6, 6, 128, 128, 3, true}, Conv2dShape{3, 12, 12, 64, 32, 3, true},
-                               Conv2dShape{2, 8, 24, 16, 16, 3, false}, Conv2dShape{1, 6, 6, 256, 128, 3, false}})
-    checkDevice(s, s.n, rng);
+  // On the simulator (Oclgrind) the same tilings at fewer channels and images: a tenth of the work.
+  const std::vector<Conv2dShape> shapes =
+      onSimulator() ? std::vector<Conv2dShape>{{1, 6, 6, 64, 32, 3, true}, {2, 12, 12, 32, 16, 3, true},
+                                               {1, 8, 24, 16, 16, 3, false}}
+                    : std::vector<Conv2dShape>{{2, 6, 6, 128, 128, 3, true}, {3, 12, 12, 64, 32, 3, true},
+                                               {2, 8, 24, 16, 16, 3, false}, {1, 6, 6, 256, 128, 3, false}};
+  for (const Conv2dShape& s : shapes) checkDevice(s, s.n, rng);
 }
 
 TEST(Conv2dDevice, OneByOne) {

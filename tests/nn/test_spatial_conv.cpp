@@ -22,6 +22,9 @@ namespace {
 
 std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
 
+// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
+int modelMapWidth() { return clps::testing::onSimulator() ? 24 : 48; }
+
 std::string describe(const SpatialConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
          " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
@@ -75,7 +78,7 @@ TEST(SpatialConv, ModelShapesMatchReference) {
   checkAgainstReference({1, 5, 5, 7, 16, 16, true}, 1);
   checkAgainstReference({1, 3, 3, 9, 16, 16, true}, 1);
   checkAgainstReference({2, 5, 5, 13, 16, 16, false}, 2);
-  checkAgainstReference({1, 3, 3, 48, 16, 16, true}, 1);
+  checkAgainstReference({1, 3, 3, modelMapWidth(), 16, 16, true}, 1);
 }
 
 // Non-square spatial extents (the fully-convolutional tiles of issue 6) and odd channel counts.
@@ -158,8 +161,8 @@ TEST(FusedConv4d, MatchesReference) {
   auto& ctx = testContext();
   const std::vector<nn::FusedConv4dShape> shapes = {
       {1, 5, 5, 7, 1, 16, 16, true},   {2, 3, 3, 9, 16, 16, 16, true}, {1, 5, 13, 9, 1, 16, 16, true},
-      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, 48, 1, 16, 16, true}, {1, 4, 6, 13, 1, 5, 17, false},
-      {2, 3, 3, 1, 1, 3, 5, true},     {1, 5, 5, 48, 1, 16, 16, true},
+      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, modelMapWidth(), 1, 16, 16, true}, {1, 4, 6, 13, 1, 5, 17, false},
+      {2, 3, 3, 1, 1, 3, 5, true},     {1, 5, 5, modelMapWidth(), 1, 16, 16, true},
   };
   for (const auto& s : shapes) {
     SCOPED_TRACE("n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
@@ -212,7 +215,7 @@ TEST(FirstConv4dBackward, MatchesReference) {
   const std::vector<std::pair<nn::FusedConv4dShape, int>> cases = {
       {{2, 5, 5, 7, 1, 16, 16, true}, 2},  {{1, 5, 6, 9, 1, 16, 16, true}, 1},
       {{1, 4, 5, 13, 1, 5, 17, false}, 1}, {{3, 5, 5, 11, 1, 16, 16, true}, 2},
-      {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, 48, 1, 16, 16, true}, 1},
+      {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, modelMapWidth(), 1, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
     SCOPED_TRACE("n=" + std::to_string(n) + "/" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" +

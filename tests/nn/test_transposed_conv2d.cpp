@@ -180,10 +180,14 @@ TEST(TransposedConv2dDevice, OddSizesAndChannelCounts) {
 
 TEST(TransposedConv2dDevice, UNetLikeShapes) {
   TestRng rng;
-  for (const TransposedConv2dShape& s :
-       {TransposedConv2dShape{2, 6, 6, 128, 64, true}, TransposedConv2dShape{2, 12, 12, 64, 32, true},
-        TransposedConv2dShape{1, 24, 24, 32, 16, true}})
-    checkDevice(s, s.n, rng);
+  // On the simulator (Oclgrind) the same tilings at fewer channels and images.
+  const std::vector<TransposedConv2dShape> shapes =
+      clps::testing::onSimulator()
+          ? std::vector<TransposedConv2dShape>{{1, 6, 6, 64, 32, true}, {1, 12, 12, 32, 16, true},
+                                               {1, 12, 12, 16, 16, true}}
+          : std::vector<TransposedConv2dShape>{{2, 6, 6, 128, 64, true}, {2, 12, 12, 64, 32, true},
+                                               {1, 24, 24, 32, 16, true}};
+  for (const TransposedConv2dShape& s : shapes) checkDevice(s, s.n, rng);
 }
 
 TEST(TransposedConv2dDevice, SmallerBatchThanBuiltFor) {
