@@ -54,7 +54,7 @@ if [[ $prepare -eq 1 ]]; then
   (cd "$carry/deb" && apt-get download ocl-icd-libopencl1) || { echo "gpu-check: apt-get download failed" >&2; exit 1; }
   dpkg -x "$carry"/deb/ocl-icd-libopencl1_*.deb "$carry/icd"
   # Libraries of the binaries that a bare machine may lack (glibc and the loader stay the system's).
-  bins=(build/clps-info build/clps-render build/bench/clps-bench build/tests/test_*)
+  bins=(build/clps-info build/clps-render build/clps-bench build/tests/test_*)
   ldd "${bins[@]}" 2>/dev/null | awk '/=> \//{print $3}' | sort -u |
     grep -v -E '/(libc|libm|libdl|libpthread|librt|ld-linux[^/]*|libOpenCL)\.so' |
     while read -r lib; do cp -L "$lib" "$carry/lib/"; done
@@ -120,7 +120,7 @@ bench() {
   local name=$1
   shift
   local start=$(date +%s)
-  if build/bench/clps-bench "$@" > "$out/bench/$name.json" 2> "$out/bench/$name.log"; then
+  if build/clps-bench "$@" > "$out/bench/$name.json" 2> "$out/bench/$name.log"; then
     say "bench $name done ($(( $(date +%s) - start )) s)"
   else
     say "bench $name FAILED ($out/bench/$name.log)"

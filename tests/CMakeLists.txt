@@ -10,10 +10,21 @@ target_include_directories(clps_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clps_testing PUBLIC clps_core GTest::gtest)
 target_compile_definitions(clps_testing PUBLIC CLPS_BIN_DIR="${CMAKE_BINARY_DIR}")
 
-# Test cases left out of the "oclgrind" label (a gtest negative filter per executable), each for
-# the reason given: on the simulator every work-item is interpreted (PoCL runs them thousands of
-# times faster), and CI gives the whole Oclgrind pass about three minutes.
-# (none yet)
+# Test cases left out of the "oclgrind" label (a gtest negative filter per executable; "*" leaves
+# the executable out), each for the reason given: on the simulator every work-item is interpreted
+# (thousands of times slower than PoCL), and CI gives the whole Oclgrind pass about three minutes.
+# Every kernel these cases run is run, with races checked, by the op tests and by
+# test_unet4d_golden (the whole network: forward, loss, backward, RMSprop) of the label.
+#  - the estimator evaluates the whole network on every masked pixel of an image, per rotation:
+#    UnetEvaluatesOnlyTheNeededGridPoints alone (one rotation) ran past 200 s there;
+set(CLPS_OCLGRIND_SKIP_test_unet4d_estimator "*")
+#  - the trainer trains and validates for several steps, each a whole-network pass over a batch;
+set(CLPS_OCLGRIND_SKIP_test_trainer "*")
+#  - the tools' network tests run clps-infer / clps-eval / clps-train as new processes, each
+#    building every program again: 76 s for the cheapest case, past 200 s for the next;
+set(CLPS_OCLGRIND_SKIP_test_clps_infer_unet4d "*")
+#  - clps-bench peak times millions of FMAs per work-item.
+set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates")
 
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
@@ -35,13 +46,18 @@ foreach(area core nn ps render train infer tools)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label};${area}" TIMEOUT 900)
     # "oclgrind": every device test executable once more, whole, on the Oclgrind simulator with
     # its race and API checks (scripts/oclgrind-run.sh; any report fails it). Not part of "device".
-    if(uses_device)
+    if(uses_device AND NOT "${CLPS_OCLGRIND_SKIP_${name}}" STREQUAL "*")
       set(filter "")
       if(DEFINED CLPS_OCLGRIND_SKIP_${name})
         set(filter "--gtest_filter=-${CLPS_OCLGRIND_SKIP_${name}}")
       endif()
       add_test(NAME oclgrind:${name} COMMAND ${PROJECT_SOURCE_DIR}/scripts/oclgrind-run.sh $<TARGET_FILE:${name}> ${filter})
-      set_tests_properties(oclgrind:${name} PROPERTIES LABELS oclgrind TIMEOUT 900)
+      # The convolutions take longest there: started first, so that two cores finish together.
+      set(cost 1)
+      if(name MATCHES "conv|golden")
+        set(cost 100)
+      endif()
+      set_tests_properties(oclgrind:${name} PROPERTIES LABELS oclgrind TIMEOUT 900 COST ${cost})
     endif()
   endforeach()
 endforeach()
