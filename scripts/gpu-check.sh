@@ -9,16 +9,18 @@
 # and nothing installable. So this script carries both:
 #   - the ICD loader: Debian's ocl-icd-libopencl1, unpacked into build-gpu/icd/ (git-ignored) by
 #     `scripts/gpu-check.sh --prepare` on the build machine (apt-get download + dpkg -x), put on
-#     LD_LIBRARY_PATH; with --prepare also the shared libraries the binaries of build/ link
-#     against (OpenCV, matio, ...), copied to build-gpu/lib/ (glibc excepted);
+#     LD_LIBRARY_PATH; --prepare also copies the binaries the check runs to build-gpu/build/ and
+#     the shared libraries they name (OpenCV, matio, libstdc++; not glibc) to build-gpu/lib/
+#     (--all-libs: every library they load); about 37 MB in all;
 #   - the ICD file: a temporary folder with one file naming the OpenCL library, OCL_ICD_VENDORS
 #     pointing at it (for this run only).
-# Carry build/ and build-gpu/ to the GPU machine (same path layout as here: the binaries find the
-# model and test fixtures through the source folder they were built in; when that folder does not
-# exist there, it is linked to this checkout).
+# Carry build-gpu/ (or build/) with the checkout to the GPU machine. The binaries find the model
+# and the test fixtures through the source folder they were built in: when that folder does not
+# exist there, it is linked to the checkout.
 #
 # Options:
-#   --prepare          (build machine) unpack the ICD loader and copy the libraries, then exit
+#   --prepare          (build machine) unpack the ICD loader, copy binaries and libraries, exit
+#   --all-libs         with --prepare: every library the binaries load, not only those they name
 #   --icd LIB          register LIB as the OpenCL implementation (default libnvidia-opencl.so.1);
 #                      "system" keeps the machine's own ICD files (/etc/OpenCL/vendors)
 #   --device SEL       device selector (default: $CLPS_DEVICE, else the first GPU); e.g. on this
@@ -32,14 +34,15 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-prepare=0 icd=libnvidia-opencl.so.1 device="${CLPS_DEVICE:-}" quick=0 out="${OUT:-}"
+prepare=0 all_libs=0 icd=libnvidia-opencl.so.1 device="${CLPS_DEVICE:-}" quick=0 out="${OUT:-}"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --prepare) prepare=1 ;;
+    --all-libs) all_libs=1 ;;
     --icd) icd=$2; shift ;;
     --device) device=$2; shift ;;
     --quick) quick=1 ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
     -*) echo "gpu-check: unknown option $1" >&2; exit 2 ;;
     *) out=$1 ;;
   esac
@@ -48,19 +51,44 @@ done
 out=${out:-$root/out/gpu-check}
 carry=$root/build-gpu
 
+device_tests=$(grep -l CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
+tools=(clps-info clps-bench clps-render clps-infer clps-eval clps-train)
+
 if [[ $prepare -eq 1 ]]; then
   [[ -x build/clps-info ]] || { echo "gpu-check: build first (scripts/build.sh)" >&2; exit 1; }
-  rm -rf "$carry" && mkdir -p "$carry/icd" "$carry/lib" "$carry/deb"
+  rm -rf "$carry" && mkdir -p "$carry/icd" "$carry/lib" "$carry/deb" "$carry/build/tests"
   (cd "$carry/deb" && apt-get download ocl-icd-libopencl1) || { echo "gpu-check: apt-get download failed" >&2; exit 1; }
   dpkg -x "$carry"/deb/ocl-icd-libopencl1_*.deb "$carry/icd"
-  # Libraries of the binaries that a bare machine may lack (glibc and the loader stay the system's).
-  bins=(build/clps-info build/clps-render build/clps-bench build/tests/test_*)
-  ldd "${bins[@]}" 2>/dev/null | awk '/=> \//{print $3}' | sort -u |
-    grep -v -E '/(libc|libm|libdl|libpthread|librt|ld-linux[^/]*|libOpenCL)\.so' |
-    while read -r lib; do cp -L "$lib" "$carry/lib/"; done
-  echo "gpu-check: prepared $carry ($(ls "$carry/lib" | wc -l) libraries, $(du -sh "$carry" | cut -f1)); carry build/ and build-gpu/"
+  rm -rf "$carry/deb"
+  # The binaries the check runs (build/ itself, with its objects, is larger than a carry allows).
+  for t in "${tools[@]}"; do cp build/$t "$carry/build/"; done
+  for t in $device_tests; do cp build/tests/$t "$carry/build/tests/"; done
+  cp build/CMakeCache.txt "$carry/build/"
+  # Their libraries that a bare machine may lack (glibc, the loader and libOpenCL stay the
+  # system's / the carried one): the ones they name directly (OpenCV's core, imgproc, imgcodecs,
+  # matio, libstdc++: about 12 MB); with --all-libs every library they load (about 180 MB, too
+  # large to carry where the limit is 64 MiB).
+  bins=("$carry"/build/clps-* "$carry"/build/tests/test_*)
+  if [[ $all_libs -eq 1 ]]; then
+    libs=$(ldd "${bins[@]}" 2>/dev/null | awk '/=> \//{print $3}')
+  else
+    libs=$(for b in "${bins[@]}"; do readelf -d "$b" | awk '/NEEDED/{gsub(/[][]/, "", $5); print $5}'; done |
+           sort -u | while read -r n; do ldconfig -p | awk -v n="$n" '$1 == n {print $NF; exit}'; done)
+  fi
+  for lib in $(echo "$libs" | sort -u | grep -v -E '/(libc|libm|libdl|libpthread|librt|ld-linux[^/]*|libOpenCL)\.so'); do
+    cp -L "$lib" "$carry/lib/"
+  done
+  echo "gpu-check: prepared $carry: ICD loader, ${#tools[@]} tools, $(echo $device_tests | wc -w) test executables," \
+       "$(ls "$carry/lib" | wc -l) libraries, $(du -sh "$carry" | cut -f1); carry build-gpu/ with the checkout"
   exit 0
 fi
+
+# The binaries: build/ when it has them, else the carried copies (linked as build/, where the
+# tool tests look for the tools).
+if [[ ! -x build/clps-info && -x "$carry/build/clps-info" ]]; then
+  [[ -e build ]] || ln -s "$carry/build" build
+fi
+[[ -x build/clps-info ]] || { echo "gpu-check: no build/ and no build-gpu/build (scripts/build.sh, --prepare)" >&2; exit 1; }
 
 mkdir -p "$out/tests" "$out/bench"
 summary=$out/summary.txt
@@ -101,8 +129,7 @@ say "clps-info"
 build/clps-info 2>&1 | tee "$out/clps-info.txt" || { say "clps-info FAILED"; failures=$((failures + 1)); }
 
 # Device tests: the executables whose sources carry the device marker (tests/CMakeLists.txt).
-for src in $(grep -l CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp); do
-  name=$(basename "$src" .cpp)
+for name in $device_tests; do
   exe=build/tests/$name
   [[ -x "$exe" ]] || { say "$name not built"; failures=$((failures + 1)); continue; }
   start=$(date +%s)
