@@ -111,9 +111,20 @@ else
   say "ICD loader: the system's (no build-gpu/icd; scripts/gpu-check.sh --prepare makes one)"
 fi
 
+# Whether the dynamic loader can find library $1 (a path, or a name on the usual paths).
+loadable() {
+  [[ -f "$1" ]] && return 0
+  ldconfig -p 2>/dev/null | grep -q " $1 " && return 0
+  local d
+  for d in ${LD_LIBRARY_PATH//:/ } /usr/lib/x86_64-linux-gnu /usr/lib64 /usr/lib /usr/local/nvidia/lib64 /usr/local/nvidia/lib; do
+    [[ -e "$d/$1" ]] && return 0
+  done
+  return 1
+}
+
 # The ICD file, for this run only.
 if [[ "$icd" != system ]]; then
-  if python3 -c "import ctypes,sys; ctypes.CDLL(sys.argv[1])" "$icd" 2>/dev/null; then
+  if loadable "$icd"; then
     vendors=$(mktemp -d "${TMPDIR:-/tmp}/clps-icd.XXXXXX")
     trap 'rm -rf "$vendors"' EXIT
     echo "$icd" > "$vendors/gpu-check.icd"
