@@ -24,7 +24,7 @@
 #   --icd LIB          register LIB as the OpenCL implementation (default libnvidia-opencl.so.1);
 #                      "system" keeps the machine's own ICD files (/etc/OpenCL/vendors)
 #   --device SEL       device selector (default: $CLPS_DEVICE, else the first GPU); e.g. on this
-#                      CPU-only machine: scripts/gpu-check.sh --icd libpocl.so.2 --device pocl
+#                      CPU-only machine: scripts/gpu-check.sh --icd libpocl.so.2 --device Portable
 #   --quick            shorter benchmark measurements and batch (checking the script itself)
 #   OUT                output folder
 # When LIB cannot be loaded (no NVIDIA driver here) the script says so and falls back to the
