@@ -5,7 +5,9 @@
 #      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
 #   3. the libFuzzer targets for a bounded time (build-fuzz/, clang);
 #   4. the Python package: built by pip in a fresh virtual environment (build-python/), its pytest
-#      tests against the tools of step 1 (docs/python.md).
+#      tests against the tools of step 1 (docs/python.md);
+#   5. the device tests once more on Oclgrind, the OpenCL simulator, with its race and API checks
+#      (scripts/oclgrind-tests.sh: any report fails).
 # Every build goes through ccache: the package's build compiles the library with the flags of
 # step 1 and so reuses its objects, and a second run of this script recompiles only what changed.
 # Exits non-zero when anything fails. Tests that cannot run here (e.g. no DiLiGenT data) are
@@ -21,8 +23,8 @@ phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
 
 phase "build (Release, -Werror)"
 scripts/build.sh -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
-phase "tests (all)"
-(cd build && ctest --output-on-failure -j"$jobs")
+phase "tests (all but the Oclgrind pass)"
+(cd build && ctest --output-on-failure -j"$jobs" -LE oclgrind)
 
 phase "sanitizer build (ASan + UBSan), host-side tests"
 # -O1 -g1: sanitizer builds compile faster and still report file:line.
@@ -47,5 +49,8 @@ phase "Python package (pip install . in a fresh virtual environment, pytest)"
 python_start=$(date +%s)
 scripts/python-test.sh
 echo "Python package: built and tested in $(( $(date +%s) - python_start )) s"
+
+phase "device tests on Oclgrind (races, API errors)"
+scripts/oclgrind-tests.sh
 
 echo "== all tests passed in $(( $(date +%s) - start )) s =="

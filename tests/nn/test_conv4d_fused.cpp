@@ -18,6 +18,11 @@ using clps::testing::kForwardTol;
 using clps::testing::testContext;
 using clps::testing::TestRng;
 
+namespace {
+// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
+int modelMapWidth() { return clps::testing::onSimulator() ? 24 : 48; }
+}  // namespace
+
 // The fused photometric + spatial forward against the two references in sequence, both paths
 // (cin = 1: one 4D convolution with combined weights; else the ring of z rows): the model's first
 // and second 4D convolutions, a non-square tile wider than the ring kernel's column block, odd
@@ -26,8 +31,8 @@ TEST(FusedConv4d, MatchesReference) {
   auto& ctx = testContext();
   const std::vector<nn::FusedConv4dShape> shapes = {
       {1, 5, 5, 7, 1, 16, 16, true},   {2, 3, 3, 9, 16, 16, 16, true}, {1, 5, 13, 9, 1, 16, 16, true},
-      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, 48, 1, 16, 16, true}, {1, 4, 6, 13, 1, 5, 17, false},
-      {2, 3, 3, 1, 1, 3, 5, true},     {1, 5, 5, 48, 1, 16, 16, true},
+      {1, 4, 6, 13, 3, 5, 17, false}, {2, 3, 4, modelMapWidth(), 1, 16, 16, true}, {1, 4, 6, 13, 1, 5, 17, false},
+      {2, 3, 3, 1, 1, 3, 5, true},     {1, 5, 5, modelMapWidth(), 1, 16, 16, true},
   };
   for (const auto& s : shapes) {
     SCOPED_TRACE("n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
@@ -80,7 +85,7 @@ TEST(FirstConv4dBackward, MatchesReference) {
   const std::vector<std::pair<nn::FusedConv4dShape, int>> cases = {
       {{2, 5, 5, 7, 1, 16, 16, true}, 2},  {{1, 5, 6, 9, 1, 16, 16, true}, 1},
       {{1, 4, 5, 13, 1, 5, 17, false}, 1}, {{3, 5, 5, 11, 1, 16, 16, true}, 2},
-      {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, 48, 1, 16, 16, true}, 1},
+      {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, modelMapWidth(), 1, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
     SCOPED_TRACE("n=" + std::to_string(n) + "/" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" +

@@ -23,6 +23,9 @@ using clps::testing::TestRng;
 
 namespace {
 
+// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
+int modelMapWidth() { return clps::testing::onSimulator() ? 24 : 48; }
+
 std::string describe(const SpatialConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
          " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
@@ -47,7 +50,7 @@ TEST(SpatialConv, ModelShapesMatchReference) {
   checkAgainstReference({1, 5, 5, 7, 16, 16, true}, 1);
   checkAgainstReference({1, 3, 3, 9, 16, 16, true}, 1);
   checkAgainstReference({2, 5, 5, 13, 16, 16, false}, 2);
-  checkAgainstReference({1, 3, 3, 48, 16, 16, true}, 1);
+  checkAgainstReference({1, 3, 3, modelMapWidth(), 16, 16, true}, 1);
 }
 
 // Non-square spatial extents (the fully-convolutional tiles of issue 6) and odd channel counts.
