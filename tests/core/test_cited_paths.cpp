@@ -4,7 +4,8 @@
 // (nn/ops_common.hpp: under src/ or include/clps/). Templates are not paths: a token followed or
 // preceded by '<', '{' or '*' (kernels/<family>.cl, tests/nn/test_{a,b}.cpp, fuzz_*.cpp) and one
 // with an upper-case placeholder segment (OBJECT, SUBSET) are skipped. Recorded outputs
-// (docs/results-raw, docs/analysis-raw) and binary fixtures are not scanned.
+// (docs/results-raw, docs/analysis-raw) and binary fixtures are not scanned. A CMakeLists.txt names
+// its sources relative to its own folder, so there a path may also be found beside the file.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -75,8 +76,10 @@ bool isTokenChar(char c) {
 }
 bool isTemplateMark(char c) { return c == '<' || c == '{' || c == '*'; }
 
-// "path (cited in file)" for every cited path of `text` that does not exist.
+// "path (cited in file)" for every cited path of `text` that does not exist (`file` relative to the
+// repository's root).
 void checkText(const std::string& text, const std::string& file, std::vector<std::string>& missing) {
+  const bool relativeToFile = fs::path(file).filename() == "CMakeLists.txt";
   for (size_t i = 0; i < text.size();) {
     if (!isTokenChar(text[i])) {
       ++i;
@@ -89,8 +92,9 @@ void checkText(const std::string& text, const std::string& file, std::vector<std
     i = end;
     while (!token.empty() && token.back() == '.') token.pop_back();  // end of a sentence
     if (templated || token.empty() || token[0] == '/' || token[0] == '.' || kAllowed.count(token)) continue;
-    const auto places = candidates(token);
+    auto places = candidates(token);
     if (places.empty()) continue;
+    if (relativeToFile) places.push_back(kRoot / fs::path(file).parent_path() / token);
     bool found = false;
     for (const auto& p : places) found = found || fs::exists(p);
     if (!found) missing.push_back(token + " (cited in " + file + ")");
@@ -141,4 +145,9 @@ TEST(CitedPaths, TheScanFlagsMissingPathsAndSkipsTemplates) {
   checkText("docs/" "no-such-page.md and nn/" "no_such_header.hpp", "c", missing);
   ASSERT_EQ(missing.size(), 2u);
   EXPECT_EQ(missing[0], "docs/" "no-such-page.md (cited in c)");
+  // Beside a CMakeLists.txt (python/src/module.cpp), not beside another file.
+  checkText("src/" "module.cpp", "python/CMakeLists.txt", missing);
+  EXPECT_EQ(missing.size(), 2u);
+  checkText("src/" "module.cpp", "python/" "README.md", missing);
+  EXPECT_EQ(missing.size(), 3u);
 }
