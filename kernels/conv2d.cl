@@ -15,7 +15,7 @@
 // channels; input values are broadcast scalars. A last tile that would run past the channel or
 // pixel count is shifted back to end at the last one, so that every load stays inside its tensor
 // and no tile needs a tail loop; it stores only the channels and pixels that the tiles before it
-// do not (conv_owned_from): no two work-items store the same element (a data race, even with
+// do not (clps_owned_from, common.clh): no two work-items store the same element (a data race, even with
 // equal values; Oclgrind reports it, scripts/oclgrind-tests.sh). Its full-width vectors cost what
 // a padded tile would. Only when Cout < CONV_VEC are lanes masked (CONV_CO_PARTIAL = the number
 // of valid lanes, a compile-time constant).
@@ -73,31 +73,6 @@
 // CONV_VEC consecutive channels, lanes past CONV_CO_PARTIAL masked (common.clh).
 CLPS_DEFINE_CHANNEL_IO(conv, CONV_VEC, CONV_CO_PARTIAL)
 
-// First channel of channel tile `tile` of width `width`, shifted back so that it ends at `count`.
-inline int conv_tile_start(int tile, int width, int count) {
-#if CONV_CO_PARTIAL
-  return 0;
-#else
-  return min(tile * width, count - width);
-#endif
-}
-
-// The first element of a tile (or of one vector of it) that starts at `start` that this
-// work-item stores: the tiles before it own everything below `owned` (tile * width), so a
-// shifted-back last tile skips start .. owned-1. 0 for every other tile.
-inline int conv_owned_from(int start, int owned) { return max(owned - start, 0); }
-
-// conv_store_channels for lanes first .. CONV_VEC-1 only (first = 0: the whole vector).
-inline void conv_store_channels_from(vec_t v, __global float* p, const int first) {
-  if (first == 0) {
-    conv_store_channels(v, p);
-  } else {
-    float t[CONV_VEC];
-    VSTORE(v, 0, t);
-    for (int j = first; j < CONV_VEC; ++j) p[j] = t[j];
-  }
-}
-
 // Forward convolution (also backwardData on transformed weights).
 // Launch: 1-D, global >= coTiles * CONV_STEP * xTiles * H * nBlocks (guarded), any local size;
 // work-item order: channel tile fastest, then phase, pixel tile along W, row y, image block.
@@ -134,7 +109,7 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
   const int co0 = conv_tile_start(coTile, CONV_VEC, Cout);
   const int x0 = min(xTile * span, W - span) + phase;
   // A shifted-back last tile stores channels from coTile * CONV_VEC and pixels from xTile * span.
-  const int coFirst = conv_owned_from(co0, coTile * CONV_VEC), xOwned = xTile * span;
+  const int coFirst = clps_owned_from(co0, coTile * CONV_VEC), xOwned = xTile * span;
   // Images of this item; past the batch, the last image again (computed, not stored).
   int image[CONV_NB];
 #pragma unroll
@@ -315,10 +290,10 @@ __kernel void conv2d_weight_grad(__global const float* restrict a, __global cons
 
   // A shifted-back last tile or block stores what the ones before it do not.
   __global float* dst = partial + (((size_t)split * taps + tap) * Cin + ci0) * Cout + co0;
-  const int ciFirst = conv_owned_from(ci0, ciBlock * CONV_CI_BLK);
+  const int ciFirst = clps_owned_from(ci0, ciBlock * CONV_CI_BLK);
 #pragma unroll
   for (int v = 0; v < CONV_GRAD_COV; ++v) {
-    const int coFirst = conv_owned_from(co0 + v * CONV_VEC, coTile * tileWidth);
+    const int coFirst = clps_owned_from(co0 + v * CONV_VEC, coTile * tileWidth);
     if (coFirst >= CONV_VEC) continue;
 #pragma unroll
     for (int i = 0; i < CONV_CI_BLK; ++i)
@@ -361,7 +336,7 @@ __kernel void conv2d_weight_grad_row(__global const float* restrict a, __global 
   const int s0 = min(bcBlock * CONV_ROW_BC, bcCount - CONV_ROW_BC);
   const int ci0 = CONV_ROW_SHARED_A ? s0 : v0, co0 = CONV_ROW_SHARED_A ? v0 : s0;
   // A shifted-back last tile or block stores what the ones before it do not.
-  const int vFirst = conv_owned_from(v0, vecTile * CONV_VEC), sFirst = conv_owned_from(s0, bcBlock * CONV_ROW_BC);
+  const int vFirst = clps_owned_from(v0, vecTile * CONV_VEC), sFirst = clps_owned_from(s0, bcBlock * CONV_ROW_BC);
 
   // Rows depend on ky only; columns on kx: the interior [cIn0, cIn1) is inside for all three.
   ConvGradRange g[3];

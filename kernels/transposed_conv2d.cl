@@ -74,30 +74,6 @@
 // TCONV_VEC consecutive channels, lanes past TCONV_CO_PARTIAL masked (common.clh).
 CLPS_DEFINE_CHANNEL_IO(tconv, TCONV_VEC, TCONV_CO_PARTIAL)
 
-inline int tconv_tile_start(int tile, int width, int count) {
-#if TCONV_CO_PARTIAL
-  return 0;
-#else
-  return min(tile * width, count - width);
-#endif
-}
-
-// As in kernels/conv2d.cl: a last tile shifted back to end at the channel, column or image count
-// keeps its loads inside the tensors and stores only what the tiles before it do not (the
-// elements from `owned` on), so no two work-items store the same element.
-inline int tconv_owned_from(int start, int owned) { return max(owned - start, 0); }
-
-// tconv_store_channels for lanes first .. TCONV_VEC-1 only (first = 0: the whole vector).
-inline void tconv_store_channels_from(vec_t v, __global float* p, const int first) {
-  if (first == 0) {
-    tconv_store_channels(v, p);
-  } else {
-    float t[TCONV_VEC];
-    VSTORE(v, 0, t);
-    for (int j = first; j < TCONV_VEC; ++j) p[j] = t[j];
-  }
-}
-
 // Channel ci of the forward's input window: xv[p + 1] = in[row][b0 + p] for p < TCONV_PX, xv[0]
 // = in[row][b0 - 1] (zero at the left edge); src points at in[row][b0].
 inline void tconv_input_window(__global const float* src, const int ci, const int Cin, const bool hasLeft,
@@ -133,7 +109,7 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
   const int a = rowBlock % H, nBlock = rowBlock / H;
   const int co0 = tconv_tile_start(coTile, TCONV_VEC, Cout);
   const int b0 = min(bTile * TCONV_PX, W - TCONV_PX);
-  const int coFirst = tconv_owned_from(co0, coTile * TCONV_VEC), bOwned = bTile * TCONV_PX;
+  const int coFirst = clps_owned_from(co0, coTile * TCONV_VEC), bOwned = bTile * TCONV_PX;
   const bool hasLeft = b0 > 0;
   const size_t tapStride = (size_t)Cin * Cout;  // distance between w[ky][kx] and the next tap
   int row[TCONV_NB];                            // n * H + a of each image
@@ -329,7 +305,7 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
       if (j0 + step * m < jOwned) continue;
 #pragma unroll
       for (int v = 0; v < TCONV_BV; ++v) {
-        const int first = tconv_owned_from(ci0 + v * TCONV_VEC, ciOwned);
+        const int first = clps_owned_from(ci0 + v * TCONV_VEC, ciOwned);
         if (first < TCONV_VEC)
           tconv_store_channels_from(acc[b][m][v], dst + (size_t)m * step * Cin + v * TCONV_VEC, first);
       }
