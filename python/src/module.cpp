@@ -101,6 +101,17 @@ std::vector<float> normalValues(const py::handle& obj, const std::string& what, 
   return n;
 }
 
+// A mask for normals of h x w: all pixels when None, else an [H, W] array of that size.
+std::vector<uint8_t> maskOfNormalsSize(const py::object& mask, int h, int w) {
+  if (mask.is_none()) return std::vector<uint8_t>(static_cast<size_t>(w) * h, 1);
+  std::vector<size_t> shape;
+  std::vector<uint8_t> m = maskValues(mask, "mask", shape);
+  if (shape != std::vector<size_t>{static_cast<size_t>(h), static_cast<size_t>(w)})
+    throw ps::InputError("mask: expected an [H, W] array of the normals' size (" + std::to_string(h) + ", " +
+                         std::to_string(w) + ")");
+  return m;
+}
+
 // ---- devices ---------------------------------------------------------------------------------
 
 struct Device {
@@ -256,13 +267,7 @@ py::array_t<float> angularError(const py::handle& normals, const py::handle& tru
   int h = 0, w = 0;
   const std::vector<float> n = normalValues(normals, "normals", h, w);
   const std::vector<float> t = normalValues(truth, "truth", h, w);
-  std::vector<uint8_t> m(static_cast<size_t>(w) * h, 1);
-  if (!mask.is_none()) {
-    std::vector<size_t> shape;
-    m = maskValues(mask, "mask", shape);
-    if (shape != std::vector<size_t>{static_cast<size_t>(h), static_cast<size_t>(w)})
-      throw ps::InputError("mask: expected an [H, W] array of the normals' size (" + std::to_string(h) + ", " + std::to_string(w) + ")");
-  }
+  const std::vector<uint8_t> m = maskOfNormalsSize(mask, h, w);
   return toArray(ps::angularErrorMap(n, t, m), {static_cast<size_t>(h), static_cast<size_t>(w)});
 }
 
@@ -413,13 +418,7 @@ PYBIND11_MODULE(_clps, m) {
       [](const std::string& path, const py::handle& normals, const py::object& mask, int bits) {
         int h = 0, w = 0;
         const std::vector<float> n = normalValues(normals, "normals", h, w);
-        std::vector<uint8_t> mk(static_cast<size_t>(w) * h, 1);
-        if (!mask.is_none()) {
-          std::vector<size_t> shape;
-          mk = maskValues(mask, "mask", shape);
-          if (shape != std::vector<size_t>{static_cast<size_t>(h), static_cast<size_t>(w)})
-            throw ps::InputError("mask: expected an [H, W] array of the normals' size");
-        }
+        std::vector<uint8_t> mk = maskOfNormalsSize(mask, h, w);
         if (bits != 8 && bits != 16) throw ps::InputError("bits must be 8 or 16");
         ps::writeNormalPng(path, n, mk, w, h, bits);
       },
@@ -554,13 +553,7 @@ PYBIND11_MODULE(_clps, m) {
         out.normals = normalValues(normals, "normals", h, w);
         for (float& v : out.normals)
           if (!std::isfinite(v)) v = 0;  // NaN marks no estimate, as in clps-integrate's .npy input
-        std::vector<uint8_t> mk(static_cast<size_t>(w) * h, 1);
-        if (!mask.is_none()) {
-          std::vector<size_t> shape;
-          mk = maskValues(mask, "mask", shape);
-          if (shape != std::vector<size_t>{static_cast<size_t>(h), static_cast<size_t>(w)})
-            throw ps::InputError("mask: expected an [H, W] array of the normals' size");
-        }
+        std::vector<uint8_t> mk = maskOfNormalsSize(mask, h, w);
         out.options.method = ps::parseIntegrationMethod(method);
         if (!(k > 0)) throw ps::InputError("k must be positive");
         out.options.k = k;
