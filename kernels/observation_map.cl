@@ -15,12 +15,12 @@
 //
 // obs_patches: out [N][OBS_B][OBS_B][OBS_W][OBS_W] (docs/kernels.md), neighbour (i, k) of sample n
 //   has offset (dc, dr) = (k - OBS_B/2, i - OBS_B/2) around centre[n] = (row, col).
-//   Launch: 1-D, one work-item per map, global >= N * OBS_B * OBS_B (guarded), local CLPS_WG.
+//   Launch: 1-D, one work-item per map, global >= N * OBS_B * OBS_B (guarded), local size from the device table (observation_map.local).
 // obs_tile: out [tileH][tileW][OBS_W][OBS_W], map (ty, tx) = image pixel (y0 + ty, x0 + tx) of the
 //   image rotated about (rowC, colC): offset (dc, dr) = (x0 + tx - colC, y0 + ty - rowC) from it.
-//   Launch: 1-D, one work-item per map, global >= tileH * tileW (guarded), local CLPS_WG.
+//   Launch: 1-D, one work-item per map, global >= tileH * tileW (guarded), local size from the device table (observation_map.local).
 //
-// Macros: OBS_W (map side, default 48), OBS_B (patch side, default 5), CLPS_WG (common.clh).
+// Macros: OBS_W (map side, default 48), OBS_B (patch side, default 5).
 #ifndef OBS_W
 #define OBS_W 48
 #endif

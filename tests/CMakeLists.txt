@@ -30,6 +30,15 @@ set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
 #  - clps-bench peak times millions of FMAs per work-item.
 set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates")
 
+# "gpu-class": the device tests once more with the GPU row of the device table forced
+# (CLPS_DEVICE_CLASS=gpu: 4-lane vectors, GPU work-groups, the strictest GPU limits checked at
+# every launch), on PoCL with the "device" tests and, for the executables whose kernels that row
+# changes, on Oclgrind with the "oclgrind" tests. The tools' tests are left out of the PoCL pass:
+# they start the tools as new processes and run the same ops.
+set(CLPS_GPU_CLASS_AREAS core nn ps render train infer)
+set(CLPS_GPU_CLASS_ON_OCLGRIND test_conv2d test_transposed_conv2d test_photometric_conv test_spatial_conv
+    test_conv4d_fused test_observation_map_device test_kernel_params)
+
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
   foreach(src ${tests})
@@ -62,6 +71,17 @@ foreach(area core nn ps render train infer tools)
         set(cost 100)
       endif()
       set_tests_properties(oclgrind:${name} PROPERTIES LABELS oclgrind TIMEOUT 900 COST ${cost})
+      if(name IN_LIST CLPS_GPU_CLASS_ON_OCLGRIND)
+        add_test(NAME oclgrind-gpu-class:${name}
+                 COMMAND ${PROJECT_SOURCE_DIR}/scripts/oclgrind-run.sh $<TARGET_FILE:${name}> ${filter})
+        set_tests_properties(oclgrind-gpu-class:${name} PROPERTIES LABELS "oclgrind;gpu-class" TIMEOUT 900
+                             COST ${cost} ENVIRONMENT CLPS_DEVICE_CLASS=gpu)
+      endif()
+    endif()
+    if(uses_device AND area IN_LIST CLPS_GPU_CLASS_AREAS)
+      add_test(NAME gpu-class:${name} COMMAND ${name})
+      set_tests_properties(gpu-class:${name} PROPERTIES LABELS "device;gpu-class;${area}" TIMEOUT 900
+                           ENVIRONMENT CLPS_DEVICE_CLASS=gpu)
     endif()
   endforeach()
 endforeach()

@@ -4,7 +4,7 @@
 
 #include "clps/cli/app.hpp"
 #include "clps/runtime/device.hpp"
-#include "clps/runtime/kernel_sources.hpp"
+#include "clps/runtime/kernel_params.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"clps-info: list OpenCL platforms and devices and the default clps chooses", "clps-info"};
@@ -18,6 +18,14 @@ int main(int argc, char** argv) {
     const auto devices = listDevices();
     const char* env = std::getenv("CLPS_DEVICE");
     const DeviceChoice chosen = selectDevice(devices, device, env ? env : "");
+    // What a Context on the chosen device builds its kernels with (kernel_params.hpp).
+    const char* overrides = std::getenv("CLPS_KERNEL_PARAMS");
+    const DeviceInfo used = applyForcedClass(chosen.device, std::getenv("CLPS_DEVICE_CLASS"));
+    const KernelParams params = kernelParamsFor(used, overrides ? overrides : "");
+    nlohmann::json paramsJson = nlohmann::json::object();
+    for (const auto& [name, value] : describeParams(params)) paramsJson[name] = value;
+    const std::string paramsClass =
+        std::string(deviceClassName(used.deviceClass)) + (used.classForced ? " (forced by CLPS_DEVICE_CLASS)" : "");
     if (json) {
       nlohmann::json out = nlohmann::json::array();
       for (const auto& d : devices)
@@ -37,6 +45,7 @@ int main(int argc, char** argv) {
                        {"fp64", d.fp64},
                        {"chosen", d.index == chosen.device.index}});
       std::cout << nlohmann::json{{"devices", out}, {"chosen", chosen.device.index}, {"reason", chosen.reason},
+                                  {"kernel_params_class", paramsClass}, {"kernel_params", paramsJson},
                                   {"pocl_cache_dir", cache}}
                        .dump(2)
                 << "\n";
@@ -60,7 +69,18 @@ int main(int argc, char** argv) {
       std::cout << ", fp64 " << (d.fp64 ? "yes" : "no") << "\n";
     }
     std::cout << "Chosen: [" << chosen.device.index << "] " << chosen.device.label() << " -- " << chosen.reason << "\n"
-              << "Build defines: " << deviceDefines(chosen.device) << "\n"
+              << "Kernel parameters: device-table row " << paramsClass
+              << (overrides && *overrides ? std::string(", CLPS_KERNEL_PARAMS=\"") + overrides + "\"" : std::string()) << "\n";
+    std::string line = "     ";
+    for (const auto& [name, value] : describeParams(params)) {
+      const std::string item = " " + name + "=" + std::to_string(value);
+      if (line.size() + item.size() > 100) {
+        std::cout << line << "\n";
+        line = "     ";
+      }
+      line += item;
+    }
+    std::cout << line << "\n"
               << "PoCL kernel cache: " << (cache.empty() ? "(PoCL default)" : cache) << "\n";
     return 0;
   });

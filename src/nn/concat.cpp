@@ -20,7 +20,7 @@ void ChannelConcat::forward(const cl::Buffer& a, const cl::Buffer& b, cl::Buffer
   detail::requireBytes(b, b_.bytes(), "channel concat forward", "b");
   detail::requireBytes(y, out_.bytes(), "channel concat forward", "y");
   forward_.setArgs(a, b, y, static_cast<int>(out_.pixels()), a_.c, b_.c);
-  cl::launch(ctx_, forward_, out_.pixels(), detail::kOpsLocalSize);
+  cl::launch(ctx_, forward_, out_.pixels(), detail::elementwiseLocal(ctx_));
 }
 
 void ChannelConcat::backward(const cl::Buffer& dy, cl::Buffer& da, cl::Buffer& db, bool accumulateSkip) {
@@ -28,7 +28,7 @@ void ChannelConcat::backward(const cl::Buffer& dy, cl::Buffer& da, cl::Buffer& d
   detail::requireBytes(da, a_.bytes(), "channel concat backward", "da");
   detail::requireBytes(db, b_.bytes(), "channel concat backward", "db");
   backward_.setArgs(dy, da, db, static_cast<int>(out_.pixels()), a_.c, b_.c, accumulateSkip ? 1 : 0);
-  cl::launch(ctx_, backward_, out_.pixels(), detail::kOpsLocalSize);
+  cl::launch(ctx_, backward_, out_.pixels(), detail::elementwiseLocal(ctx_));
 }
 
 }  // namespace clps::nn

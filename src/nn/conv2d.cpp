@@ -49,12 +49,11 @@ void Conv2dShape::validate() const {
 
 namespace detail {
 
-// CPUs: vectors as wide as the device's native float vectors (16 lanes with AVX-512, 8 with AVX2,
-// where 16-lane vectors take two registers each and the accumulator tiles spill: 1.20x over the
-// U-Net's 78 3x3 passes on a Zen 3, docs/kernels.md); GPUs: 4.
+// The widest vector of the device table's conv2d.max_vector that the channels fill (on CPUs the
+// native width: 16-lane vectors on AVX2 take two registers each and the accumulator tiles spill,
+// 1.20x over the U-Net's 78 3x3 passes on a Zen 3, docs/kernels.md).
 ChannelVector channelVector(const cl::Context& ctx, int channels) {
-  const auto& device = ctx.device();
-  const int widest = device.deviceClass != cl::DeviceClass::Cpu ? 4 : device.nativeVectorWidthFloat >= 16 ? 16 : 8;
+  const int widest = ctx.params().conv2d.maxVector;
   int width = 4;
   if (widest >= 16 && channels >= 16) width = 16;
   else if (widest >= 8 && channels >= 8) width = 8;
@@ -62,11 +61,11 @@ ChannelVector channelVector(const cl::Context& ctx, int channels) {
 }
 
 size_t convLocalSize(const cl::Context& ctx, size_t items) {
-  if (ctx.device().deviceClass != cl::DeviceClass::Cpu) return 64;
-  // PoCL runs a work-group's items as a loop on one core and pays a scheduling cost per group:
-  // groups as large as possible while leaving at least 64 of them to balance the cores.
-  size_t local = 64;
-  while (local > 1 && items / local < 64) local /= 2;
+  // conv2d.min_groups > 0 (PoCL): groups as large as possible while leaving that many of them to
+  // balance the cores.
+  const auto& p = ctx.params().conv2d;
+  size_t local = p.local;
+  while (p.minGroups > 0 && local > 1 && items / local < p.minGroups) local /= 2;
   return local;
 }
 
@@ -154,13 +153,14 @@ namespace {
 
 using detail::ConvForwardTiling;
 
-// About 16 vector accumulators per work-item.
+// About conv2d.accumulators vector accumulators per work-item.
 ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, int channelsOut) {
+  const int accumulators = ctx.params().conv2d.accumulators;
   ConvForwardTiling t;
   t.vec = detail::channelVector(ctx, channelsOut);
   t.step = (s.kernel == 3 && s.w >= 3) ? 3 : 1;
-  t.px = std::max(1, std::min(s.w / t.step, 16));
-  t.nb = std::max(1, std::min(16 / t.px, s.n));
+  t.px = std::max(1, std::min(s.w / t.step, accumulators));
+  t.nb = std::max(1, std::min(accumulators / t.px, s.n));
   return t;
 }
 

@@ -11,14 +11,12 @@
 namespace clps::nn {
 namespace {
 
-constexpr int kCellsPerItem = 8;       // FU_R
-constexpr int kMaxColumnsPerItem = 8;  // FU_J: the z ring holds 3 x (FU_J + 2) x FU_R cells
-constexpr size_t kRowsPerGroup = 2;
-// conv4d_first_forward: 81 combined taps (3 x 3 positions x 3 x 3 map taps); output map rows per
-// work-group (they share two of their three input rows).
+// Tiles and work-groups: the device table's fused entry (kernel_params.hpp). FU_R cells per
+// work-item; FU_J columns (the z ring holds 3 x (FU_J + 2) x FU_R cells); conv4d_first_forward's
+// output map rows per work-group share two of their three input rows.
+const cl::FusedParams& tiles(const cl::Context& ctx) { return ctx.params().fused; }
+// conv4d_first_forward: 81 combined taps (3 x 3 positions x 3 x 3 map taps).
 constexpr size_t kCombinedTaps = 81;
-constexpr size_t kFirstRowsPerGroup = 8;
-constexpr size_t kPackLocal = 16;
 // conv4d_first_grad_correlations: 81 correlations of x with dy per output position, 27
 // work-items (one work-group) per position, each with three of them in registers.
 constexpr size_t kCorrelations = kCombinedTaps;
@@ -45,16 +43,16 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   shape_.validate();
   const auto& s = shape_;
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
-                         d("FU_COUT", s.cout) + d("FU_R", kCellsPerItem) + d("FU_RELU", s.relu ? 1 : 0);
+                         d("FU_COUT", s.cout) + d("FU_R", tiles(ctx).cellsPerItem) + d("FU_RELU", s.relu ? 1 : 0);
   if (s.cin == 1) {  // the pair as one 4D convolution with combined weights, vectors over cout
-    vec_ = detail::conv4dVectorWidth(s.cout);
+    vec_ = detail::conv4dVectorWidth(ctx, s.cout);
     combine_ = ctx.kernel("conv4d_fused", "conv4d_first_combine_weights", fu + d("FU_VEC", vec_));
     fused_ = ctx.kernel("conv4d_fused", "conv4d_first_forward", fu + d("FU_VEC", vec_));
     combined_ = cl::Buffer(ctx, kCombinedTaps * detail::paddedChannels(s.cout, vec_) * sizeof(float));
     return;
   }
-  vec_ = detail::conv4dVectorWidth(std::max(s.f, s.cout));
-  columnsPerItem_ = std::min(s.bw - 2, kMaxColumnsPerItem);
+  vec_ = detail::conv4dVectorWidth(ctx, std::max(s.f, s.cout));
+  columnsPerItem_ = std::min(s.bw - 2, tiles(ctx).maxColumnsPerItem);
   packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
                         d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
   packSpatial_ = ctx.kernel("spatial_conv", "spatial_pack_forward",
@@ -74,29 +72,30 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, con
   detail::requireFloats(obsWeights, s.photometric().weightCount(), "FusedConv4d", "obsWeights");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FusedConv4d", "spatialWeights");
   detail::requireFloats(y, s.spatial().outputCount(), "FusedConv4d", "y");
-  const size_t ublocks = (s.w + kCellsPerItem - 1) / kCellsPerItem;
+  const auto& t = tiles(ctx_);
+  const size_t ublocks = (s.w + t.cellsPerItem - 1) / t.cellsPerItem;
   if (s.cin == 1) {
     const size_t combined = kCombinedTaps * detail::paddedChannels(s.cout, vec_);
     combine_.setArgs(obsWeights, spatialWeights, combined_);
-    cl::launch(ctx_, combine_, cl::roundUp(combined, kPackLocal), kPackLocal);
+    cl::launch(ctx_, combine_, cl::roundUp(combined, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
     const size_t rows = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2) * s.w;
     const size_t cblocks = (s.cout + vec_ - 1) / vec_;
     fused_.setArgs(x, combined_, y, n);
-    cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, kFirstRowsPerGroup), cblocks),
-               cl::NDRange(ublocks, kFirstRowsPerGroup, 1));
+    cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, t.firstRowsPerGroup), cblocks),
+               cl::NDRange(ublocks, t.firstRowsPerGroup, 1));
     return;
   }
   const size_t obsPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
   const size_t spatialPacked = 9u * s.f * detail::paddedChannels(s.cout, vec_);
   packObs_.setArgs(obsWeights, packedObs_);
-  cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, kPackLocal), kPackLocal);
+  cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   packSpatial_.setArgs(spatialWeights, packedSpatial_);
-  cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, kPackLocal), kPackLocal);
+  cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   const size_t jblocks = (s.bw - 2 + columnsPerItem_ - 1) / columnsPerItem_;
   const size_t rows = static_cast<size_t>(n) * s.w;
   fused_.setArgs(x, packedObs_, packedSpatial_, y, n);
-  cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, kRowsPerGroup), jblocks),
-             cl::NDRange(ublocks, kRowsPerGroup, 1));
+  cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, t.rowsPerGroup), jblocks),
+             cl::NDRange(ublocks, t.rowsPerGroup, 1));
 }
 
 FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
@@ -105,7 +104,7 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   if (s.cin != 1)
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
   // The correlations vectorise over cout (dy's channels).
-  coutVec_ = detail::conv4dVectorWidth(s.cout);
+  coutVec_ = detail::conv4dVectorWidth(ctx, s.cout);
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
                          d("FU_COUT", s.cout) + d("FU_VEC", coutVec_);
   correlate_ = ctx.kernel("conv4d_fused", "conv4d_first_grad_correlations", fu);
@@ -136,11 +135,11 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   const size_t correlations = kCorrelations * s.cout;
   reduce_.setArgs(partial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
                   static_cast<int>(detail::paddedChannels(s.cout, coutVec_)));
-  cl::launch(ctx_, reduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
+  cl::launch(ctx_, reduce_, cl::roundUp(correlations, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   spatialContract_.setArgs(correlations_, obsWeights, spatialGradWeights);
-  cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
+  cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   photometricContract_.setArgs(correlations_, spatialWeights, obsGradWeights);
-  cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
+  cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), tiles(ctx_).packLocal), tiles(ctx_).packLocal);
 }
 
 

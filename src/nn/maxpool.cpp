@@ -17,7 +17,7 @@ void MaxPool2x2::forward(const cl::Buffer& x, cl::Buffer& y) {
   detail::requireBytes(x, in_.bytes(), "maxpool 2x2 forward", "x");
   detail::requireBytes(y, out_.bytes(), "maxpool 2x2 forward", "y");
   forward_.setArgs(x, y, in_.n, in_.h, in_.w, in_.c);
-  cl::launch(ctx_, forward_, out_.pixels(), detail::kOpsLocalSize);
+  cl::launch(ctx_, forward_, out_.pixels(), detail::elementwiseLocal(ctx_));
 }
 
 void MaxPool2x2::backward(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dx, bool accumulate) {
@@ -26,7 +26,7 @@ void MaxPool2x2::backward(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer&
   detail::requireBytes(dx, in_.bytes(), "maxpool 2x2 backward", "dx");
   backward_.setArgs(x, dy, dx, in_.n, in_.h, in_.w, in_.c, accumulate ? 1 : 0);
   const size_t windows = static_cast<size_t>(in_.n) * ((in_.h + 1) / 2) * ((in_.w + 1) / 2);
-  cl::launch(ctx_, backward_, windows, detail::kOpsLocalSize);
+  cl::launch(ctx_, backward_, windows, detail::elementwiseLocal(ctx_));
 }
 
 }  // namespace clps::nn

@@ -4,6 +4,7 @@
 // spatial, fused).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <limits>
 #include <string>
@@ -15,9 +16,8 @@
 
 namespace clps::nn::detail {
 
-// These ops are memory-bound loops with no local memory: 64 work-items per group suit GPUs and
-// give PoCL's CPU work-group loops enough iterations.
-constexpr size_t kOpsLocalSize = 64;
+// The element-wise and data-movement ops' work-group (device table: elementwise.local).
+inline size_t elementwiseLocal(const cl::Context& ctx) { return ctx.params().elementwise.local; }
 
 // ceil(a / b) for a >= 0, b > 0, in the type the arguments promote to.
 template <class A, class B>
@@ -72,8 +72,11 @@ void requirePassBuffers(ConvPass pass, const Shape& s, const cl::Buffer& first, 
 
 // The 4D convolutions' channel vectors: the smallest of 4, 8, 16 lanes that holds c, else 16
 // (several vectors), and c padded to whole vectors.
-inline int conv4dVectorWidth(int c) {
-  return c <= 4 ? 4 : c <= 8 ? 8 : 16;
+// The 4D convolutions' vector over c channels: the narrowest of 4, 8, 16 lanes that holds them, at
+// most the device table's conv4d.max_vector.
+inline int conv4dVectorWidth(const cl::Context& ctx, int c) {
+  const int widest = ctx.params().conv4d.maxVector;
+  return std::min(widest, c <= 4 ? 4 : c <= 8 ? 8 : 16);
 }
 inline int paddedChannels(int c, int vec) {
   return (c + vec - 1) / vec * vec;

@@ -11,18 +11,15 @@
 namespace clps::nn {
 namespace {
 
-// Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
-constexpr int kCellsPerItem = 8;      // PC_R: 8 accumulators; 12 spill input pointers to the stack
-constexpr int kRowsPerGroup = 8;      // map rows per work-group of the convolution
-constexpr int kGradChannelGroup = 2;  // PC_CG: 9 x 2 accumulators
-constexpr int kGradRowBlock = 4;      // PC_RB: rows per block, re-read from L1/L2 per channel group
-constexpr int kMaxSlabs = 64;         // weight-gradient partial sums (scratch = slabs x weights)
-constexpr size_t kReduceLocal = 16;
+// Tile sizes: the device table's photometric entry (kernel_params.hpp; how they were chosen:
+// the kernel's header comment and docs/kernels.md).
+const cl::PhotometricParams& tiles(const cl::Context& ctx) { return ctx.params().photometric; }
 
-std::string options(int w, int cin, int cout, int vec) {
+std::string options(const cl::Context& ctx, int w, int cin, int cout, int vec) {
+  const auto& t = tiles(ctx);
   return "-DPC_W=" + std::to_string(w) + " -DPC_CIN=" + std::to_string(cin) + " -DPC_COUT=" + std::to_string(cout) +
-         " -DPC_VEC=" + std::to_string(vec) + " -DPC_R=" + std::to_string(kCellsPerItem) +
-         " -DPC_CG=" + std::to_string(kGradChannelGroup) + " -DPC_RB=" + std::to_string(kGradRowBlock);
+         " -DPC_VEC=" + std::to_string(vec) + " -DPC_R=" + std::to_string(t.cellsPerItem) +
+         " -DPC_CG=" + std::to_string(t.gradChannelGroup) + " -DPC_RB=" + std::to_string(t.gradRowBlock);
 }
 
 }  // namespace
@@ -41,10 +38,10 @@ void PhotometricConvShape::validate() const {
 
 PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
-  vecForward_ = detail::conv4dVectorWidth(shape_.cout);
-  vecBackward_ = detail::conv4dVectorWidth(shape_.cin);
-  const std::string fwd = options(shape_.w, shape_.cin, shape_.cout, vecForward_);
-  const std::string bwd = options(shape_.w, shape_.cout, shape_.cin, vecBackward_);
+  vecForward_ = detail::conv4dVectorWidth(ctx, shape_.cout);
+  vecBackward_ = detail::conv4dVectorWidth(ctx, shape_.cin);
+  const std::string fwd = options(ctx, shape_.w, shape_.cin, shape_.cout, vecForward_);
+  const std::string bwd = options(ctx, shape_.w, shape_.cout, shape_.cin, vecBackward_);
   packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);
   convForward_ = ctx.kernel("photometric_conv", "photometric_conv", fwd);
   gradPartial_ = ctx.kernel("photometric_conv", "photometric_grad_weights_partial", fwd);
@@ -56,7 +53,7 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   packedBackward_ =
       cl::Buffer(ctx, 9u * shape_.cout * detail::paddedChannels(shape_.cin, vecBackward_) * sizeof(float));
   const int rows = static_cast<int>(shape_.maps() * shape_.w);
-  maxSlabs_ = std::min(kMaxSlabs, rows);
+  maxSlabs_ = std::min(tiles(ctx).maxSlabs, rows);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
 }
 
@@ -64,11 +61,12 @@ namespace {
 // The 'same' convolution of `in` with packed weights: shared by forward and backwardData.
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
                 int w, int rows, int outChannels, int vec) {
-  const size_t ublocks = (w + kCellsPerItem - 1) / kCellsPerItem;
+  const auto& t = tiles(ctx);
+  const size_t ublocks = (w + t.cellsPerItem - 1) / t.cellsPerItem;
   const size_t cblocks = (outChannels + vec - 1) / vec;
   conv.setArgs(in, packed, out, rows);
-  cl::launch(ctx, conv, cl::NDRange(ublocks, cl::roundUp(rows, kRowsPerGroup), cblocks),
-             cl::NDRange(ublocks, kRowsPerGroup, 1));
+  cl::launch(ctx, conv, cl::NDRange(ublocks, cl::roundUp(rows, t.rowsPerGroup), cblocks),
+             cl::NDRange(ublocks, t.rowsPerGroup, 1));
 }
 }  // namespace
 
@@ -78,7 +76,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
-  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, packForward_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
 }
 
@@ -88,7 +86,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin, vecBackward_);
 }
 
@@ -99,13 +97,14 @@ void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy,
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;
-  rowsPerSlab = (rowsPerSlab + kGradRowBlock - 1) / kGradRowBlock * kGradRowBlock;
+  const int rowBlock = tiles(ctx_).gradRowBlock;
+  rowsPerSlab = (rowsPerSlab + rowBlock - 1) / rowBlock * rowBlock;
   const int slabs = (rows + rowsPerSlab - 1) / rowsPerSlab;
   const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
   gradPartial_.setArgs(x, dy, partial_, rows, rowsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
-  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), tiles(ctx_).packLocal), tiles(ctx_).packLocal);
 }
 
 }  // namespace clps::nn

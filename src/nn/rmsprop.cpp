@@ -19,7 +19,7 @@ void RmsProp::step(cl::Buffer& params, const cl::Buffer& grads, float learningRa
   detail::requireBytes(params, count_ * 4, "rmsprop", "params");
   detail::requireBytes(grads, count_ * 4, "rmsprop", "grads");
   kernel_.setArgs(params, grads, ms_, learningRate, settings_.rho, settings_.epsilon, static_cast<int>(count_));
-  cl::launch(ctx_, kernel_, (count_ + 15) / 16, detail::kOpsLocalSize);
+  cl::launch(ctx_, kernel_, (count_ + 15) / 16, detail::elementwiseLocal(ctx_));
 }
 
 }  // namespace clps::nn

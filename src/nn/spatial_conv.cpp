@@ -11,17 +11,9 @@
 namespace clps::nn {
 namespace {
 
-// Tile sizes (see the kernel's header comment and docs/kernels.md for how they were chosen).
-constexpr int kAccumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
-constexpr int kMaxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers
-constexpr int kMaxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
-constexpr int kColumnsPerItem = 6;     // SC_PJ on wider rows (the fully-convolutional tiles; 4 x 4 and
-                                       // 8 x 3 measured within the noise of 6 x 2)
-constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convolution
-constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
-constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
-constexpr int kMaxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
-constexpr size_t kReduceLocal = 16;
+// Tile sizes: the device table's spatial entry (kernel_params.hpp; how they were chosen: the
+// kernel's header comment and docs/kernels.md).
+const cl::SpatialParams& tiles(const cl::Context& ctx) { return ctx.params().spatial; }
 
 // A work-item's block of the output (kernel header): SC_PJ columns of one row x SC_R cells. Whole
 // rows where they are narrow (every input value then feeds up to three of its columns), cells up
@@ -29,19 +21,20 @@ constexpr size_t kReduceLocal = 16;
 struct ItemTile {
   int columns, cells;
 };
-ItemTile itemTileFor(int ow, size_t cells) {
-  const int columns = ow <= kMaxWholeRow ? ow : kColumnsPerItem;
-  const int r = std::min(kMaxCellsPerItem, std::max(1, kAccumulators / columns));
+ItemTile itemTileFor(const cl::SpatialParams& t, int ow, size_t cells) {
+  const int columns = ow <= t.maxWholeRow ? ow : t.columnsPerItem;
+  const int r = std::min(t.maxCellsPerItem, std::max(1, t.accumulators / columns));
   return {columns, static_cast<int>(std::min<size_t>(r, cells))};
 }
 
-std::string options(int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
+std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
   auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
+  const auto& t = tiles(ctx);
   const int ow = iw - 2 + 2 * pad;
-  const ItemTile tile = itemTileFor(ow, static_cast<size_t>(w) * w);
+  const ItemTile tile = itemTileFor(t, ow, static_cast<size_t>(w) * w);
   return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PJ", tile.columns) +
          d("SC_CIN", cin) + d("SC_COUT", cout) + d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", tile.cells) +
-         d("SC_GV", detail::conv4dVectorWidth(cin)) + d("SC_GO", kGradOutputGroup) + d("SC_CB", kGradCellBlock);
+         d("SC_GV", detail::conv4dVectorWidth(ctx, cin)) + d("SC_GO", t.gradOutputGroup) + d("SC_CB", t.gradCellBlock);
 }
 
 }  // namespace
@@ -60,11 +53,11 @@ void SpatialConvShape::validate() const {
 
 SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
-  vecForward_ = detail::conv4dVectorWidth(shape_.cout);
-  vecBackward_ = detail::conv4dVectorWidth(shape_.cin);
+  vecForward_ = detail::conv4dVectorWidth(ctx, shape_.cout);
+  vecBackward_ = detail::conv4dVectorWidth(ctx, shape_.cin);
   const auto& s = shape_;
-  const std::string fwd = options(s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
-  const std::string bwd = options(s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
+  const std::string fwd = options(ctx, s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
+  const std::string bwd = options(ctx, s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
   packForward_ = ctx.kernel("spatial_conv", "spatial_pack_forward", fwd);
   convForward_ = ctx.kernel("spatial_conv", "spatial_conv", fwd);
   gradPartial_ = ctx.kernel("spatial_conv", "spatial_grad_weights_partial", fwd);
@@ -74,8 +67,9 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   const size_t padForward = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
   packedBackward_ = cl::Buffer(ctx, 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_) * sizeof(float));
-  unitsPerSample_ = static_cast<int>((s.cells() + kGradCellBlock - 1) / kGradCellBlock);
-  maxSlabs_ = std::min(kMaxSlabs, s.n * unitsPerSample_);
+  const int cellBlock = tiles(ctx).gradCellBlock;
+  unitsPerSample_ = static_cast<int>((s.cells() + cellBlock - 1) / cellBlock);
+  maxSlabs_ = std::min(tiles(ctx).maxSlabs, s.n * unitsPerSample_);
   // The weight gradient's vectors run over input channels, as backwardData's do (vecBackward_).
   const size_t gradPartialCount = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * gradPartialCount * sizeof(float));
@@ -84,13 +78,14 @@ SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
 namespace {
 void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const cl::Buffer& packed, cl::Buffer& out,
                 size_t cells, int oh, int ow, int batch, int outChannels, int vec) {
-  const ItemTile tile = itemTileFor(ow, cells);
+  const auto& t = tiles(ctx);
+  const ItemTile tile = itemTileFor(t, ow, cells);
   const size_t cblocks = (cells + tile.cells - 1) / tile.cells;
   const size_t positions = static_cast<size_t>(oh) * ((ow + tile.columns - 1) / tile.columns);
-  // Work-groups of about kItemsPerGroup items: row blocks first (neighbours share input cells),
-  // then cell blocks.
-  const size_t local0 = std::min(positions, kItemsPerGroup);
-  const size_t local1 = std::min(cblocks, std::max<size_t>(1, kItemsPerGroup / local0));
+  // Work-groups of about spatial.items_per_group items: row blocks first (neighbours share input
+  // cells), then cell blocks.
+  const size_t local0 = std::min(positions, t.itemsPerGroup);
+  const size_t local1 = std::min(cblocks, std::max<size_t>(1, t.itemsPerGroup / local0));
   conv.setArgs(in, packed, out, batch);
   cl::launch(ctx, conv,
              cl::NDRange(cl::roundUp(positions, local0), cl::roundUp(cblocks, local1),
@@ -105,7 +100,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "SpatialConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
-  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, packForward_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
 }
 
@@ -115,7 +110,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "SpatialConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
 }
 
@@ -130,7 +125,7 @@ void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl:
   gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
-  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), tiles(ctx_).packLocal), tiles(ctx_).packLocal);
 }
 
 }  // namespace clps::nn

@@ -10,8 +10,9 @@ namespace {
 
 std::string options(const MapGeometry& g) { return "-DOBS_W=" + std::to_string(g.w) + " -DOBS_B=" + std::to_string(g.b); }
 
-// One work-item per map; on CPUs a work-group is a loop over its items, so a small one is enough.
-size_t localSize(const cl::Context& ctx) { return ctx.device().deviceClass == cl::DeviceClass::Cpu ? 16 : 64; }
+// One work-item per map; the device table's observation_map.local (on CPUs a work-group is a loop
+// over its items, so a small one is enough).
+size_t localSize(const cl::Context& ctx) { return ctx.params().observationMap.local; }
 
 }  // namespace
 

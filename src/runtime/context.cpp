@@ -1,14 +1,17 @@
 #include "clps/runtime/context.hpp"
 
+#include <cstdlib>
 #include <functional>
 
 #include "clps/runtime/kernel_sources.hpp"
 
 namespace clps::cl {
 
-Context::Context(const DeviceInfo& device) : device_(device) {
+Context::Context(const DeviceInfo& device)
+    : device_(applyForcedClass(device, std::getenv("CLPS_DEVICE_CLASS"))),
+      params_(kernelParamsFor(device_, std::getenv("CLPS_KERNEL_PARAMS") ? std::getenv("CLPS_KERNEL_PARAMS") : "")) {
   cl_int err = CL_SUCCESS;
-  const cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(device.platform),
+  const cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(device_.platform),
                                          0};
   context_ = ContextHandle(clCreateContext(props, 1, &device_.id, nullptr, nullptr, &err));
   CLPS_CHECK_ERR(err, "clCreateContext");
@@ -28,7 +31,7 @@ std::unique_ptr<Context> Context::open(const std::string& cliSelector) {
 std::string Context::buildOptions(const std::string& extraOptions) const {
   // -cl-std=CL1.2: the portable baseline (PoCL, NVIDIA, AMD, Intel all compile it). No fast-math:
   // it breaks NaN checks and agreement with the references; a kernel may opt in when measured.
-  return "-cl-std=CL1.2 " + deviceDefines(device_) + extraOptions;
+  return "-cl-std=CL1.2 " + extraOptions;
 }
 
 cl_program Context::program(const std::string& family, const std::string& extraOptions) {

@@ -21,6 +21,14 @@ double Event::elapsedNs() const {
 
 Buffer::Buffer(const Context& ctx, size_t bytes, cl_mem_flags flags) : queue_(ctx.queue()), bytes_(bytes) {
   if (bytes == 0) throw clps::Error("Buffer: a zero-byte device buffer was requested");
+  // Checked here, not left to the driver: some report CL_OUT_OF_RESOURCES only at the first launch
+  // that touches the buffer, far from its cause.
+  const DeviceInfo& dev = ctx.device();
+  auto mib = [](cl_ulong b) { return std::to_string((b + (1u << 20) - 1) >> 20) + " MiB"; };
+  if (dev.maxAllocBytes > 0 && bytes > dev.maxAllocBytes)
+    throw clps::Error("a device buffer of " + std::to_string(bytes) + " bytes (" + mib(bytes) +
+                      ") exceeds the largest allocation " + dev.label() + " allows (CL_DEVICE_MAX_MEM_ALLOC_SIZE, " +
+                      mib(dev.maxAllocBytes) + "); use a smaller batch or tile");
   cl_int err = CL_SUCCESS;
   mem_ = MemHandle(clCreateBuffer(ctx.get(), flags, bytes, nullptr, &err));
   CLPS_CHECK_ERR(err, ("clCreateBuffer(" + std::to_string(bytes) + " bytes)").c_str());
@@ -67,6 +75,12 @@ size_t Kernel::maxWorkGroupSize(cl_device_id device) const {
   return n;
 }
 
+size_t Kernel::localMemBytes(cl_device_id device) const {
+  cl_ulong n = 0;
+  CLPS_CHECK(clGetKernelWorkGroupInfo(handle_.get(), device, CL_KERNEL_LOCAL_MEM_SIZE, sizeof n, &n, nullptr));
+  return static_cast<size_t>(n);
+}
+
 void Kernel::setArg(cl_uint index, const Buffer& b) {
   cl_mem m = b.get();
   setArgRaw(index, sizeof(cl_mem), &m);
@@ -91,10 +105,19 @@ Event launch(const Context& ctx, const Kernel& kernel, NDRange global, NDRange l
   if (local.dims != global.dims)
     throw Error(CL_INVALID_WORK_DIMENSION, "launch(" + describe() + ")", __FILE__, __LINE__,
                 "global and local sizes have different dimensions");
-  const size_t limit = std::min(kernel.maxWorkGroupSize(dev.id), dev.maxWorkGroupSize);
+  // Every limit a GPU enforces and PoCL forgives, checked before the launch with the kernel named.
+  const size_t kernelLimit = kernel.maxWorkGroupSize(dev.id);
+  const bool kernelBound = kernelLimit < dev.maxWorkGroupSize;
+  const size_t limit = kernelBound ? kernelLimit : dev.maxWorkGroupSize;
   if (local.product() == 0 || local.product() > limit)
     throw Error(CL_INVALID_WORK_GROUP_SIZE, "launch(" + describe() + ")", __FILE__, __LINE__,
-                "local size " + std::to_string(local.product()) + " outside 1.." + std::to_string(limit));
+                "local size " + std::to_string(local.product()) + " outside 1.." + std::to_string(limit) + " (" +
+                    (kernelBound ? "the kernel's CL_KERNEL_WORK_GROUP_SIZE" : "the device's CL_DEVICE_MAX_WORK_GROUP_SIZE") +
+                    " on " + dev.label() + ")");
+  if (const size_t local_mem = kernel.localMemBytes(dev.id); dev.localMemBytes > 0 && local_mem > dev.localMemBytes)
+    throw Error(CL_OUT_OF_RESOURCES, "launch(" + describe() + ")", __FILE__, __LINE__,
+                "the kernel uses " + std::to_string(local_mem) + " bytes of local memory per work-group; " + dev.label() +
+                    " has " + std::to_string(dev.localMemBytes) + " (CL_DEVICE_LOCAL_MEM_SIZE)");
   for (cl_uint d = 0; d < local.dims; ++d) {
     if (d < dev.maxWorkItemSizes.size() && local.size[d] > dev.maxWorkItemSizes[d])
       throw Error(CL_INVALID_WORK_ITEM_SIZE, "launch(" + describe() + ")", __FILE__, __LINE__,

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "clps/runtime/device.hpp"
+#include "clps/runtime/kernel_params.hpp"
 #include "clps/runtime/opencl.hpp"
 
 namespace clps::cl {
@@ -23,7 +24,10 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
+  // The device as this context uses it: CLPS_DEVICE_CLASS applied (kernel_params.hpp).
   const DeviceInfo& device() const { return device_; }
+  // Its row of the device table, CLPS_KERNEL_PARAMS applied: what every op's kernels are built with.
+  const KernelParams& params() const { return params_; }
   cl_device_id deviceId() const { return device_.id; }
   cl_context get() const { return context_.get(); }
   cl_command_queue queue() const { return queue_.get(); }
@@ -42,6 +46,7 @@ class Context {
 
  private:
   DeviceInfo device_;
+  KernelParams params_;
   ContextHandle context_;
   QueueHandle queue_;
   std::mutex cacheMutex_;

@@ -34,6 +34,7 @@ struct DeviceInfo {
   cl_uint preferredVectorWidthFloat = 0, nativeVectorWidthFloat = 0;
   bool fp64 = false;
   bool profiling = false;
+  bool classForced = false;  // class and limits set by CLPS_DEVICE_CLASS (kernel_params.hpp)
 
   std::string typeName() const;  // "CPU", "GPU", "ACCELERATOR", ...
   std::string label() const;     // "<platform> / <device>", what substring selectors match

@@ -6,8 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "clps/runtime/device.hpp"
-
 namespace clps::cl {
 
 // Text of kernels/<fileName> ("conv2d.cl", "common.clh"). Throws clps::Error when there is none.
@@ -15,9 +13,5 @@ std::string kernelSource(const std::string& fileName);
 
 // Names of the embedded kernel families (the .cl files, without the extension), sorted.
 std::vector<std::string> kernelFamilies();
-
-// The per-device-class -D macros (tile sizes, vector widths) programs are built with. The table
-// lives in src/runtime/kernel_sources.cpp; CLPS_DEFINES="NAME=V NAME2=V2" overrides entries.
-std::string deviceDefines(const DeviceInfo& device);
 
 }  // namespace clps::cl

@@ -116,6 +116,8 @@ class Kernel {
   const std::string& name() const { return name_; }
   // The largest work-group this kernel can run with on `device`.
   size_t maxWorkGroupSize(cl_device_id device) const;
+  // Local memory one work-group of this kernel uses on `device` (its __local arrays).
+  size_t localMemBytes(cl_device_id device) const;
 
   template <typename... Args>
   Kernel& setArgs(const Args&... args) {
@@ -148,8 +150,10 @@ struct NDRange {
 
 // Enqueues `kernel` with an explicit local size (never NULL: PoCL and GPUs both run best with a
 // size chosen on purpose). The global size is rounded up to a multiple of the local size, so
-// kernels must guard against out-of-range work-items. Throws cl::Error when the local size
-// exceeds the kernel's or the device's limits. Returns the command's event (for profiling).
+// kernels must guard against out-of-range work-items. Throws cl::Error naming the kernel and the
+// limit when the local size exceeds the kernel's or the device's work-group limits (per dimension
+// too) or the kernel's local memory exceeds the device's (ctx.device(): a forced device class's
+// limits, kernel_params.hpp). Returns the command's event (for profiling).
 Event launch(const Context& ctx, const Kernel& kernel, NDRange global, NDRange local);
 
 // Smallest multiple of `multiple` that is >= n.

@@ -1,0 +1,126 @@
+// The device table: every kernel family's vector, tile and work-group parameters, per device
+// class, in one place (src/runtime/kernel_params.cpp). Each op's host code reads its family's
+// entry from Context::params() and turns it into -D options and launch sizes; no op decides by
+// device class itself. docs/portability.md lists the table and how to add a class.
+//
+// Choosing the row: the device's class (device.hpp), or CLPS_DEVICE_CLASS=<class> to run another
+// class's parameters on this device (the tests run the GPU row on PoCL and Oclgrind this way). A
+// forced class also lowers the device's reported limits to that class's (below), so that every
+// launch is checked against what a real device of the class allows. CLPS_KERNEL_PARAMS="family.name=value
+// ..." then overrides single entries (e.g. "conv2d.local=32"), for tuning without rebuilding.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "clps/runtime/device.hpp"
+
+namespace clps::cl {
+
+// kernels/conv2d.cl and kernels/transposed_conv2d.cl (Conv2d, TransposedConv2d, their weight
+// gradient).
+struct Conv2dParams {
+  int maxVector = 4;        // widest channel vector; 0: the device's native float width (8, or 16 with AVX-512)
+  size_t local = 64;        // work-group size
+  size_t minGroups = 0;     // > 0: halve `local` (down to 1) until at least this many groups (PoCL)
+  int accumulators = 16;    // Conv2d forward / backwardData: vector accumulators per work-item, about
+  int transposedAccumulators = 24;  // TransposedConv2d forward: 4 x pixels x images, at most
+};
+
+// kernels/photometric_conv.cl, kernels/spatial_conv.cl, kernels/conv4d_fused.cl: the widest vector
+// over channels (4, 8 or 16 lanes: the narrowest of these that holds the channels, up to this).
+struct Conv4dParams {
+  int maxVector = 16;
+};
+
+// kernels/photometric_conv.cl (PhotometricConv).
+struct PhotometricParams {
+  int cellsPerItem = 8;       // PC_R: accumulators per work-item
+  int rowsPerGroup = 8;       // map rows per work-group of the convolution
+  int gradChannelGroup = 2;   // PC_CG
+  int gradRowBlock = 4;       // PC_RB: rows per block of the weight gradient
+  int maxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
+  size_t packLocal = 16;      // work-group of the pack and reduce kernels
+};
+
+// kernels/spatial_conv.cl (SpatialConv).
+struct SpatialParams {
+  int accumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
+  int maxCellsPerItem = 12;   // SC_R on one-column rows
+  int maxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
+  int columnsPerItem = 6;     // SC_PJ on wider rows
+  size_t itemsPerGroup = 16;  // work-items per work-group of the convolution
+  int gradOutputGroup = 8;    // SC_GO
+  int gradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
+  int maxSlabs = 64;
+  size_t packLocal = 16;
+};
+
+// kernels/conv4d_fused.cl (FusedConv4d, FirstConv4dBackward).
+struct FusedParams {
+  int cellsPerItem = 8;            // FU_R
+  int maxColumnsPerItem = 8;       // FU_J
+  size_t rowsPerGroup = 2;         // conv4d_fused_forward
+  size_t firstRowsPerGroup = 8;    // conv4d_first_forward
+  size_t packLocal = 16;
+};
+
+// kernels/observation_map.cl (ps::DeviceObservationMaps).
+struct ObservationMapParams {
+  size_t local = 64;
+};
+
+// Element-wise and data-movement kernels: activation, axpy, pool, concat, rmsprop, heat-map
+// target and gradient; and the loss reduction's work-group (LOSS_WG floats of local memory).
+struct ElementwiseParams {
+  size_t local = 64;
+  size_t lossReduceGroup = 64;
+  size_t decodeLocal = 8;     // heatmap_decode
+};
+
+struct KernelParams {
+  Conv2dParams conv2d;
+  Conv4dParams conv4d;
+  PhotometricParams photometric;
+  SpatialParams spatial;
+  FusedParams fused;
+  ObservationMapParams observationMap;
+  ElementwiseParams elementwise;
+};
+
+// The limits a device of a class reports (the smallest of the devices the class covers); a
+// forced class applies them to the device (min with its own).
+struct ClassLimits {
+  size_t maxWorkGroupSize;
+  size_t localMemBytes;
+};
+
+struct DeviceClassRow {
+  DeviceClass deviceClass;
+  const char* why;  // what the row is for, in a line (clps-info, docs)
+  ClassLimits limits;
+  KernelParams params;
+};
+
+// The table, one row per DeviceClass, in the enum's order.
+const std::vector<DeviceClassRow>& deviceTable();
+const DeviceClassRow& deviceTableRow(DeviceClass c);
+
+// "cpu", "nvidia-gpu", ... (deviceClassName) back to the class; throws clps::Error listing the
+// names when there is no such class.
+DeviceClass parseDeviceClass(const std::string& name);
+
+// The parameters for `device` (its class's row; a CPU row's native vector width resolved from the
+// device), with `overrides` ("family.name=value ...", CLPS_KERNEL_PARAMS's syntax) applied.
+// Throws clps::Error naming the entry for an unknown name or a value out of range.
+KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overrides = {});
+
+// Every overridable entry's "family.name" and value, in table order (clps-info, tests).
+std::vector<std::pair<std::string, long long>> describeParams(const KernelParams& p);
+
+// The device as a Context uses it: CLPS_DEVICE_CLASS (when set) replaces its class and lowers its
+// limits to the class's. Throws clps::Error for an unknown class name.
+DeviceInfo applyForcedClass(DeviceInfo device, const char* forcedClass);
+
+}  // namespace clps::cl

@@ -1,0 +1,182 @@
+#include "clps/runtime/kernel_params.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <sstream>
+
+#include "clps/runtime/error.hpp"
+
+namespace clps::cl {
+namespace {
+
+// PoCL's CPU device runs a work-group's items as a loop on one core and pays a scheduling cost
+// per group (groups as large as possible while leaving 64 to balance the cores); its vectors are
+// the SIMD registers (the native width: 16 lanes with AVX-512, 8 with AVX2, where 16-lane vectors
+// take two registers and the accumulator tiles spill); a work-group is a loop over its items, so
+// the observation maps (one long work-item per map) take small ones. Measured on PoCL
+// (docs/kernels.md).
+KernelParams cpuParams() {
+  KernelParams p;
+  p.conv2d.maxVector = 0;
+  p.conv2d.local = 64;
+  p.conv2d.minGroups = 64;
+  p.observationMap.local = 16;
+  return p;
+}
+
+// GPUs: 4-lane vectors (one float4 load per work-item is what the memory system coalesces; wider
+// vectors multiply the registers a work-item holds and cut occupancy), work-groups of 64 (two
+// NVIDIA warps, one AMD wavefront, two to eight Intel SIMD threads). The 4D convolutions keep their
+// CPU tiles at 4 lanes: 8 to 16 float4 accumulators per work-item. Not yet measured on a GPU
+// (docs/portability.md); the tests run this row on PoCL and Oclgrind.
+KernelParams gpuParams() {
+  KernelParams p;
+  p.conv2d.maxVector = 4;
+  p.conv2d.local = 64;
+  p.conv2d.minGroups = 0;
+  p.conv4d.maxVector = 4;
+  p.observationMap.local = 64;
+  return p;
+}
+
+}  // namespace
+
+const std::vector<DeviceClassRow>& deviceTable() {
+  // Limits: the smallest that current devices of the class report (NVIDIA: 1,024 work-items and
+  // 48 KiB of local memory per group; AMD's ROCm and Intel's drivers: 256 work-items by default,
+  // 64 KiB; an unknown GPU or accelerator: OpenCL 1.2's minimum of 32 KiB, 256 work-items).
+  static const std::vector<DeviceClassRow> table = {
+      {DeviceClass::Cpu, "CPU devices (PoCL): native-width vectors, large balanced groups", {4096, 512 * 1024}, cpuParams()},
+      {DeviceClass::NvidiaGpu, "NVIDIA GPUs: warps of 32", {1024, 48 * 1024}, gpuParams()},
+      {DeviceClass::AmdGpu, "AMD GPUs: wavefronts of 64 (32 on RDNA)", {256, 64 * 1024}, gpuParams()},
+      {DeviceClass::IntelGpu, "Intel GPUs: SIMD8/16/32 threads", {256, 64 * 1024}, gpuParams()},
+      {DeviceClass::OtherGpu, "other GPUs: the strictest GPU limits", {256, 32 * 1024}, gpuParams()},
+      {DeviceClass::Other, "accelerators and unknown devices: as other GPUs", {256, 32 * 1024}, gpuParams()},
+  };
+  return table;
+}
+
+const DeviceClassRow& deviceTableRow(DeviceClass c) {
+  for (const auto& row : deviceTable())
+    if (row.deviceClass == c) return row;
+  throw clps::Error(std::string("device table: no row for class ") + deviceClassName(c));
+}
+
+DeviceClass parseDeviceClass(const std::string& name) {
+  std::string names;
+  for (const auto& row : deviceTable()) {
+    if (name == deviceClassName(row.deviceClass)) return row.deviceClass;
+    names += std::string(names.empty() ? "" : ", ") + deviceClassName(row.deviceClass);
+  }
+  throw clps::Error("unknown device class \"" + name + "\" (CLPS_DEVICE_CLASS): one of " + names);
+}
+
+namespace {
+
+// Every overridable entry, by name: one list for overrides and descriptions.
+template <class F>
+void forEachEntry(KernelParams& p, F&& f) {
+  f("conv2d.max_vector", p.conv2d.maxVector);
+  f("conv2d.local", p.conv2d.local);
+  f("conv2d.min_groups", p.conv2d.minGroups);
+  f("conv2d.accumulators", p.conv2d.accumulators);
+  f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators);
+  f("conv4d.max_vector", p.conv4d.maxVector);
+  f("photometric.cells_per_item", p.photometric.cellsPerItem);
+  f("photometric.rows_per_group", p.photometric.rowsPerGroup);
+  f("photometric.grad_channel_group", p.photometric.gradChannelGroup);
+  f("photometric.grad_row_block", p.photometric.gradRowBlock);
+  f("photometric.max_slabs", p.photometric.maxSlabs);
+  f("photometric.pack_local", p.photometric.packLocal);
+  f("spatial.accumulators", p.spatial.accumulators);
+  f("spatial.max_cells_per_item", p.spatial.maxCellsPerItem);
+  f("spatial.max_whole_row", p.spatial.maxWholeRow);
+  f("spatial.columns_per_item", p.spatial.columnsPerItem);
+  f("spatial.items_per_group", p.spatial.itemsPerGroup);
+  f("spatial.grad_output_group", p.spatial.gradOutputGroup);
+  f("spatial.grad_cell_block", p.spatial.gradCellBlock);
+  f("spatial.max_slabs", p.spatial.maxSlabs);
+  f("spatial.pack_local", p.spatial.packLocal);
+  f("fused.cells_per_item", p.fused.cellsPerItem);
+  f("fused.max_columns_per_item", p.fused.maxColumnsPerItem);
+  f("fused.rows_per_group", p.fused.rowsPerGroup);
+  f("fused.first_rows_per_group", p.fused.firstRowsPerGroup);
+  f("fused.pack_local", p.fused.packLocal);
+  f("observation_map.local", p.observationMap.local);
+  f("elementwise.local", p.elementwise.local);
+  f("elementwise.loss_reduce_group", p.elementwise.lossReduceGroup);
+  f("elementwise.decode_local", p.elementwise.decodeLocal);
+}
+
+bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
+
+// The values the kernels accept: vector widths 4, 8, 16 (conv2d: also 0 = native); work-group
+// sizes powers of two (the loss reduction halves its group); every other entry >= 1.
+void checkEntry(const std::string& name, long long v) {
+  auto fail = [&](const std::string& what) {
+    throw clps::Error("kernel parameter " + name + " = " + std::to_string(v) + ": " + what);
+  };
+  const bool vector = name.find("max_vector") != std::string::npos;
+  if (vector) {
+    if (!(v == 4 || v == 8 || v == 16 || (v == 0 && name == "conv2d.max_vector")))
+      fail(name == "conv2d.max_vector" ? "must be 0 (native), 4, 8 or 16" : "must be 4, 8 or 16");
+  } else if (name == "elementwise.loss_reduce_group") {
+    if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
+  } else if (name == "conv2d.min_groups") {
+    if (v < 0) fail("must be >= 0");
+  } else if (v < 1 || v > 4096) {
+    fail("must be in 1..4096");
+  }
+}
+
+}  // namespace
+
+KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overrides) {
+  KernelParams p = deviceTableRow(device.deviceClass).params;
+  std::istringstream in(overrides);
+  std::string item;
+  while (in >> item) {
+    const auto eq = item.find('=');
+    const std::string name = item.substr(0, eq);
+    if (eq == std::string::npos || eq + 1 == item.size())
+      throw clps::Error("CLPS_KERNEL_PARAMS: \"" + item + "\" is not family.name=value");
+    long long value = 0;
+    try {
+      size_t used = 0;
+      value = std::stoll(item.substr(eq + 1), &used);
+      if (used != item.size() - eq - 1) throw std::invalid_argument("trailing");
+    } catch (const std::exception&) {
+      throw clps::Error("CLPS_KERNEL_PARAMS: the value of " + name + " (\"" + item.substr(eq + 1) + "\") is not an integer");
+    }
+    bool found = false;
+    forEachEntry(p, [&](const char* entry, auto& field) {
+      if (name != entry) return;
+      checkEntry(name, value);
+      field = static_cast<std::remove_reference_t<decltype(field)>>(value);
+      found = true;
+    });
+    if (!found) throw clps::Error("CLPS_KERNEL_PARAMS: no kernel parameter named " + name + " (clps-info lists them)");
+  }
+  if (p.conv2d.maxVector == 0) p.conv2d.maxVector = device.nativeVectorWidthFloat >= 16 ? 16 : 8;
+  return p;
+}
+
+std::vector<std::pair<std::string, long long>> describeParams(const KernelParams& params) {
+  KernelParams p = params;
+  std::vector<std::pair<std::string, long long>> out;
+  forEachEntry(p, [&](const char* name, auto& field) { out.emplace_back(name, static_cast<long long>(field)); });
+  return out;
+}
+
+DeviceInfo applyForcedClass(DeviceInfo device, const char* forcedClass) {
+  if (!forcedClass || !*forcedClass) return device;
+  device.deviceClass = parseDeviceClass(forcedClass);
+  const ClassLimits& limits = deviceTableRow(device.deviceClass).limits;
+  device.maxWorkGroupSize = std::min(device.maxWorkGroupSize, limits.maxWorkGroupSize);
+  for (auto& size : device.maxWorkItemSizes) size = std::min(size, limits.maxWorkGroupSize);
+  device.localMemBytes = std::min<cl_ulong>(device.localMemBytes, limits.localMemBytes);
+  device.classForced = true;
+  return device;
+}
+
+}  // namespace clps::cl
