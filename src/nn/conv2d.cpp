@@ -75,12 +75,13 @@ size_t ConvWeightGradient::itemsPerSplit() const {
 
 int ConvWeightGradient::splitsFor(int n) const {
   // Enough work-items for every core to take many work-groups...
+  const auto& p = ctx_.params().conv2d;
   const int base = static_cast<int>(itemsPerSplit());
-  const int forItems = detail::divUp(512, base);
+  const int forItems = detail::divUp(static_cast<int>(p.gradMinItems), base);
   // ...and chunks small enough to stay in a core's L2 cache while all taps and channel blocks of
-  // the chunk (consecutive work-items) read it: about 256 KiB of A and B rows per chunk.
+  // the chunk (consecutive work-items) read it: about conv2d.grad_chunk_bytes of A and B rows.
   const double rowBytes = 4.0 * (double(map_.wa) * map_.cin + double(map_.bStride) * map_.wb * map_.cout);
-  const int rowsPerChunk = std::max(1, int(256.0 * 1024 / rowBytes));
+  const int rowsPerChunk = std::max(1, int(double(p.gradChunkBytes) / rowBytes));
   const int forCache = detail::divUp(n * map_.r, rowsPerChunk);
   return std::max(1, std::min({std::max(forItems, forCache), maxSplits_, n * map_.r}));
 }
@@ -119,9 +120,10 @@ ConvWeightGradient::ConvWeightGradient(cl::Context& ctx, const Map& map, int max
     o << "-DCONV_VEC=" << v.width << " -DCONV_CO_PARTIAL=" << v.partial << " -DCONV_CI_BLK=" << ciBlock
       << " -DCONV_GRAD_COV=1";
   }
-  // At most 512 chunks and 32 MiB of partial sums.
+  // At most conv2d.grad_max_splits chunks and conv2d.grad_partials_bytes of partial sums.
+  const auto& p = ctx.params().conv2d;
   const size_t weights = size_t(map.k) * map.k * map.cin * map.cout;
-  maxSplits_ = int(std::max<size_t>(1, std::min<size_t>(512, (size_t(32) << 20) / (weights * sizeof(float)))));
+  maxSplits_ = int(std::max<size_t>(1, std::min<size_t>(p.gradMaxSplits, p.gradPartialsBytes / (weights * sizeof(float)))));
   options_ = o.str();
   grad_ = ctx.kernel("conv2d", kernelName, options_);
   reduce_ = ctx.kernel("conv2d", "conv2d_reduce_splits");

@@ -81,6 +81,10 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.min_groups", p.conv2d.minGroups);
   f("conv2d.accumulators", p.conv2d.accumulators);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators);
+  f("conv2d.grad_min_items", p.conv2d.gradMinItems);
+  f("conv2d.grad_chunk_bytes", p.conv2d.gradChunkBytes);
+  f("conv2d.grad_max_splits", p.conv2d.gradMaxSplits);
+  f("conv2d.grad_partials_bytes", p.conv2d.gradPartialsBytes);
   f("conv4d.max_vector", p.conv4d.maxVector);
   f("photometric.cells_per_item", p.photometric.cellsPerItem);
   f("photometric.rows_per_group", p.photometric.rowsPerGroup);
@@ -124,6 +128,10 @@ void checkEntry(const std::string& name, long long v) {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
+  } else if (name == "conv2d.grad_chunk_bytes" || name == "conv2d.grad_partials_bytes") {
+    if (v < 4096 || v > (1ll << 32)) fail("must be in 4096..2^32 bytes");
+  } else if (name == "conv2d.grad_min_items") {
+    if (v < 1 || v > (1 << 20)) fail("must be in 1..2^20");
   } else if (v < 1 || v > 4096) {
     fail("must be in 1..4096");
   }

@@ -26,6 +26,13 @@ struct Conv2dParams {
   size_t minGroups = 0;     // > 0: halve `local` (down to 1) until at least this many groups (PoCL)
   int accumulators = 16;    // Conv2d forward / backwardData: vector accumulators per work-item, about
   int transposedAccumulators = 24;  // TransposedConv2d forward: 4 x pixels x images, at most
+  // The weight gradient's split of the N x H x W reduction (ConvWeightGradient): at least this
+  // many work-items, chunks of about this many bytes of input rows (a core's L2 share), at most
+  // this many chunks and this many bytes of partial sums.
+  size_t gradMinItems = 512;
+  size_t gradChunkBytes = 256 * 1024;
+  size_t gradMaxSplits = 512;
+  size_t gradPartialsBytes = size_t(32) << 20;
 };
 
 // kernels/photometric_conv.cl, kernels/spatial_conv.cl, kernels/conv4d_fused.cl: the widest vector
