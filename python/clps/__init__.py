@@ -124,7 +124,7 @@ def render_scene(*, seed: int = 1, size: int = 256, shape: str = "random", mater
                  interreflections: bool = True, saturation: bool = True, ambient: float = 0,
                  bits: int = 16, full_well: float = 0, read_noise: float = 0,
                  calibration_error: float = 0, intensity_error: float = 0, threads: int = 0) -> Scene:
-    """Renders one synthetic scene, as `clps-render scene` does with the same options (docs/renderer.md).
+    """Renders one synthetic scene, as `clps-render scene` does with the same options (docs/samples.md).
 
     shape "random", "sphere", "turtle" or "bowl"; material "diffuse", "specular", "metallic",
     "glossy", "mixed" or "lambertian"; lights uniform over the hemisphere, or within `cap` degrees

@@ -1,4 +1,4 @@
-// clps-render: synthetic photometric stereo scenes on disk (docs/renderer.md).
+// clps-render: synthetic photometric stereo scenes on disk (docs/samples.md).
 //   clps-render scene OUT          one scene in the DiLiGenT layout (or CyclesPS with --layout)
 //   clps-render suite OUT          the fixed synthetic test suite (+ least-squares errors with --evaluate)
 //   clps-render from-cyclesps OBJECT SET OUT   a CyclesPS object rewritten in the DiLiGenT layout

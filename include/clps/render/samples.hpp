@@ -1,5 +1,5 @@
 // Training samples rendered on the fly: a random scene (geometry, materials, lights, sensor)
-// and, from it, samples with the augmentation (docs/renderer.md section 7):
+// and, from it, samples with the augmentation (docs/samples.md section 1):
 //   - a maximum light angle T drawn in [minAngle, maxAngle] degrees and the lights within T of
 //     the view axis; sometimes only those on one side of a line through the view axis, or those
 //     clustered around one of them (own captures' rigs); then n of them, n drawn log-uniformly

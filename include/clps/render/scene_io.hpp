@@ -35,7 +35,7 @@ struct SceneRequest {
 };
 
 // A scene as clps-render scene and the Python package's clps.render_scene describe it (the tool's
-// options, docs/renderer.md); sceneRequest checks every value (clps::Error naming the option as
+// options, docs/samples.md); sceneRequest checks every value (clps::Error naming the option as
 // the tool spells it, e.g. "--lights must be >= 1") and builds the request.
 constexpr int kMaxSceneSize = 4096;
 struct SceneOptions {
