@@ -1,7 +1,8 @@
 // clps-bench conv2d: every distinct 3x3 convolution, transposed convolution and the final 1x1 of
 // the U-Net (clps::nn::ModelConfig, default w = 48, f = 16), forward / backwardData /
-// backwardWeights, at the chosen batch sizes; JSON records with the fraction of the FMA peak
-// measured in the same run (measurePeak).
+// backwardWeights, at the chosen batch sizes, the shapes from clps/nn/layer_shapes.hpp; each pass
+// is first checked against the op's reference at batch 1 (the record's "reference_check"); JSON
+// records with the fraction of the FMA peak measured in the same run (measurePeak).
 #include <algorithm>
 #include <iostream>
 #include <memory>
@@ -29,19 +30,26 @@ struct Options {
 };
 
 cl::Buffer randomBuffer(cl::Context& ctx, size_t count, std::mt19937& rng) {
-  std::uniform_real_distribution<float> u(-1.f, 1.f);
-  std::vector<float> v(count);
-  for (auto& x : v) x = u(rng);
   cl::Buffer b(ctx, count * sizeof(float));
-  b.write(v);
+  b.write(randomFloats(count, rng));
   return b;
 }
 
-// Times the three passes of `op` (Conv2d or TransposedConv2d) on random data.
+PassReferences<nn::Conv2dShape> referencesOf(const nn::Conv2d&) {
+  return {nn::ref::conv2dForward, nn::ref::conv2dBackwardData, nn::ref::conv2dBackwardWeights};
+}
+PassReferences<nn::TransposedConv2dShape> referencesOf(const nn::TransposedConv2d&) {
+  return {nn::ref::transposedConv2dForward, nn::ref::transposedConv2dBackwardData,
+          nn::ref::transposedConv2dBackwardWeights};
+}
+
+// Checks the three passes of `op` (Conv2d or TransposedConv2d) against its references, then times
+// them on random data.
 template <typename Op>
 void benchOp(cl::Context& ctx, Op& op, const std::string& family, const nn::LayerSpec& layer, const Options& o,
              const Peak& peak, double peakPerCpuSecond, nlohmann::json& records) {
   const auto& s = op.shape();
+  const nlohmann::json checks = checkPasses(ctx, op, referencesOf(op), family + " " + layer.name);
   std::mt19937 rng(1234);
   cl::Buffer x = randomBuffer(ctx, s.inputCount(), rng), w = randomBuffer(ctx, s.weightCount(), rng);
   cl::Buffer dy = randomBuffer(ctx, s.outputCount(), rng);
@@ -73,6 +81,7 @@ void benchOp(cl::Context& ctx, Op& op, const std::string& family, const nn::Laye
     r.timing = timeIt([&] { run(), ctx.finish(); }, 3, o.seconds);
     auto j = r.toJson(peak);
     j["options"] = options;
+    j["reference_check"] = checks[nn::convPassName(pass)];
     if (o.cpuTime)
       j["cpu_time_fraction_of_fma_peak"] =
           flopPerCpuSecond([&] { run(), ctx.finish(); }, r.flop, 3, o.seconds / 3) / peakPerCpuSecond;

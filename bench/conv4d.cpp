@@ -1,16 +1,21 @@
 // clps-bench conv4d: the separable 4D convolution's kernels (photometric and spatial
-// convolutions, forward and both backward passes, and the fused forward of the two) at the
-// default model's shapes (w = 48, b = 5, f = 16) for each batch asked, and the forward passes of
-// the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6. JSON on stdout
-// with the FMA peak of the same run.
+// convolutions, forward and both backward passes, and the fused forms of each pair) at the model's
+// shapes (clps/nn/layer_shapes.hpp; default w = 48, b = 5, f = 16) for each batch asked, and the
+// forward passes of the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6.
+// Each pass is first checked against its op's reference (the record's "reference_check"): at
+// batch 1 for the batched records; for the tile, the forward at the tile shape on its first output
+// row (the reference on the input's first rows, whose output is a prefix of the full one). JSON on
+// stdout with the FMA peak of the same run.
 
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 #include "clps/cli/app.hpp"
-#include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/conv4d_fused.hpp"
+#include "clps/nn/layer_shapes.hpp"
+#include "clps/nn/model_config.hpp"
+#include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"
 #include "harness.hpp"
 
@@ -26,6 +31,12 @@ struct Options {
   std::string only;  // run only the layers whose name contains this
   double peakSeconds = 0.5;
 };
+
+cl::Buffer upload(cl::Context& ctx, const std::vector<float>& host) {
+  cl::Buffer buf(ctx, host.size() * sizeof(float));
+  buf.write(host);
+  return buf;
+}
 
 // Device buffers holding small non-zero values (no denormals, no NaN).
 cl::Buffer filled(cl::Context& ctx, size_t count, float value) {
@@ -45,15 +56,48 @@ nlohmann::json shapeJson(const nn::SpatialConvShape& s) {
 }
 
 // Where the records of one run go: the records and, per record, the share of the cores this
-// process got while it was timed and its FLOP per CPU-second.
+// process got while it was timed, its FLOP per CPU-second and its reference check.
 struct Records {
   std::vector<KernelRecord> records;
   std::vector<double> utilisations;  // per record: CPU cores this process used while timed
   std::vector<double> perCpu;        // per record: GFLOP per CPU-second of this process
+  std::vector<nlohmann::json> checks;
 };
 
-// Times `enqueue` (plus a finish) and appends its record.
-void measure(cl::Context& ctx, KernelRecord r, const std::function<void()>& enqueue, double seconds, Records& out) {
+PassReferences<nn::PhotometricConvShape> referencesOf(const nn::PhotometricConv&) {
+  return {nn::ref::photometricConvForward, nn::ref::photometricConvBackwardData,
+          nn::ref::photometricConvBackwardWeights};
+}
+PassReferences<nn::SpatialConvShape> referencesOf(const nn::SpatialConv&) {
+  return {nn::ref::spatialConvForward, nn::ref::spatialConvBackwardData, nn::ref::spatialConvBackwardWeights};
+}
+
+// The input rows that give one output row: a photometric convolution keeps the spatial rows, a
+// spatial one (and a fused pair) is a 3 x 3 'valid' convolution over them.
+int rowsForOneOutputRow(const nn::PhotometricConvShape&) { return 1; }
+int rowsForOneOutputRow(const nn::SpatialConvShape&) { return 3; }
+int rowsForOneOutputRow(const nn::FusedConv4dShape&) { return 3; }
+
+// The tile's check: y, the forward at the tile shape `s` (batch 1) of the input x, on its first
+// output row against `reference(cut, x's first rows)`, cut = s with those rows only. Batch 1 with
+// the rows outermost, so the cut input and output are prefixes of x and y.
+template <class Shape, class Reference>
+nlohmann::json checkFirstRow(const std::string& name, const Shape& s, const std::vector<float>& x,
+                             const cl::Buffer& y, Reference reference) {
+  Shape cut = s;
+  cut.bh = rowsForOneOutputRow(s);
+  const size_t inputPrefix = x.size() / s.bh * cut.bh;
+  const std::vector<double> ref = reference(cut, std::vector<double>(x.begin(), x.begin() + inputPrefix));
+  nlohmann::json j = checkAgainstReference(name + " forward, first output row", y.read<float>(ref.size()), ref,
+                                           nn::kForwardTol);
+  j["n"] = 1;
+  j["output_rows"] = 1;
+  return j;
+}
+
+// Times `enqueue` (plus a finish) and appends its record with its reference check.
+void measure(cl::Context& ctx, KernelRecord r, const std::function<void()>& enqueue, double seconds,
+             const nlohmann::json& check, Records& out) {
   const double cpu0 = processCpuSeconds();
   const auto wall0 = std::chrono::steady_clock::now();
   r.timing = timeIt(
@@ -72,6 +116,7 @@ void measure(cl::Context& ctx, KernelRecord r, const std::function<void()>& enqu
             << " GFLOP/s (best " << r.flop / r.timing.min * 1e-9 << "), process CPU utilisation " << utilisation << "\n";
   out.records.push_back(r);
   out.utilisations.push_back(utilisation);
+  out.checks.push_back(check);
 }
 
 KernelRecord makeRecord(const std::string& name, const nlohmann::json& shape, double flop, double bytes) {
@@ -83,19 +128,36 @@ KernelRecord makeRecord(const std::string& name, const nlohmann::json& shape, do
   return r;
 }
 
-// Times the passes of one layer (Layer: PhotometricConv or SpatialConv) and appends records.
+// Checks, then times the passes of one layer (Layer: PhotometricConv or SpatialConv) and appends
+// records. `tile`: the fully-convolutional tile, forward only, checked on its first output row.
 template <typename Layer>
-void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer::Shape& s, bool backward,
+void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer::Shape& s, bool backward, bool tile,
                 double seconds, const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
   Layer layer(ctx, s);
+  const auto refs = referencesOf(layer);
+  nlohmann::json checks;
+  if (tile) {
+    std::mt19937 rng(97);
+    const std::vector<float> x = randomFloats(s.inputCount(), rng), w = randomFloats(s.weightCount(), rng, 0.5f);
+    cl::Buffer bx = upload(ctx, x), bw = upload(ctx, w), y(ctx, s.outputCount() * sizeof(float));
+    layer.forward(bx, bw, y);
+    ctx.finish();
+    const std::vector<double> wd(w.begin(), w.end());
+    checks["forward"] = checkFirstRow(name, s, x, y, [&](const auto& cut, const std::vector<double>& xd) {
+      return refs.forward(cut, xd, wd);
+    });
+  } else {
+    checks = checkPasses(ctx, layer, refs, name);
+  }
   cl::Buffer x = filled(ctx, s.inputCount(), 0.5f), w = filled(ctx, s.weightCount(), 0.1f);
   cl::Buffer y(ctx, s.outputCount() * sizeof(float));
   auto record = [&](const std::string& pass, const std::function<void()>& enqueue) {
-    measure(ctx, makeRecord(name + "." + pass, shapeJson(s), s.flops(), s.bytes()), enqueue, seconds, out);
+    measure(ctx, makeRecord(name + "." + pass, shapeJson(s), s.flops(), s.bytes()), enqueue, seconds, checks[pass],
+            out);
   };
   record("forward", [&] { layer.forward(x, w, y); });
-  if (!backward) return;
+  if (!backward || tile) return;
   cl::Buffer dy = filled(ctx, s.outputCount(), 0.25f), dw(ctx, s.weightCount() * sizeof(float));
   // y is released before dx is allocated: at batch 256 these tensors are up to 1 GB each.
   cl::Buffer dx(ctx, s.inputCount() * sizeof(float));
@@ -114,25 +176,73 @@ nlohmann::json shapeJson(const nn::FusedConv4dShape& s) {
 // correlations of x with dy. FLOP are the multiply-adds each does; in the shape, "nominal_flop"
 // holds the two ops' forward and "replaced_flop" the three passes the backward replaces (the
 // spatial weight gradient from z, the spatial backwardData, the photometric weight gradient of dz).
-void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, double seconds,
-                const std::string& only, Records& out) {
+// The fused forward's check against ref::fusedConv4dForward at batch 1 (the tile: on its first
+// output row) and, with `first`, the first pair's backward against its two weight-gradient
+// references at batch 1.
+nlohmann::json checkFused(cl::Context& ctx, const std::string& name, nn::FusedConv4d& fused,
+                          nn::FirstConv4dBackward* first, bool tile) {
+  nn::FusedConv4dShape s = fused.shape();
+  if (!tile) s.n = 1;
+  std::mt19937 rng(97);
+  const auto x = randomFloats(s.photometric().inputCount(), rng);
+  const auto wo = randomFloats(s.photometric().weightCount(), rng, 0.5f);
+  const auto ws = randomFloats(s.spatial().weightCount(), rng, 0.5f);
+  const std::vector<double> xd(x.begin(), x.end()), wod(wo.begin(), wo.end()), wsd(ws.begin(), ws.end());
+  cl::Buffer bx = upload(ctx, x), bwo = upload(ctx, wo), bws = upload(ctx, ws);
+  cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
+  fused.forward(bx, bwo, bws, y, s.n);
+  ctx.finish();
+  nlohmann::json checks;
+  if (tile) {
+    checks["forward"] = checkFirstRow(name, s, x, y, [&](const auto& cut, const std::vector<double>& xc) {
+      return nn::ref::fusedConv4dForward(cut, xc, wod, wsd);
+    });
+    return checks;
+  }
+  checks["forward"] =
+      checkAgainstReference(name + " forward", y.readAll<float>(), nn::ref::fusedConv4dForward(s, xd, wod, wsd),
+                            nn::kForwardTol);
+  checks["forward"]["n"] = 1;
+  if (!first) return checks;
+  const auto dy = randomFloats(s.spatial().outputCount(), rng);
+  const std::vector<double> dyd(dy.begin(), dy.end());
+  cl::Buffer bdy = upload(ctx, dy), dwo(ctx, wo.size() * sizeof(float)), dws(ctx, ws.size() * sizeof(float));
+  first->backward(bx, bdy, bwo, bws, dwo, dws, 1);
+  ctx.finish();
+  nlohmann::json backward;
+  backward["photometric_weights"] = checkAgainstReference(
+      name + " backward_first (photometric weights)", dwo.readAll<float>(),
+      nn::ref::firstConv4dPhotometricWeightGradient(s, xd, dyd, wsd), nn::kBackwardTol);
+  backward["spatial_weights"] = checkAgainstReference(
+      name + " backward_first (spatial weights)", dws.readAll<float>(),
+      nn::ref::firstConv4dSpatialWeightGradient(s, xd, dyd, wod), nn::kBackwardTol);
+  backward["n"] = 1;
+  backward["passed"] = true;
+  checks["backward_first"] = backward;
+  return checks;
+}
+
+void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward, bool tile,
+                double seconds, const std::string& only, Records& out) {
   if (name.find(only) == std::string::npos) return;
   nn::FusedConv4d fused(ctx, s);
+  std::unique_ptr<nn::FirstConv4dBackward> first;
+  if (backward && !tile && s.cin == 1) first = std::make_unique<nn::FirstConv4dBackward>(ctx, s);
+  const nlohmann::json checks = checkFused(ctx, name, fused, first.get(), tile);
   cl::Buffer x = filled(ctx, s.photometric().inputCount(), 0.5f);
   cl::Buffer wo = filled(ctx, s.photometric().weightCount(), 0.1f), ws = filled(ctx, s.spatial().weightCount(), 0.1f);
   cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
   nlohmann::json forwardShape = shapeJson(s);
   forwardShape["nominal_flop"] = s.flops();  // the two ops'; the cin = 1 path does fewer
   measure(ctx, makeRecord(name + ".forward", forwardShape, fused.flops(), s.bytes()),
-          [&] { fused.forward(x, wo, ws, y); }, seconds, out);
-  if (!backward || s.cin != 1) return;
-  nn::FirstConv4dBackward first(ctx, s);
+          [&] { fused.forward(x, wo, ws, y); }, seconds, checks["forward"], out);
+  if (!first) return;
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
   cl::Buffer dws(ctx, s.spatial().weightCount() * sizeof(float));
   nlohmann::json shape = shapeJson(s);
-  shape["replaced_flop"] = first.replacedFlops();
-  measure(ctx, makeRecord(name + ".backward_first", shape, first.flops(), first.bytes()),
-          [&] { first.backward(x, dy, wo, ws, dwo, dws); }, seconds, out);
+  shape["replaced_flop"] = first->replacedFlops();
+  measure(ctx, makeRecord(name + ".backward_first", shape, first->flops(), first->bytes()),
+          [&] { first->backward(x, dy, wo, ws, dwo, dws); }, seconds, checks["backward_first"], out);
 }
 
 int run(const Options& o) {
@@ -142,26 +252,35 @@ int run(const Options& o) {
   const Peak peak = measurePeak(ctx, o.peakSeconds);
   const double peakPerCpu = fmaPeakPerCpuSecond(ctx, o.peakSeconds) * 1e-9;  // GFLOP per CPU-second
   std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s, " << peakPerCpu << " GFLOP per CPU-second\n";
+  nn::ModelConfig config;
+  config.w = o.w;
+  config.b = o.b;
+  config.f = o.f;
+  config.validate();
+  // The separable 4D pairs of the model, in order: (conv{k}_obs, conv{k}_spatial).
+  std::vector<std::pair<nn::LayerSpec, nn::LayerSpec>> pairs;
+  const auto layers = config.layers();
+  for (size_t i = 0; i + 1 < layers.size(); ++i)
+    if (layers[i].kind == nn::LayerKind::PhotometricConv) pairs.emplace_back(layers[i], layers[i + 1]);
+  // Batched records at each batch, then (forward only) the fully-convolutional tile of side o.tile.
   Records out;
-  const int b2 = o.b - 2;
-  for (int n : o.batches) {
-    const std::string tag = "n" + std::to_string(n) + ".";
-    benchLayer<nn::PhotometricConv>(ctx, tag + "conv1_obs", {n, o.b, o.b, o.w, 1, o.f}, o.backward, o.seconds, o.only, out);
-    benchLayer<nn::SpatialConv>(ctx, tag + "conv1_spatial", {n, o.b, o.b, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
-    benchLayer<nn::PhotometricConv>(ctx, tag + "conv2_obs", {n, b2, b2, o.w, o.f, o.f}, o.backward, o.seconds, o.only, out);
-    benchLayer<nn::SpatialConv>(ctx, tag + "conv2_spatial", {n, b2, b2, o.w, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
-    benchFused(ctx, tag + "conv1_fused", {n, o.b, o.b, o.w, 1, o.f, o.f, true}, o.backward, o.seconds, o.only, out);
-    benchFused(ctx, tag + "conv2_fused", {n, b2, b2, o.w, o.f, o.f, o.f, true}, false, o.seconds, o.only, out);
-  }
-  if (o.tile >= 5) {  // fully-convolutional tile: forward only
-    const int t = o.tile;
-    benchLayer<nn::PhotometricConv>(ctx, "tile.conv1_obs", {1, t, t, o.w, 1, o.f}, false, o.seconds, o.only, out);
-    benchLayer<nn::SpatialConv>(ctx, "tile.conv1_spatial", {1, t, t, o.w, o.f, o.f, true}, false, o.seconds, o.only, out);
-    benchLayer<nn::PhotometricConv>(ctx, "tile.conv2_obs", {1, t - 2, t - 2, o.w, o.f, o.f}, false, o.seconds, o.only, out);
-    benchLayer<nn::SpatialConv>(ctx, "tile.conv2_spatial", {1, t - 2, t - 2, o.w, o.f, o.f, true}, false, o.seconds, o.only, out);
-    benchFused(ctx, "tile.conv1_fused", {1, t, t, o.w, 1, o.f, o.f, true}, false, o.seconds, o.only, out);
-    benchFused(ctx, "tile.conv2_fused", {1, t - 2, t - 2, o.w, o.f, o.f, o.f, true}, false, o.seconds, o.only, out);
-  }
+  auto benchPairs = [&](const std::string& tag, int n, int side, bool tile) {
+    for (int k = 0, s = side; k < static_cast<int>(pairs.size()); ++k, s -= 2) {
+      const auto& [obs, spatial] = pairs[k];
+      const int layerSide = tile ? s : 0;  // 0: the layer's own (a patch)
+      benchLayer<nn::PhotometricConv>(ctx, tag + obs.name, nn::photometricConvShape(obs, n, layerSide), o.backward,
+                                      tile, o.seconds, o.only, out);
+      benchLayer<nn::SpatialConv>(ctx, tag + spatial.name, nn::spatialConvShape(spatial, n, layerSide), o.backward,
+                                  tile, o.seconds, o.only, out);
+    }
+    for (int k = 0, s = side; k < static_cast<int>(pairs.size()); ++k, s -= 2) {
+      const auto& [obs, spatial] = pairs[k];
+      benchFused(ctx, tag + "conv" + std::to_string(k + 1) + "_fused",
+                 nn::fusedConv4dShape(obs, spatial, n, tile ? s : 0), o.backward, tile, o.seconds, o.only, out);
+    }
+  };
+  for (int n : o.batches) benchPairs("n" + std::to_string(n) + ".", n, config.b, false);
+  if (o.tile >= config.b) benchPairs("tile.", 1, o.tile, true);
   nlohmann::json j;
   j["benchmark"] = "conv4d";
   j["device"] = deviceJson(choice.device);
@@ -173,6 +292,7 @@ int run(const Options& o) {
     k["process_cpu_utilisation"] = out.utilisations[i];
     k["gflop_per_cpu_second"] = out.perCpu[i];
     k["fraction_of_fma_peak_per_cpu_second"] = out.perCpu[i] / peakPerCpu;
+    k["reference_check"] = out.checks[i];
     j["kernels"].push_back(k);
   }
   std::cout << j.dump(2) << std::endl;

@@ -1,8 +1,12 @@
 #include "harness.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <ctime>
 #include <numeric>
+#include <sstream>
+
+#include "clps/runtime/error.hpp"
 
 namespace clps::bench {
 
@@ -98,6 +102,42 @@ nlohmann::json deviceJson(const cl::DeviceInfo& d) {
   return {{"index", d.index},           {"platform", d.platformName}, {"name", d.name},
           {"type", d.typeName()},       {"class", cl::deviceClassName(d.deviceClass)},
           {"driver", d.driverVersion},  {"compute_units", d.computeUnits}};
+}
+
+nlohmann::json checkAgainstReference(const std::string& what, const std::vector<float>& got,
+                                     const std::vector<double>& ref, nn::Tolerance tol) {
+  if (got.size() != ref.size())
+    throw clps::Error(what + ": reference check: " + std::to_string(got.size()) + " outputs against " +
+                      std::to_string(ref.size()) + " reference values");
+  size_t bad = 0;
+  double maxAbs = 0;
+  std::ostringstream first;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    const double d = std::abs(static_cast<double>(got[i]) - ref[i]);
+    if (!(d <= tol.atol + tol.rtol * std::abs(ref[i]))) {  // also catches NaN
+      if (bad < 5) first << "; [" << i << "] " << got[i] << " against " << ref[i];
+      ++bad;
+    }
+    if (!(d <= maxAbs)) maxAbs = d;
+  }
+  if (bad > 0) {
+    std::ostringstream msg;
+    msg << what << ": reference check failed: " << bad << " of " << ref.size() << " elements outside |d| <= "
+        << tol.atol << " + " << tol.rtol << " |ref|" << first.str();
+    throw clps::Error(msg.str());
+  }
+  return {{"passed", true},
+          {"elements", ref.size()},
+          {"max_abs_error", maxAbs},
+          {"atol", tol.atol},
+          {"rtol", tol.rtol}};
+}
+
+std::vector<float> randomFloats(size_t count, std::mt19937& rng, float scale) {
+  std::uniform_real_distribution<float> u(-scale, scale);
+  std::vector<float> v(count);
+  for (auto& x : v) x = u(rng);
+  return v;
 }
 
 }  // namespace clps::bench

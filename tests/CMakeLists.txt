@@ -27,8 +27,9 @@ set(CLPS_OCLGRIND_SKIP_test_clps_infer_unet4d "*")
 #    three passes against double-precision references (31 s on PoCL); test_unet4d_golden of the
 #    label runs the same layers' kernels at the same shapes;
 set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
-#  - clps-bench peak times millions of FMAs per work-item.
-set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates")
+#  - clps-bench peak times millions of FMAs per work-item; conv2d and conv4d run it too, then
+#    time the model's convolutions (their reference checks are the op tests' own, run there).
+set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates:ClpsBench.Conv*")
 
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)

@@ -33,4 +33,12 @@ SpatialConvShape spatialConvShape(const LayerSpec& l, int n, int side) {
   return {n, s, s, l.outSize, l.cin, l.cout, l.relu};
 }
 
+FusedConv4dShape fusedConv4dShape(const LayerSpec& photometric, const LayerSpec& spatial, int n, int side) {
+  const PhotometricConvShape p = photometricConvShape(photometric, n, side);
+  const SpatialConvShape s = spatialConvShape(spatial, n, side);
+  if (p.cout != s.cin || p.bh != s.bh || p.w != s.w)
+    throw clps::Error("layers " + photometric.name + " and " + spatial.name + " are not one separable 4D pair");
+  return {n, p.bh, p.bw, p.w, p.cin, p.cout, s.cout, s.relu};
+}
+
 }  // namespace clps::nn

@@ -78,11 +78,12 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
     p->spatialName = "conv" + std::to_string(k) + "_spatial";
     p->obs = params(p->obsName);
     p->spatial = params(p->spatialName);
-    const PhotometricConvShape obsShape = photometricConvShape(specOf(layers, p->obsName), n, s);
-    const SpatialConvShape spatialShape = spatialConvShape(specOf(layers, p->spatialName), n, s);
+    const LayerSpec &obsLayer = specOf(layers, p->obsName), &spatialLayer = specOf(layers, p->spatialName);
+    const PhotometricConvShape obsShape = photometricConvShape(obsLayer, n, s);
+    const SpatialConvShape spatialShape = spatialConvShape(spatialLayer, n, s);
     const size_t outCount = spatialShape.outputCount();
     if (obsShape.cin == 1) {  // one input channel (the first pair): the fused forms
-      const FusedConv4dShape shape{n, s, s, w, 1, obsShape.cout, spatialShape.cout, spatialShape.relu};
+      const FusedConv4dShape shape = fusedConv4dShape(obsLayer, spatialLayer, n, s);
       p->fused = std::make_unique<FusedConv4d>(ctx, shape);
       if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
     } else {

@@ -15,15 +15,15 @@
 #include <string>
 #include <vector>
 
+#include "clps/nn/op.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::testing {
 
-struct Tolerance {
-  double atol, rtol;
-};
-constexpr Tolerance kForwardTol{1e-5, 1e-4};   // forward kernels against their references
-constexpr Tolerance kBackwardTol{1e-4, 1e-3};  // gradients
+// The op convention's tolerances (clps/nn/op.hpp), shared with clps-bench's checks.
+using nn::Tolerance;
+using nn::kForwardTol;
+using nn::kBackwardTol;
 
 // Normalised MSE: sum (a - ref)^2 / max(sum ref^2, tiny).
 double normalisedMse(const float* actual, const double* ref, size_t n);

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "support/run_tool.hpp"
 
@@ -64,6 +66,41 @@ TEST(ClpsBench, PeakPrintsJsonWithBothRates) {
   EXPECT_GT(j["host_fma_gflops"].get<double>(), 0);
   EXPECT_GT(j["device_triad_gbs"].get<double>(), 0);
   EXPECT_TRUE(j.contains("device_over_host_fma"));
+}
+
+namespace {
+// Every record of the convolution benchmarks carries the passed check of its pass against the
+// op's reference, made before the timing.
+void expectEveryRecordChecked(const nlohmann::json& records, size_t expected) {
+  EXPECT_EQ(records.size(), expected);
+  for (const auto& r : records) {
+    ASSERT_TRUE(r.contains("reference_check")) << r.dump();
+    EXPECT_TRUE(r["reference_check"]["passed"].get<bool>()) << r.dump();
+    EXPECT_EQ(r["reference_check"]["n"].get<int>(), 1) << r.dump();
+  }
+}
+}  // namespace
+
+TEST(ClpsBench, Conv2dChecksEachPassAgainstItsReferenceBeforeTiming) {
+  auto r = runTool("clps-bench", "conv2d --batch 2 --seconds 0.01 --no-cpu-time --filter final");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.out);
+  expectEveryRecordChecked(j["records"], 3);  // final_1x1: forward, backward_data, backward_weights
+  EXPECT_EQ(j["records"][0]["shape"]["layer"], "final_1x1");
+}
+
+TEST(ClpsBench, Conv4dTimesTheModelsLayersAfterCheckingThem) {
+  auto r = runTool("clps-bench", "conv4d --batch 1 --tile 7 --seconds 0.01 --peak-seconds 0.05 --only conv2_obs");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.out);
+  expectEveryRecordChecked(j["kernels"], 4);
+  std::vector<std::string> names;
+  for (const auto& k : j["kernels"]) names.push_back(k["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"n1.conv2_obs.forward", "n1.conv2_obs.backward_data",
+                                              "n1.conv2_obs.backward_weights", "tile.conv2_obs.forward"}));
+  // The tile's forward is checked at its shape (5 x 5 after the first pair) on its first output row.
+  EXPECT_EQ(j["kernels"][3]["shape"]["bh"], 5);
+  EXPECT_EQ(j["kernels"][3]["reference_check"]["output_rows"], 1);
 }
 
 TEST(ClpsBench, NeedsASubcommand) {

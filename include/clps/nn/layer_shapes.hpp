@@ -5,6 +5,7 @@
 #pragma once
 
 #include "clps/nn/conv2d.hpp"
+#include "clps/nn/conv4d_fused.hpp"
 #include "clps/nn/model_config.hpp"
 #include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"
@@ -20,5 +21,7 @@ TransposedConv2dShape transposedConv2dShape(const LayerSpec& layer, int n);
 // of a patch; a fully-convolutional tile passes its own).
 PhotometricConvShape photometricConvShape(const LayerSpec& layer, int n, int side = 0);
 SpatialConvShape spatialConvShape(const LayerSpec& layer, int n, int side = 0);
+// One (conv{k}_obs, conv{k}_spatial) pair as the fused op runs it (clps/nn/conv4d_fused.hpp).
+FusedConv4dShape fusedConv4dShape(const LayerSpec& photometric, const LayerSpec& spatial, int n, int side = 0);
 
 }  // namespace clps::nn

@@ -17,6 +17,15 @@
 
 namespace clps::nn {
 
+// How closely an op's float passes must match its double references, element-wise
+// |got - ref| <= atol + rtol |ref|: what the op tests (tests/support/ops.hpp) and clps-bench's
+// checks before timing (bench/harness.hpp, checkAgainstReference) require.
+struct Tolerance {
+  double atol, rtol;
+};
+constexpr Tolerance kForwardTol{1e-5, 1e-4};   // forward passes
+constexpr Tolerance kBackwardTol{1e-4, 1e-3};  // gradients
+
 // The batch an op was built for (the default `n` of every pass).
 constexpr int kBuiltBatch = 0;
 
