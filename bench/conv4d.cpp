@@ -74,22 +74,28 @@ PassReferences<nn::SpatialConvShape> referencesOf(const nn::SpatialConv&) {
 
 // The input rows that give one output row: a photometric convolution keeps the spatial rows, a
 // spatial one (and a fused pair) is a 3 x 3 'valid' convolution over them.
-int rowsForOneOutputRow(const nn::PhotometricConvShape&) { return 1; }
-int rowsForOneOutputRow(const nn::SpatialConvShape&) { return 3; }
-int rowsForOneOutputRow(const nn::FusedConv4dShape&) { return 3; }
+int rowsForOneOutputRow(const nn::PhotometricConvShape&) {
+  return 1;
+}
+int rowsForOneOutputRow(const nn::SpatialConvShape&) {
+  return 3;
+}
+int rowsForOneOutputRow(const nn::FusedConv4dShape&) {
+  return 3;
+}
 
 // The tile's check: y, the forward at the tile shape `s` (batch 1) of the input x, on its first
 // output row against `reference(cut, x's first rows)`, cut = s with those rows only. Batch 1 with
 // the rows outermost, so the cut input and output are prefixes of x and y.
 template <class Shape, class Reference>
-nlohmann::json checkFirstRow(const std::string& name, const Shape& s, const std::vector<float>& x,
-                             const cl::Buffer& y, Reference reference) {
+nlohmann::json checkFirstRow(const std::string& name, const Shape& s, const std::vector<float>& x, const cl::Buffer& y,
+                             Reference reference) {
   Shape cut = s;
   cut.bh = rowsForOneOutputRow(s);
   const size_t inputPrefix = x.size() / s.bh * cut.bh;
   const std::vector<double> ref = reference(cut, std::vector<double>(x.begin(), x.begin() + inputPrefix));
-  nlohmann::json j = checkAgainstReference(name + " forward, first output row", y.read<float>(ref.size()), ref,
-                                           nn::kForwardTol);
+  nlohmann::json j =
+      checkAgainstReference(name + " forward, first output row", y.read<float>(ref.size()), ref, nn::kForwardTol);
   j["n"] = 1;
   j["output_rows"] = 1;
   return j;
@@ -144,9 +150,8 @@ void benchLayer(cl::Context& ctx, const std::string& name, const typename Layer:
     layer.forward(bx, bw, y);
     ctx.finish();
     const std::vector<double> wd(w.begin(), w.end());
-    checks["forward"] = checkFirstRow(name, s, x, y, [&](const auto& cut, const std::vector<double>& xd) {
-      return refs.forward(cut, xd, wd);
-    });
+    checks["forward"] = checkFirstRow(
+        name, s, x, y, [&](const auto& cut, const std::vector<double>& xd) { return refs.forward(cut, xd, wd); });
   } else {
     checks = checkPasses(ctx, layer, refs, name);
   }
@@ -199,9 +204,8 @@ nlohmann::json checkFused(cl::Context& ctx, const std::string& name, nn::FusedCo
     });
     return checks;
   }
-  checks["forward"] =
-      checkAgainstReference(name + " forward", y.readAll<float>(), nn::ref::fusedConv4dForward(s, xd, wod, wsd),
-                            nn::kForwardTol);
+  checks["forward"] = checkAgainstReference(name + " forward", y.readAll<float>(),
+                                            nn::ref::fusedConv4dForward(s, xd, wod, wsd), nn::kForwardTol);
   checks["forward"]["n"] = 1;
   if (!first) return checks;
   const auto dy = randomFloats(s.spatial().outputCount(), rng);
@@ -210,12 +214,12 @@ nlohmann::json checkFused(cl::Context& ctx, const std::string& name, nn::FusedCo
   first->backward(bx, bdy, bwo, bws, dwo, dws, 1);
   ctx.finish();
   nlohmann::json backward;
-  backward["photometric_weights"] = checkAgainstReference(
-      name + " backward_first (photometric weights)", dwo.readAll<float>(),
-      nn::ref::firstConv4dPhotometricWeightGradient(s, xd, dyd, wsd), nn::kBackwardTol);
-  backward["spatial_weights"] = checkAgainstReference(
-      name + " backward_first (spatial weights)", dws.readAll<float>(),
-      nn::ref::firstConv4dSpatialWeightGradient(s, xd, dyd, wod), nn::kBackwardTol);
+  backward["photometric_weights"] =
+      checkAgainstReference(name + " backward_first (photometric weights)", dwo.readAll<float>(),
+                            nn::ref::firstConv4dPhotometricWeightGradient(s, xd, dyd, wsd), nn::kBackwardTol);
+  backward["spatial_weights"] =
+      checkAgainstReference(name + " backward_first (spatial weights)", dws.readAll<float>(),
+                            nn::ref::firstConv4dSpatialWeightGradient(s, xd, dyd, wod), nn::kBackwardTol);
   backward["n"] = 1;
   backward["passed"] = true;
   checks["backward_first"] = backward;
@@ -234,15 +238,17 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
   cl::Buffer y(ctx, s.spatial().outputCount() * sizeof(float));
   nlohmann::json forwardShape = shapeJson(s);
   forwardShape["nominal_flop"] = s.flops();  // the two ops'; the cin = 1 path does fewer
-  measure(ctx, makeRecord(name + ".forward", forwardShape, fused.flops(), s.bytes()),
-          [&] { fused.forward(x, wo, ws, y); }, seconds, checks["forward"], out);
+  measure(
+      ctx, makeRecord(name + ".forward", forwardShape, fused.flops(), s.bytes()), [&] { fused.forward(x, wo, ws, y); },
+      seconds, checks["forward"], out);
   if (!first) return;
   cl::Buffer dy = filled(ctx, s.spatial().outputCount(), 0.25f), dwo(ctx, s.photometric().weightCount() * sizeof(float));
   cl::Buffer dws(ctx, s.spatial().weightCount() * sizeof(float));
   nlohmann::json shape = shapeJson(s);
   shape["replaced_flop"] = first->replacedFlops();
-  measure(ctx, makeRecord(name + ".backward_first", shape, first->flops(), first->bytes()),
-          [&] { first->backward(x, dy, wo, ws, dwo, dws); }, seconds, checks["backward_first"], out);
+  measure(
+      ctx, makeRecord(name + ".backward_first", shape, first->flops(), first->bytes()),
+      [&] { first->backward(x, dy, wo, ws, dwo, dws); }, seconds, checks["backward_first"], out);
 }
 
 int run(const Options& o) {
@@ -266,17 +272,17 @@ int run(const Options& o) {
   Records out;
   auto benchPairs = [&](const std::string& tag, int n, int side, bool tile) {
     for (int k = 0, s = side; k < static_cast<int>(pairs.size()); ++k, s -= 2) {
-      const auto& [obs, spatial] = pairs[k];
+      const auto& [photometric, spatial] = pairs[k];
       const int layerSide = tile ? s : 0;  // 0: the layer's own (a patch)
-      benchLayer<nn::PhotometricConv>(ctx, tag + obs.name, nn::photometricConvShape(obs, n, layerSide), o.backward,
-                                      tile, o.seconds, o.only, out);
+      benchLayer<nn::PhotometricConv>(ctx, tag + photometric.name, nn::photometricConvShape(photometric, n, layerSide),
+                                      o.backward, tile, o.seconds, o.only, out);
       benchLayer<nn::SpatialConv>(ctx, tag + spatial.name, nn::spatialConvShape(spatial, n, layerSide), o.backward,
                                   tile, o.seconds, o.only, out);
     }
     for (int k = 0, s = side; k < static_cast<int>(pairs.size()); ++k, s -= 2) {
-      const auto& [obs, spatial] = pairs[k];
+      const auto& [photometric, spatial] = pairs[k];
       benchFused(ctx, tag + "conv" + std::to_string(k + 1) + "_fused",
-                 nn::fusedConv4dShape(obs, spatial, n, tile ? s : 0), o.backward, tile, o.seconds, o.only, out);
+                 nn::fusedConv4dShape(photometric, spatial, n, tile ? s : 0), o.backward, tile, o.seconds, o.only, out);
     }
   };
   for (int n : o.batches) benchPairs("n" + std::to_string(n) + ".", n, config.b, false);

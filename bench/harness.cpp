@@ -122,15 +122,12 @@ nlohmann::json checkAgainstReference(const std::string& what, const std::vector<
   }
   if (bad > 0) {
     std::ostringstream msg;
-    msg << what << ": reference check failed: " << bad << " of " << ref.size() << " elements outside |d| <= "
-        << tol.atol << " + " << tol.rtol << " |ref|" << first.str();
+    msg << what << ": reference check failed: " << bad << " of " << ref.size()
+        << " elements outside |d| <= " << tol.atol << " + " << tol.rtol << " |ref|" << first.str();
     throw clps::Error(msg.str());
   }
-  return {{"passed", true},
-          {"elements", ref.size()},
-          {"max_abs_error", maxAbs},
-          {"atol", tol.atol},
-          {"rtol", tol.rtol}};
+  return {
+      {"passed", true}, {"elements", ref.size()}, {"max_abs_error", maxAbs}, {"atol", tol.atol}, {"rtol", tol.rtol}};
 }
 
 std::vector<float> randomFloats(size_t count, std::mt19937& rng, float scale) {

@@ -128,8 +128,8 @@ nlohmann::json checkPasses(cl::Context& ctx, Op& op, const PassReferences<typena
   ctx.finish();
   const std::vector<double> xd(x.begin(), x.end()), wd(w.begin(), w.end()), dyd(dy.begin(), dy.end());
   nlohmann::json checks;
-  checks[nn::convPassName(nn::ConvPass::Forward)] = checkAgainstReference(
-      name + " forward", y.readAll<float>(), refs.forward(s, xd, wd), nn::kForwardTol);
+  checks[nn::convPassName(nn::ConvPass::Forward)] =
+      checkAgainstReference(name + " forward", y.readAll<float>(), refs.forward(s, xd, wd), nn::kForwardTol);
   checks[nn::convPassName(nn::ConvPass::BackwardData)] = checkAgainstReference(
       name + " backward_data", dx.readAll<float>(), refs.backwardData(s, dyd, wd), nn::kBackwardTol);
   checks[nn::convPassName(nn::ConvPass::BackwardWeights)] = checkAgainstReference(

@@ -42,11 +42,11 @@ int runInfer(const InferOptions& o) {
 
   nlohmann::json runs = nlohmann::json::array();
   for (int k : o.rotations) {
-    infer::Unet4dOptions fc;
+    infer::UNet4dOptions fc;
     fc.rotations = k;
     fc.tile = o.tile;
     infer::EstimateTiming t;
-    infer::Unet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
+    infer::UNet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
     runs.push_back({{"path", "fully_convolutional"},
                     {"k_test", k},
                     {"seconds", t.seconds},
@@ -63,11 +63,11 @@ int runInfer(const InferOptions& o) {
     size_t seen = 0, kept = 0;
     for (auto& m : subset.mask)
       if (m) m = (seen++ % stride == 0) ? (++kept, 1) : 0;
-    infer::Unet4dOptions pp;
+    infer::UNet4dOptions pp;
     pp.rotations = 1;
     pp.perPatch = true;
     infer::EstimateTiming t;
-    infer::Unet4dEstimator(ctx, model, pp).estimate(subset, {}, &t);
+    infer::UNet4dEstimator(ctx, model, pp).estimate(subset, {}, &t);
     runs.push_back({{"path", "per_patch"},
                     {"k_test", 1},
                     {"seconds", t.seconds},

@@ -235,7 +235,7 @@ py::array_t<float> estimate(const Input& input, const std::string& method, const
   if (method != "unet4d") throw ps::InputError("unknown method '" + method + "' (available: lstsq, robust, unet4d)");
   if (kTest < 1 || kTest > 4096) throw ps::InputError("k_test must be 1 to 4096");
   if (tile < 1 || tile > 4096) throw ps::InputError("tile must be 1 to 4096");
-  infer::Unet4dOptions o;
+  infer::UNet4dOptions o;
   o.rotations = kTest;
   o.tile = tile;
   o.perPatch = perPatch;
@@ -256,7 +256,7 @@ py::array_t<float> estimate(const Input& input, const std::string& method, const
   {
     py::gil_scoped_release release;
     std::lock_guard<std::mutex> lock(dev.busy);
-    n = infer::Unet4dEstimator(*dev.ctx, weights, o).estimate(d, report);
+    n = infer::UNet4dEstimator(*dev.ctx, weights, o).estimate(d, report);
   }
   return normalArray(n, d);
 }

@@ -31,7 +31,7 @@ struct MethodOptions {
   std::string device;  // for methods that run on an OpenCL device
   ps::RobustOptions robust;
   std::string model;   // unet4d: weights file (empty: infer::defaultModelPath())
-  infer::Unet4dOptions unet4d;
+  infer::UNet4dOptions unet4d;
   std::vector<int> kTests{12};  // unet4d: one ensemble per value, computed in one pass (clps-eval)
 
   // unet4d: the model, loaded once (before any input is read: a bad file fails fast), and the
@@ -90,11 +90,11 @@ inline void describeMethod(const MethodOptions& o, nlohmann::json& j, size_t var
   j["decoder"] = nn::decodingName(o.unet4d.decoding);
 }
 
-inline Estimates solveUnet4d(const ps::PhotometricData& d, const MethodOptions& o) {
+inline Estimates solveUNet4d(const ps::PhotometricData& d, const MethodOptions& o) {
   if (!o.network) throw clps::Error("unet4d: prepareMethod() was not called (a bug)");
   std::unique_ptr<Progress> bar;
   infer::EstimateTiming timing;
-  auto normals = infer::Unet4dEstimator(*o.network->ctx, o.network->model, o.unet4d)
+  auto normals = infer::UNet4dEstimator(*o.network->ctx, o.network->model, o.unet4d)
                      .estimateEnsembles(
                          d, o.kTests,
                          [&](size_t done, size_t total) {
@@ -119,7 +119,7 @@ inline const std::vector<Method>& methodTable() {
        [](const ps::PhotometricData& d, const MethodOptions&) { return Estimates{ps::solveLeastSquares(d)}; }},
       {"robust", "least squares after discarding each pixel's darkest and brightest observations",
        [](const ps::PhotometricData& d, const MethodOptions& o) { return Estimates{ps::solveRobust(d, o.robust)}; }},
-      {"unet4d", "the 4D U-Net heat-map network (--model, --k-test), rotation ensemble of K_test views", solveUnet4d},
+      {"unet4d", "the 4D U-Net heat-map network (--model, --k-test), rotation ensemble of K_test views", solveUNet4d},
   };
   return table;
 }

@@ -42,7 +42,7 @@ void checkInput(const ps::PhotometricData& data) {
   if (data.maskedPixels() == 0) throw clps::Error(data.name + ": the mask is empty");
 }
 
-// The masked pixels on the estimation grid (Unet4dOptions::pixelStride), row-major.
+// The masked pixels on the estimation grid (UNet4dOptions::pixelStride), row-major.
 std::vector<std::array<int, 2>> estimatedPixels(const ps::PhotometricData& data, int stride) {
   auto pixels = ps::maskedPixelList(data);
   if (stride > 1)
@@ -58,7 +58,7 @@ std::vector<std::array<int, 2>> estimatedPixels(const ps::PhotometricData& data,
 // belongs to (the angle num/den of a turn, reduced, belongs to every K that den divides), and one
 // running sum of rotated-back predictions per ensemble. Each sum adds its angles in increasing
 // order, as a run of that K alone does.
-struct Unet4dEstimator::Ensembles {
+struct UNet4dEstimator::Ensembles {
   struct Angle {
     ps::ViewRotation rot;
     std::vector<size_t> members;
@@ -85,7 +85,7 @@ struct Unet4dEstimator::Ensembles {
   }
 };
 
-Unet4dEstimator::Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, Unet4dOptions options)
+UNet4dEstimator::UNet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, UNet4dOptions options)
     : ctx_(ctx), model_(model), o_(options) {
   if (o_.rotations < 1) throw clps::Error("unet4d: the number of rotations must be >= 1");
   if (o_.tile < 1 || o_.batch < 1) throw clps::Error("unet4d: tile and batch sizes must be >= 1");
@@ -93,12 +93,12 @@ Unet4dEstimator::Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, U
   model_.config.validate();
 }
 
-std::vector<float> Unet4dEstimator::estimate(const ps::PhotometricData& data, const Progress& progress,
+std::vector<float> UNet4dEstimator::estimate(const ps::PhotometricData& data, const Progress& progress,
                                              EstimateTiming* timing) {
   return estimateEnsembles(data, {o_.rotations}, progress, timing).front();
 }
 
-std::vector<std::vector<float>> Unet4dEstimator::estimateEnsembles(const ps::PhotometricData& data,
+std::vector<std::vector<float>> UNet4dEstimator::estimateEnsembles(const ps::PhotometricData& data,
                                                                    const std::vector<int>& kTests,
                                                                    const Progress& progress, EstimateTiming* timing) {
   checkInput(data);
@@ -137,7 +137,7 @@ std::vector<std::vector<float>> Unet4dEstimator::estimateEnsembles(const ps::Pho
   return normals;
 }
 
-void Unet4dEstimator::perPatch(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
+void UNet4dEstimator::perPatch(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
                                EstimateTiming& timing) {
   const auto& cfg = model_.config;
   const ps::MapGeometry g{cfg.w, cfg.b};
@@ -321,7 +321,7 @@ void addInterpolated(const RotationPlan& p, const std::vector<float>& grid, cons
 
 }  // namespace
 
-void Unet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
+void UNet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensembles& e, const Progress& progress,
                                          EstimateTiming& timing) {
   const auto& cfg = model_.config;
   const int T = o_.tile, pairs = (cfg.b - 1) / 2, inSide = T + 2 * pairs;

@@ -55,29 +55,29 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   }
   vec_ = detail::conv4dVectorWidth(std::max(s.f, s.cout));
   columnsPerItem_ = std::min(s.bw - 2, kMaxColumnsPerItem);
-  packObs_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
-                        d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
+  packPhotometric_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
+                                d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
   packSpatial_ = ctx.kernel("spatial_conv", "spatial_pack_forward",
                             d("SC_W", s.w) + d("SC_CIN", s.f) + d("SC_COUT", s.cout) + d("SC_VEC", vec_));
   fused_ = ctx.kernel("conv4d_fused", "conv4d_fused_forward", fu + d("FU_VEC", vec_) + d("FU_J", columnsPerItem_));
-  packedObs_ = cl::Buffer(ctx, 9u * s.cin * detail::paddedChannels(s.f, vec_) * sizeof(float));
+  packedPhotometric_ = cl::Buffer(ctx, 9u * s.cin * detail::paddedChannels(s.f, vec_) * sizeof(float));
   packedSpatial_ = cl::Buffer(ctx, 9u * s.f * detail::paddedChannels(s.cout, vec_) * sizeof(float));
 }
 
 double FusedConv4d::flops() const { return shape_.cin == 1 ? shape_.combinedFlops() : shape_.flops(); }
 
-void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights,
+void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights,
                           cl::Buffer& y, int n) {
   const Shape s = withBatch(shape_, n, "FusedConv4d");
   n = s.n;
   detail::requireFloats(x, s.photometric().inputCount(), "FusedConv4d", "x");
-  detail::requireFloats(obsWeights, s.photometric().weightCount(), "FusedConv4d", "obsWeights");
+  detail::requireFloats(photometricWeights, s.photometric().weightCount(), "FusedConv4d", "photometricWeights");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), "FusedConv4d", "spatialWeights");
   detail::requireFloats(y, s.spatial().outputCount(), "FusedConv4d", "y");
   const size_t ublocks = (s.w + kCellsPerItem - 1) / kCellsPerItem;
   if (s.cin == 1) {
     const size_t combined = kCombinedTaps * detail::paddedChannels(s.cout, vec_);
-    combine_.setArgs(obsWeights, spatialWeights, combined_);
+    combine_.setArgs(photometricWeights, spatialWeights, combined_);
     cl::launch(ctx_, combine_, cl::roundUp(combined, kPackLocal), kPackLocal);
     const size_t rows = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2) * s.w;
     const size_t cblocks = (s.cout + vec_ - 1) / vec_;
@@ -86,15 +86,15 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& obsWeights, con
                cl::NDRange(ublocks, kFirstRowsPerGroup, 1));
     return;
   }
-  const size_t obsPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
+  const size_t photometricPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
   const size_t spatialPacked = 9u * s.f * detail::paddedChannels(s.cout, vec_);
-  packObs_.setArgs(obsWeights, packedObs_);
-  cl::launch(ctx_, packObs_, cl::roundUp(obsPacked, kPackLocal), kPackLocal);
+  packPhotometric_.setArgs(photometricWeights, packedPhotometric_);
+  cl::launch(ctx_, packPhotometric_, cl::roundUp(photometricPacked, kPackLocal), kPackLocal);
   packSpatial_.setArgs(spatialWeights, packedSpatial_);
   cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, kPackLocal), kPackLocal);
   const size_t jblocks = (s.bw - 2 + columnsPerItem_ - 1) / columnsPerItem_;
   const size_t rows = static_cast<size_t>(n) * s.w;
-  fused_.setArgs(x, packedObs_, packedSpatial_, y, n);
+  fused_.setArgs(x, packedPhotometric_, packedSpatial_, y, n);
   cl::launch(ctx_, fused_, cl::NDRange(ublocks, cl::roundUp(rows, kRowsPerGroup), jblocks),
              cl::NDRange(ublocks, kRowsPerGroup, 1));
 }
@@ -118,17 +118,17 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   correlations_ = cl::Buffer(ctx, kCorrelations * s.cout * sizeof(float));
 }
 
-void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                                   const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights,
+void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& photometricWeights,
+                                   const cl::Buffer& spatialWeights, cl::Buffer& photometricGradWeights,
                                    cl::Buffer& spatialGradWeights, int n) {
   const Shape s = withBatch(shape_, n, "FirstConv4dBackward");
   n = s.n;
   const char* op = "FirstConv4dBackward";
   detail::requireFloats(x, s.photometric().inputCount(), op, "x");
   detail::requireFloats(dy, s.spatial().outputCount(), op, "dy");
-  detail::requireFloats(obsWeights, s.photometric().weightCount(), op, "obsWeights");
+  detail::requireFloats(photometricWeights, s.photometric().weightCount(), op, "photometricWeights");
   detail::requireFloats(spatialWeights, s.spatial().weightCount(), op, "spatialWeights");
-  detail::requireFloats(obsGradWeights, s.photometric().weightCount(), op, "obsGradWeights");
+  detail::requireFloats(photometricGradWeights, s.photometric().weightCount(), op, "photometricGradWeights");
   detail::requireFloats(spatialGradWeights, s.spatial().weightCount(), op, "spatialGradWeights");
   const size_t positions = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2);
   correlate_.setArgs(x, dy, partial_, n);
@@ -137,11 +137,10 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   reduce_.setArgs(partial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
                   static_cast<int>(detail::paddedChannels(s.cout, coutVec_)));
   cl::launch(ctx_, reduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
-  spatialContract_.setArgs(correlations_, obsWeights, spatialGradWeights);
+  spatialContract_.setArgs(correlations_, photometricWeights, spatialGradWeights);
   cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
-  photometricContract_.setArgs(correlations_, spatialWeights, obsGradWeights);
+  photometricContract_.setArgs(correlations_, spatialWeights, photometricGradWeights);
   cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
 }
-
 
 }  // namespace clps::nn

@@ -20,14 +20,15 @@ std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape&
 
 std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
                                                      const std::vector<double>& dy,
-                                                     const std::vector<double>& obsWeights) {
-  return spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), dy);
+                                                     const std::vector<double>& photometricWeights) {
+  return spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, photometricWeights), dy);
 }
 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                       const std::vector<double>& obsWeights,
+                                       const std::vector<double>& photometricWeights,
                                        const std::vector<double>& spatialWeights) {
-  return spatialConvForward(s.spatial(), photometricConvForward(s.photometric(), x, obsWeights), spatialWeights);
+  return spatialConvForward(s.spatial(), photometricConvForward(s.photometric(), x, photometricWeights),
+                            spatialWeights);
 }
 }  // namespace ref
 

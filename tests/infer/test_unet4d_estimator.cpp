@@ -67,20 +67,20 @@ double mismatchFraction(const ps::PhotometricData& d, const std::vector<float>& 
 
 }  // namespace
 
-TEST(Unet4dEstimator, FullyConvolutionalEqualsPerPatchAtMultiplesOf90Degrees) {
+TEST(UNet4dEstimator, FullyConvolutionalEqualsPerPatchAtMultiplesOf90Degrees) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   const auto data = sphereData(rng);
   const auto model = smallModel();
   for (int rotations : {1, 4}) {
     SCOPED_TRACE("K_test = " + std::to_string(rotations));
-    infer::Unet4dOptions fc, patch;
+    infer::UNet4dOptions fc, patch;
     fc.rotations = patch.rotations = rotations;
     fc.tile = 7;  // several tiles, not a multiple of the image size
     patch.perPatch = true;
     patch.batch = 37;
-    const auto a = infer::Unet4dEstimator(ctx, model, fc).estimate(data);
-    const auto b = infer::Unet4dEstimator(ctx, model, patch).estimate(data);
+    const auto a = infer::UNet4dEstimator(ctx, model, fc).estimate(data);
+    const auto b = infer::UNet4dEstimator(ctx, model, patch).estimate(data);
     const double mismatch = mismatchFraction(data, a, b);
     std::cerr << "[clps test] pixels differing beyond the forward tolerance: " << 100 * mismatch << "%\n";
     EXPECT_LE(mismatch, 0.01);
@@ -91,17 +91,18 @@ TEST(Unet4dEstimator, FullyConvolutionalEqualsPerPatchAtMultiplesOf90Degrees) {
   }
 }
 
-TEST(Unet4dEstimator, TwelveRotationsGiveUnitNormalsInsideTheMask) {
+TEST(UNet4dEstimator, TwelveRotationsGiveUnitNormalsInsideTheMask) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   const auto data = sphereData(rng);
-  infer::Unet4dOptions o;
+  infer::UNet4dOptions o;
   o.rotations = 12;
   o.tile = 9;
   infer::EstimateTiming timing;
   size_t lastDone = 0, lastTotal = 0;
-  const auto n = infer::Unet4dEstimator(ctx, smallModel(), o)
-                     .estimate(data, [&](size_t done, size_t total) { lastDone = done, lastTotal = total; }, &timing);
+  const auto n = infer::UNet4dEstimator(ctx, smallModel(), o)
+                     .estimate(
+                         data, [&](size_t done, size_t total) { lastDone = done, lastTotal = total; }, &timing);
   EXPECT_EQ(lastDone, lastTotal);
   EXPECT_GT(timing.networkPixels, 12 * 81);
   for (size_t p = 0; p < data.pixels(); ++p) {
@@ -113,25 +114,25 @@ TEST(Unet4dEstimator, TwelveRotationsGiveUnitNormalsInsideTheMask) {
 
 // The U-Net runs on the grid points the interpolation needs, gathered into full batches of
 // tile x tile: at K_test = 1 those are the masked pixels themselves, in ceil(pixels / 49) batches.
-TEST(Unet4dEstimator, UnetEvaluatesOnlyTheNeededGridPoints) {
+TEST(UNet4dEstimator, UnetEvaluatesOnlyTheNeededGridPoints) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   const auto data = sphereData(rng);
-  infer::Unet4dOptions o;
+  infer::UNet4dOptions o;
   o.rotations = 1;
   o.tile = 7;
   infer::EstimateTiming timing;
-  infer::Unet4dEstimator(ctx, smallModel(), o).estimate(data, {}, &timing);
+  infer::UNet4dEstimator(ctx, smallModel(), o).estimate(data, {}, &timing);
   const long long masked = static_cast<long long>(data.maskedPixels()), batch = 49;
   EXPECT_EQ(timing.networkPixels, (masked + batch - 1) / batch * batch);
 }
 
-TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
+TEST(UNet4dEstimator, EmptyMaskIsAClearError) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   auto data = sphereData(rng);
   std::fill(data.mask.begin(), data.mask.end(), 0);
-  EXPECT_THROW(infer::Unet4dEstimator(ctx, smallModel()).estimate(data), clps::Error);
+  EXPECT_THROW(infer::UNet4dEstimator(ctx, smallModel()).estimate(data), clps::Error);
 }
 
 // Several ensembles in one pass (shared rotations evaluated once) equal separate runs on both
@@ -139,7 +140,7 @@ TEST(Unet4dEstimator, EmptyMaskIsAClearError) {
 // the bit: a sample's batch differs between the two, and repeated device runs of the same input
 // differ in the last bit now and then, which the log-parabola decoding's logarithms amplify to
 // ~1e-6; a wrong rotation in the pass would be off by 1e-2 and more.)
-TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
+TEST(UNet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   const auto data = sphereData(rng);
@@ -147,16 +148,16 @@ TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
   const std::vector<int> kTests = {3, 4, 1, 6};  // angles: 0, 60, 90, 120, 180, 240, 270, 300
   for (bool perPatch : {false, true}) {
     SCOPED_TRACE(perPatch ? "per-patch" : "fully convolutional");
-    infer::Unet4dOptions o;
+    infer::UNet4dOptions o;
     o.perPatch = perPatch;
     o.tile = 8;
     infer::EstimateTiming together, alone;
-    const auto all = infer::Unet4dEstimator(ctx, model, o).estimateEnsembles(data, kTests, {}, &together);
+    const auto all = infer::UNet4dEstimator(ctx, model, o).estimateEnsembles(data, kTests, {}, &together);
     ASSERT_EQ(all.size(), kTests.size());
     long long separateEvaluations = 0;
     for (size_t i = 0; i < kTests.size(); ++i) {
       o.rotations = kTests[i];
-      const auto one = infer::Unet4dEstimator(ctx, model, o).estimate(data, {}, &alone);
+      const auto one = infer::UNet4dEstimator(ctx, model, o).estimate(data, {}, &alone);
       ASSERT_EQ(one.size(), all[i].size());
       for (size_t q = 0; q < one.size(); ++q)
         ASSERT_NEAR(all[i][q], one[q], 1e-5 + 1e-4 * std::abs(one[q])) << "K_test " << kTests[i] << ", element " << q;
@@ -165,23 +166,23 @@ TEST(Unet4dEstimator, EnsemblesInOnePassEqualSeparateRuns) {
     // 8 distinct angles instead of 14 evaluations.
     EXPECT_LT(together.networkPixels, separateEvaluations * 8 / 12);
   }
-  EXPECT_THROW(infer::Unet4dEstimator(ctx, model).estimateEnsembles(data, {}), clps::Error);
-  EXPECT_THROW(infer::Unet4dEstimator(ctx, model).estimateEnsembles(data, {4, 0}), clps::Error);
+  EXPECT_THROW(infer::UNet4dEstimator(ctx, model).estimateEnsembles(data, {}), clps::Error);
+  EXPECT_THROW(infer::UNet4dEstimator(ctx, model).estimateEnsembles(data, {4, 0}), clps::Error);
 }
 
 // A pixel stride estimates the masked pixels on the grid only, with the values of a full run
 // (the patches still see every neighbour), and leaves the others zero.
-TEST(Unet4dEstimator, PixelStrideEstimatesTheGridPixelsAsAFullRun) {
+TEST(UNet4dEstimator, PixelStrideEstimatesTheGridPixelsAsAFullRun) {
   auto& ctx = clps::testing::testContext();
   clps::testing::TestRng rng;
   const auto data = sphereData(rng);
   const auto model = smallModel();
-  infer::Unet4dOptions o;
+  infer::UNet4dOptions o;
   o.perPatch = true;
   o.rotations = 4;
-  const auto full = infer::Unet4dEstimator(ctx, model, o).estimate(data);
+  const auto full = infer::UNet4dEstimator(ctx, model, o).estimate(data);
   o.pixelStride = 3;
-  const auto strided = infer::Unet4dEstimator(ctx, model, o).estimate(data);
+  const auto strided = infer::UNet4dEstimator(ctx, model, o).estimate(data);
   size_t onGrid = 0;
   for (int r = 0; r < data.height; ++r)
     for (int c = 0; c < data.width; ++c) {
@@ -197,5 +198,5 @@ TEST(Unet4dEstimator, PixelStrideEstimatesTheGridPixelsAsAFullRun) {
     }
   EXPECT_GT(onGrid, 20u);
   o.pixelStride = 0;
-  EXPECT_THROW(infer::Unet4dEstimator(ctx, model, o), clps::Error);
+  EXPECT_THROW(infer::UNet4dEstimator(ctx, model, o), clps::Error);
 }

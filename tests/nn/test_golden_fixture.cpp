@@ -191,7 +191,7 @@ TEST_F(GoldenFixture, MaxPoolConcatAndReluReproduceTheRecordedActivations) {
     EXPECT_TRUE(compareNear(up + " ++ skip", fl(a + "dec" + std::to_string(level) + "_concat"),
                             ref::concatChannels(d(up), d(skip), us, cb), kForwardTol));
   }
-  // Every activation after a ReLU is its own ReLU, and has zeros; the obs convs (no ReLU) and the
+  // Every activation after a ReLU is its own ReLU, and has zeros; the photometric convs (no ReLU) and the
   // final 1x1 have negative values.
   for (const auto& name : f().names()) {
     if (name.rfind(a, 0) != 0) continue;

@@ -27,7 +27,7 @@ TEST(ModelConfig, DefaultsMatchThePaper) {
   EXPECT_EQ(layers[11].cin, 128);  // concatenated 64 + 64
   EXPECT_EQ(layers.back().name, "final_1x1");
   EXPECT_FALSE(layers.back().relu);
-  EXPECT_FALSE(layers.front().relu);  // no ReLU between an obs conv and its spatial conv
+  EXPECT_FALSE(layers.front().relu);  // no ReLU between a photometric conv and its spatial conv
 }
 
 TEST(ModelConfig, OffsetsTileTheFlatBuffer) {

@@ -21,9 +21,9 @@
 namespace clps::testing {
 
 // The op convention's tolerances (clps/nn/op.hpp), shared with clps-bench's checks.
-using nn::Tolerance;
-using nn::kForwardTol;
 using nn::kBackwardTol;
+using nn::kForwardTol;
+using nn::Tolerance;
 
 // Normalised MSE: sum (a - ref)^2 / max(sum ref^2, tiny).
 double normalisedMse(const float* actual, const double* ref, size_t n);

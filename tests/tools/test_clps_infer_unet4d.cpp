@@ -47,7 +47,7 @@ std::vector<float> readNpyFloats(const fs::path& p) {
 
 }  // namespace
 
-TEST(ClpsInferUnet4d, BothPathsGiveTheSameUnitNormalsInsideTheMask) {
+TEST(ClpsInferUNet4d, BothPathsGiveTheSameUnitNormalsInsideTheMask) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));
   const fs::path tmp = clps::testing::freshTempDir("unet4d-infer");
@@ -82,7 +82,7 @@ TEST(ClpsInferUnet4d, BothPathsGiveTheSameUnitNormalsInsideTheMask) {
 
 // clps-eval with several K_test values: one pass, one output folder per value; --eval-stride
 // scores the pixels on the grid only. clps-infer refuses several values.
-TEST(ClpsEvalUnet4d, SeveralKTestValuesInOnePassAndAPixelStride) {
+TEST(ClpsEvalUNet4d, SeveralKTestValuesInOnePassAndAPixelStride) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));
   const fs::path tmp = clps::testing::freshTempDir("unet4d-eval");
@@ -118,7 +118,7 @@ TEST(ClpsEvalUnet4d, SeveralKTestValuesInOnePassAndAPixelStride) {
   fs::remove_all(tmp);
 }
 
-TEST(ClpsInferUnet4d, BadModelFilesExitTwoNamingTheFileAndWriteNothing) {
+TEST(ClpsInferUNet4d, BadModelFilesExitTwoNamingTheFileAndWriteNothing) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));
   const fs::path tmp = clps::testing::freshTempDir("unet4d-bad");
@@ -200,7 +200,7 @@ TEST(ClpsTrain, TrainsOnObjectFoldersAndRejectsOnesWithTooFewLights) {
   fs::remove_all(tmp);
 }
 
-TEST(ClpsEvalUnet4d, DecoderOptionIsRecordedAndCheckedBeforeAnyWork) {
+TEST(ClpsEvalUNet4d, DecoderOptionIsRecordedAndCheckedBeforeAnyWork) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));
   const fs::path tmp = clps::testing::freshTempDir("unet4d-decoder");
@@ -259,7 +259,7 @@ void fillTensors(nlohmann::json& header, std::string& data, const std::string& p
 // every normal (-0.707, -0.707, 0), exit 0. Item 6/15: --model a FIFO hung, a folder was
 // "truncated safetensors file: 0 bytes". Item 9: a configuration with f = 2^28 ended in
 // std::vector's length error.
-TEST(ClpsInferUnet4d, BrokenWeightsAndAbsurdConfigurationsAreRefused) {
+TEST(ClpsInferUNet4d, BrokenWeightsAndAbsurdConfigurationsAreRefused) {
   const fs::path model = smallModelDir() / "model.safetensors";
   ASSERT_TRUE(fs::exists(model));
   const fs::path tmp = clps::testing::freshTempDir("unet4d-broken");

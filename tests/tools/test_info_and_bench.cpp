@@ -97,7 +97,7 @@ TEST(ClpsBench, Conv4dTimesTheModelsLayersAfterCheckingThem) {
   std::vector<std::string> names;
   for (const auto& k : j["kernels"]) names.push_back(k["name"]);
   EXPECT_EQ(names, (std::vector<std::string>{"n1.conv2_obs.forward", "n1.conv2_obs.backward_data",
-                                              "n1.conv2_obs.backward_weights", "tile.conv2_obs.forward"}));
+                                             "n1.conv2_obs.backward_weights", "tile.conv2_obs.forward"}));
   // The tile's forward is checked at its shape (5 x 5 after the first pair) on its first output row.
   EXPECT_EQ(j["kernels"][3]["shape"]["bh"], 5);
   EXPECT_EQ(j["kernels"][3]["reference_check"]["output_rows"], 1);

@@ -33,7 +33,7 @@ namespace clps::infer {
 // the source tree, models/, docs/model-card.md; the Python package: its installed copy).
 std::string defaultModelPath(const std::string& shipped = CLPS_SOURCE_DIR "/models/clps-default.safetensors");
 
-struct Unet4dOptions {
+struct UNet4dOptions {
   int rotations = 12;      // K_test: rotations by 360/K degrees
   bool perPatch = false;   // the per-patch path instead of the fully-convolutional one
   int tile = 24;           // fully-convolutional: output pixels per tile side
@@ -43,7 +43,7 @@ struct Unet4dOptions {
   nn::HeatmapDecoding decoding = nn::kDefaultInferenceDecoding;  // nn/heatmap.hpp
 };
 
-// Whether pixel (row, col) is estimated under `stride` (Unet4dOptions::pixelStride).
+// Whether pixel (row, col) is estimated under `stride` (UNet4dOptions::pixelStride).
 inline bool onPixelGrid(int row, int col, int stride) { return row % stride == 0 && col % stride == 0; }
 
 struct EstimateTiming {
@@ -51,9 +51,9 @@ struct EstimateTiming {
   long long networkPixels = 0;  // pixels (x rotations) the U-Net evaluated, padding included
 };
 
-class Unet4dEstimator {
+class UNet4dEstimator {
  public:
-  Unet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, Unet4dOptions options = {});
+  UNet4dEstimator(cl::Context& ctx, const nn::ModelFile& model, UNet4dOptions options = {});
   using Progress = std::function<void(size_t, size_t)>;
   // Unit normals [H][W][3] for the ensemble of options.rotations, zero outside the mask (and off
   // the pixel grid). `progress(done, total)` is called per tile/batch.
@@ -69,7 +69,7 @@ class Unet4dEstimator {
   void perPatch(const ps::PhotometricData& data, Ensembles& e, const Progress& progress, EstimateTiming& timing);
   cl::Context& ctx_;
   nn::ModelFile model_;
-  Unet4dOptions o_;
+  UNet4dOptions o_;
 };
 
 }  // namespace clps::infer

@@ -43,13 +43,13 @@ class FusedConv4d {
   using Shape = FusedConv4dShape;
   FusedConv4d(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
-  // y = [relu](spatial(photometric(x, obsWeights), spatialWeights)); enqueued without waiting,
+  // y = [relu](spatial(photometric(x, photometricWeights), spatialWeights)); enqueued without waiting,
   // any batch n from 1 up to the constructed one. With cin = 1 (the network's first pair) the two
   // convolutions run as one 4D convolution with the 81 x cout combined weights (81 multiply-adds
   // per output cell and channel where the two need 169 at f = cout = 16, b = 5); else z stays in
   // a private ring of three spatial rows.
-  void forward(const cl::Buffer& x, const cl::Buffer& obsWeights, const cl::Buffer& spatialWeights, cl::Buffer& y,
-               int n = kBuiltBatch);
+  void forward(const cl::Buffer& x, const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights,
+               cl::Buffer& y, int n = kBuiltBatch);
   // Multiply-adds x 2 that forward does at the constructed batch (cin = 1: Shape::combinedFlops();
   // else Shape::flops(), the two ops').
   double flops() const;
@@ -58,8 +58,8 @@ class FusedConv4d {
   cl::Context& ctx_;
   Shape shape_;
   int vec_ = 16, columnsPerItem_ = 3;
-  cl::Kernel packObs_, packSpatial_, combine_, fused_;
-  cl::Buffer packedObs_, packedSpatial_, combined_;
+  cl::Kernel packPhotometric_, packSpatial_, combine_, fused_;
+  cl::Buffer packedPhotometric_, packedSpatial_, combined_;
 };
 
 // The backward pass of the network's first separable 4D convolution (cin = 1: its input, the
@@ -73,9 +73,9 @@ class FirstConv4dBackward {
   using Shape = FusedConv4dShape;
   FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
   const Shape& shape() const { return shape_; }
-  // obsGradWeights [3][3][1][f], spatialGradWeights [3][3][f][cout] (overwritten).
-  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& obsWeights,
-                const cl::Buffer& spatialWeights, cl::Buffer& obsGradWeights, cl::Buffer& spatialGradWeights,
+  // photometricGradWeights [3][3][1][f], spatialGradWeights [3][3][f][cout] (overwritten).
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& photometricWeights,
+                const cl::Buffer& spatialWeights, cl::Buffer& photometricGradWeights, cl::Buffer& spatialGradWeights,
                 int n = kBuiltBatch);
   // Multiply-adds x 2 that it does (the correlations; the contractions are negligible), and the
   // FLOP of the passes it replaces: the spatial weight gradient from z, the spatial backwardData
@@ -95,7 +95,7 @@ class FirstConv4dBackward {
 namespace ref {
 // The fused forward: the two references one after the other.
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
-                                       const std::vector<double>& obsWeights,
+                                       const std::vector<double>& photometricWeights,
                                        const std::vector<double>& spatialWeights);
 // The first convolution's backward by the definitions: the photometric weight gradient of the
 // spatial backwardData, and the spatial weight gradient of z = photometric(x).
@@ -104,7 +104,7 @@ std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape&
                                                          const std::vector<double>& spatialWeights);
 std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
                                                      const std::vector<double>& dy,
-                                                     const std::vector<double>& obsWeights);
+                                                     const std::vector<double>& photometricWeights);
 }  // namespace ref
 
 }  // namespace clps::nn

@@ -3,13 +3,16 @@
 // 539,296 parameters, about 189 M multiply-accumulates per sample.
 //
 // Layer order and names (the golden fixture and the weights file use them):
-//   conv{k}_obs, conv{k}_spatial          k = 1 .. (b-1)/2: the separable 4D part (b -> 1)
+//   conv{k}_obs, conv{k}_spatial          k = 1 .. (b-1)/2: the separable 4D part (b -> 1), a
+//                                         photometric then a spatial convolution ("obs": the
+//                                         file format's and the PyTorch peer's name for the
+//                                         photometric one; the code calls it photometric)
 //   enc{l}_conv{c}                        l = 1 .. B-1: maxpool, then convsPerLevel 3x3 convs, f*2^l
 //   bott_conv{c}                          maxpool, convsPerLevel 3x3 convs, f*2^B at w/2^B
 //   dec{l}_tconv, dec{l}_conv{c}          l = B .. 1: 3x3 stride-2 transposed conv to f*2^(l-1),
 //                                         concatenated with skip l, convsPerLevel 3x3 convs
 //   final_1x1                             f -> 1, no ReLU: the heat-map
-// Every layer but final_1x1 is followed by a ReLU, except the photometric (obs) convolutions.
+// Every layer but final_1x1 is followed by a ReLU, except the photometric convolutions.
 #pragma once
 
 #include <cstddef>
@@ -38,7 +41,7 @@ struct LayerSpec {
 
 struct ModelConfig {
   int w = 48;              // observation-map size
-  int b = 5;               // spatial patch size (odd; (b-1)/2 obs+spatial pairs reduce it to 1)
+  int b = 5;               // spatial patch size (odd; (b-1)/2 photometric+spatial pairs reduce it to 1)
   int f = 16;              // base channel count
   int levels = 3;          // B: number of 2x2 poolings
   int convsPerLevel = 2;   // 3x3 convolutions per U-Net level

@@ -1,4 +1,4 @@
-// Photometric convolution (conv_obs, the first half of a separable 4D convolution): a 3x3 'same'
+// Photometric convolution (layers conv{k}_obs, the first half of a separable 4D convolution): a 3x3 'same'
 // convolution (zero padding) over the two observation-map axes (v, u) of a 4D tensor, with the
 // weights shared over all spatial positions. No bias. Kernels: kernels/photometric_conv.cl.
 //
