@@ -49,42 +49,46 @@ SafetensorsFile SafetensorsFile::read(const std::filesystem::path& path) {
   return f;
 }
 
-SafetensorsFile SafetensorsFile::parse(std::string bytes, const std::string& origin) {
-  SafetensorsFile f;
-  f.origin_ = origin;
-  auto fail = [&](const std::string& what) -> void { throw clps::Error(origin + ": " + what); };
-  if (bytes.size() < 8)
-    fail("truncated safetensors file: " + std::to_string(bytes.size()) + " bytes, fewer than the 8-byte header length");
-  uint64_t headerBytes = 0;
-  std::memcpy(&headerBytes, bytes.data(), 8);
-  if (headerBytes > kMaxHeaderBytes) fail("bad safetensors header length " + std::to_string(headerBytes));
-  if (headerBytes + 8 > bytes.size())
-    fail("truncated safetensors file: the header says " + std::to_string(headerBytes) + " header bytes, the file has " +
-         std::to_string(bytes.size() - 8) + " after the length field");
-  nlohmann::json header;
-  try {
-    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(headerBytes));
-  } catch (const nlohmann::json::exception& e) {
-    fail(std::string("bad safetensors header (not JSON): ") + e.what());
-  }
-  if (!header.is_object()) fail("bad safetensors header: not a JSON object");
-  f.dataStart_ = 8 + headerBytes;
-  const uint64_t dataBytes = bytes.size() - f.dataStart_;
+namespace {
 
-  std::vector<const SafetensorsTensorInfo*> byOffset;
-  for (const auto& item : header.items()) {
-    // Named variables, not a structured binding: lambdas below capture them (clang 14 refuses
-    // to capture structured bindings in C++17).
-    const std::string name = item.key();
-    const nlohmann::json& value = item.value();
-    if (name == "__metadata__") {
-      if (!value.is_object()) fail("bad safetensors header: __metadata__ is not an object");
-      for (const auto& [k, v] : value.items()) {
-        if (!v.is_string()) fail("bad safetensors header: metadata value of \"" + k + "\" is not a string");
-        f.metadata_[k] = v.get<std::string>();
-      }
-      continue;
+// The parts of SafetensorsFile::parse; each throws clps::Error("<origin>: ...") on bad input.
+struct Parser {
+  const std::string& origin;
+  [[noreturn]] void fail(const std::string& what) const { throw clps::Error(origin + ": " + what); }
+
+  // The 8-byte header length and the JSON header after it; sets headerBytes.
+  nlohmann::json header(const std::string& bytes, uint64_t& headerBytes) const {
+    if (bytes.size() < 8)
+      fail("truncated safetensors file: " + std::to_string(bytes.size()) +
+           " bytes, fewer than the 8-byte header length");
+    std::memcpy(&headerBytes, bytes.data(), 8);
+    if (headerBytes > kMaxHeaderBytes) fail("bad safetensors header length " + std::to_string(headerBytes));
+    if (headerBytes + 8 > bytes.size())
+      fail("truncated safetensors file: the header says " + std::to_string(headerBytes) +
+           " header bytes, the file has " + std::to_string(bytes.size() - 8) + " after the length field");
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(headerBytes));
+    } catch (const nlohmann::json::exception& e) {
+      fail(std::string("bad safetensors header (not JSON): ") + e.what());
     }
+    if (!j.is_object()) fail("bad safetensors header: not a JSON object");
+    return j;
+  }
+
+  // The "__metadata__" entry: string values only.
+  std::map<std::string, std::string> metadata(const nlohmann::json& value) const {
+    if (!value.is_object()) fail("bad safetensors header: __metadata__ is not an object");
+    std::map<std::string, std::string> m;
+    for (const auto& [k, v] : value.items()) {
+      if (!v.is_string()) fail("bad safetensors header: metadata value of \"" + k + "\" is not a string");
+      m[k] = v.get<std::string>();
+    }
+    return m;
+  }
+
+  // One tensor's header entry, its data within the dataBytes of the data buffer.
+  SafetensorsTensorInfo tensor(const std::string& name, const nlohmann::json& value, uint64_t dataBytes) const {
     auto bad = [&](const std::string& what) { fail("tensor \"" + name + "\": " + what); };
     if (!value.is_object() || !value.contains("dtype") || !value.contains("shape") || !value.contains("data_offsets"))
       bad("bad header entry (needs dtype, shape, data_offsets)");
@@ -117,23 +121,47 @@ SafetensorsFile SafetensorsFile::parse(std::string bytes, const std::string& ori
       bad("shape " + shapeToString(t.shape) + " of " + dtypeName(t.dtype) + " needs " +
           std::to_string(static_cast<unsigned long long>(elems * dtypeBytes(t.dtype))) + " bytes, data_offsets give " +
           std::to_string(t.end - t.begin));
-    f.tensors_.emplace(name, std::move(t));
+    return t;
   }
-  for (const auto& [name, t] : f.tensors_) byOffset.push_back(&t);
-  std::sort(byOffset.begin(), byOffset.end(), [](auto* a, auto* b) {
-    return a->begin != b->begin ? a->begin < b->begin : a->end < b->end;
-  });
-  uint64_t covered = 0;
-  for (const auto* t : byOffset) {
-    if (t->begin < covered)
-      fail("tensor \"" + t->name + "\": data_offsets [" + std::to_string(t->begin) + ", " + std::to_string(t->end) +
-           "] overlap another tensor's data");
-    if (t->begin > covered)
-      fail("tensor \"" + t->name + "\": a hole in the data buffer before byte " + std::to_string(t->begin));
-    covered = t->end;
+
+  // The tensors' data tile the data buffer: no overlap, no hole, nothing left over.
+  void coverage(const std::map<std::string, SafetensorsTensorInfo>& tensors, uint64_t dataBytes) const {
+    std::vector<const SafetensorsTensorInfo*> byOffset;
+    for (const auto& [name, t] : tensors) byOffset.push_back(&t);
+    std::sort(byOffset.begin(), byOffset.end(),
+              [](auto* a, auto* b) { return a->begin != b->begin ? a->begin < b->begin : a->end < b->end; });
+    uint64_t covered = 0;
+    for (const auto* t : byOffset) {
+      if (t->begin < covered)
+        fail("tensor \"" + t->name + "\": data_offsets [" + std::to_string(t->begin) + ", " + std::to_string(t->end) +
+             "] overlap another tensor's data");
+      if (t->begin > covered)
+        fail("tensor \"" + t->name + "\": a hole in the data buffer before byte " + std::to_string(t->begin));
+      covered = t->end;
+    }
+    if (covered != dataBytes)
+      fail("the data buffer has " + std::to_string(dataBytes) + " bytes but the tensors cover " +
+           std::to_string(covered));
   }
-  if (covered != dataBytes)
-    fail("the data buffer has " + std::to_string(dataBytes) + " bytes but the tensors cover " + std::to_string(covered));
+};
+
+}  // namespace
+
+SafetensorsFile SafetensorsFile::parse(std::string bytes, const std::string& origin) {
+  const Parser p{origin};
+  SafetensorsFile f;
+  f.origin_ = origin;
+  uint64_t headerBytes = 0;
+  const nlohmann::json header = p.header(bytes, headerBytes);
+  f.dataStart_ = 8 + headerBytes;
+  const uint64_t dataBytes = bytes.size() - f.dataStart_;
+  for (const auto& [name, value] : header.items()) {
+    if (name == "__metadata__")
+      f.metadata_ = p.metadata(value);
+    else
+      f.tensors_.emplace(name, p.tensor(name, value, dataBytes));
+  }
+  p.coverage(f.tensors_, dataBytes);
   f.bytes_ = std::move(bytes);
   return f;
 }

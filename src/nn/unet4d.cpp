@@ -49,8 +49,8 @@ const LayerSpec& specOf(const std::vector<LayerSpec>& layers, const std::string&
 // One (conv{k}_obs, conv{k}_spatial) pair at neighbourhood side s:
 //   x [n][s][s][w][w][cin] -> z [n][s][s][w][w][f] -> y = relu(spatial(z)) [n][s-2][s-2][w][w][f]
 struct Front4d::Pair {
-  std::string obsName, spatialName;
-  LayerParams obs, spatial;
+  std::string photometricName, spatialName;
+  LayerParams photometricParams, spatialParams;
   // The first pair (cin = 1): both convolutions as one op each way; z and dz never exist.
   std::unique_ptr<FusedConv4d> fused;
   std::unique_ptr<FirstConv4dBackward> fusedBackward;
@@ -74,20 +74,21 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
   auto floats = [&](size_t count) { return cl::Buffer(ctx, count * sizeof(float)); };
   for (int k = 1, s = side; k <= pairs; ++k, s -= 2) {
     auto p = std::make_unique<Pair>();
-    p->obsName = "conv" + std::to_string(k) + "_obs";
+    p->photometricName = "conv" + std::to_string(k) + "_obs";
     p->spatialName = "conv" + std::to_string(k) + "_spatial";
-    p->obs = params(p->obsName);
-    p->spatial = params(p->spatialName);
-    const LayerSpec &obsLayer = specOf(layers, p->obsName), &spatialLayer = specOf(layers, p->spatialName);
-    const PhotometricConvShape obsShape = photometricConvShape(obsLayer, n, s);
+    p->photometricParams = params(p->photometricName);
+    p->spatialParams = params(p->spatialName);
+    const LayerSpec &photometricLayer = specOf(layers, p->photometricName),
+                    &spatialLayer = specOf(layers, p->spatialName);
+    const PhotometricConvShape photometricShape = photometricConvShape(photometricLayer, n, s);
     const SpatialConvShape spatialShape = spatialConvShape(spatialLayer, n, s);
     const size_t outCount = spatialShape.outputCount();
-    if (obsShape.cin == 1) {  // one input channel (the first pair): the fused forms
-      const FusedConv4dShape shape = fusedConv4dShape(obsLayer, spatialLayer, n, s);
+    if (photometricShape.cin == 1) {  // one input channel (the first pair): the fused forms
+      const FusedConv4dShape shape = fusedConv4dShape(photometricLayer, spatialLayer, n, s);
       p->fused = std::make_unique<FusedConv4d>(ctx, shape);
       if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
     } else {
-      p->photometric = std::make_unique<PhotometricConv>(ctx, obsShape);
+      p->photometric = std::make_unique<PhotometricConv>(ctx, photometricShape);
       p->spatialConv = std::make_unique<SpatialConv>(ctx, spatialShape);
       p->z = floats(p->photometric->shape().outputCount());
       if (training) p->dz = floats(p->photometric->shape().outputCount());
@@ -114,11 +115,11 @@ void Front4d::forward(const cl::Buffer& x, StepTimer* timer) {
   const cl::Buffer* in = &x;
   for (auto& p : pairs_) {
     if (p->fused) {
-      t.run(p->spatialName, "forward (fused with obs)",
-            [&] { p->fused->forward(*in, p->obs.weights, p->spatial.weights, p->y); });
+      t.run(p->spatialName, "forward (fused with photometric)",
+            [&] { p->fused->forward(*in, p->photometricParams.weights, p->spatialParams.weights, p->y); });
     } else {
-      t.run(p->obsName, "forward", [&] { p->photometric->forward(*in, p->obs.weights, p->z); });
-      t.run(p->spatialName, "forward", [&] { p->spatialConv->forward(p->z, p->spatial.weights, p->y); });
+      t.run(p->photometricName, "forward", [&] { p->photometric->forward(*in, p->photometricParams.weights, p->z); });
+      t.run(p->spatialName, "forward", [&] { p->spatialConv->forward(p->z, p->spatialParams.weights, p->y); });
     }
     in = &p->y;
   }
@@ -132,19 +133,20 @@ void Front4d::backward(const cl::Buffer& x, StepTimer* timer) {
     const cl::Buffer& in = k == 0 ? x : pairs_[k - 1]->y;
     cl::Buffer* dIn = k == 0 ? nullptr : &pairs_[k - 1]->dy;  // the observation maps need none
     if (p.fused) {
-      t.run(p.spatialName, "backward (fused with obs)", [&] {
+      t.run(p.spatialName, "backward (fused with photometric)", [&] {
         p.relu->backward(p.y, p.dy, p.dy);
-        p.fusedBackward->backward(in, p.dy, p.obs.weights, p.spatial.weights, p.obs.gradients, p.spatial.gradients);
+        p.fusedBackward->backward(in, p.dy, p.photometricParams.weights, p.spatialParams.weights,
+                                  p.photometricParams.gradients, p.spatialParams.gradients);
       });
     } else {
       t.run(p.spatialName, "backward", [&] {
         p.relu->backward(p.y, p.dy, p.dy);
-        p.spatialConv->backwardWeights(p.z, p.dy, p.spatial.gradients);
-        p.spatialConv->backwardData(p.dy, p.spatial.weights, p.dz);
+        p.spatialConv->backwardWeights(p.z, p.dy, p.spatialParams.gradients);
+        p.spatialConv->backwardData(p.dy, p.spatialParams.weights, p.dz);
       });
-      t.run(p.obsName, "backward", [&] {
-        p.photometric->backwardWeights(in, p.dz, p.obs.gradients);
-        if (dIn) p.photometric->backwardData(p.dz, p.obs.weights, *dIn);
+      t.run(p.photometricName, "backward", [&] {
+        p.photometric->backwardWeights(in, p.dz, p.photometricParams.gradients);
+        if (dIn) p.photometric->backwardData(p.dz, p.photometricParams.weights, *dIn);
       });
     }
   }
@@ -153,7 +155,7 @@ void Front4d::backward(const cl::Buffer& x, StepTimer* timer) {
 const cl::Buffer* Front4d::activation(const std::string& layerName) const {
   for (const auto& p : pairs_) {
     if (layerName == p->spatialName) return &p->y;
-    if (layerName == p->obsName) {
+    if (layerName == p->photometricName) {
       if (p->fused) throw clps::Error("Front4d: layer " + layerName + " keeps no activation (the first pair runs fused)");
       return &p->z;
     }
@@ -218,115 +220,139 @@ size_t UNet4d::inputCount() const {
 }
 size_t UNet4d::heatmapCount() const { return static_cast<size_t>(batch_) * config_.w * config_.w; }
 
+// The output of a built part of the graph and the gradient w.r.t. it (null: none is needed).
+struct UNet4d::Activation {
+  const cl::Buffer* y = nullptr;
+  cl::Buffer* dy = nullptr;
+};
+
+// Builds the U-Net's weighted layers in forward order, each by the name of the layer table that
+// the graph expects at that point, and counts them (checked against the table at the end).
+struct UNet4d::Builder {
+  UNet4d& net;
+  bool training;
+  size_t used = 0;
+
+  cl::Buffer floats(size_t count) const { return cl::Buffer(net.ctx_, count * sizeof(float)); }
+  cl::Buffer gradFloats(size_t count) const { return training ? floats(count) : cl::Buffer(); }
+  // The layer `name`, running `op` on `in`: y = [relu](op(in.y)).
+  template <class Op>
+  Layer<Op> layer(const std::string& name, std::unique_ptr<Op> op, Activation in, size_t outCount) {
+    Layer<Op> l;
+    l.name = name;
+    l.op = std::move(op);
+    l.params = net.params(name);
+    l.x = in.y;
+    l.dx = training ? in.dy : nullptr;
+    l.y = floats(outCount);
+    l.dy = gradFloats(outCount);
+    if (specOf(net.layers_, name).relu && training) l.relu = std::make_unique<Relu>(net.ctx_, outCount);
+    ++used;
+    return l;
+  }
+  // The 3x3 or 1x1 convolution `name` on `in` at spatial size `size`.
+  Layer<Conv2d> conv(const std::string& name, Activation in, int size) {
+    const Conv2dShape s = conv2dShape(specOf(net.layers_, name), net.batch_);
+    if (s.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
+    return layer(name, std::make_unique<Conv2d>(net.ctx_, s), in, s.outputCount());
+  }
+  // The 3x3 stride-2 transposed convolution `name` on `in` at input size `size`.
+  Layer<TransposedConv2d> tconv(const std::string& name, Activation in, int size) {
+    const TransposedConv2dShape s = transposedConv2dShape(specOf(net.layers_, name), net.batch_);
+    if (s.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
+    return layer(name, std::make_unique<TransposedConv2d>(net.ctx_, s), in, s.outputCount());
+  }
+  // convsPerLevel convolutions <prefix>conv1, conv2, ... on `in` at size `size`, into `level`;
+  // returns the last one's output.
+  Activation convs(const std::string& prefix, Activation in, int size, std::vector<Layer<Conv2d>>& level) {
+    level.reserve(net.config_.convsPerLevel);  // no reallocation: the next layer points into it
+    for (int c = 1; c <= net.config_.convsPerLevel; ++c) {
+      level.push_back(conv(prefix + "conv" + std::to_string(c), in, size));
+      in = {&level.back().y, &level.back().dy};
+    }
+    return in;
+  }
+};
+
 UNet4d::UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode)
     : ctx_(ctx), config_(config), batch_(batch), mode_(mode), layers_(config.layers()), timer_(ctx) {
   if (batch < 1) throw clps::Error("UNet4d: batch must be >= 1");
-  const size_t align = std::max<size_t>(ctx.device().memBaseAddrAlignBytes / sizeof(float), 1);
+  allocateParameters();
+  Builder b{*this, mode == Mode::Training};
+  const Activation skip1 = buildFront(b);                  // 1. the 4D front
+  const Activation bottleneck = buildEncoder(b, skip1);    // 2-3. encoder, bottleneck
+  const Activation decoded = buildDecoder(b, bottleneck);  // 4. decoder
+  // 5. final_1x1: f -> 1, no ReLU: the heat-map [n][w][w].
+  final_ = std::make_unique<Layer<Conv2d>>(b.conv("final_1x1", decoded, config.w));
+  if (b.used != layers_.size()) throw clps::Error("UNet4d: internal error, layer table and graph disagree");
+}
+
+// The flat weight and gradient buffers, zeroed; each layer's block starts at the device's
+// base-address alignment, so that params() can view it as a buffer of its own.
+void UNet4d::allocateParameters() {
+  const size_t align = std::max<size_t>(ctx_.device().memBaseAddrAlignBytes / sizeof(float), 1);
   for (const auto& l : layers_) {
     deviceOffsets_.push_back(deviceCount_);
     deviceCount_ = cl::roundUp(deviceCount_ + l.weightCount(), align);
   }
-  weights_ = cl::Buffer(ctx, deviceCount_ * sizeof(float));
-  gradients_ = cl::Buffer(ctx, deviceCount_ * sizeof(float));
+  weights_ = cl::Buffer(ctx_, deviceCount_ * sizeof(float));
+  gradients_ = cl::Buffer(ctx_, deviceCount_ * sizeof(float));
   weights_.fillZero();
   gradients_.fillZero();
+}
 
-  const int n = batch, w = config.w;
-  const bool training = mode == Mode::Training;
-  auto floats = [&](size_t count) { return cl::Buffer(ctx, count * sizeof(float)); };
-  auto gradFloats = [&](size_t count) { return training ? floats(count) : cl::Buffer(); };
-  size_t used = 0;  // layers of the table built so far (checked against the table at the end)
-  // A layer of the table, by the name this graph expects at that point.
-  auto layer = [&](const std::string& name, auto op, const cl::Buffer* x, cl::Buffer* dx, size_t outCount) {
-    using Op = typename decltype(op)::element_type;
-    Layer<Op> l;
-    l.name = name;
-    l.op = std::move(op);
-    l.params = params(name);
-    l.x = x;
-    l.dx = training ? dx : nullptr;
-    l.y = floats(outCount);
-    l.dy = gradFloats(outCount);
-    if (specOf(layers_, name).relu && training) l.relu = std::make_unique<Relu>(ctx, outCount);
-    ++used;
-    return l;
-  };
-  auto conv = [&](const std::string& name, const cl::Buffer* x, cl::Buffer* dx, int size) {
-    const Conv2dShape s = conv2dShape(specOf(layers_, name), n);
-    if (s.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
-    return layer(name, std::make_unique<Conv2d>(ctx, s), x, dx, s.outputCount());
-  };
+// 1. The 4D front; its output is skip 1 [n][w][w][f] (FeaturesInference: the input is skip 1).
+UNet4d::Activation UNet4d::buildFront(Builder& b) {
+  b.used += 2 * ((config_.b - 1) / 2);
+  if (mode_ == Mode::FeaturesInference) return {&input_, nullptr};
+  front_ = std::make_unique<Front4d>(ctx_, config_, batch_, config_.b, b.training, layerParams());
+  return {&front_->output(), b.training ? &front_->gradOutput() : nullptr};
+}
 
-  // 1. The 4D front, its output skip 1 [n][w][w][f] (FeaturesInference: the input is skip 1).
-  const cl::Buffer* skip = &input_;
-  cl::Buffer* dSkip = nullptr;
-  if (mode != Mode::FeaturesInference) {
-    front_ = std::make_unique<Front4d>(ctx, config, n, config.b, training, layerParams());
-    skip = &front_->output();
-    dSkip = training ? &front_->gradOutput() : nullptr;
-  }
-  used += 2 * ((config.b - 1) / 2);
-
-  // 2-3. Encoder levels l = 1 .. B-1 (enc<l>_conv<c>) and the bottleneck l = B (bott_conv<c>):
-  // maxpool skip l, then convsPerLevel 3x3 convolutions + ReLU; each level's output is skip l+1.
-  int size = w, channels = config.f;
-  for (int l = 1; l <= config.levels; ++l) {
+// 2-3. Encoder levels l = 1 .. B-1 (enc<l>_conv<c>) and the bottleneck l = B (bott_conv<c>):
+// maxpool skip l, then convsPerLevel 3x3 convolutions + ReLU; each level's output is skip l+1.
+// Returns the bottleneck's output.
+UNet4d::Activation UNet4d::buildEncoder(Builder& b, Activation skip) {
+  int size = config_.w, channels = config_.f;
+  for (int l = 1; l <= config_.levels; ++l) {
     auto level = std::make_unique<EncoderLevel>();
     level->poolName = "pool" + std::to_string(l);
-    level->pool = std::make_unique<MaxPool2x2>(ctx, ImageShape{n, size, size, channels});
-    level->skip = skip;
-    level->dSkip = dSkip;
-    level->pooled = floats(level->pool->outShape().count());
-    level->dPooled = gradFloats(level->pool->outShape().count());
+    level->pool = std::make_unique<MaxPool2x2>(ctx_, ImageShape{batch_, size, size, channels});
+    level->skip = skip.y;
+    level->dSkip = skip.dy;
+    level->pooled = b.floats(level->pool->outShape().count());
+    level->dPooled = b.gradFloats(level->pool->outShape().count());
     size /= 2;
-    const cl::Buffer* x = &level->pooled;
-    cl::Buffer* dx = &level->dPooled;
-    level->convs.reserve(config.convsPerLevel);  // no reallocation: x and dx point into it
-    for (int c = 1; c <= config.convsPerLevel; ++c) {
-      const std::string prefix = l < config.levels ? "enc" + std::to_string(l) + "_" : "bott_";
-      level->convs.push_back(conv(prefix + "conv" + std::to_string(c), x, dx, size));
-      x = &level->convs.back().y;
-      dx = &level->convs.back().dy;
-    }
+    const std::string prefix = l < config_.levels ? "enc" + std::to_string(l) + "_" : "bott_";
+    const Activation out = b.convs(prefix, {&level->pooled, &level->dPooled}, size, level->convs);
     channels = level->convs.back().op->shape().cout;
-    skip = x;
-    dSkip = training ? dx : nullptr;
+    skip = {out.y, b.training ? out.dy : nullptr};
     encoder_.push_back(std::move(level));
   }
+  return skip;
+}
 
-  // 4. Decoder levels l = B .. 1: dec<l>_tconv (3x3 stride 2 + ReLU) to f*2^(l-1) channels,
-  // concatenated with skip l, then convsPerLevel 3x3 convolutions + ReLU (dec<l>_conv<c>).
-  const cl::Buffer* x = skip;  // the bottleneck's output
-  cl::Buffer* dx = dSkip;
-  for (int l = config.levels; l >= 1; --l) {
+// 4. Decoder levels l = B .. 1: dec<l>_tconv (3x3 stride 2 + ReLU) to f*2^(l-1) channels,
+// concatenated with skip l, then convsPerLevel 3x3 convolutions + ReLU (dec<l>_conv<c>).
+// Returns the last convolution's output.
+UNet4d::Activation UNet4d::buildDecoder(Builder& b, Activation in) {
+  int size = encoder_.back()->convs.back().op->shape().h;  // the bottleneck's
+  for (int l = config_.levels; l >= 1; --l) {
     auto level = std::make_unique<DecoderLevel>();
-    const std::string name = "dec" + std::to_string(l) + "_tconv";
-    const TransposedConv2dShape ts = transposedConv2dShape(specOf(layers_, name), n);
-    if (ts.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
-    level->up = layer(name, std::make_unique<TransposedConv2d>(ctx, ts), x, dx, ts.outputCount());
+    level->up = b.tconv("dec" + std::to_string(l) + "_tconv", in, size);
     size *= 2;
     const EncoderLevel& matching = *encoder_[l - 1];  // its input is skip l
     level->skip = matching.skip;
     level->dSkip = matching.dSkip;
     level->concatName = "concat" + std::to_string(l);
-    const ImageShape half{n, size, size, ts.cout};
-    level->concat = std::make_unique<ChannelConcat>(ctx, half, half);
-    level->joined = floats(level->concat->outShape().count());
-    level->dJoined = gradFloats(level->concat->outShape().count());
-    x = &level->joined;
-    dx = &level->dJoined;
-    level->convs.reserve(config.convsPerLevel);  // no reallocation: x and dx point into it
-    for (int c = 1; c <= config.convsPerLevel; ++c) {
-      level->convs.push_back(conv("dec" + std::to_string(l) + "_conv" + std::to_string(c), x, dx, size));
-      x = &level->convs.back().y;
-      dx = &level->convs.back().dy;
-    }
+    const ImageShape half{batch_, size, size, level->up.op->shape().cout};
+    level->concat = std::make_unique<ChannelConcat>(ctx_, half, half);
+    level->joined = b.floats(level->concat->outShape().count());
+    level->dJoined = b.gradFloats(level->concat->outShape().count());
+    in = b.convs("dec" + std::to_string(l) + "_", {&level->joined, &level->dJoined}, size, level->convs);
     decoder_.push_back(std::move(level));
   }
-
-  // 5. final_1x1: f -> 1, no ReLU: the heat-map [n][w][w].
-  final_ = std::make_unique<Layer<Conv2d>>(conv("final_1x1", x, dx, w));
-  if (used != layers_.size()) throw clps::Error("UNet4d: internal error, layer table and graph disagree");
+  return in;
 }
 
 void UNet4d::forward(const cl::Buffer& input) {

@@ -60,7 +60,7 @@ class StepTimer {
 // pair shrinking the neighbourhood grid by 2:
 //   x [n][side][side][w][w][1] -> y [n][side-b+1][side-b+1][w][w][f]
 // side = b: one sample per patch (UNet4d; y is skip 1); side = T + b - 1: a T x T tile of pixels
-// evaluated fully-convolutionally (Unet4dEstimator), neighbours sharing the work.
+// evaluated fully-convolutionally (UNet4dEstimator), neighbours sharing the work.
 // The fused forms are chosen here, once: the first pair (one input channel) runs as one
 // FusedConv4d forward and, in training, one FirstConv4dBackward, so its intermediate and that
 // intermediate's gradient never reach memory; later pairs run as their two ops (their fused tile
@@ -99,7 +99,7 @@ class UNet4d {
     Training,   // input: patches [batch][b][b][w][w][1]; forward and backward
     Inference,  // input: patches; forward only (no gradient buffers: half the memory)
     // input: the 4D front's output [batch][w][w][f], computed by a Front4d elsewhere (the
-    // fully-convolutional path of Unet4dEstimator, on this network's layerParams()); forward only.
+    // fully-convolutional path of UNet4dEstimator, on this network's layerParams()); forward only.
     FeaturesInference,
   };
   UNet4d(cl::Context& ctx, const ModelConfig& config, int batch, Mode mode = Mode::Training);
@@ -153,6 +153,13 @@ class UNet4d {
   struct Layer;
   struct EncoderLevel;
   struct DecoderLevel;
+  struct Activation;
+  struct Builder;
+  // The constructor's steps, in forward order (src/nn/unet4d.cpp).
+  void allocateParameters();
+  Activation buildFront(Builder& b);
+  Activation buildEncoder(Builder& b, Activation skip);
+  Activation buildDecoder(Builder& b, Activation bottleneck);
   cl::Context& ctx_;
   ModelConfig config_;
   int batch_;
