@@ -15,13 +15,9 @@ using clps::testing::compareNear;
 using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
+using clps::testing::modelMapWidth;
 using clps::testing::testContext;
 using clps::testing::TestRng;
-
-namespace {
-// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
-int modelMapWidth() { return clps::testing::onSimulator() ? 24 : 48; }
-}  // namespace
 
 // The fused photometric + spatial forward against the two references in sequence, both paths
 // (cin = 1: one 4D convolution with combined weights; else the ring of z rows): the model's first

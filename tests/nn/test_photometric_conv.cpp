@@ -49,7 +49,7 @@ TEST(PhotometricConv, FirstLayerShapesMatchReference) {
 TEST(PhotometricConv, SixteenChannelShapesMatchReference) {
   checkAgainstReference({1, 3, 3, 7, 16, 16}, 1);
   // The model's w = 48; 24 on the simulator (Oclgrind): still interior and edge blocks.
-  checkAgainstReference({2, 1, 2, clps::testing::onSimulator() ? 24 : 48, 16, 16}, 2);
+  checkAgainstReference({2, 1, 2, clps::testing::modelMapWidth(), 16, 16}, 2);
 }
 
 // Channel counts that are not multiples of any vector width, non-square spatial extents.

@@ -18,13 +18,11 @@ using clps::testing::finiteDifferenceGradient;
 using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
+using clps::testing::modelMapWidth;
 using clps::testing::testContext;
 using clps::testing::TestRng;
 
 namespace {
-
-// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
-int modelMapWidth() { return clps::testing::onSimulator() ? 24 : 48; }
 
 std::string describe(const SpatialConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +

@@ -16,6 +16,9 @@
 
 namespace clps::testing {
 
+// The model's observation-map width, 48; 24 on the simulator (Oclgrind), a quarter of the cells.
+inline int modelMapWidth() { return onSimulator() ? 24 : 48; }
+
 inline std::vector<double> toDouble(const std::vector<float>& v) { return {v.begin(), v.end()}; }
 inline std::vector<float> toFloat(const std::vector<double>& v) {
   std::vector<float> out(v.size());
