@@ -18,7 +18,6 @@ constexpr size_t kRowsPerGroup = 2;
 // work-group (they share two of their three input rows).
 constexpr size_t kCombinedTaps = 81;
 constexpr size_t kFirstRowsPerGroup = 8;
-constexpr size_t kPackLocal = 16;
 // conv4d_first_grad_correlations: 81 correlations of x with dy per output position, 27
 // work-items (one work-group) per position, each with three of them in registers.
 constexpr size_t kCorrelations = kCombinedTaps;
@@ -78,7 +77,7 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& photometricWeig
   if (s.cin == 1) {
     const size_t combined = kCombinedTaps * detail::paddedChannels(s.cout, vec_);
     combine_.setArgs(photometricWeights, spatialWeights, combined_);
-    cl::launch(ctx_, combine_, cl::roundUp(combined, kPackLocal), kPackLocal);
+    detail::launchSmall(ctx_, combine_, combined);
     const size_t rows = static_cast<size_t>(n) * (s.bh - 2) * (s.bw - 2) * s.w;
     const size_t cblocks = (s.cout + vec_ - 1) / vec_;
     fused_.setArgs(x, combined_, y, n);
@@ -89,9 +88,9 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& photometricWeig
   const size_t photometricPacked = 9u * s.cin * detail::paddedChannels(s.f, vec_);
   const size_t spatialPacked = 9u * s.f * detail::paddedChannels(s.cout, vec_);
   packPhotometric_.setArgs(photometricWeights, packedPhotometric_);
-  cl::launch(ctx_, packPhotometric_, cl::roundUp(photometricPacked, kPackLocal), kPackLocal);
+  detail::launchSmall(ctx_, packPhotometric_, photometricPacked);
   packSpatial_.setArgs(spatialWeights, packedSpatial_);
-  cl::launch(ctx_, packSpatial_, cl::roundUp(spatialPacked, kPackLocal), kPackLocal);
+  detail::launchSmall(ctx_, packSpatial_, spatialPacked);
   const size_t jblocks = (s.bw - 2 + columnsPerItem_ - 1) / columnsPerItem_;
   const size_t rows = static_cast<size_t>(n) * s.w;
   fused_.setArgs(x, packedPhotometric_, packedSpatial_, y, n);
@@ -136,11 +135,11 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   const size_t correlations = kCorrelations * s.cout;
   reduce_.setArgs(partial_, correlations_, static_cast<int>(positions), static_cast<int>(kCorrelations), s.cout,
                   static_cast<int>(detail::paddedChannels(s.cout, coutVec_)));
-  cl::launch(ctx_, reduce_, cl::roundUp(correlations, kPackLocal), kPackLocal);
+  detail::launchSmall(ctx_, reduce_, correlations);
   spatialContract_.setArgs(correlations_, photometricWeights, spatialGradWeights);
-  cl::launch(ctx_, spatialContract_, cl::roundUp(s.spatial().weightCount(), kPackLocal), kPackLocal);
+  detail::launchSmall(ctx_, spatialContract_, s.spatial().weightCount());
   photometricContract_.setArgs(correlations_, spatialWeights, photometricGradWeights);
-  cl::launch(ctx_, photometricContract_, cl::roundUp(s.photometric().weightCount(), kPackLocal), kPackLocal);
+  detail::launchSmall(ctx_, photometricContract_, s.photometric().weightCount());
 }
 
 }  // namespace clps::nn

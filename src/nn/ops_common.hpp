@@ -19,6 +19,13 @@ namespace clps::nn::detail {
 // give PoCL's CPU work-group loops enough iterations.
 constexpr size_t kOpsLocalSize = 64;
 
+// The 4D convolutions' small one-dimensional launches (packing weights, reducing partial sums,
+// contracting correlations): `items` work-items in work-groups of 16.
+constexpr size_t kSmallLaunchLocal = 16;
+inline void launchSmall(const cl::Context& ctx, const cl::Kernel& kernel, size_t items) {
+  cl::launch(ctx, kernel, cl::roundUp(items, kSmallLaunchLocal), kSmallLaunchLocal);
+}
+
 // ceil(a / b) for a >= 0, b > 0, in the type the arguments promote to.
 template <class A, class B>
 constexpr auto divUp(A a, B b) {

@@ -17,7 +17,6 @@ constexpr int kRowsPerGroup = 8;      // map rows per work-group of the convolut
 constexpr int kGradChannelGroup = 2;  // PC_CG: 9 x 2 accumulators
 constexpr int kGradRowBlock = 4;      // PC_RB: rows per block, re-read from L1/L2 per channel group
 constexpr int kMaxSlabs = 64;         // weight-gradient partial sums (scratch = slabs x weights)
-constexpr size_t kReduceLocal = 16;
 
 std::string options(int w, int cin, int cout, int vec) {
   return "-DPC_W=" + std::to_string(w) + " -DPC_CIN=" + std::to_string(cin) + " -DPC_COUT=" + std::to_string(cout) +
@@ -78,7 +77,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
-  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, packForward_, packed);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
 }
 
@@ -88,7 +87,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, packTransposed_, packed);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin, vecBackward_);
 }
 
@@ -105,7 +104,7 @@ void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy,
   gradPartial_.setArgs(x, dy, partial_, rows, rowsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
-  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, gradReduce_, s.weightCount());
 }
 
 }  // namespace clps::nn

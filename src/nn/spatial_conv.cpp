@@ -21,7 +21,6 @@ constexpr size_t kItemsPerGroup = 16;  // work-items per work-group of the convo
 constexpr int kGradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
 constexpr int kGradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
 constexpr int kMaxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
-constexpr size_t kReduceLocal = 16;
 
 // A work-item's block of the output (kernel header): SC_PJ columns of one row x SC_R cells. Whole
 // rows where they are narrow (every input value then feeds up to three of its columns), cells up
@@ -105,7 +104,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "SpatialConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
-  cl::launch(ctx_, packForward_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, packForward_, packed);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
 }
 
@@ -115,7 +114,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "SpatialConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, packTransposed_, packed);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
 }
 
@@ -130,7 +129,7 @@ void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl:
   gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
-  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), kReduceLocal), kReduceLocal);
+  detail::launchSmall(ctx_, gradReduce_, s.weightCount());
 }
 
 }  // namespace clps::nn
