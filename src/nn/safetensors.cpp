@@ -6,6 +6,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <type_traits>
 
 #include "clps/runtime/error.hpp"
 #include "clps/util/atomic_file.hpp"
@@ -190,36 +191,36 @@ void SafetensorsFile::checkShape(const SafetensorsTensorInfo& t, const std::vect
                       shapeToString(expected));
 }
 
-std::vector<float> SafetensorsFile::floats(const std::string& name) const {
-  const auto& t = info(name);
-  const char* p = bytes_.data() + dataStart_ + t.begin;
-  std::vector<float> out(t.elementCount());
-  if (t.dtype == SafetensorsDType::F32) {
-    if (!out.empty()) std::memcpy(out.data(), p, out.size() * 4);
+namespace {
+// `count` values stored as `Stored` (little-endian, unaligned) at p, as `Out`.
+template <class Out, class Stored>
+std::vector<Out> valuesAs(const char* p, size_t count) {
+  std::vector<Out> out(count);
+  if constexpr (std::is_same_v<Out, Stored>) {
+    if (count > 0) std::memcpy(out.data(), p, count * sizeof(Out));
   } else {
-    for (size_t i = 0; i < out.size(); ++i) {
-      double v;
-      std::memcpy(&v, p + 8 * i, 8);
-      out[i] = static_cast<float>(v);
+    for (size_t i = 0; i < count; ++i) {
+      Stored v;
+      std::memcpy(&v, p + sizeof(Stored) * i, sizeof(Stored));
+      out[i] = static_cast<Out>(v);
     }
   }
   return out;
+}
+}  // namespace
+
+std::vector<float> SafetensorsFile::floats(const std::string& name) const {
+  const auto& t = info(name);
+  const char* p = bytes_.data() + dataStart_ + t.begin;
+  return t.dtype == SafetensorsDType::F32 ? valuesAs<float, float>(p, t.elementCount())
+                                          : valuesAs<float, double>(p, t.elementCount());
 }
 
 std::vector<double> SafetensorsFile::doubles(const std::string& name) const {
   const auto& t = info(name);
   const char* p = bytes_.data() + dataStart_ + t.begin;
-  std::vector<double> out(t.elementCount());
-  if (t.dtype == SafetensorsDType::F64) {
-    if (!out.empty()) std::memcpy(out.data(), p, out.size() * 8);
-  } else {
-    for (size_t i = 0; i < out.size(); ++i) {
-      float v;
-      std::memcpy(&v, p + 4 * i, 4);
-      out[i] = v;
-    }
-  }
-  return out;
+  return t.dtype == SafetensorsDType::F64 ? valuesAs<double, double>(p, t.elementCount())
+                                          : valuesAs<double, float>(p, t.elementCount());
 }
 
 std::vector<float> SafetensorsFile::floats(const std::string& name, const std::vector<int64_t>& expectedShape) const {
