@@ -27,8 +27,9 @@ set(CLPS_OCLGRIND_SKIP_test_clps_infer_unet4d "*")
 #    three passes against double-precision references (31 s on PoCL); test_unet4d_golden of the
 #    label runs the same layers' kernels at the same shapes;
 set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
-#  - clps-bench peak times millions of FMAs per work-item.
-set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates")
+#  - clps-bench peak times millions of FMAs per work-item; conv2d and conv4d run it too, then
+#    time the model's convolutions (their reference checks are the op tests' own, run there).
+set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates:ClpsBench.Conv*")
 
 # "gpu-class": the device tests once more with the GPU row of the device table forced
 # (CLPS_DEVICE_CLASS=gpu: 4-lane vectors, GPU work-groups, the strictest GPU limits checked at

@@ -19,6 +19,14 @@ namespace clps::nn::detail {
 // The element-wise and data-movement ops' work-group (device table: elementwise.local).
 inline size_t elementwiseLocal(const cl::Context& ctx) { return ctx.params().elementwise.local; }
 
+// The 4D convolutions' small one-dimensional launches (packing weights, reducing partial sums,
+// contracting correlations): `items` work-items in work-groups of the device table's
+// conv4d.pack_local.
+inline void launchSmall(const cl::Context& ctx, const cl::Kernel& kernel, size_t items) {
+  const size_t local = ctx.params().conv4d.packLocal;
+  cl::launch(ctx, kernel, cl::roundUp(items, local), local);
+}
+
 // ceil(a / b) for a >= 0, b > 0, in the type the arguments promote to.
 template <class A, class B>
 constexpr auto divUp(A a, B b) {

@@ -28,8 +28,8 @@ ItemTile itemTileFor(const cl::SpatialParams& t, int ow, size_t cells) {
 }
 
 std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
-  auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
   const auto& t = tiles(ctx);
+  auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
   const int ow = iw - 2 + 2 * pad;
   const ItemTile tile = itemTileFor(t, ow, static_cast<size_t>(w) * w);
   return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PJ", tile.columns) +
@@ -100,7 +100,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "SpatialConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
-  cl::launch(ctx_, packForward_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
+  detail::launchSmall(ctx_, packForward_, packed);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
 }
 
@@ -110,7 +110,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "SpatialConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
-  cl::launch(ctx_, packTransposed_, cl::roundUp(packed, tiles(ctx_).packLocal), tiles(ctx_).packLocal);
+  detail::launchSmall(ctx_, packTransposed_, packed);
   launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
 }
 
@@ -125,7 +125,7 @@ void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl:
   gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
   cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
   gradReduce_.setArgs(partial_, dweights, slabs);
-  cl::launch(ctx_, gradReduce_, cl::roundUp(s.weightCount(), tiles(ctx_).packLocal), tiles(ctx_).packLocal);
+  detail::launchSmall(ctx_, gradReduce_, s.weightCount());
 }
 
 }  // namespace clps::nn

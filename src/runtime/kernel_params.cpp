@@ -86,12 +86,12 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.grad_max_splits", p.conv2d.gradMaxSplits);
   f("conv2d.grad_partials_bytes", p.conv2d.gradPartialsBytes);
   f("conv4d.max_vector", p.conv4d.maxVector);
+  f("conv4d.pack_local", p.conv4d.packLocal);
   f("photometric.cells_per_item", p.photometric.cellsPerItem);
   f("photometric.rows_per_group", p.photometric.rowsPerGroup);
   f("photometric.grad_channel_group", p.photometric.gradChannelGroup);
   f("photometric.grad_row_block", p.photometric.gradRowBlock);
   f("photometric.max_slabs", p.photometric.maxSlabs);
-  f("photometric.pack_local", p.photometric.packLocal);
   f("spatial.accumulators", p.spatial.accumulators);
   f("spatial.max_cells_per_item", p.spatial.maxCellsPerItem);
   f("spatial.max_whole_row", p.spatial.maxWholeRow);
@@ -100,12 +100,10 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("spatial.grad_output_group", p.spatial.gradOutputGroup);
   f("spatial.grad_cell_block", p.spatial.gradCellBlock);
   f("spatial.max_slabs", p.spatial.maxSlabs);
-  f("spatial.pack_local", p.spatial.packLocal);
   f("fused.cells_per_item", p.fused.cellsPerItem);
   f("fused.max_columns_per_item", p.fused.maxColumnsPerItem);
   f("fused.rows_per_group", p.fused.rowsPerGroup);
   f("fused.first_rows_per_group", p.fused.firstRowsPerGroup);
-  f("fused.pack_local", p.fused.packLocal);
   f("observation_map.local", p.observationMap.local);
   f("elementwise.local", p.elementwise.local);
   f("elementwise.loss_reduce_group", p.elementwise.lossReduceGroup);

@@ -84,8 +84,7 @@ TEST(DeviceTable, EveryRowsWorkGroupsAndLocalMemoryFitItsLimits) {
     SCOPED_TRACE(cl::deviceClassName(row.deviceClass));
     const auto& p = row.params;
     for (size_t local : {p.conv2d.local, p.observationMap.local, p.elementwise.local, p.elementwise.lossReduceGroup,
-                         p.elementwise.decodeLocal, p.photometric.packLocal, p.spatial.packLocal, p.spatial.itemsPerGroup,
-                         p.fused.packLocal})
+                         p.elementwise.decodeLocal, p.conv4d.packLocal, p.spatial.itemsPerGroup})
       EXPECT_LE(local, row.limits.maxWorkGroupSize);
     // The largest 2-D groups: a 48-cell map row's blocks x rows per group.
     EXPECT_LE(size_t(48 / p.photometric.cellsPerItem) * p.photometric.rowsPerGroup, row.limits.maxWorkGroupSize);

@@ -39,29 +39,29 @@ struct Conv2dParams {
 // over channels (4, 8 or 16 lanes: the narrowest of these that holds the channels, up to this).
 struct Conv4dParams {
   int maxVector = 16;
+  size_t packLocal = 16;      // work-group of their pack, reduce and contract kernels
 };
 
 // kernels/photometric_conv.cl (PhotometricConv).
 struct PhotometricParams {
-  int cellsPerItem = 8;       // PC_R: accumulators per work-item
+  int cellsPerItem = 8;       // PC_R: 8 accumulators; 12 spill input pointers to the stack (PoCL)
   int rowsPerGroup = 8;       // map rows per work-group of the convolution
-  int gradChannelGroup = 2;   // PC_CG
-  int gradRowBlock = 4;       // PC_RB: rows per block of the weight gradient
+  int gradChannelGroup = 2;   // PC_CG: 9 x 2 accumulators
+  int gradRowBlock = 4;       // PC_RB: rows per block, re-read from L1/L2 per channel group
   int maxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
-  size_t packLocal = 16;      // work-group of the pack and reduce kernels
 };
 
 // kernels/spatial_conv.cl (SpatialConv).
 struct SpatialParams {
   int accumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
-  int maxCellsPerItem = 12;   // SC_R on one-column rows
+  int maxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers (PoCL)
   int maxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
-  int columnsPerItem = 6;     // SC_PJ on wider rows
+  int columnsPerItem = 6;     // SC_PJ on wider rows (the fully-convolutional tiles; 4 x 4 and 8 x 3
+                              // measured within the noise of 6 x 2)
   size_t itemsPerGroup = 16;  // work-items per work-group of the convolution
-  int gradOutputGroup = 8;    // SC_GO
+  int gradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
   int gradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
-  int maxSlabs = 64;
-  size_t packLocal = 16;
+  int maxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
 };
 
 // kernels/conv4d_fused.cl (FusedConv4d, FirstConv4dBackward).
@@ -70,7 +70,6 @@ struct FusedParams {
   int maxColumnsPerItem = 8;       // FU_J
   size_t rowsPerGroup = 2;         // conv4d_fused_forward
   size_t firstRowsPerGroup = 8;    // conv4d_first_forward
-  size_t packLocal = 16;
 };
 
 // kernels/observation_map.cl (ps::DeviceObservationMaps).
