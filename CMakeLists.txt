@@ -101,6 +101,16 @@ clps_area(train DIRS train DEPS clps_nn clps_render)
 clps_area(infer DIRS infer DEPS clps_nn clps_ps)
 add_library(clps INTERFACE)
 target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render clps_train clps_infer)
+# Data-parallel training over MPI (docs/training.md): clps_mpi (src/mpi) when CMake finds MPI
+# (Debian's Open MPI: scripts/bootstrap.sh); clps-train, clps-bench and the MPI tests link it and
+# see CLPS_HAVE_MPI. Without MPI everything else builds and clps-train trains in one process.
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND)
+  add_library(clps_mpi STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/mpi/mpi_world.cpp)
+  target_include_directories(clps_mpi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(clps_mpi PUBLIC clps_core MPI::MPI_CXX)
+  target_compile_definitions(clps_mpi PUBLIC CLPS_HAVE_MPI=1)
+endif()
 
 # ---------------------------------------------------------------------------------------------
 # Command-line tools (src/cli): thin layers over the library; src/cli/CMakeLists.txt lists them.

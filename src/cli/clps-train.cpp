@@ -1,10 +1,13 @@
 // clps-train: trains the network on data rendered on the fly (src/render), or cut from objects on
 // disk with --data, on the chosen OpenCL device. Checkpoints every few minutes and on
-// SIGINT/SIGTERM; --resume continues exactly.
+// SIGINT/SIGTERM/SIGUSR1; --resume continues exactly. Under mpirun (a build with MPI), the
+// processes train one model together: docs/training.md, "Several devices and nodes".
 #include <csignal>
-#include <filesystem>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "clps/cli/app.hpp"
 #include "clps/cli/decoder_option.hpp"
@@ -13,6 +16,9 @@
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/paths.hpp"
+#ifdef CLPS_HAVE_MPI
+#include "clps/train/mpi_world.hpp"
+#endif
 
 namespace {
 std::atomic<bool> gStop{false};
@@ -22,6 +28,28 @@ extern "C" void onSignal(int) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun this process is one rank of a data-parallel run (MPI_Init before the options:
+  // it may take its own out of argv; the core share before the first OpenCL call).
+  clps::train::Communicator* ranks = nullptr;  // the MPI world under mpirun
+  int localRank = 0, localRanks = 1;            // this process's place on its node
+#ifdef CLPS_HAVE_MPI
+  std::unique_ptr<clps::train::MpiWorld> world;
+  if (clps::train::MpiWorld::launched()) {
+    world = std::make_unique<clps::train::MpiWorld>(&argc, &argv);
+    world->shareCpuCores();
+    ranks = world.get();
+    localRank = world->localRank();
+    localRanks = world->localSize();
+  }
+#else
+  const char* worldSize = std::getenv("OMPI_COMM_WORLD_SIZE");
+  if (worldSize && std::string(worldSize) != "1") {
+    std::cerr << "clps-train: error: started by mpirun with " << worldSize
+              << " processes, but this clps-train was built without MPI (install Open MPI, scripts/bootstrap.sh, "
+                 "and rebuild); each process would train alone\n";
+    return clps::cli::kExitBadInput;
+  }
+#endif
   CLI::App app{"clps-train: train the 4D U-Net heat-map model on rendered data (or objects on disk)", "clps-train"};
   clps::train::TrainerOptions o;
   std::string device, out, resume, evaluate;
@@ -106,70 +134,106 @@ int main(int argc, char** argv) {
                 << ")\n";
       return 0;
     }
-    if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
-    // A folder that holds a run is not silently replaced: continue it, or say so.
-    if (resume.empty() && !overwrite)
-      for (const char* f : {"checkpoint.safetensors", "model.safetensors", "log.csv"})
-        if (clps::paths::exists(std::filesystem::path(out) / f))
-          throw clps::Error(out + " already holds a training run (" + f + "): continue it with --resume " +
-                            (std::filesystem::path(out) / "checkpoint.safetensors").string() +
-                            ", start afresh with --overwrite, or choose another --out");
-    o.outDir = out;
-    o.maxSeconds = hours * 3600;
-    o.checkpointEverySeconds = checkpointMinutes * 60;
-    if (!dataPaths.empty()) {
-      std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());
-      o.data.captured = std::make_shared<clps::render::CapturedObjects>(clps::render::CapturedObjects::load(paths),
-                                                                        o.data.augmentation);
-      std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
-                << o.data.captured->candidatePixels() << " pixels with ground truth\n";
-    }
-    if (!resume.empty() || !init.empty()) {
-      // The checkpoint (or the initial model) decides the configuration; a checkpoint also what
-      // must stay the same for the run to continue exactly.
-      const std::string& from = resume.empty() ? init : resume;
-      const auto m = clps::nn::ModelFile::load(from);
-      auto keep = [&](CLI::Option* opt, int fileValue, int& value, const char* name) {
-        if (opt->count() && value != fileValue)
-          throw clps::Error("--" + std::string(name) + " " + std::to_string(value) + " differs from the checkpoint's " +
-                            std::to_string(fileValue) + " (" + from + ")");
-        value = fileValue;
-      };
-      keep(wOpt, m.config.w, o.model.w, "w");
-      keep(bOpt, m.config.b, o.model.b, "b");
-      keep(fOpt, m.config.f, o.model.f, "f");
-      keep(levelsOpt, m.config.levels, o.model.levels, "levels");
-      keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
-      if (!resume.empty()) {
-        // A checkpoint's field of the wrong type or range is the file's fault: named, exit 2.
-        auto field = [&](const char* key, uint64_t max) {
-          const auto& v = m.trainingState[key];
-          if (!v.is_number_unsigned() || v.get<uint64_t>() > max)
-            throw clps::Error(resume + ": training_state." + key + " is not an integer from 0 to " + std::to_string(max) +
-                              " (" + v.dump() + ")");
-          return v.get<uint64_t>();
-        };
-        if (m.trainingState.contains("batch"))
-          keep(batchOpt, static_cast<int>(field("batch", 1 << 20)), o.batch, "batch");
-        if (m.trainingState.contains("seed")) {
-          const auto s = field("seed", UINT64_MAX);
-          if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
-          o.seed = s;
-        }
+    // Every rank checks its options and opens its device before any rank writes to --out; a
+    // failure on any of them stops them all here, together (not one waiting for another).
+    clps::train::SingleProcess alone;
+    clps::train::Communicator& comm = ranks ? *ranks : alone;
+    std::unique_ptr<clps::cl::Context> ctx;
+    std::unique_ptr<clps::train::Trainer> trainer;
+    std::exception_ptr setupError;
+    try {
+      if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
+      // A folder that holds a run is not silently replaced: continue it, or say so.
+      if (resume.empty() && !overwrite)
+        for (const char* f : {"checkpoint.safetensors", "model.safetensors", "log.csv"})
+          if (clps::paths::exists(std::filesystem::path(out) / f))
+            throw clps::Error(out + " already holds a training run (" + f + "): continue it with --resume " +
+                              (std::filesystem::path(out) / "checkpoint.safetensors").string() +
+                              ", start afresh with --overwrite, or choose another --out");
+      o.outDir = out;
+      o.maxSeconds = hours * 3600;
+      o.checkpointEverySeconds = checkpointMinutes * 60;
+      if (!dataPaths.empty()) {
+        std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());
+        o.data.captured = std::make_shared<clps::render::CapturedObjects>(clps::render::CapturedObjects::load(paths),
+                                                                          o.data.augmentation);
+        if (comm.root())
+          std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
+                    << o.data.captured->candidatePixels() << " pixels with ground truth\n";
       }
-      o.resumeFrom = resume;
-      o.initFrom = init;
+      if (!resume.empty() || !init.empty()) {
+        // The checkpoint (or the initial model) decides the configuration; a checkpoint also what
+        // must stay the same for the run to continue exactly.
+        const std::string& from = resume.empty() ? init : resume;
+        const auto m = clps::nn::ModelFile::load(from);
+        auto keep = [&](CLI::Option* opt, int fileValue, int& value, const char* name) {
+          if (opt->count() && value != fileValue)
+            throw clps::Error("--" + std::string(name) + " " + std::to_string(value) + " differs from the checkpoint's " +
+                              std::to_string(fileValue) + " (" + from + ")");
+          value = fileValue;
+        };
+        keep(wOpt, m.config.w, o.model.w, "w");
+        keep(bOpt, m.config.b, o.model.b, "b");
+        keep(fOpt, m.config.f, o.model.f, "f");
+        keep(levelsOpt, m.config.levels, o.model.levels, "levels");
+        keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
+        if (!resume.empty()) {
+          // A checkpoint's field of the wrong type or range is the file's fault: named, exit 2.
+          auto field = [&](const char* key, uint64_t max) {
+            const auto& v = m.trainingState[key];
+            if (!v.is_number_unsigned() || v.get<uint64_t>() > max)
+              throw clps::Error(resume + ": training_state." + key + " is not an integer from 0 to " + std::to_string(max) +
+                                " (" + v.dump() + ")");
+            return v.get<uint64_t>();
+          };
+          if (m.trainingState.contains("batch"))
+            keep(batchOpt, static_cast<int>(field("batch", 1 << 20)), o.batch, "batch");
+          if (m.trainingState.contains("seed")) {
+            const auto s = field("seed", UINT64_MAX);
+            if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
+            o.seed = s;
+          }
+        }
+        o.resumeFrom = resume;
+        o.initFrom = init;
+      }
+      const auto choice = comm.size() > 1 ? clps::cl::selectDeviceForRank(device, localRank, localRanks)
+                                          : clps::cl::selectDevice(device);
+      std::cerr << (comm.size() > 1 ? "rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) + ": " : "")
+                << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << "), "
+                << choice.device.computeUnits << " compute units\n";
+      if (comm.root())
+        std::cerr << "model: " << o.model.describe() << ", " << o.model.parameterCount() << " parameters; batch " << o.batch
+                  << (comm.size() > 1 ? " (" + std::to_string(o.batch / std::max(1, comm.size())) + " per rank)" : "")
+                  << "; output " << out << "\n";
+      ctx = std::make_unique<clps::cl::Context>(choice.device);
+      o.communicator = &comm;
+      trainer = std::make_unique<clps::train::Trainer>(*ctx, o);
+    } catch (...) {
+      setupError = std::current_exception();
     }
-    auto choice = clps::cl::selectDevice(device);
-    std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n"
-              << "model: " << o.model.describe() << ", " << o.model.parameterCount() << " parameters; batch " << o.batch
-              << "; output " << out << "\n";
-    clps::cl::Context ctx(choice.device);
-    clps::train::Trainer trainer(ctx, o);
+    if (comm.orAll(setupError ? 1u : 0u)) {
+      if (setupError) std::rethrow_exception(setupError);
+      throw clps::train::StoppedTogether("rank " + std::to_string(comm.rank()) +
+                                         ": stopped: another rank could not start (its message says why)");
+    }
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
-    const auto r = trainer.run(&gStop);
-    if (!r.validation.empty())
+    std::signal(SIGUSR1, onSignal);  // what mpirun forwards to every rank (it ends them on SIGINT/SIGTERM)
+    clps::train::TrainerResult r;
+    try {
+      r = trainer->run(&gStop);
+    } catch (const clps::train::StoppedTogether&) {
+      throw;
+    } catch (const std::exception& e) {
+      // One rank's failure outside a step (e.g. rank 0 writing a file): the others cannot learn
+      // of it in a collective, so every rank is ended.
+#ifdef CLPS_HAVE_MPI
+      if (world && world->size() > 1) world->abortAll(e.what(), clps::cli::kExitBadInput);
+#endif
+      throw;
+    }
+    if (!r.validation.empty() && comm.root())
       std::cout << "validation mean angular error: " << r.validation.front().meanAngularError << " deg at step "
                 << r.validation.front().step << " -> " << r.validation.back().meanAngularError << " deg at step "
                 << r.validation.back().step << "\n";

@@ -9,9 +9,17 @@ TrainingStep::TrainingStep(cl::Context& ctx, const ModelConfig& config, int batc
       gradHeatmap_(ctx, net_.heatmapCount() * sizeof(float)) {}
 
 void TrainingStep::run(const cl::Buffer& input, const cl::Buffer& normals, float learningRate) {
+  computeGradients(input, normals);
+  applyGradients(learningRate);
+}
+
+void TrainingStep::computeGradients(const cl::Buffer& input, const cl::Buffer& normals) {
   net_.forward(input);
   loss_.forwardBackward(net_.heatmap(), normals, gradHeatmap_);
   net_.backward(gradHeatmap_);
+}
+
+void TrainingStep::applyGradients(float learningRate) {
   optimiser_.step(net_.deviceWeights(), net_.deviceGradients(), learningRate);
 }
 

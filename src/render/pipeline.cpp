@@ -58,6 +58,10 @@ BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config
     throw clps::Error("pipeline: batch size, scenes per block, samples per scene, threads and blocks ahead must be >= 1");
   if (config_.maps.b % 2 == 0 || config_.maps.b < 1 || config_.maps.w < 2)
     throw clps::Error("pipeline: the patch side b must be odd and the map side w >= 2");
+  if (config_.sliceBegin < 0 || config_.sliceSize < 0 || config_.sliceBegin + sliceSize() > config_.batchSize)
+    throw clps::Error("pipeline: the slice [" + std::to_string(config_.sliceBegin) + ", " +
+                      std::to_string(config_.sliceBegin + sliceSize()) + ") is not inside the batch of " +
+                      std::to_string(config_.batchSize));
   const int64_t firstSample = startBatch * config_.batchSize;
   consumedBlock_ = firstSample / samplesPerBlock();
   nextScene_ = consumedBlock_ * config_.scenesPerBlock;
@@ -99,11 +103,18 @@ void BatchPipeline::worker() {
       block = blockFor(scene / config_.scenesPerBlock);
     }
     try {
-      SceneSamples samples(config_, scene);
       const int m = static_cast<int>(scene % config_.scenesPerBlock);
-      for (int sub = 0; sub < config_.samplesPerScene; ++sub) {
-        const size_t j = static_cast<size_t>(sub) * config_.scenesPerBlock + m;
-        samples.make(sub, block->maps.data() + j * patch, block->normals.data() + 3 * j);
+      const int64_t blockStart = scene / config_.scenesPerBlock * samplesPerBlock();
+      auto sampleIndex = [&](int sub) { return static_cast<size_t>(sub) * config_.scenesPerBlock + m; };
+      bool needed = false;  // a scene none of whose samples are in this slice is not rendered
+      for (int sub = 0; sub < config_.samplesPerScene && !needed; ++sub)
+        needed = inSlice(blockStart + static_cast<int64_t>(sampleIndex(sub)));
+      std::unique_ptr<SceneSamples> samples;
+      if (needed) samples = std::make_unique<SceneSamples>(config_, scene);
+      for (int sub = 0; sub < config_.samplesPerScene && needed; ++sub) {
+        const size_t j = sampleIndex(sub);
+        if (!inSlice(blockStart + static_cast<int64_t>(j))) continue;  // another rank's sample
+        samples->make(sub, block->maps.data() + j * patch, block->normals.data() + 3 * j);
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -125,13 +136,24 @@ Batch BatchPipeline::next() {
 
 void BatchPipeline::next(Batch& out) {
   const size_t patch = config_.maps.patchFloats();
+  const int size = sliceSize();
   out.index = nextBatch_;
-  out.size = config_.batchSize;
-  out.maps.resize(static_cast<size_t>(config_.batchSize) * patch);
-  out.normals.resize(static_cast<size_t>(config_.batchSize) * 3);
-  const int64_t first = nextBatch_ * config_.batchSize, perBlock = samplesPerBlock();
+  out.size = size;
+  out.maps.resize(static_cast<size_t>(size) * patch);
+  out.normals.resize(static_cast<size_t>(size) * 3);
+  const int64_t first = nextBatch_ * config_.batchSize + config_.sliceBegin, perBlock = samplesPerBlock();
+  {  // blocks wholly before this slice are not needed any more (with a slice, the end of a block
+     // may fall in another rank's part of a batch)
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int64_t firstBlock = first / perBlock;
+    for (auto it = blocks_.begin(); it != blocks_.end() && it->first < firstBlock;) it = blocks_.erase(it);
+    if (firstBlock > consumedBlock_) {
+      consumedBlock_ = firstBlock;
+      space_.notify_all();
+    }
+  }
   int64_t s = first;
-  while (s < first + config_.batchSize) {
+  while (s < first + size) {
     const int64_t blockIndex = s / perBlock;
     std::shared_ptr<Block> block;
     {
@@ -140,7 +162,7 @@ void BatchPipeline::next(Batch& out) {
       ready_.wait(lock, [&] { return error_ || block->scenesDone == config_.scenesPerBlock; });
       if (error_) std::rethrow_exception(error_);
     }
-    const int64_t end = std::min(first + config_.batchSize, (blockIndex + 1) * perBlock);
+    const int64_t end = std::min(first + size, (blockIndex + 1) * perBlock);
     const size_t from = static_cast<size_t>(s - blockIndex * perBlock), count = static_cast<size_t>(end - s);
     std::memcpy(out.maps.data() + (s - first) * patch, block->maps.data() + from * patch, count * patch * sizeof(float));
     std::memcpy(out.normals.data() + (s - first) * 3, block->normals.data() + from * 3, count * 3 * sizeof(float));

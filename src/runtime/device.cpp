@@ -219,4 +219,40 @@ DeviceChoice selectDevice(const std::string& cliSelector) {
   return selectDevice(listDevices(), cliSelector, env ? env : "");
 }
 
+DeviceChoice selectDeviceForRank(const std::vector<DeviceInfo>& devices, const std::string& cliSelector,
+                                 const std::string& envSelector, int localRank, int localRanks) {
+  const bool fromCli = !cliSelector.empty();
+  const std::string selector = fromCli ? cliSelector : envSelector;
+  const std::string rankText = "rank " + std::to_string(localRank) + " of " + std::to_string(localRanks) + " on this node";
+  if (selector.empty()) {
+    std::vector<const DeviceInfo*> gpus;
+    for (const auto& d : devices)
+      if (d.type & CL_DEVICE_TYPE_GPU) gpus.push_back(&d);
+    if (gpus.empty()) return {devices.front(), "default (first device; no GPU found), " + rankText};
+    return {*gpus[static_cast<size_t>(localRank) % gpus.size()],
+            "default (GPU " + std::to_string(localRank % static_cast<int>(gpus.size())) + " of " +
+                std::to_string(gpus.size()) + "), " + rankText};
+  }
+  std::vector<std::string> items;
+  std::stringstream list(selector);
+  for (std::string item; std::getline(list, item, ',');) items.push_back(item);
+  if (items.size() == 1) {
+    auto c = selectDevice(devices, fromCli ? selector : "", fromCli ? "" : selector);
+    c.reason += ", " + rankText;
+    return c;
+  }
+  const std::string source = fromCli ? "--device " + selector : "CLPS_DEVICE=" + selector;
+  if (static_cast<int>(items.size()) != localRanks)
+    throw DeviceError(source + " lists " + std::to_string(items.size()) + " devices for the " +
+                      std::to_string(localRanks) + " ranks on this node: give one per rank, or one for all");
+  auto c = selectDevice(devices, fromCli ? items[localRank] : "", fromCli ? "" : items[localRank]);
+  c.reason = "item " + std::to_string(localRank) + " of " + source + ", " + rankText;
+  return c;
+}
+
+DeviceChoice selectDeviceForRank(const std::string& cliSelector, int localRank, int localRanks) {
+  const char* env = std::getenv("CLPS_DEVICE");
+  return selectDeviceForRank(listDevices(), cliSelector, env ? env : "", localRank, localRanks);
+}
+
 }  // namespace clps::cl

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "clps/nn/model_file.hpp"
@@ -106,6 +107,14 @@ RunState startingState(const TrainerOptions& o, nn::TrainingStep& step) {
   return r;
 }
 
+// FNV-1a of the weights' bytes: ranks that applied the same sums hold the same bytes.
+uint64_t weightsHash(const std::vector<float>& w) {
+  uint64_t h = 1469598103934665603ull;
+  const auto* p = reinterpret_cast<const unsigned char*>(w.data());
+  for (size_t i = 0; i < w.size() * sizeof(float); ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
 const char* kCsvHeader = "step,samples,elapsed_s,lr,loss,samples_per_s,val_error_deg\n";
 
 // log.csv, appended to on a resume. The log keeps the lines up to the checkpoint's step: after a
@@ -144,6 +153,7 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const Ru
                      {"samples_seen", r.samples},
                      {"next_batch", nextBatch},
                      {"batch", o.batch},
+                     {"ranks", o.communicator ? o.communicator->size() : 1},
                      {"seed", o.seed},
                      {"learning_rate", o.schedule.at(r.samples)},
                      {"schedule", {{"base", o.schedule.base}, {"decay", o.schedule.decay}, {"every_samples", o.schedule.everySamples}}},
@@ -225,14 +235,25 @@ nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
           {"augmentation", augmentation}};
 }
 
-Trainer::Trainer(cl::Context& ctx, TrainerOptions options) : ctx_(ctx), o_(std::move(options)) {
+Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
+    : ctx_(ctx), o_(std::move(options)), comm_(o_.communicator ? o_.communicator : &alone_) {
   o_.model.validate();
   if (o_.batch < 1) throw clps::Error("training: the batch size must be >= 1");
+  const int ranks = comm_->size();
+  if (o_.batch % ranks != 0)
+    throw clps::Error(o_.resumeFrom.empty()
+                          ? "training: --batch " + std::to_string(o_.batch) + " is not divisible by the " +
+                                std::to_string(ranks) + " ranks; choose a batch that is a multiple of mpirun's -np"
+                          : "cannot resume from " + o_.resumeFrom.string() + " with " + std::to_string(ranks) +
+                                " ranks: its batch " + std::to_string(o_.batch) +
+                                " is not divisible by them; resume with a number of ranks that divides it");
   if (o_.maxSteps <= 0 && o_.maxSamples <= 0 && o_.maxSeconds <= 0)
     throw clps::Error("training: no stop condition (set a maximum number of steps, samples or a time limit)");
   if (o_.outDir.empty()) throw clps::Error("training: no output folder");
   o_.data.seed = o_.seed;
   o_.data.batchSize = o_.batch;
+  o_.data.sliceSize = o_.batch / ranks;
+  o_.data.sliceBegin = comm_->rank() * o_.data.sliceSize;
   o_.data.maps.w = o_.model.w;
   o_.data.maps.b = o_.model.b;
   o_.data.threads = o_.dataThreads;
@@ -240,16 +261,24 @@ Trainer::Trainer(cl::Context& ctx, TrainerOptions options) : ctx_(ctx), o_(std::
 
 TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(o_.outDir, ec);
-  if (ec) throw clps::Error("cannot create the output folder " + o_.outDir.string() + ": " + ec.message());
+  Communicator& comm = *comm_;
+  const bool root = comm.root(), quiet = o_.quiet || !root;
   const fs::path checkpointPath = o_.outDir / "checkpoint.safetensors";
+  if (root) {
+    std::error_code ec;
+    fs::create_directories(o_.outDir, ec);
+    if (ec) throw clps::Error("cannot create the output folder " + o_.outDir.string() + ": " + ec.message());
+  }
 
-  nn::TrainingStep step(ctx_, o_.model, o_.batch);
+  nn::TrainingStep step(ctx_, o_.model, o_.data.sliceSize);
   RunState r = startingState(o_, step);
   render::BatchPipeline pipeline(o_.data, r.nextBatch);
-  const ValidationSet validation(validationConfig(o_.seed, o_.data.maps, o_.dataThreads), o_.validationSamples);
-  std::ofstream csv = openLog(o_.outDir / "log.csv", !o_.resumeFrom.empty(), r.steps);
+  std::optional<ValidationSet> validation;  // rank 0's
+  std::ofstream csv;
+  if (root) {
+    validation.emplace(validationConfig(o_.seed, o_.data.maps, o_.dataThreads), o_.validationSamples);
+    csv = openLog(o_.outDir / "log.csv", !o_.resumeFrom.empty(), r.steps);
+  }
 
   const auto start = Clock::now();
   auto elapsed = [&] { return r.elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };
@@ -259,7 +288,7 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
   // best.safetensors: the weights of the lowest validation error so far (model selection on the
   // synthetic validation set; after a resume, "so far" includes the history before it).
   auto validate = [&] {
-    const double err = validation.meanAngularError(ctx_, step.net());
+    const double err = validation->meanAngularError(ctx_, step.net());
     bool best = true;
     for (const auto& v : r.validation) best &= err < v.meanAngularError;
     r.validation.push_back({r.steps, r.samples, elapsed(), err});
@@ -273,46 +302,111 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
     save(o_.outDir / "model.safetensors", false);
     if (o_.plot) plotCurves(o_.outDir / "curves.png", r.lossCurve, r.validation);
   };
+  // A checkpoint of several ranks: first that they all hold the same weights (the same sums,
+  // applied in the same order, must give the same bytes; anything else is a bug to stop at).
+  auto checkpoint = [&] {
+    if (comm.size() > 1 && !comm.sameOnAll(weightsHash(step.net().weights())))
+      throw StoppedTogether("the ranks' weights differ at step " + std::to_string(r.steps) +
+                            " (they must stay identical); no checkpoint written");
+    if (root) saveAll();
+  };
 
-  if (r.validation.empty()) {
+  if (root && r.validation.empty()) {
     const double err = validate();
-    if (!o_.quiet) std::cerr << "validation before training: " << std::fixed << std::setprecision(2) << err << " deg mean angular error on "
-                             << validation.size() << " samples\n";
+    if (!quiet) std::cerr << "validation before training: " << std::fixed << std::setprecision(2) << err << " deg mean angular error on "
+                             << validation->size() << " samples\n";
   }
 
   TrainerResult result;
   cl::Buffer input(ctx_, step.net().inputCount() * sizeof(float));
-  cl::Buffer normals(ctx_, static_cast<size_t>(o_.batch) * 3 * sizeof(float));
+  cl::Buffer normals(ctx_, static_cast<size_t>(o_.data.sliceSize) * 3 * sizeof(float));
   render::Batch batch;
   auto lastCheckpoint = Clock::now(), lastLine = Clock::now();
   LogWindow window;
   const int64_t firstStep = r.steps;
-  auto done = [&] {
-    return (o_.maxSteps > 0 && r.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r.samples >= o_.maxSamples) ||
-           (o_.maxSeconds > 0 && elapsed() >= o_.maxSeconds);
+  // Steps and samples are the same on every rank; time and signals are agreed on below.
+  auto done = [&] { return (o_.maxSteps > 0 && r.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r.samples >= o_.maxSamples); };
+
+  // One step of every rank: its slice's gradients, summed over the ranks in rank order with the
+  // slices' losses and a failure flag appended; each slice's loss and gradient are normalised by
+  // the slice, so the sums divided by the ranks are those of the global batch. A rank whose step
+  // fails joins the sum with its flag set, and no rank applies it: every rank stops after the
+  // last good step (rank 0 writes its checkpoint) instead of waiting for the failed one.
+  const size_t params = step.net().deviceParameterCount();
+  std::vector<float> sums;
+  auto stepOfAllRanks = [&](double lr) -> double {
+    if (comm.size() == 1) {
+      pipeline.next(batch);
+      input.write(batch.maps);
+      normals.write(batch.normals);
+      step.run(input, normals, static_cast<float>(lr));
+      return step.lastLoss();
+    }
+    sums.resize(params + 2);
+    std::string failure;
+    try {
+      pipeline.next(batch);
+      input.write(batch.maps);
+      normals.write(batch.normals);
+      step.computeGradients(input, normals);
+      step.net().deviceGradients().read(sums.data(), params * sizeof(float));
+      sums[params] = step.lastLoss();
+      sums[params + 1] = 0;
+    } catch (const std::exception& e) {
+      failure = e.what();
+      std::fill(sums.begin(), sums.end(), 0.0f);
+      sums[params + 1] = 1;
+    }
+    comm.sumInRankOrder(sums);
+    const std::string at = " at step " + std::to_string(r.steps + 1);
+    if (sums[params + 1] > 0) {
+      std::string saved;
+      if (root) try {
+          saveAll();
+          saved = "; checkpoint of step " + std::to_string(r.steps) + ": " + checkpointPath.string();
+        } catch (const std::exception& e) {
+          saved = std::string("; no new checkpoint (") + e.what() + ")";
+        }
+      throw StoppedTogether("rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) + ": " +
+                            (failure.empty() ? "stopped: another rank failed" + at + " (its message says why)"
+                                             : failure + at + "; every rank stopped") + saved);
+    }
+    const float ranks = static_cast<float>(comm.size());
+    for (size_t i = 0; i < params; ++i) sums[i] /= ranks;
+    step.net().deviceGradients().write(sums.data(), params * sizeof(float));
+    step.applyGradients(static_cast<float>(lr));
+    return sums[params] / ranks;
   };
+
+  constexpr unsigned kStop = 1, kTimeUp = 2, kCheckpointDue = 4;
   while (!done()) {
-    if (stop && stop->load()) {
+    // Every rank stops, or checkpoints, at the same step: the flags are OR-ed over the ranks.
+    unsigned flags = (stop && stop->load() ? kStop : 0) | (o_.maxSeconds > 0 && elapsed() >= o_.maxSeconds ? kTimeUp : 0);
+    if (root && std::chrono::duration<double>(Clock::now() - lastCheckpoint).count() >= o_.checkpointEverySeconds)
+      flags |= kCheckpointDue;
+    flags = comm.orAll(flags);
+    if (flags & kCheckpointDue) {
+      checkpoint();
+      lastCheckpoint = Clock::now();
+    }
+    if (flags & kStop) {
       result.interrupted = true;
       break;
     }
-    pipeline.next(batch);
-    input.write(batch.maps);
-    normals.write(batch.normals);
+    if (flags & kTimeUp) break;
     const double lr = o_.schedule.at(r.samples);
-    step.run(input, normals, static_cast<float>(lr));
-    const double loss = step.lastLoss();
+    const double loss = stepOfAllRanks(lr);
     if (!std::isfinite(loss))
-      throw clps::Error("training diverged: the loss is " + std::to_string(loss) + " at step " + std::to_string(r.steps + 1));
+      throw StoppedTogether("training diverged: the loss is " + std::to_string(loss) + " at step " + std::to_string(r.steps + 1));
     ++r.steps;
     r.samples += o_.batch;
     result.losses.push_back(loss);
     result.lastLoss = loss;
     window.loss += loss, ++window.steps, window.samples += o_.batch;
 
-    const bool validateNow = o_.validateEverySteps > 0 && r.steps % o_.validateEverySteps == 0;
+    const bool validateNow = root && o_.validateEverySteps > 0 && r.steps % o_.validateEverySteps == 0;
     const double valErr = validateNow ? validate() : -1;
-    if (r.steps % o_.logEverySteps == 0 || validateNow) {
+    if (root && (r.steps % o_.logEverySteps == 0 || validateNow)) {
       const double rate = window.samples / std::chrono::duration<double>(Clock::now() - window.start).count();
       const double meanLoss = window.loss / window.steps;
       appendBounded(r.lossCurve, r.steps, meanLoss);
@@ -321,25 +415,21 @@ TrainerResult Trainer::run(const std::atomic<bool>* stop) {
           << rate << ',';
       if (valErr >= 0) csv << std::setprecision(3) << valErr;
       csv << '\n' << std::flush;
-      if (!o_.quiet && (validateNow || Clock::now() - lastLine > std::chrono::seconds(5))) {
+      if (!quiet && (validateNow || Clock::now() - lastLine > std::chrono::seconds(5))) {
         lastLine = Clock::now();
         std::cerr << progressLine(o_, r, rate, meanLoss, lr, elapsed(), firstStep) << std::endl;
       }
       window = LogWindow{};
     }
-    if (std::chrono::duration<double>(Clock::now() - lastCheckpoint).count() >= o_.checkpointEverySeconds) {
-      saveAll();
-      lastCheckpoint = Clock::now();
-    }
   }
 
-  if (!result.interrupted && (r.validation.empty() || r.validation.back().step != r.steps)) validate();
-  saveAll();
+  if (root && !result.interrupted && (r.validation.empty() || r.validation.back().step != r.steps)) validate();
+  checkpoint();
   result.steps = r.steps;
   result.samples = r.samples;
   result.seconds = elapsed();
   result.validation = r.validation;
-  if (!o_.quiet)
+  if (!quiet)
     std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r.steps << " (" << r.samples
               << " samples, " << hms(result.seconds) << "); checkpoint: " << checkpointPath.string()
               << (result.interrupted ? " (resume with --resume " + checkpointPath.string() + ")" : "") << "\n";

@@ -16,6 +16,10 @@ class TrainingStep {
   RmsProp& optimiser() { return optimiser_; }
   // input [batch][b][b][w][w][1], normals [batch][3]. Enqueued; does not block.
   void run(const cl::Buffer& input, const cl::Buffer& normals, float learningRate);
+  // run() in its two halves, for data-parallel training (the gradients are summed over ranks in
+  // between): forward, loss and backward into net().deviceGradients(); then the RMSprop update.
+  void computeGradients(const cl::Buffer& input, const cl::Buffer& normals);
+  void applyGradients(float learningRate);
   // The loss of the last run() (blocks until it is known).
   float lastLoss() const { return loss_.readLoss(); }
 

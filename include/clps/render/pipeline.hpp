@@ -12,6 +12,10 @@
 // number of threads or their timing, and a pipeline started at batch k produces exactly what an
 // uninterrupted one produces from batch k on. Training and validation use disjoint streams.
 //
+// Ranks (data-parallel training, docs/training.md): a pipeline may produce only a slice of every
+// batch, samples [sliceBegin, sliceBegin + sliceSize) of it; its workers render only those
+// samples, so N ranks with N slices together produce exactly the batches of one pipeline.
+//
 // Threads: each worker takes the next scene (in order), renders its samples into the block's
 // buffer; at most `blocksAhead` blocks are in flight beyond the one being consumed (the bounded
 // queue); next() waits for the block it needs and copies the batch out.
@@ -38,7 +42,9 @@ enum class Stream : uint64_t { Training = 0x7261696e, Validation = 0x76616c69 };
 struct PipelineConfig {
   uint64_t seed = 1;
   Stream stream = Stream::Training;
-  int batchSize = 32;
+  int batchSize = 32;       // the global batch: what the stream is numbered by
+  int sliceBegin = 0;       // this pipeline's part of every batch; sliceSize 0: all of it
+  int sliceSize = 0;
   ps::MapGeometry maps{};  // w = 48, b = 5
   int threads = 2;
   int blocksAhead = 2;
@@ -59,7 +65,7 @@ struct PipelineConfig {
 
 struct Batch {
   int64_t index = 0;
-  int size = 0;
+  int size = 0;                // the slice's size (the batch's without a slice)
   std::vector<float> maps;     // [size][b][b][w][w][1]
   std::vector<float> normals;  // [size][3]
 };
@@ -88,6 +94,11 @@ class BatchPipeline {
     int scenesDone = 0;
   };
   void worker();
+  int sliceSize() const { return config_.sliceSize > 0 ? config_.sliceSize : config_.batchSize; }
+  bool inSlice(int64_t sample) const {
+    const int64_t at = sample % config_.batchSize;
+    return at >= config_.sliceBegin && at < config_.sliceBegin + sliceSize();
+  }
   int64_t samplesPerBlock() const { return static_cast<int64_t>(config_.scenesPerBlock) * config_.samplesPerScene; }
   std::shared_ptr<Block> blockFor(int64_t block);  // under mutex_
 

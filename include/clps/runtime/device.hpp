@@ -54,6 +54,16 @@ DeviceChoice selectDevice(const std::string& cliSelector = {});
 DeviceChoice selectDevice(const std::vector<DeviceInfo>& devices, const std::string& cliSelector,
                           const std::string& envSelector);
 
+// The device of one rank of a data-parallel run (clps-train under mpirun), rank `localRank` of
+// the `localRanks` on its node. A selector (the same precedence) may be a comma-separated list,
+// one per rank on the node ("0,2": rank 0 takes device 0, rank 1 device 2); a single selector is
+// every rank's (a CPU device, shared). Without one, rank r takes the (r mod G)-th of the node's G
+// GPUs, or the first device when there is none. Throws DeviceError when a list's length is not
+// the number of ranks on the node.
+DeviceChoice selectDeviceForRank(const std::vector<DeviceInfo>& devices, const std::string& cliSelector,
+                                 const std::string& envSelector, int localRank, int localRanks);
+DeviceChoice selectDeviceForRank(const std::string& cliSelector, int localRank, int localRanks);
+
 // PoCL compiles kernels with LLVM at run time (about 1 s a program cold); its on-disk cache makes
 // the second run start in milliseconds. When the user has not set POCL_CACHE_DIR, point it at
 // $XDG_CACHE_HOME/clps/pocl (or ~/.cache/clps/pocl, or a per-user folder under /tmp). Returns the

@@ -9,6 +9,8 @@
 //   best.safetensors        weights only, of the lowest validation error so far (model selection)
 //   log.csv                 step, samples, elapsed_s, lr, loss, samples_per_s, val_error_deg
 //   curves.png              loss and validation error (on request)
+// With several ranks (TrainerOptions::communicator) only rank 0 writes the output folder, and a
+// checkpoint resumes with any number of ranks that divides its batch.
 // Resuming from a checkpoint continues exactly: the same schedule position, the same data stream
 // (the pipeline restarts at the next batch) and the same optimiser state, so the next loss equals
 // that of an uninterrupted run; a checkpoint of another data recipe is refused. Starting from
@@ -24,6 +26,7 @@
 #include "clps/nn/model_config.hpp"
 #include "clps/render/pipeline.hpp"
 #include "clps/runtime/context.hpp"
+#include "clps/train/communicator.hpp"
 #include "clps/train/schedule.hpp"
 
 namespace clps::train {
@@ -47,6 +50,11 @@ struct TrainerOptions {
   bool plot = false;
   bool quiet = false;                // no progress lines (tests)
   render::PipelineConfig data;       // seed, batch and maps are set from the fields above
+  // The processes that train this model together (mpirun; docs/training.md); null: this one
+  // alone. Each rank computes the gradients of its slice of every batch (batch / ranks samples,
+  // rank r the r-th slice), the sums over ranks update every rank's copy of the weights; rank 0
+  // validates and writes the outputs. `batch` stays the global batch.
+  Communicator* communicator = nullptr;
 };
 
 struct ValidationPoint {
@@ -57,8 +65,8 @@ struct ValidationPoint {
 struct TrainerResult {
   int64_t steps = 0, samples = 0;
   double lastLoss = 0, seconds = 0;
-  std::vector<double> losses;            // every step of this run, in order
-  std::vector<ValidationPoint> validation;  // all of them, including those before a resume
+  std::vector<double> losses;            // every step of this run, in order (the global batch's)
+  std::vector<ValidationPoint> validation;  // all of them, including those before a resume (rank 0)
   bool interrupted = false;
 };
 
@@ -75,6 +83,8 @@ class Trainer {
  private:
   cl::Context& ctx_;
   TrainerOptions o_;
+  SingleProcess alone_;
+  Communicator* comm_;
 };
 
 // Draws the loss (log scale) and validation-error curves into a PNG, written atomically.
