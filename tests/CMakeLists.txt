@@ -66,6 +66,16 @@ foreach(area core nn ps render train infer tools)
   endforeach()
 endforeach()
 
+# Data-parallel training over MPI (tests/mpi): one executable with its own main (MPI_Init), run
+# as two ranks by Open MPI's mpirun; only in builds with MPI (clps_mpi).
+if(TARGET clps_mpi)
+  add_executable(test_mpi_training ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_training.cpp)
+  target_link_libraries(test_mpi_training PRIVATE clps_train clps_mpi clps_testing)
+  add_test(NAME mpi:training COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe ${MPIEXEC_NUMPROC_FLAG} 2
+                                     $<TARGET_FILE:test_mpi_training>)
+  set_tests_properties(mpi:training PROPERTIES LABELS "device;train;mpi" TIMEOUT 600)
+endif()
+
 # Fuzz targets (tests/fuzz/fuzz_*.cpp), built with clang's libFuzzer when CLPS_FUZZ is on (a
 # separate build dir configured with CXX=clang++); each runs for a bounded time as a CTest case.
 option(CLPS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)

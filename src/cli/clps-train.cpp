@@ -199,9 +199,10 @@ int main(int argc, char** argv) {
       }
       const auto choice = comm.size() > 1 ? clps::cl::selectDeviceForRank(device, localRank, localRanks)
                                           : clps::cl::selectDevice(device);
-      std::cerr << (comm.size() > 1 ? "rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) + ": " : "")
-                << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << "), "
-                << choice.device.computeUnits << " compute units\n";
+      // One write per line: the ranks share the terminal.
+      std::cerr << (comm.size() > 1 ? "rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) + ": " : "") +
+                       "device: [" + std::to_string(choice.device.index) + "] " + choice.device.label() + " (" + choice.reason +
+                       "), " + std::to_string(choice.device.computeUnits) + " compute units\n";
       if (comm.root())
         std::cerr << "model: " << o.model.describe() << ", " << o.model.parameterCount() << " parameters; batch " << o.batch
                   << (comm.size() > 1 ? " (" + std::to_string(o.batch / std::max(1, comm.size())) + " per rank)" : "")

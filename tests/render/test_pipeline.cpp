@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <memory>
 
 #include "clps/render/pipeline.hpp"
 #include "clps/runtime/error.hpp"
@@ -66,6 +67,34 @@ TEST(Pipeline, ResumesExactlyAtAnyBatch) {
     EXPECT_TRUE(std::equal(maps.begin(), maps.end(), b.maps.begin() + j * c.maps.patchFloats())) << "sample " << s;
     EXPECT_EQ(normal[0], b.normals[3 * j]);
   }
+}
+
+// Data-parallel training: the ranks' slices of every batch, put side by side, are the batch of
+// one pipeline, also from a resume point (slices here straddle blocks, and some blocks lie in
+// one slice only).
+TEST(Pipeline, SlicesOfEveryBatchTogetherAreTheWholeBatch) {
+  PipelineConfig whole = smallConfig();
+  whole.batchSize = 6;
+  BatchPipeline full(whole, 1);
+  std::vector<std::unique_ptr<BatchPipeline>> slices;
+  for (int r = 0; r < 3; ++r) {
+    PipelineConfig c = whole;
+    c.sliceBegin = 2 * r, c.sliceSize = 2;
+    slices.push_back(std::make_unique<BatchPipeline>(c, 1));
+  }
+  const size_t patch = whole.maps.patchFloats();
+  for (int k = 1; k < 6; ++k) {
+    const Batch b = full.next();
+    for (int r = 0; r < 3; ++r) {
+      const Batch s = slices[r]->next();
+      ASSERT_EQ(s.size, 2);
+      EXPECT_TRUE(std::equal(s.maps.begin(), s.maps.end(), b.maps.begin() + 2 * r * patch)) << "batch " << k << " slice " << r;
+      EXPECT_TRUE(std::equal(s.normals.begin(), s.normals.end(), b.normals.begin() + 6 * r)) << "batch " << k << " slice " << r;
+    }
+  }
+  PipelineConfig outside = whole;
+  outside.sliceBegin = 5, outside.sliceSize = 2;
+  EXPECT_THROW(BatchPipeline{outside}, clps::Error);
 }
 
 TEST(Pipeline, SeedsAndStreamsGiveDifferentData) {

@@ -1,0 +1,209 @@
+// Data-parallel training over MPI, run by ctest as `mpirun -np 2` (tests/CMakeLists.txt): two
+// ranks training with a global batch B match one process at batch B (loss per step, weights),
+// checkpoints resume from 2 ranks with 1 and from 1 with 2 and continue the same run, a stop
+// request on one rank stops both with a checkpoint, a rank whose step fails stops both with the
+// checkpoint of the last good step, and a batch the ranks do not divide is refused.
+// CLPS_TEST_LABEL_DEVICE
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+
+#include "clps/nn/model_file.hpp"
+#include "clps/train/mpi_world.hpp"
+#include "clps/train/trainer.hpp"
+#include "support/harness.hpp"
+
+using namespace clps;
+namespace fs = std::filesystem;
+
+namespace {
+
+train::MpiWorld* gWorld = nullptr;
+
+// A folder every rank names alike (rank 0's process id, shared through a sum), removed by rank 0.
+struct SharedDir {
+  fs::path path;
+  explicit SharedDir(const std::string& name) {
+    std::vector<float> id{gWorld->root() ? static_cast<float>(getpid()) : 0.0f};
+    gWorld->sumInRankOrder(id);
+    path = fs::temp_directory_path() / ("clps-mpi-" + name + "-" + std::to_string(static_cast<long>(id[0])));
+    if (gWorld->root()) fs::remove_all(path);
+    gWorld->barrier();
+  }
+  ~SharedDir() {
+    gWorld->barrier();
+    if (gWorld->root()) fs::remove_all(path);
+  }
+};
+
+train::TrainerOptions smallOptions(const fs::path& out, train::Communicator* comm) {
+  train::TrainerOptions o;
+  o.model.w = 16;
+  o.model.f = 4;
+  o.batch = 4;
+  o.seed = 11;
+  o.dataThreads = 1;
+  o.validationSamples = 8;
+  o.validateEverySteps = 0;
+  o.logEverySteps = 1;
+  o.checkpointEverySeconds = 1e9;
+  o.quiet = true;
+  o.outDir = out;
+  o.data.scenes.gridSize = 24;
+  o.data.scenes.minLights = 120;
+  o.data.scenes.maxLights = 160;
+  o.data.augmentation.minLights = 20;
+  o.data.augmentation.maxLights = 100;
+  o.data.scenesPerBlock = 2;
+  o.data.samplesPerScene = 4;
+  o.communicator = comm;
+  return o;
+}
+
+train::TrainerResult train2(train::TrainerOptions o) { return train::Trainer(clps::testing::testContext(), o).run(); }
+
+// Rank 0 alone (the other rank waits): the one-process run to compare with.
+train::TrainerResult alone(train::TrainerOptions o) {
+  train::TrainerResult r;
+  o.communicator = nullptr;
+  if (gWorld->root()) r = train::Trainer(clps::testing::testContext(), o).run();
+  gWorld->barrier();
+  return r;
+}
+
+void expectSameLosses(const std::vector<double>& a, const std::vector<double>& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (size_t i = 0; i < a.size(); ++i)
+    EXPECT_NEAR(a[i], b[i], 1e-5 * std::abs(b[i])) << what << ", step " << i + 1;
+}
+
+void expectSameWeights(const fs::path& a, const fs::path& b, const nn::ModelConfig& config) {
+  const auto x = nn::ModelFile::load(a, &config).weights, y = nn::ModelFile::load(b, &config).weights;
+  EXPECT_TRUE(clps::testing::compareNear("weights of " + a.string(), x, std::vector<double>(y.begin(), y.end()),
+                                   clps::testing::kBackwardTol));
+}
+
+}  // namespace
+
+TEST(MpiTraining, TwoRanksMatchOneProcessAtTheSameGlobalBatch) {
+  ASSERT_EQ(gWorld->size(), 2) << "run under mpirun -np 2";
+  SharedDir two("two"), one("one");
+  auto o = smallOptions(two.path, gWorld);
+  o.maxSteps = 4;
+  const auto r2 = train2(o);
+  EXPECT_EQ(r2.steps, 4);
+  EXPECT_EQ(r2.samples, 16);  // the global batch's samples
+  auto single = smallOptions(one.path, nullptr);
+  single.maxSteps = 4;
+  const auto r1 = alone(single);
+  if (!gWorld->root()) return;
+  expectSameLosses(r2.losses, r1.losses, "2 ranks vs 1 process");
+  // The losses move: a bug that left the weights alone would not pass as "the same".
+  EXPECT_NE(r2.losses.front(), r2.losses.back());
+  expectSameWeights(two.path / "model.safetensors", one.path / "model.safetensors", o.model);
+  EXPECT_EQ(nn::ModelFile::load(two.path / "checkpoint.safetensors", &o.model).trainingState.at("ranks"), 2);
+}
+
+TEST(MpiTraining, CheckpointsResumeFromTwoRanksWithOneAndFromOneWithTwo) {
+  SharedDir ref("ref"), a("a"), b("b");
+  auto reference = smallOptions(ref.path, nullptr);
+  reference.maxSteps = 4;
+  const auto full = alone(reference);
+
+  // 2 ranks for 2 steps, then 1 process to step 4.
+  auto first = smallOptions(a.path, gWorld);
+  first.maxSteps = 2;
+  train2(first);
+  auto then1 = smallOptions(a.path, nullptr);
+  then1.maxSteps = 4;
+  then1.resumeFrom = a.path / "checkpoint.safetensors";
+  const auto r21 = alone(then1);
+
+  // 1 process for 2 steps, then 2 ranks to step 4.
+  auto firstAlone = smallOptions(b.path, nullptr);
+  firstAlone.maxSteps = 2;
+  alone(firstAlone);
+  auto then2 = smallOptions(b.path, gWorld);
+  then2.maxSteps = 4;
+  then2.resumeFrom = b.path / "checkpoint.safetensors";
+  const auto r12 = train2(then2);
+  EXPECT_EQ(r12.steps, 4);
+  if (!gWorld->root()) return;
+  const std::vector<double> last2(full.losses.begin() + 2, full.losses.end());
+  expectSameLosses(r21.losses, last2, "resumed 2 -> 1");
+  expectSameLosses(r12.losses, last2, "resumed 1 -> 2");
+  expectSameWeights(a.path / "model.safetensors", ref.path / "model.safetensors", reference.model);
+  expectSameWeights(b.path / "model.safetensors", ref.path / "model.safetensors", reference.model);
+}
+
+TEST(MpiTraining, AStopRequestOnOneRankStopsBothWithACheckpoint) {
+  SharedDir dir("stop");
+  auto o = smallOptions(dir.path, gWorld);
+  o.maxSteps = 100;
+  std::atomic<bool> stop{!gWorld->root()};  // only rank 1 is told (as by a signal to that process)
+  const auto r = train::Trainer(clps::testing::testContext(), o).run(&stop);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.steps, 0);
+  gWorld->barrier();
+  if (gWorld->root()) {
+    EXPECT_EQ(nn::ModelFile::load(dir.path / "checkpoint.safetensors", &o.model).step, 0);
+  }
+}
+
+TEST(MpiTraining, AFailingRankStopsEveryRankAfterTheLastGoodStep) {
+  SharedDir dir("fail");
+  auto o = smallOptions(dir.path, gWorld);
+  o.maxSteps = 3;
+  // Rank 1's renderer gets scenes too large for its radiosity grid (more than 65535 points): its
+  // first step fails in its data pipeline, a real error of a real component.
+  if (!gWorld->root()) o.data.scenes.gridSize = 1300;
+  try {
+    train::Trainer(clps::testing::testContext(), o).run();
+    ADD_FAILURE() << "no error";
+  } catch (const train::StoppedTogether& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(gWorld->root() ? "another rank failed at step 1" : "rank 1 of 2"), std::string::npos) << what;
+    if (gWorld->root()) {
+      EXPECT_NE(what.find("checkpoint of step 0"), std::string::npos) << what;
+    }
+  }
+  gWorld->barrier();
+  if (gWorld->root()) {
+    EXPECT_EQ(nn::ModelFile::load(dir.path / "checkpoint.safetensors", &o.model).step, 0);
+  }
+}
+
+TEST(MpiTraining, ABatchTheRanksDoNotDivideIsAClearErrorAndWritesNothing) {
+  SharedDir dir("batch");
+  auto o = smallOptions(dir.path, gWorld);
+  o.maxSteps = 1;
+  o.batch = 3;
+  try {
+    train::Trainer(clps::testing::testContext(), o);
+    ADD_FAILURE() << "no error";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--batch 3 is not divisible by the 2 ranks"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir.path));
+  // A checkpoint of batch 3 (clps-train takes the batch from the checkpoint) cannot be resumed by
+  // 2 ranks; the error names the file. Refused before the file is read, so none is needed.
+  o.resumeFrom = dir.path / "checkpoint.safetensors";
+  try {
+    train::Trainer(clps::testing::testContext(), o);
+    ADD_FAILURE() << "no error";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(o.resumeFrom.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("its batch 3 is not divisible"), std::string::npos) << e.what();
+  }
+}
+
+int main(int argc, char** argv) {
+  train::MpiWorld world(&argc, &argv);
+  world.shareCpuCores();
+  gWorld = &world;
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
