@@ -5,3 +5,7 @@ target_link_libraries(clps-bench PRIVATE clps CLI11::CLI11)
 set_target_properties(clps-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_include_directories(clps-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS clps-bench RUNTIME DESTINATION bin)
+if(TARGET clps_mpi)  # bench/mpi: subcommands that need MPI
+  target_sources(clps-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/mpi/data_parallel.cpp)
+  target_link_libraries(clps-bench PRIVATE clps_mpi)
+endif()

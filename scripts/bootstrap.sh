@@ -10,6 +10,8 @@ packages=(
   opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
   # the OpenCL simulator the "oclgrind" tests run on (scripts/oclgrind-tests.sh)
   oclgrind
+  # MPI for data-parallel training on several devices or nodes (mpirun -np N clps-train; the mpi tests)
+  libopenmpi-dev openmpi-bin
   # numerics, images, MAT files, JSON, command lines
   libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libmatio-dev
   nlohmann-json3-dev libcli11-dev
