@@ -52,3 +52,25 @@ TEST(DeviceSelection, NoMatchNamesTheSelectorAndListsTheDevices) {
   EXPECT_THROW(selectDevice(fakeDevices(), "7", ""), DeviceError);       // index out of range
   EXPECT_THROW(selectDevice(fakeDevices(), "", "nothing"), DeviceError);  // from the environment
 }
+
+// Data-parallel training: each rank on a node its own device.
+TEST(DeviceSelection, RanksTakeTheNodesGpusInTurnOrTheirItemOfAList) {
+  auto v = fakeDevices();
+  v.push_back(v[1]);
+  v[3].index = 3, v[3].name = "NVIDIA H100 (2)";
+  EXPECT_EQ(selectDeviceForRank(v, "", "", 0, 2).device.index, 1);
+  EXPECT_EQ(selectDeviceForRank(v, "", "", 1, 2).device.index, 3);
+  EXPECT_EQ(selectDeviceForRank(v, "", "", 2, 3).device.index, 1);  // more ranks than GPUs: in turn
+  std::vector<DeviceInfo> cpuOnly{fakeDevices()[0]};
+  EXPECT_EQ(selectDeviceForRank(cpuOnly, "", "", 1, 2).device.index, 0);  // one CPU device, shared
+  EXPECT_EQ(selectDeviceForRank(v, "2,0", "", 0, 2).device.index, 2);
+  EXPECT_EQ(selectDeviceForRank(v, "2,0", "", 1, 2).device.index, 0);
+  EXPECT_EQ(selectDeviceForRank(v, "", "0,h100 (2)", 1, 2).device.index, 3);
+  EXPECT_EQ(selectDeviceForRank(v, "pthread", "", 1, 2).device.index, 0);  // one selector: every rank's
+  try {
+    selectDeviceForRank(v, "0,1", "", 0, 3);
+    FAIL();
+  } catch (const DeviceError& e) {
+    EXPECT_NE(std::string(e.what()).find("--device 0,1 lists 2 devices for the 3 ranks"), std::string::npos) << e.what();
+  }
+}
