@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, builds, and runs every test.
-#   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device);
+#   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device),
+#      with the data-parallel training tests as two MPI ranks (ctest mpi:training, Open MPI's mpirun);
 #   2. an AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/: the host-side tests
 #      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
 #   3. the libFuzzer targets for a bounded time (build-fuzz/, clang);
