@@ -3,6 +3,7 @@
 // comparison) for the network's parameters, and the samples/s of whole data-parallel steps
 // (each rank's slice: forward, loss, backward; the sum; the RMSprop update) at a global batch.
 // Compare `mpirun -np 1` with `mpirun -np 2` side by side (docs/training.md).
+#include <algorithm>
 #include <iostream>
 #include <random>
 
@@ -18,6 +19,7 @@ struct DataParallelOptions {
   std::string device;
   int batch = 16;  // global
   double seconds = 10;
+  int sumReps = 200;
   nn::ModelConfig config;
 };
 
@@ -47,15 +49,23 @@ int runDataParallel(const DataParallelOptions& o) {
   // What a step of clps-train sums: the gradients, the loss and the failure flag.
   const size_t params = step.net().deviceParameterCount();
   std::vector<float> sums(params + 2, 1.0f);
-  // Each repetition starts together (barrier), so the time is the collective's, not the wait
-  // for a slower rank; the slowest rank's time counts.
+  // A fixed number of repetitions (timeIt's count, chosen by time, could differ between ranks and
+  // pair one rank's sum with another's barrier), each started together (barrier) so that the time
+  // is the collective's, not the wait for a slower rank; the median over the repetitions.
   auto collective = [&](const std::function<void()>& fn) {
-    return timeIt(
-        [&] {
-          world.barrier();
-          fn();
-        },
-        20, 1.0, 2000);
+    std::vector<double> times;
+    for (int i = 0; i < o.sumReps + 1; ++i) {
+      world.barrier();
+      const auto t = std::chrono::steady_clock::now();
+      fn();
+      if (i > 0) times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+    }
+    std::sort(times.begin(), times.end());
+    Timing r;
+    r.reps = o.sumReps;
+    r.min = times.front();
+    r.median = times[times.size() / 2];
+    return r;
   };
   const Timing rankOrder = collective([&] { world.sumInRankOrder(sums); });
   const Timing allreduce = collective([&] { world.allreduceSum(sums); });
@@ -97,6 +107,7 @@ int runDataParallel(const DataParallelOptions& o) {
                      {"sum_in_rank_order_ms_median", rankOrder.median * 1e3},
                      {"mpi_allreduce_ms_median", allreduce.median * 1e3},
                      {"barrier_ms_median", barrier.median * 1e3},
+                     {"sum_in_rank_order_ms_min", rankOrder.min * 1e3},
                      {"sum_reps", rankOrder.reps},
                      {"steps", steps},
                      {"step_ms", perStep * 1e3},
@@ -115,6 +126,7 @@ CLPS_BENCH_COMMAND(data_parallel, "data-parallel",
                      cli::addDeviceOption(sub, o->device);
                      sub.add_option("--batch", o->batch, "global batch size (divisible by the ranks)")->check(CLI::PositiveNumber);
                      sub.add_option("--seconds", o->seconds, "about how long the timed steps run");
+                     sub.add_option("--sum-reps", o->sumReps, "repetitions of each sum timed")->check(CLI::PositiveNumber);
                      sub.add_option("--w", o->config.w, "observation-map size");
                      sub.add_option("--f", o->config.f, "base channel count");
                      return [o] { return runDataParallel(*o); };
