@@ -9,6 +9,7 @@ option(CLPS_NATIVE "Compile host hot loops for this machine's vector ISA (-march
 option(CLPS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLPS_BUILD_BENCH "Build clps-bench" ON)
 option(CLPS_PYTHON "Build the Python module clps (pyproject.toml turns this on; docs/python.md)" OFF)
+option(CLPS_MPI "Data-parallel training over MPI when CMake finds it (builds that need no MPI turn it off: FindMPI takes seconds)" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -104,8 +105,10 @@ target_link_libraries(clps INTERFACE clps_core clps_nn clps_ps clps_render clps_
 # Data-parallel training over MPI (docs/training.md): clps_mpi (src/mpi) when CMake finds MPI
 # (Debian's Open MPI: scripts/bootstrap.sh); clps-train, clps-bench and the MPI tests link it and
 # see CLPS_HAVE_MPI. Without MPI everything else builds and clps-train trains in one process.
-find_package(MPI COMPONENTS CXX)
-if(MPI_CXX_FOUND)
+if(CLPS_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(CLPS_MPI AND MPI_CXX_FOUND)
   add_library(clps_mpi STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/mpi/mpi_world.cpp)
   target_include_directories(clps_mpi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(clps_mpi PUBLIC clps_core MPI::MPI_CXX)

@@ -30,7 +30,7 @@ phase "tests (all but the Oclgrind pass)"
 phase "sanitizer build (ASan + UBSan), host-side tests"
 # -O1 -g1: sanitizer builds compile faster and still report file:line.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
+  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF -DCLPS_MPI=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
 # Only what the host tests need: their executables and the tools they run (device tests are not
 # run under ASan, so building them there would only cost CI time).
 host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
@@ -41,7 +41,7 @@ if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   phase "fuzz targets (libFuzzer, bounded time)"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCLPS_FUZZ=ON \
-    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
+    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON -DCLPS_MPI=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
 fi
