@@ -157,9 +157,13 @@ TEST(MpiTraining, AFailingRankStopsEveryRankAfterTheLastGoodStep) {
   SharedDir dir("fail");
   auto o = smallOptions(dir.path, gWorld);
   o.maxSteps = 3;
-  // Rank 1's renderer gets scenes too large for its radiosity grid (more than 65535 points): its
-  // first step fails in its data pipeline, a real error of a real component.
-  if (!gWorld->root()) o.data.scenes.gridSize = 1300;
+  // Rank 1's renderer gets scenes too large for its radiosity grid (260^2 points at stride 1,
+  // more than the 65535 it indexes): its first step fails in its data pipeline, a real error of a
+  // real component.
+  if (!gWorld->root()) {
+    o.data.scenes.gridSize = 260;
+    o.data.scenes.render.coarseStride = 1;
+  }
   try {
     train::Trainer(clps::testing::testContext(), o).run();
     ADD_FAILURE() << "no error";
