@@ -27,6 +27,8 @@ set(CLPS_OCLGRIND_SKIP_test_clps_infer_unet4d "*")
 #    three passes against double-precision references (31 s on PoCL); test_unet4d_golden of the
 #    label runs the same layers' kernels at the same shapes;
 set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
+#  - clps-train under mpirun: the mpirun runs are the tools' (whole training runs, as above);
+set(CLPS_OCLGRIND_SKIP_test_clps_train_mpi "*")
 #  - clps-bench peak times millions of FMAs per work-item.
 set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates")
 
@@ -74,6 +76,8 @@ if(TARGET clps_mpi)
   add_test(NAME mpi:training COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe ${MPIEXEC_NUMPROC_FLAG} 2
                                      $<TARGET_FILE:test_mpi_training>)
   set_tests_properties(mpi:training PROPERTIES LABELS "device;train;mpi" TIMEOUT 600)
+  # clps-train under mpirun (tests/tools/test_clps_train_mpi.cpp skips without it).
+  target_compile_definitions(test_clps_train_mpi PRIVATE CLPS_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
 
 # Fuzz targets (tests/fuzz/fuzz_*.cpp), built with clang's libFuzzer when CLPS_FUZZ is on (a
