@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, builds, and runs every test.
-#   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device);
+#   1. the Release build in build/ with warnings fatal: every test (host and OpenCL on the device),
+#      with the data-parallel training tests as two MPI ranks (ctest mpi:training, Open MPI's mpirun);
 #   2. an AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/: the host-side tests
 #      (PoCL's JIT and ASan do not mix, so OpenCL tests run in step 1 only);
 #   3. the libFuzzer targets for a bounded time (build-fuzz/, clang);
@@ -29,7 +30,7 @@ phase "tests (all but the Oclgrind pass)"
 phase "sanitizer build (ASan + UBSan), host-side tests"
 # -O1 -g1: sanitizer builds compile faster and still report file:line.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
+  -DCLPS_WERROR=ON -DCLPS_SANITIZE=ON -DCLPS_BUILD_BENCH=OFF -DCLPS_MPI=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
 # Only what the host tests need: their executables and the tools they run (device tests are not
 # run under ASan, so building them there would only cost CI time).
 host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
@@ -40,7 +41,7 @@ if ls tests/fuzz/fuzz_*.cpp >/dev/null 2>&1; then
   phase "fuzz targets (libFuzzer, bounded time)"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCLPS_FUZZ=ON \
-    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
+    -DCLPS_BUILD_BENCH=OFF -DCLPS_BUILD_TESTS=ON -DCLPS_MPI=OFF -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
   cmake --build build-fuzz -j"$jobs" --target $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
   (cd build-fuzz && ctest --output-on-failure -j"$jobs" -L fuzz)
 fi
