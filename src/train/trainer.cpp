@@ -1,6 +1,8 @@
 #include "clps/train/trainer.hpp"
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -192,6 +194,241 @@ std::string progressLine(const TrainerOptions& o, const RunState& r, double rate
   return line.str();
 }
 
+
+// One run of Trainer::run: the device step, the data stream, rank 0's validation set and log, and
+// the run's state, with the run's loop in until() and each of its parts named below.
+class TrainingRun {
+ public:
+  TrainingRun(cl::Context& ctx, const TrainerOptions& o, Communicator& comm)
+      : ctx_(ctx),
+        o_(o),
+        comm_(comm),
+        root_(comm.root()),
+        quiet_(o.quiet || !comm.root()),
+        checkpointPath_(outputFolder(o, comm.root()) / "checkpoint.safetensors"),
+        step_(ctx, o.model, o.data.sliceSize),
+        r_(startingState(o, step_)),
+        pipeline_(o.data, r_.nextBatch),
+        input_(ctx, step_.net().inputCount() * sizeof(float)),
+        normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),
+        params_(step_.net().deviceParameterCount()) {
+    if (root_) {
+      validation_.emplace(validationConfig(o.seed, o.data.maps, o.dataThreads), o.validationSamples);
+      csv_ = openLog(o.outDir / "log.csv", !o.resumeFrom.empty(), r_.steps);
+    }
+    firstStep_ = r_.steps;
+    start_ = Clock::now();
+  }
+
+  // Trains until a stop condition, a stop request or a failure, then validates and checkpoints.
+  TrainerResult until(const std::atomic<bool>* stop) {
+    if (root_ && r_.validation.empty()) {
+      const double err = validate();
+      if (!quiet_)
+        std::cerr << "validation before training: " << std::fixed << std::setprecision(2) << err
+                  << " deg mean angular error on " << validation_->size() << " samples\n";
+    }
+    TrainerResult result;
+    lastCheckpoint_ = lastLine_ = Clock::now();
+    window_ = LogWindow{};
+    while (!done()) {
+      const unsigned flags = agreedFlags(stop);
+      if (flags & kCheckpointDue) {
+        checkpoint();
+        lastCheckpoint_ = Clock::now();
+      }
+      if (flags & kStop) {
+        result.interrupted = true;
+        break;
+      }
+      if (flags & kTimeUp) break;
+      const double lr = o_.schedule.at(r_.samples);
+      const double loss = stepOfAllRanks(lr);
+      if (!std::isfinite(loss))
+        throw StoppedTogether("training diverged: the loss is " + std::to_string(loss) + " at step " +
+                              std::to_string(r_.steps + 1));
+      ++r_.steps;
+      r_.samples += o_.batch;
+      result.losses.push_back(loss);
+      result.lastLoss = loss;
+      window_.loss += loss, ++window_.steps, window_.samples += o_.batch;
+      validateAndLog(lr);
+    }
+    return finish(result);
+  }
+
+ private:
+  static constexpr unsigned kStop = 1, kTimeUp = 2, kCheckpointDue = 4;
+
+  static std::filesystem::path outputFolder(const TrainerOptions& o, bool root) {
+    if (root) {
+      std::error_code ec;
+      std::filesystem::create_directories(o.outDir, ec);
+      if (ec) throw clps::Error("cannot create the output folder " + o.outDir.string() + ": " + ec.message());
+    }
+    return o.outDir;
+  }
+
+  double elapsed() const { return r_.elapsedBefore + std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+  // Steps and samples are the same on every rank; time and signals are agreed on in agreedFlags.
+  bool done() const {
+    return (o_.maxSteps > 0 && r_.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r_.samples >= o_.maxSamples);
+  }
+
+  // Every rank stops, or checkpoints, at the same step: the flags are OR-ed over the ranks.
+  unsigned agreedFlags(const std::atomic<bool>* stop) {
+    unsigned flags = (stop && stop->load() ? kStop : 0) | (o_.maxSeconds > 0 && elapsed() >= o_.maxSeconds ? kTimeUp : 0);
+    if (root_ && std::chrono::duration<double>(Clock::now() - lastCheckpoint_).count() >= o_.checkpointEverySeconds)
+      flags |= kCheckpointDue;
+    return comm_.orAll(flags);
+  }
+
+  void save(const std::filesystem::path& path, bool withState) {
+    snapshot(o_, step_, r_, pipeline_.nextBatchIndex(), elapsed(), withState).save(path);
+  }
+
+  // best.safetensors: the weights of the lowest validation error so far (model selection on the
+  // synthetic validation set; after a resume, "so far" includes the history before it).
+  double validate() {
+    const double err = validation_->meanAngularError(ctx_, step_.net());
+    bool best = true;
+    for (const auto& v : r_.validation) best &= err < v.meanAngularError;
+    r_.validation.push_back({r_.steps, r_.samples, elapsed(), err});
+    if (best && r_.steps > 0) save(o_.outDir / "best.safetensors", false);
+    return err;
+  }
+
+  // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
+  // and, on request, the curves.
+  void saveAll() {
+    save(checkpointPath_, true);
+    save(o_.outDir / "model.safetensors", false);
+    if (o_.plot) plotCurves(o_.outDir / "curves.png", r_.lossCurve, r_.validation);
+  }
+
+  // A checkpoint of several ranks: first that they all hold the same weights (the same sums,
+  // applied in the same order, must give the same bytes; anything else is a bug to stop at).
+  void checkpoint() {
+    if (comm_.size() > 1 && !comm_.sameOnAll(weightsHash(step_.net().weights())))
+      throw StoppedTogether("the ranks' weights differ at step " + std::to_string(r_.steps) +
+                            " (they must stay identical); no checkpoint written");
+    if (root_) saveAll();
+  }
+
+  void uploadNextBatch() {
+    pipeline_.next(batch_);
+    input_.write(batch_.maps);
+    normals_.write(batch_.normals);
+  }
+
+  // One step of every rank: its slice's gradients, summed over the ranks in rank order with the
+  // slices' losses and a failure flag appended; each slice's loss and gradient are normalised by
+  // the slice, so the sums divided by the ranks are those of the global batch. A rank whose step
+  // fails joins the sum with its flag set, and no rank applies it: every rank stops after the
+  // last good step (rank 0 writes its checkpoint) instead of waiting for the failed one.
+  double stepOfAllRanks(double lr) {
+    if (comm_.size() == 1) {
+      uploadNextBatch();
+      step_.run(input_, normals_, static_cast<float>(lr));
+      return step_.lastLoss();
+    }
+    sums_.resize(params_ + 2);
+    std::string failure;
+    try {
+      uploadNextBatch();
+      step_.computeGradients(input_, normals_);
+      step_.net().deviceGradients().read(sums_.data(), params_ * sizeof(float));
+      sums_[params_] = step_.lastLoss();
+      sums_[params_ + 1] = 0;
+    } catch (const std::exception& e) {
+      failure = e.what();
+      std::fill(sums_.begin(), sums_.end(), 0.0f);
+      sums_[params_ + 1] = 1;
+    }
+    comm_.sumInRankOrder(sums_);
+    if (sums_[params_ + 1] > 0) stopAfterFailure(failure);
+    const float ranks = static_cast<float>(comm_.size());
+    for (size_t i = 0; i < params_; ++i) sums_[i] /= ranks;
+    step_.net().deviceGradients().write(sums_.data(), params_ * sizeof(float));
+    step_.applyGradients(static_cast<float>(lr));
+    return sums_[params_] / ranks;
+  }
+
+  // Some rank's step failed (this one's when `failure` is not empty): rank 0 writes the checkpoint
+  // of the last good step, and every rank stops with a message saying which.
+  [[noreturn]] void stopAfterFailure(const std::string& failure) {
+    const std::string at = " at step " + std::to_string(r_.steps + 1);
+    std::string saved;
+    if (root_) try {
+        saveAll();
+        saved = "; checkpoint of step " + std::to_string(r_.steps) + ": " + checkpointPath_.string();
+      } catch (const std::exception& e) {
+        saved = std::string("; no new checkpoint (") + e.what() + ")";
+      }
+    throw StoppedTogether("rank " + std::to_string(comm_.rank()) + " of " + std::to_string(comm_.size()) + ": " +
+                          (failure.empty() ? "stopped: another rank failed" + at + " (its message says why)"
+                                           : failure + at + "; every rank stopped") +
+                          saved);
+  }
+
+  // After a step: validation when due, a log row every logEverySteps (and with each validation),
+  // a progress line at most every 5 s. Rank 0 only.
+  void validateAndLog(double lr) {
+    if (!root_) return;
+    const bool validateNow = o_.validateEverySteps > 0 && r_.steps % o_.validateEverySteps == 0;
+    const double valErr = validateNow ? validate() : -1;
+    if (r_.steps % o_.logEverySteps != 0 && !validateNow) return;
+    const double rate = window_.samples / std::chrono::duration<double>(Clock::now() - window_.start).count();
+    const double meanLoss = window_.loss / window_.steps;
+    appendBounded(r_.lossCurve, r_.steps, meanLoss);
+    csv_ << r_.steps << ',' << r_.samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
+         << std::scientific << std::setprecision(4) << lr << ',' << meanLoss << ',' << std::fixed << std::setprecision(2)
+         << rate << ',';
+    if (valErr >= 0) csv_ << std::setprecision(3) << valErr;
+    csv_ << '\n' << std::flush;
+    if (!quiet_ && (validateNow || Clock::now() - lastLine_ > std::chrono::seconds(5))) {
+      lastLine_ = Clock::now();
+      std::cerr << progressLine(o_, r_, rate, meanLoss, lr, elapsed(), firstStep_) << std::endl;
+    }
+    window_ = LogWindow{};
+  }
+
+  // The end of a run: a last validation (unless interrupted, or just done), the checkpoint, the
+  // summary line.
+  TrainerResult finish(TrainerResult result) {
+    if (root_ && !result.interrupted && (r_.validation.empty() || r_.validation.back().step != r_.steps)) validate();
+    checkpoint();
+    result.steps = r_.steps;
+    result.samples = r_.samples;
+    result.seconds = elapsed();
+    result.validation = r_.validation;
+    if (!quiet_)
+      std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r_.steps << " (" << r_.samples
+                << " samples, " << hms(result.seconds) << "); checkpoint: " << checkpointPath_.string()
+                << (result.interrupted ? " (resume with --resume " + checkpointPath_.string() + ")" : "") << "\n";
+    return result;
+  }
+
+  cl::Context& ctx_;
+  const TrainerOptions& o_;
+  Communicator& comm_;
+  const bool root_, quiet_;
+  const std::filesystem::path checkpointPath_;
+  nn::TrainingStep step_;
+  RunState r_;
+  render::BatchPipeline pipeline_;
+  std::optional<ValidationSet> validation_;  // rank 0's
+  std::ofstream csv_;
+  cl::Buffer input_, normals_;
+  render::Batch batch_;
+  const size_t params_;
+  std::vector<float> sums_;  // the gradients, loss and failure flag summed over the ranks
+  int64_t firstStep_ = 0;
+  Clock::time_point start_, lastCheckpoint_, lastLine_;
+  LogWindow window_;
+};
+
 }  // namespace
 
 nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
@@ -260,180 +497,8 @@ Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
 }
 
 TrainerResult Trainer::run(const std::atomic<bool>* stop) {
-  namespace fs = std::filesystem;
-  Communicator& comm = *comm_;
-  const bool root = comm.root(), quiet = o_.quiet || !root;
-  const fs::path checkpointPath = o_.outDir / "checkpoint.safetensors";
-  if (root) {
-    std::error_code ec;
-    fs::create_directories(o_.outDir, ec);
-    if (ec) throw clps::Error("cannot create the output folder " + o_.outDir.string() + ": " + ec.message());
-  }
-
-  nn::TrainingStep step(ctx_, o_.model, o_.data.sliceSize);
-  RunState r = startingState(o_, step);
-  render::BatchPipeline pipeline(o_.data, r.nextBatch);
-  std::optional<ValidationSet> validation;  // rank 0's
-  std::ofstream csv;
-  if (root) {
-    validation.emplace(validationConfig(o_.seed, o_.data.maps, o_.dataThreads), o_.validationSamples);
-    csv = openLog(o_.outDir / "log.csv", !o_.resumeFrom.empty(), r.steps);
-  }
-
-  const auto start = Clock::now();
-  auto elapsed = [&] { return r.elapsedBefore + std::chrono::duration<double>(Clock::now() - start).count(); };
-  auto save = [&](const fs::path& path, bool withState) {
-    snapshot(o_, step, r, pipeline.nextBatchIndex(), elapsed(), withState).save(path);
-  };
-  // best.safetensors: the weights of the lowest validation error so far (model selection on the
-  // synthetic validation set; after a resume, "so far" includes the history before it).
-  auto validate = [&] {
-    const double err = validation->meanAngularError(ctx_, step.net());
-    bool best = true;
-    for (const auto& v : r.validation) best &= err < v.meanAngularError;
-    r.validation.push_back({r.steps, r.samples, elapsed(), err});
-    if (best && r.steps > 0) save(o_.outDir / "best.safetensors", false);
-    return err;
-  };
-  // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
-  // and, on request, the curves.
-  auto saveAll = [&] {
-    save(checkpointPath, true);
-    save(o_.outDir / "model.safetensors", false);
-    if (o_.plot) plotCurves(o_.outDir / "curves.png", r.lossCurve, r.validation);
-  };
-  // A checkpoint of several ranks: first that they all hold the same weights (the same sums,
-  // applied in the same order, must give the same bytes; anything else is a bug to stop at).
-  auto checkpoint = [&] {
-    if (comm.size() > 1 && !comm.sameOnAll(weightsHash(step.net().weights())))
-      throw StoppedTogether("the ranks' weights differ at step " + std::to_string(r.steps) +
-                            " (they must stay identical); no checkpoint written");
-    if (root) saveAll();
-  };
-
-  if (root && r.validation.empty()) {
-    const double err = validate();
-    if (!quiet) std::cerr << "validation before training: " << std::fixed << std::setprecision(2) << err << " deg mean angular error on "
-                             << validation->size() << " samples\n";
-  }
-
-  TrainerResult result;
-  cl::Buffer input(ctx_, step.net().inputCount() * sizeof(float));
-  cl::Buffer normals(ctx_, static_cast<size_t>(o_.data.sliceSize) * 3 * sizeof(float));
-  render::Batch batch;
-  auto lastCheckpoint = Clock::now(), lastLine = Clock::now();
-  LogWindow window;
-  const int64_t firstStep = r.steps;
-  // Steps and samples are the same on every rank; time and signals are agreed on below.
-  auto done = [&] { return (o_.maxSteps > 0 && r.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r.samples >= o_.maxSamples); };
-
-  // One step of every rank: its slice's gradients, summed over the ranks in rank order with the
-  // slices' losses and a failure flag appended; each slice's loss and gradient are normalised by
-  // the slice, so the sums divided by the ranks are those of the global batch. A rank whose step
-  // fails joins the sum with its flag set, and no rank applies it: every rank stops after the
-  // last good step (rank 0 writes its checkpoint) instead of waiting for the failed one.
-  const size_t params = step.net().deviceParameterCount();
-  std::vector<float> sums;
-  auto stepOfAllRanks = [&](double lr) -> double {
-    if (comm.size() == 1) {
-      pipeline.next(batch);
-      input.write(batch.maps);
-      normals.write(batch.normals);
-      step.run(input, normals, static_cast<float>(lr));
-      return step.lastLoss();
-    }
-    sums.resize(params + 2);
-    std::string failure;
-    try {
-      pipeline.next(batch);
-      input.write(batch.maps);
-      normals.write(batch.normals);
-      step.computeGradients(input, normals);
-      step.net().deviceGradients().read(sums.data(), params * sizeof(float));
-      sums[params] = step.lastLoss();
-      sums[params + 1] = 0;
-    } catch (const std::exception& e) {
-      failure = e.what();
-      std::fill(sums.begin(), sums.end(), 0.0f);
-      sums[params + 1] = 1;
-    }
-    comm.sumInRankOrder(sums);
-    const std::string at = " at step " + std::to_string(r.steps + 1);
-    if (sums[params + 1] > 0) {
-      std::string saved;
-      if (root) try {
-          saveAll();
-          saved = "; checkpoint of step " + std::to_string(r.steps) + ": " + checkpointPath.string();
-        } catch (const std::exception& e) {
-          saved = std::string("; no new checkpoint (") + e.what() + ")";
-        }
-      throw StoppedTogether("rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) + ": " +
-                            (failure.empty() ? "stopped: another rank failed" + at + " (its message says why)"
-                                             : failure + at + "; every rank stopped") + saved);
-    }
-    const float ranks = static_cast<float>(comm.size());
-    for (size_t i = 0; i < params; ++i) sums[i] /= ranks;
-    step.net().deviceGradients().write(sums.data(), params * sizeof(float));
-    step.applyGradients(static_cast<float>(lr));
-    return sums[params] / ranks;
-  };
-
-  constexpr unsigned kStop = 1, kTimeUp = 2, kCheckpointDue = 4;
-  while (!done()) {
-    // Every rank stops, or checkpoints, at the same step: the flags are OR-ed over the ranks.
-    unsigned flags = (stop && stop->load() ? kStop : 0) | (o_.maxSeconds > 0 && elapsed() >= o_.maxSeconds ? kTimeUp : 0);
-    if (root && std::chrono::duration<double>(Clock::now() - lastCheckpoint).count() >= o_.checkpointEverySeconds)
-      flags |= kCheckpointDue;
-    flags = comm.orAll(flags);
-    if (flags & kCheckpointDue) {
-      checkpoint();
-      lastCheckpoint = Clock::now();
-    }
-    if (flags & kStop) {
-      result.interrupted = true;
-      break;
-    }
-    if (flags & kTimeUp) break;
-    const double lr = o_.schedule.at(r.samples);
-    const double loss = stepOfAllRanks(lr);
-    if (!std::isfinite(loss))
-      throw StoppedTogether("training diverged: the loss is " + std::to_string(loss) + " at step " + std::to_string(r.steps + 1));
-    ++r.steps;
-    r.samples += o_.batch;
-    result.losses.push_back(loss);
-    result.lastLoss = loss;
-    window.loss += loss, ++window.steps, window.samples += o_.batch;
-
-    const bool validateNow = root && o_.validateEverySteps > 0 && r.steps % o_.validateEverySteps == 0;
-    const double valErr = validateNow ? validate() : -1;
-    if (root && (r.steps % o_.logEverySteps == 0 || validateNow)) {
-      const double rate = window.samples / std::chrono::duration<double>(Clock::now() - window.start).count();
-      const double meanLoss = window.loss / window.steps;
-      appendBounded(r.lossCurve, r.steps, meanLoss);
-      csv << r.steps << ',' << r.samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
-          << std::scientific << std::setprecision(4) << lr << ',' << meanLoss << ',' << std::fixed << std::setprecision(2)
-          << rate << ',';
-      if (valErr >= 0) csv << std::setprecision(3) << valErr;
-      csv << '\n' << std::flush;
-      if (!quiet && (validateNow || Clock::now() - lastLine > std::chrono::seconds(5))) {
-        lastLine = Clock::now();
-        std::cerr << progressLine(o_, r, rate, meanLoss, lr, elapsed(), firstStep) << std::endl;
-      }
-      window = LogWindow{};
-    }
-  }
-
-  if (root && !result.interrupted && (r.validation.empty() || r.validation.back().step != r.steps)) validate();
-  checkpoint();
-  result.steps = r.steps;
-  result.samples = r.samples;
-  result.seconds = elapsed();
-  result.validation = r.validation;
-  if (!quiet)
-    std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r.steps << " (" << r.samples
-              << " samples, " << hms(result.seconds) << "); checkpoint: " << checkpointPath.string()
-              << (result.interrupted ? " (resume with --resume " + checkpointPath.string() + ")" : "") << "\n";
-  return result;
+  TrainingRun run(ctx_, o_, *comm_);
+  return run.until(stop);
 }
 
 }  // namespace clps::train
