@@ -58,6 +58,10 @@ BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config
     throw clps::Error("pipeline: batch size, scenes per block, samples per scene, threads and blocks ahead must be >= 1");
   if (config_.maps.b % 2 == 0 || config_.maps.b < 1 || config_.maps.w < 2)
     throw clps::Error("pipeline: the patch side b must be odd and the map side w >= 2");
+  if (!config_.captured && config_.scenes.gridSize < SceneGenerator::kMinGridSize)
+    throw clps::Error("pipeline: the scene grid must be at least " + std::to_string(SceneGenerator::kMinGridSize) +
+                      " pixels a side (samples keep " + std::to_string(SceneGenerator::kMargin) +
+                      " from its border), got " + std::to_string(config_.scenes.gridSize));
   if (config_.sliceBegin < 0 || config_.sliceSize < 0 || config_.sliceBegin + sliceSize() > config_.batchSize)
     throw clps::Error("pipeline: the slice [" + std::to_string(config_.sliceBegin) + ", " +
                       std::to_string(config_.sliceBegin + sliceSize()) + ") is not inside the batch of " +

@@ -84,7 +84,7 @@ AugmentationDraw drawAugmentation(Rng& rng, const std::vector<Vec3>& lights, con
 
 TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : gen_(gen) {
   const int channels = gen.sampling.colour ? 3 : 1;
-  const int margin = 2 + static_cast<int>(std::ceil(2.0 * std::sqrt(2.0))) + 4;  // crop radius of b = 5 plus slack
+  const int margin = SceneGenerator::kMargin;
   // A scene whose view holds too little surface is drawn again (deterministically).
   for (int attempt = 0;; ++attempt) {
     Rng rng(hashSeed(sceneSeed, 0x5ce7e, attempt));

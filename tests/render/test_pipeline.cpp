@@ -207,4 +207,22 @@ TEST(Pipeline, RejectsBadConfigurations) {
   c = smallConfig();
   c.batchSize = 0;
   EXPECT_THROW(BatchPipeline{c}, clps::Error);
+  // A grid too small for the samples' margin is refused before any worker thread starts (it used
+  // to crash one); the smallest allowed grid renders.
+  for (int grid : {0, SceneGenerator::kMinGridSize - 1}) {
+    c = smallConfig();
+    c.scenes.gridSize = grid;
+    try {
+      BatchPipeline p{c};
+      ADD_FAILURE() << "grid " << grid << " accepted";
+    } catch (const clps::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("scene grid must be at least"), std::string::npos) << e.what();
+    }
+  }
+  c = smallConfig();
+  c.scenes.gridSize = SceneGenerator::kMinGridSize;
+  BatchPipeline smallest{c};
+  Batch b;
+  smallest.next(b);
+  EXPECT_EQ(b.normals.size(), size_t(3) * c.batchSize);
 }

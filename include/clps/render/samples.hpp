@@ -69,7 +69,11 @@ std::vector<int> spreadLights(const std::vector<Vec3>& lights, const std::vector
 // The capture-like recipe: exposures that leave dark pixels a handful of grey levels, 8-bit half
 // the time, light intensities spread as real rigs' are, dark and painted albedos, concavities.
 struct SceneGenerator {
-  int gridSize = 64;                      // scene grid, pixels (samples keep a margin from its border)
+  // Samples keep this many pixels from the grid's border: a 5 x 5 patch's crop radius after any
+  // rotation, plus slack; so a grid needs at least kMinGridSize pixels a side.
+  static constexpr int kMargin = 2 + 3 + 4;  // 2 + ceil(2 sqrt 2) + 4
+  static constexpr int kMinGridSize = 2 * kMargin + 1;
+  int gridSize = 64;                      // scene grid, pixels (>= kMinGridSize)
   int minLights = 1000, maxLights = 1300;  // per scene, uniform over the hemisphere
   double lightJitterDegrees = 2;           // CyclesPS-style jitter of the uniform pattern
   // Light intensities: log-uniform in [R^-1/2, R^1/2], the ratio R drawn log-uniformly in
