@@ -15,6 +15,7 @@
 #include "clps/train/mpi_world.hpp"
 #include "clps/train/trainer.hpp"
 #include "support/harness.hpp"
+#include "support/training.hpp"
 
 using namespace clps;
 namespace fs = std::filesystem;
@@ -40,25 +41,9 @@ struct SharedDir {
 };
 
 train::TrainerOptions smallOptions(const fs::path& out, train::Communicator* comm) {
-  train::TrainerOptions o;
-  o.model.w = 16;
-  o.model.f = 4;
-  o.batch = 4;
-  o.seed = 11;
+  train::TrainerOptions o = clps::testing::smallTrainerOptions(out);
   o.dataThreads = 1;
-  o.validationSamples = 8;
   o.validateEverySteps = 0;
-  o.logEverySteps = 1;
-  o.checkpointEverySeconds = 1e9;
-  o.quiet = true;
-  o.outDir = out;
-  o.data.scenes.gridSize = 24;
-  o.data.scenes.minLights = 120;
-  o.data.scenes.maxLights = 160;
-  o.data.augmentation.minLights = 20;
-  o.data.augmentation.maxLights = 100;
-  o.data.scenesPerBlock = 2;
-  o.data.samplesPerScene = 4;
   o.communicator = comm;
   return o;
 }

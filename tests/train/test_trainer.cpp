@@ -13,6 +13,7 @@
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
 #include "support/harness.hpp"
+#include "support/training.hpp"
 
 using namespace clps;
 namespace fs = std::filesystem;
@@ -28,29 +29,7 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-train::TrainerOptions smallOptions(const fs::path& out) {
-  train::TrainerOptions o;
-  o.model.w = 16;
-  o.model.f = 4;
-  o.batch = 4;
-  o.seed = 11;
-  o.dataThreads = 2;
-  o.validationSamples = 8;
-  o.validateEverySteps = 2;
-  o.logEverySteps = 1;
-  o.checkpointEverySeconds = 1e9;
-  o.quiet = true;
-  o.outDir = out;
-  // Small scenes with few lights keep the renderer quick.
-  o.data.scenes.gridSize = 24;
-  o.data.scenes.minLights = 120;
-  o.data.scenes.maxLights = 160;
-  o.data.augmentation.minLights = 20;
-  o.data.augmentation.maxLights = 100;
-  o.data.scenesPerBlock = 2;
-  o.data.samplesPerScene = 4;
-  return o;
-}
+train::TrainerOptions smallOptions(const fs::path& out) { return clps::testing::smallTrainerOptions(out); }
 
 }  // namespace
 
