@@ -1,6 +1,9 @@
 // clps-bench infer: pixels/s of normal estimation with the network over a whole object (a
 // DiLiGenT-layout folder), fully-convolutional and per-patch, at the given K_test values, with the
-// process's peak memory. The weights are Glorot-initialised: speed does not depend on them.
+// process's peak memory, the FMA peak measured in the same run and the fraction of it reached
+// (FLOP: ModelConfig::macsPerPixelFullyConvolutional per pixel and rotation); --profile adds a
+// second, profiled run per K_test with the time of each stage and of each U-Net layer. The
+// weights are Glorot-initialised: speed does not depend on them.
 #include <sys/resource.h>
 
 #include <iostream>
@@ -18,6 +21,7 @@ struct InferOptions {
   std::vector<int> rotations{1, 12};
   int tile = 24;
   bool perPatch = true;
+  bool profile = false;
   int perPatchPixels = 2048;  // per-patch runs on a subset of the mask (it is slow): the rate is what counts
   nn::ModelConfig config;
 };
@@ -40,6 +44,13 @@ int runInfer(const InferOptions& o) {
   model.weights = nn::glorotUniformInit(o.config, 1);
   const size_t pixels = data.maskedPixels();
 
+  const Peak peak = measurePeak(ctx, 0.5);
+  const double flopPerPixelRotation = 2 * o.config.macsPerPixelFullyConvolutional();
+  auto stagesJson = [](const std::vector<nn::StepTimer::StepTime>& times, double total) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& t : times) list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
+    return list;
+  };
   nlohmann::json runs = nlohmann::json::array();
   for (int k : o.rotations) {
     infer::UNet4dOptions fc;
@@ -47,14 +58,29 @@ int runInfer(const InferOptions& o) {
     fc.tile = o.tile;
     infer::EstimateTiming t;
     infer::UNet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
-    runs.push_back({{"path", "fully_convolutional"},
-                    {"k_test", k},
-                    {"seconds", t.seconds},
-                    {"pixels", pixels},
-                    {"pixels_per_s", pixels / t.seconds},
-                    {"network_pixels_evaluated", t.networkPixels},
-                    {"peak_rss_mib_so_far", peakRssMiB()}});
+    const double gflops = flopPerPixelRotation * pixels * k / t.seconds * 1e-9;
+    nlohmann::json run{{"path", "fully_convolutional"},
+                       {"k_test", k},
+                       {"seconds", t.seconds},
+                       {"rotation_seconds", t.rotationSeconds},
+                       {"pixels", pixels},
+                       {"pixels_per_s", pixels / t.seconds},
+                       {"network_pixels_evaluated", t.networkPixels},
+                       {"front_pixels_evaluated", t.frontPixels},
+                       {"flop_per_pixel_rotation", flopPerPixelRotation},
+                       {"gflops", gflops},
+                       {"fraction_of_fma_peak", gflops / peak.deviceFmaGflops},
+                       {"peak_rss_mib_so_far", peakRssMiB()}};
     std::cerr << "fully-convolutional K=" << k << ": " << t.seconds << " s\n";
+    if (o.profile) {  // a second run: profiling waits between stages, so it is timed apart
+      fc.profileStages = true;
+      infer::EstimateTiming p;
+      infer::UNet4dEstimator(ctx, model, fc).estimate(data, {}, &p);
+      run["profiled_seconds"] = p.seconds;
+      run["stages"] = stagesJson(p.stages, p.seconds);
+      run["unet_layers"] = stagesJson(p.unetLayers, p.seconds);
+    }
+    runs.push_back(run);
   }
   if (o.perPatch) {
     // A subset of the mask (every n-th masked pixel) keeps this affordable; rate = pixels / time.
@@ -77,6 +103,7 @@ int runInfer(const InferOptions& o) {
   }
   nlohmann::json j{{"benchmark", "infer"},
                    {"device", deviceJson(choice.device)},
+                   {"peak", peak.toJson()},
                    {"object", o.folder},
                    {"masked_pixels", pixels},
                    {"lights", data.numLights()},
@@ -100,6 +127,8 @@ CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole o
                      sub.add_option("--tile", o->tile, "fully-convolutional tile side");
                      sub.add_option("--per-patch-pixels", o->perPatchPixels, "pixels for the per-patch rate");
                      sub.add_flag("!--no-per-patch", o->perPatch, "skip the per-patch measurement");
+                     sub.add_flag("--profile", o->profile, "add a profiled run per K_test: seconds per stage and per U-Net layer");
+                     sub.add_option("--w", o->config.w, "observation-map size");
                      return [o] { return runInfer(*o); };
                    });
 

@@ -238,13 +238,15 @@ RotationPlan planRotation(const ps::PhotometricData& data, const std::vector<std
 // full batch of T * T, and on the rest at the end of a rotation (flush).
 class GatheredUnet {
  public:
-  GatheredUnet(cl::Context& ctx, nn::UNet4d& net, nn::HeatmapDecoding decoding, EstimateTiming& timing)
+  GatheredUnet(cl::Context& ctx, nn::UNet4d& net, nn::HeatmapDecoding decoding, EstimateTiming& timing,
+               nn::StepTimer& stages)
       : net_(net),
         rowBytes_(static_cast<size_t>(net.config().w) * net.config().w * net.config().f * sizeof(float)),
         decoder_(ctx, net.batch(), net.config().w, decoding),
         gathered_(ctx, net.inputCount() * sizeof(float)),
         predicted_(ctx, static_cast<size_t>(net.batch()) * 3 * sizeof(float)),
-        timing_(timing) {
+        timing_(timing),
+        stages_(stages) {
     gathered_.fillZero();  // a rotation's last batch is not full: its unused rows stay finite
     gatheredAt_.reserve(net.batch());
   }
@@ -263,8 +265,10 @@ class GatheredUnet {
         int runEnd = x;
         while (runEnd < xEnd && p.needed[gridRow + runEnd] && gatheredAt_.size() + (runEnd - x) < batch) ++runEnd;
         // Same in-order queue: the copy completes before the next tile overwrites `features`.
-        gathered_.copyFrom(features, (runEnd - x) * rowBytes, (static_cast<size_t>(y) * T + x) * rowBytes,
-                           gatheredAt_.size() * rowBytes);
+        stages_.run("gather", "", [&] {
+          gathered_.copyFrom(features, (runEnd - x) * rowBytes, (static_cast<size_t>(y) * T + x) * rowBytes,
+                             gatheredAt_.size() * rowBytes);
+        });
         for (int i = x; i < runEnd; ++i) gatheredAt_.push_back(gridRow + i);
         if (gatheredAt_.size() == batch) flush(grid);
         x = runEnd;
@@ -274,9 +278,10 @@ class GatheredUnet {
   // Runs the U-Net on the rows gathered so far.
   void flush(std::vector<float>& grid) {
     if (gatheredAt_.empty()) return;
-    net_.forward(gathered_);
-    decoder_.decode(net_.heatmap(), predicted_);
-    const auto out = predicted_.read<float>(gatheredAt_.size() * 3);
+    stages_.run("U-Net", "", [&] { net_.forward(gathered_); });
+    stages_.run("decode", "", [&] { decoder_.decode(net_.heatmap(), predicted_); });
+    std::vector<float> out;
+    stages_.run("read predictions", "", [&] { out = predicted_.read<float>(gatheredAt_.size() * 3); });
     for (size_t i = 0; i < gatheredAt_.size(); ++i) std::copy_n(&out[3 * i], 3, &grid[3 * gatheredAt_[i]]);
     timing_.networkPixels += static_cast<long long>(net_.batch());
     gatheredAt_.clear();
@@ -289,6 +294,7 @@ class GatheredUnet {
   cl::Buffer gathered_, predicted_;
   std::vector<size_t> gatheredAt_;  // grid index of each gathered row
   EstimateTiming& timing_;
+  nn::StepTimer& stages_;
 };
 
 // Each pixel's prediction under plan p: bilinear interpolation of the grid's normals at its
@@ -333,30 +339,45 @@ void UNet4dEstimator::fullyConvolutional(const ps::PhotometricData& data, Ensemb
   // The 4D front over one tile, on the network's weights: [inSide][inSide][w][w] -> [T][T][w][w][f].
   nn::Front4d front(ctx_, cfg, 1, inSide, false, net.layerParams());
   cl::Buffer tileMaps(ctx_, front.inputCount() * sizeof(float));
-  GatheredUnet unet(ctx_, net, o_.decoding, timing);
+  nn::StepTimer stages(ctx_);
+  stages.reset(o_.profileStages);
+  net.setProfiling(o_.profileStages);
+  GatheredUnet unet(ctx_, net, o_.decoding, timing, stages);
 
   // An integer centre keeps rotations by multiples of 90 degrees exact index permutations.
   const double cr = std::floor((data.height - 1) / 2.0), cc = std::floor((data.width - 1) / 2.0);
   std::vector<RotationPlan> plans;
   size_t totalTiles = 0, done = 0;  // counted first for the progress line
+  std::vector<double> planSeconds;
   for (const auto& angle : e.angles) {
-    plans.push_back(planRotation(data, pixels, angle.rot, cr, cc, T));
+    const auto t0 = std::chrono::steady_clock::now();
+    stages.run("plan rotation (host)", "", [&] { plans.push_back(planRotation(data, pixels, angle.rot, cr, cc, T)); });
+    planSeconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     totalTiles += plans.back().tiles.size();
   }
   for (size_t a = 0; a < plans.size(); ++a) {
+    const auto t0 = std::chrono::steady_clock::now();
     const RotationPlan& p = plans[a];
-    maps.setLights(p.rot);
     std::vector<float> grid(static_cast<size_t>(p.gh) * p.gw * 3, 0.0f);
+    stages.run("observation maps", "", [&] { maps.setLights(p.rot); });
     for (const auto& [ty, tx] : p.tiles) {
-      maps.tile(p.y0 + ty - pairs, p.x0 + tx - pairs, inSide, inSide, cr, cc, p.rot, tileMaps);
-      front.forward(tileMaps);
+      stages.run("observation maps", "",
+                 [&] { maps.tile(p.y0 + ty - pairs, p.x0 + tx - pairs, inSide, inSide, cr, cc, p.rot, tileMaps); });
+      front.forward(tileMaps, &stages);
       unet.addTile(front.output(), p, ty, tx, T, grid);
       if (progress) progress(++done, totalTiles);
     }
     unet.flush(grid);
-    addInterpolated(p, grid, pixels, cr, cc, data.width, a,
-                    [&](size_t angle, size_t px, const float* n) { e.add(angle, px, n); });
+    stages.run("interpolate and blend (host)", "", [&] {
+      addInterpolated(p, grid, pixels, cr, cc, data.width, a,
+                      [&](size_t angle, size_t px, const float* n) { e.add(angle, px, n); });
+    });
+    timing.frontPixels += static_cast<long long>(p.tiles.size()) * T * T;
+    timing.rotationSeconds.push_back(planSeconds[a] +
+                                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
+  timing.stages = stages.times();
+  timing.unetLayers = net.stepTimes();
 }
 
 }  // namespace clps::infer

@@ -126,6 +126,15 @@ double ModelConfig::macs4dPerSample() const {
   return s;
 }
 
+double ModelConfig::macsPerPixelFullyConvolutional() const {
+  double s = 0;
+  for (const auto& l : layers()) {
+    const bool is4d = l.kind == LayerKind::PhotometricConv || l.kind == LayerKind::SpatialConv;
+    s += is4d ? static_cast<double>(l.weightCount()) * l.outSize * l.outSize : l.macsPerSample();
+  }
+  return s;
+}
+
 nlohmann::json ModelConfig::toJson() const {
   return {{"w", w}, {"b", b}, {"f", f}, {"levels", levels}, {"convs_per_level", convsPerLevel}};
 }

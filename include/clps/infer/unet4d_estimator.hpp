@@ -24,6 +24,7 @@
 
 #include "clps/nn/heatmap.hpp"
 #include "clps/nn/model_file.hpp"
+#include "clps/nn/unet4d.hpp"
 #include "clps/ps/observation_map.hpp"
 #include "clps/runtime/context.hpp"
 
@@ -41,6 +42,9 @@ struct UNet4dOptions {
   int pixelStride = 1;     // estimate only masked pixels whose row and column are multiples of it
                            // (evaluation on a regular subset; neighbours still feed the patches)
   nn::HeatmapDecoding decoding = nn::kDefaultInferenceDecoding;  // nn/heatmap.hpp
+  // Fully-convolutional: time each stage (EstimateTiming::stages). Every timed stage waits for the
+  // queue before and after, so a profiled run is slower than an unprofiled one.
+  bool profileStages = false;
 };
 
 // Whether pixel (row, col) is estimated under `stride` (UNet4dOptions::pixelStride).
@@ -49,6 +53,12 @@ inline bool onPixelGrid(int row, int col, int stride) { return row % stride == 0
 struct EstimateTiming {
   double seconds = 0;
   long long networkPixels = 0;  // pixels (x rotations) the U-Net evaluated, padding included
+  long long frontPixels = 0;    // fully-convolutional: tile pixels (x rotations) the 4D front evaluated
+  std::vector<double> rotationSeconds;  // wall time of each distinct rotation, in increasing angle
+  // UNet4dOptions::profileStages: seconds per stage, summed over tiles and rotations, in the order
+  // first run: "plan rotation (host)", "observation maps", each 4D front layer, "gather", "U-Net",
+  // "decode", "read predictions", "interpolate and blend (host)"; and the U-Net's per-layer split.
+  std::vector<nn::StepTimer::StepTime> stages, unetLayers;
 };
 
 class UNet4dEstimator {

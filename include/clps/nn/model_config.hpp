@@ -52,6 +52,9 @@ struct ModelConfig {
   size_t parameterCount() const;
   double macsPerSample() const;            // per sample evaluated alone
   double macs4dPerSample() const;          // the separable 4D part only
+  // Per pixel evaluated fully-convolutionally: each 4D layer once per position of the pixel grid
+  // (neighbours share it; a tile's halo not counted) plus one U-Net evaluation.
+  double macsPerPixelFullyConvolutional() const;
 
   nlohmann::json toJson() const;
   static ModelConfig fromJson(const nlohmann::json& j);  // throws clps::Error on missing/bad fields

@@ -44,7 +44,7 @@ class StepTimer {
   template <class Step>
   void run(const std::string& name, const char* pass, Step&& step) {
     if (!on_) return step();
-    timed(name + " " + pass, step);
+    timed(*pass ? name + " " + pass : name, step);
   }
   const std::vector<StepTime>& times() const { return times_; }
 
