@@ -155,15 +155,36 @@ namespace {
 
 using detail::ConvForwardTiling;
 
-// About conv2d.accumulators vector accumulators per work-item.
+// About conv2d.accumulators vector accumulators per work-item: CONV_PX pixels of a row, CONV_STEP
+// apart, times CONV_NB images (at most conv2d.max_images: each holds a row pointer, and 16 spilled
+// them on a 4 x 4 bottleneck, a fifth of the FMA rate of the 8 x 8 layers). Chosen in order:
+//  1. the least work: pixels computed per row x (1 + 1 / accumulators). A row's last tile,
+//     shifted back to end at its last pixel, recomputes pixels of the tile before it (10 pixels
+//     3 apart on rows of 32 computed 60), and an item's 3 weight loads per input channel and
+//     kernel row are spread over its accumulators;
+//  2. CONV_STEP = 3, disjoint input windows (kernels/conv2d.cl);
+//  3. with CONV_STEP = 3 the most images, with CONV_STEP = 1 the longest run of pixels, whose
+//     neighbours share input values (both measured on the U-Net's layers at w = 48 and 32 on a
+//     Zen 3, docs/measurements/2026-12-18-amd-epyc-issue23.md).
 ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, int channelsOut) {
-  const int accumulators = ctx.params().conv2d.accumulators;
-  ConvForwardTiling t;
-  t.vec = detail::channelVector(ctx, channelsOut);
-  t.step = (s.kernel == 3 && s.w >= 3) ? 3 : 1;
-  t.px = std::max(1, std::min(s.w / t.step, accumulators));
-  t.nb = std::max(1, std::min(accumulators / t.px, s.n));
-  return t;
+  const auto& p = ctx.params().conv2d;
+  ConvForwardTiling best;
+  best.vec = detail::channelVector(ctx, channelsOut);
+  double bestWork = 0;
+  for (int step : {3, 1}) {
+    if (step == 3 && !(s.kernel == 3 && s.w >= 3)) continue;
+    const int maxPx = std::min(s.w / step, p.accumulators);
+    for (int i = 0; i < maxPx; ++i) {
+      const int px = step == 3 ? i + 1 : maxPx - i;  // rule 3: the order of equal candidates
+      const int span = step * px, nb = std::max(1, std::min({p.accumulators / px, s.n, p.maxImages}));
+      const double work = double(detail::divUp(s.w, span)) * span * (1.0 + 1.0 / (px * nb));
+      if (bestWork == 0 || work < bestWork * (1 - 1e-9)) {
+        bestWork = work;
+        best.step = step, best.px = px, best.nb = nb;
+      }
+    }
+  }
+  return best;
 }
 
 std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu, int channelsIn) {

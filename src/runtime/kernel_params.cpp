@@ -80,6 +80,7 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.local", p.conv2d.local);
   f("conv2d.min_groups", p.conv2d.minGroups);
   f("conv2d.accumulators", p.conv2d.accumulators);
+  f("conv2d.max_images", p.conv2d.maxImages);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators);
   f("conv2d.grad_min_items", p.conv2d.gradMinItems);
   f("conv2d.grad_chunk_bytes", p.conv2d.gradChunkBytes);
