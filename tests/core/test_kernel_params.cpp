@@ -4,29 +4,20 @@
 // checked before every launch and allocation with the kernel or the limit named.
 // CLPS_TEST_LABEL_DEVICE
 #include <cstdlib>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "clps/runtime/context.hpp"
 #include "clps/runtime/error.hpp"
 #include "clps/runtime/kernel_params.hpp"
+#include "support/errors.hpp"
 #include "support/harness.hpp"
 
 using namespace clps;
+using clps::testing::expectErrorContaining;
 using clps::testing::testContext;
 
 namespace {
-
-// What a test expects in an error message.
-void expectThrowContaining(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::exception& e) {
-    for (const auto& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
-  }
-}
 
 // An environment variable set for one scope.
 struct ScopedEnv {
@@ -114,12 +105,12 @@ TEST(DeviceTable, OverridesApplyByNameAndAreChecked) {
   EXPECT_EQ(p.conv4d.maxVector, 8);
   EXPECT_EQ(p.spatial.columnsPerItem, 4);
   EXPECT_EQ(p.photometric.cellsPerItem, cl::deviceTableRow(cl::DeviceClass::Cpu).params.photometric.cellsPerItem);
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "conv2d.tile=4"); }, {"CLPS_KERNEL_PARAMS", "conv2d.tile"});
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "conv4d.max_vector=6"); }, {"conv4d.max_vector", "4, 8 or 16"});
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "conv2d.local=0"); }, {"conv2d.local", "1..4096"});
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "elementwise.loss_reduce_group=48"); }, {"power of two"});
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "conv2d.local=3x"); }, {"conv2d.local", "not an integer"});
-  expectThrowContaining([&] { cl::kernelParamsFor(d, "conv2d.local"); }, {"family.name=value"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.tile=4"); }, {"CLPS_KERNEL_PARAMS", "conv2d.tile"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv4d.max_vector=6"); }, {"conv4d.max_vector", "4, 8 or 16"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.local=0"); }, {"conv2d.local", "1..4096"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "elementwise.loss_reduce_group=48"); }, {"power of two"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.local=3x"); }, {"conv2d.local", "not an integer"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.local"); }, {"family.name=value"});
 }
 
 TEST(DeviceTable, ForcedClassReplacesTheClassAndLowersTheLimits) {
@@ -133,7 +124,7 @@ TEST(DeviceTable, ForcedClassReplacesTheClassAndLowersTheLimits) {
   EXPECT_LE(nvidia.maxWorkGroupSize, 1024u);
   EXPECT_LE(nvidia.localMemBytes, 48u * 1024);
   for (size_t s : nvidia.maxWorkItemSizes) EXPECT_LE(s, 1024u);
-  expectThrowContaining([&] { cl::applyForcedClass(real, "tpu"); }, {"tpu", "CLPS_DEVICE_CLASS", "nvidia-gpu"});
+  expectErrorContaining([&] { cl::applyForcedClass(real, "tpu"); }, {"tpu", "CLPS_DEVICE_CLASS", "nvidia-gpu"});
 }
 
 TEST(DeviceTable, ContextTakesTheForcedClassAndOverridesFromTheEnvironment) {
@@ -151,7 +142,7 @@ TEST(DeviceLimits, BufferBeyondTheLargestAllocationNamesTheLimit) {
   d.maxAllocBytes = 1 << 20;
   cl::Context ctx(d);
   EXPECT_NO_THROW(cl::Buffer(ctx, 1 << 20));
-  expectThrowContaining([&] { cl::Buffer(ctx, (1 << 20) + 4); }, {"1048580 bytes", "CL_DEVICE_MAX_MEM_ALLOC_SIZE", "1 MiB"});
+  expectErrorContaining([&] { cl::Buffer(ctx, (1 << 20) + 4); }, {"1048580 bytes", "CL_DEVICE_MAX_MEM_ALLOC_SIZE", "1 MiB"});
 }
 
 TEST(DeviceLimits, LaunchBeyondTheLocalMemoryNamesTheKernelAndTheLimit) {
@@ -163,7 +154,7 @@ TEST(DeviceLimits, LaunchBeyondTheLocalMemoryNamesTheKernelAndTheLimit) {
   d.localMemBytes = used - 4;
   cl::Context tight(d);
   cl::Kernel reduce = tight.kernel("heatmap_loss", "heatmap_mse_reduce", "-DLOSS_WG=64");
-  expectThrowContaining([&] { cl::launch(tight, reduce, 64, 64); },
+  expectErrorContaining([&] { cl::launch(tight, reduce, 64, 64); },
                         {"heatmap_mse_reduce", std::to_string(used) + " bytes of local memory", "CL_DEVICE_LOCAL_MEM_SIZE"});
 }
 
@@ -172,5 +163,5 @@ TEST(DeviceLimits, LaunchBeyondTheWorkGroupLimitNamesTheKernelAndTheLimit) {
   d.maxWorkGroupSize = 16;
   cl::Context ctx(d);
   cl::Kernel k = ctx.kernel("activation", "relu_forward");
-  expectThrowContaining([&] { cl::launch(ctx, k, 64, 32); }, {"relu_forward", "outside 1..16", "CL_DEVICE_MAX_WORK_GROUP_SIZE"});
+  expectErrorContaining([&] { cl::launch(ctx, k, 64, 32); }, {"relu_forward", "outside 1..16", "CL_DEVICE_MAX_WORK_GROUP_SIZE"});
 }

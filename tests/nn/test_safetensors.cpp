@@ -11,8 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "clps/runtime/error.hpp"
+#include "support/errors.hpp"
 
 using namespace clps;
 using namespace clps::nn;
@@ -30,16 +33,11 @@ std::string rawFile(const std::string& header, const std::string& data) {
   return out + header + data;
 }
 
-// Expects parse() to throw clps::Error whose message contains every fragment.
+// Expects parse() to throw clps::Error naming the file and containing every fragment.
 void expectError(const std::string& bytes, std::initializer_list<std::string> fragments) {
-  try {
-    SafetensorsFile::parse(bytes, "bad.safetensors");
-    ADD_FAILURE() << "no error for a corrupt file; expected one mentioning " << *fragments.begin();
-  } catch (const clps::Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("bad.safetensors"), std::string::npos) << what;
-    for (const auto& f : fragments) EXPECT_NE(what.find(f), std::string::npos) << "missing \"" << f << "\" in: " << what;
-  }
+  std::vector<std::string> parts = {"bad.safetensors"};
+  parts.insert(parts.end(), fragments);
+  clps::testing::expectErrorContaining([&] { SafetensorsFile::parse(bytes, "bad.safetensors"); }, parts);
 }
 
 fs::path tempPath(const std::string& name) {

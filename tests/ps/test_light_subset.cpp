@@ -4,25 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/light_subset.hpp"
+#include "support/errors.hpp"
 
 using namespace clps::ps;
+using clps::testing::expectErrorContaining;
 
 namespace {
-
-void expectError(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no error";
-  } catch (const clps::Error& e) {
-    for (const auto& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what() << " / " << p;
-  }
-}
 
 std::vector<float> direction(double tiltDeg, double azimuthDeg) {
   const double t = tiltDeg * M_PI / 180, a = azimuthDeg * M_PI / 180;
@@ -83,7 +75,7 @@ TEST(LightSubset, RejectsBadSpecsNamingTheOption) {
   };
   for (const auto& [spec, why] : cases) {
     SCOPED_TRACE(spec);
-    expectError([&] { parseLightSubset(spec); }, {"--light-subset '" + spec + "'", why});
+    expectErrorContaining([&] { parseLightSubset(spec); }, {"--light-subset '" + spec + "'", why});
   }
 }
 
@@ -117,10 +109,10 @@ TEST(LightSubset, ChoosesTheFirstNAndListedImagesAfterDroppedOnes) {
   // As after --drop-first 3 of a 12-image folder: images 4..12 are loaded.
   d.imageNumbers = {4, 5, 6, 7, 8, 9, 10, 11, 12};
   EXPECT_EQ(chooseLights(parseLightSubset("12,4,7"), d), (std::vector<int>{0, 3, 8}));
-  expectError([&] { chooseLights(parseLightSubset("3,4,5"), d); }, {"obj", "image 3 is not loaded", "dropped"});
-  expectError([&] { chooseLights(parseLightSubset("4,5,13"), d); }, {"image 13 is not loaded"});
-  expectError([&] { chooseLights(parseLightSubset("first:10"), d); }, {"obj", "first:10 asks for 10 lights; 9 are loaded"});
-  expectError([&] { chooseLights(parseLightSubset("even:10"), d); }, {"even:10 asks for 10 lights; 9 are loaded"});
+  expectErrorContaining([&] { chooseLights(parseLightSubset("3,4,5"), d); }, {"obj", "image 3 is not loaded", "dropped"});
+  expectErrorContaining([&] { chooseLights(parseLightSubset("4,5,13"), d); }, {"image 13 is not loaded"});
+  expectErrorContaining([&] { chooseLights(parseLightSubset("first:10"), d); }, {"obj", "first:10 asks for 10 lights; 9 are loaded"});
+  expectErrorContaining([&] { chooseLights(parseLightSubset("even:10"), d); }, {"even:10 asks for 10 lights; 9 are loaded"});
   EXPECT_THROW(chooseLights(parseLightSubset("even:10"), d), InputError);  // bad input, as a bad file
 }
 
