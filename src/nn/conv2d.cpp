@@ -51,7 +51,7 @@ namespace detail {
 
 // The widest vector of the device table's conv2d.max_vector that the channels fill (on CPUs the
 // native width: 16-lane vectors on AVX2 take two registers each and the accumulator tiles spill,
-// 1.20x over the U-Net's 78 3x3 passes on a Zen 3, docs/kernels.md).
+// 1.20x over the U-Net's 78 3x3 passes on a Zen 3, docs/measurements/2026-12-17-amd-epyc.md).
 ChannelVector channelVector(const cl::Context& ctx, int channels) {
   const int widest = ctx.params().conv2d.maxVector;
   int width = 4;
