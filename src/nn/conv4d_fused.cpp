@@ -45,13 +45,13 @@ FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shap
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
                          d("FU_COUT", s.cout) + d("FU_R", tiles(ctx).cellsPerItem) + d("FU_RELU", s.relu ? 1 : 0);
   if (s.cin == 1) {  // the pair as one 4D convolution with combined weights, vectors over cout
-    vec_ = detail::conv4dVectorWidth(ctx, s.cout);
+    vec_ = detail::conv4dVectorWidth(ctx.params().fused.maxVector, s.cout);
     combine_ = ctx.kernel("conv4d_fused", "conv4d_first_combine_weights", fu + d("FU_VEC", vec_));
     fused_ = ctx.kernel("conv4d_fused", "conv4d_first_forward", fu + d("FU_VEC", vec_));
     combined_ = cl::Buffer(ctx, kCombinedTaps * detail::paddedChannels(s.cout, vec_) * sizeof(float));
     return;
   }
-  vec_ = detail::conv4dVectorWidth(ctx, std::max(s.f, s.cout));
+  vec_ = detail::conv4dVectorWidth(ctx.params().fused.maxVector, std::max(s.f, s.cout));
   columnsPerItem_ = std::min(s.bw - 2, tiles(ctx).maxColumnsPerItem);
   packPhotometric_ = ctx.kernel("photometric_conv", "photometric_pack_forward",
                                 d("PC_W", s.w) + d("PC_CIN", s.cin) + d("PC_COUT", s.f) + d("PC_VEC", vec_));
@@ -104,7 +104,7 @@ FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) :
   if (s.cin != 1)
     throw clps::Error("FirstConv4dBackward: cin must be 1 (the network's input), got " + std::to_string(s.cin));
   // The correlations vectorise over cout (dy's channels).
-  coutVec_ = detail::conv4dVectorWidth(ctx, s.cout);
+  coutVec_ = detail::conv4dVectorWidth(ctx.params().fused.backwardMaxVector, s.cout);
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", 1) + d("FU_F", s.f) +
                          d("FU_COUT", s.cout) + d("FU_VEC", coutVec_);
   correlate_ = ctx.kernel("conv4d_fused", "conv4d_first_grad_correlations", fu);

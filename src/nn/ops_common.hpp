@@ -78,12 +78,9 @@ void requirePassBuffers(ConvPass pass, const Shape& s, const cl::Buffer& first, 
       requireFloats(*buffers[i], floats[i], std::string(op) + " " + convPassName(pass), names[i]);
 }
 
-// The 4D convolutions' channel vectors: the smallest of 4, 8, 16 lanes that holds c, else 16
-// (several vectors), and c padded to whole vectors.
-// The 4D convolutions' vector over c channels: the narrowest of 4, 8, 16 lanes that holds them, at
-// most the device table's conv4d.max_vector.
-inline int conv4dVectorWidth(const cl::Context& ctx, int c) {
-  const int widest = ctx.params().conv4d.maxVector;
+// A 4D convolution's vector over c channels: the narrowest of 4, 8, 16 lanes that holds them, at
+// most `widest` (the op's max_vector entry of the device table); c is padded to whole vectors.
+inline int conv4dVectorWidth(int widest, int c) {
   return std::min(widest, c <= 4 ? 4 : c <= 8 ? 8 : 16);
 }
 inline int paddedChannels(int c, int vec) {

@@ -38,8 +38,8 @@ void PhotometricConvShape::validate() const {
 
 PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
-  vecForward_ = detail::conv4dVectorWidth(ctx, shape_.cout);
-  vecBackward_ = detail::conv4dVectorWidth(ctx, shape_.cin);
+  vecForward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cout);
+  vecBackward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cin);
   const std::string fwd = options(ctx, shape_.w, shape_.cin, shape_.cout, vecForward_);
   const std::string bwd = options(ctx, shape_.w, shape_.cout, shape_.cin, vecBackward_);
   packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);

@@ -20,6 +20,12 @@ KernelParams cpuParams() {
   p.conv2d.maxVector = 0;
   p.conv2d.local = 64;
   p.conv2d.minGroups = 64;
+  // 4D ops (clps-bench conv4d --w 32, AVX2 Zen 3): the photometric convolution and the fused
+  // forward 1.6-2.4x faster at the native 8 lanes than at 16 (two registers each: their
+  // accumulator rows spill); the spatial convolution and the first pair's backward faster at 16
+  // (docs/measurements/2026-12-18-amd-epyc-issue23.md). With AVX-512 native is 16 for all.
+  p.photometric.maxVector = 0;
+  p.fused.maxVector = 0;
   p.observationMap.local = 16;
   return p;
 }
@@ -34,7 +40,10 @@ KernelParams gpuParams() {
   p.conv2d.maxVector = 4;
   p.conv2d.local = 64;
   p.conv2d.minGroups = 0;
-  p.conv4d.maxVector = 4;
+  p.photometric.maxVector = 4;
+  p.spatial.maxVector = 4;
+  p.fused.maxVector = 4;
+  p.fused.backwardMaxVector = 4;
   p.observationMap.local = 64;
   return p;
 }
@@ -86,13 +95,14 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.grad_chunk_bytes", p.conv2d.gradChunkBytes);
   f("conv2d.grad_max_splits", p.conv2d.gradMaxSplits);
   f("conv2d.grad_partials_bytes", p.conv2d.gradPartialsBytes);
-  f("conv4d.max_vector", p.conv4d.maxVector);
   f("conv4d.pack_local", p.conv4d.packLocal);
+  f("photometric.max_vector", p.photometric.maxVector);
   f("photometric.cells_per_item", p.photometric.cellsPerItem);
   f("photometric.rows_per_group", p.photometric.rowsPerGroup);
   f("photometric.grad_channel_group", p.photometric.gradChannelGroup);
   f("photometric.grad_row_block", p.photometric.gradRowBlock);
   f("photometric.max_slabs", p.photometric.maxSlabs);
+  f("spatial.max_vector", p.spatial.maxVector);
   f("spatial.accumulators", p.spatial.accumulators);
   f("spatial.max_cells_per_item", p.spatial.maxCellsPerItem);
   f("spatial.max_whole_row", p.spatial.maxWholeRow);
@@ -101,6 +111,8 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("spatial.grad_output_group", p.spatial.gradOutputGroup);
   f("spatial.grad_cell_block", p.spatial.gradCellBlock);
   f("spatial.max_slabs", p.spatial.maxSlabs);
+  f("fused.max_vector", p.fused.maxVector);
+  f("fused.backward_max_vector", p.fused.backwardMaxVector);
   f("fused.cells_per_item", p.fused.cellsPerItem);
   f("fused.max_columns_per_item", p.fused.maxColumnsPerItem);
   f("fused.rows_per_group", p.fused.rowsPerGroup);
@@ -113,7 +125,7 @@ void forEachEntry(KernelParams& p, F&& f) {
 
 bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
 
-// The values the kernels accept: vector widths 4, 8, 16 (conv2d: also 0 = native); work-group
+// The values the kernels accept: vector widths 0 (native), 4, 8, 16; work-group
 // sizes powers of two (the loss reduction halves its group); every other entry >= 1.
 void checkEntry(const std::string& name, long long v) {
   auto fail = [&](const std::string& what) {
@@ -121,8 +133,7 @@ void checkEntry(const std::string& name, long long v) {
   };
   const bool vector = name.find("max_vector") != std::string::npos;
   if (vector) {
-    if (!(v == 4 || v == 8 || v == 16 || (v == 0 && name == "conv2d.max_vector")))
-      fail(name == "conv2d.max_vector" ? "must be 0 (native), 4, 8 or 16" : "must be 4, 8 or 16");
+    if (!(v == 0 || v == 4 || v == 8 || v == 16)) fail("must be 0 (native), 4, 8 or 16");
   } else if (name == "elementwise.loss_reduce_group") {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (name == "conv2d.min_groups") {
@@ -164,7 +175,10 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
     });
     if (!found) throw clps::Error("CLPS_KERNEL_PARAMS: no kernel parameter named " + name + " (clps-info lists them)");
   }
-  if (p.conv2d.maxVector == 0) p.conv2d.maxVector = device.nativeVectorWidthFloat >= 16 ? 16 : 8;
+  const int native = device.nativeVectorWidthFloat >= 16 ? 16 : 8;
+  for (int* v : {&p.conv2d.maxVector, &p.photometric.maxVector, &p.spatial.maxVector, &p.fused.maxVector,
+                 &p.fused.backwardMaxVector})
+    if (*v == 0) *v = native;
   return p;
 }
 

@@ -66,7 +66,8 @@ TEST(DeviceTable, GpuRowsShareTheForcedPassParametersAndItsLimitsAreTheStrictest
   // The CPU and GPU rows differ where the device does: vectors and work-group sizes.
   const auto& cpu = cl::deviceTableRow(cl::DeviceClass::Cpu).params;
   EXPECT_NE(cpu.conv2d.maxVector, forced.params.conv2d.maxVector);
-  EXPECT_NE(cpu.conv4d.maxVector, forced.params.conv4d.maxVector);
+  EXPECT_NE(cpu.photometric.maxVector, forced.params.photometric.maxVector);
+  EXPECT_NE(cpu.spatial.maxVector, forced.params.spatial.maxVector);
   EXPECT_NE(cpu.observationMap.local, forced.params.observationMap.local);
 }
 
@@ -100,13 +101,13 @@ TEST(DeviceTable, CpuRowTakesTheNativeVectorWidth) {
 TEST(DeviceTable, OverridesApplyByNameAndAreChecked) {
   cl::DeviceInfo d = realDevice();
   d.deviceClass = cl::DeviceClass::Cpu;
-  const auto p = cl::kernelParamsFor(d, "conv2d.local=32  conv4d.max_vector=8 spatial.columns_per_item=4");
+  const auto p = cl::kernelParamsFor(d, "conv2d.local=32  photometric.max_vector=8 spatial.columns_per_item=4");
   EXPECT_EQ(p.conv2d.local, 32u);
-  EXPECT_EQ(p.conv4d.maxVector, 8);
+  EXPECT_EQ(p.photometric.maxVector, 8);
   EXPECT_EQ(p.spatial.columnsPerItem, 4);
   EXPECT_EQ(p.photometric.cellsPerItem, cl::deviceTableRow(cl::DeviceClass::Cpu).params.photometric.cellsPerItem);
   expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.tile=4"); }, {"CLPS_KERNEL_PARAMS", "conv2d.tile"});
-  expectErrorContaining([&] { cl::kernelParamsFor(d, "conv4d.max_vector=6"); }, {"conv4d.max_vector", "4, 8 or 16"});
+  expectErrorContaining([&] { cl::kernelParamsFor(d, "spatial.max_vector=6"); }, {"spatial.max_vector", "0 (native), 4, 8 or 16"});
   expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.local=0"); }, {"conv2d.local", "1..4096"});
   expectErrorContaining([&] { cl::kernelParamsFor(d, "elementwise.loss_reduce_group=48"); }, {"power of two"});
   expectErrorContaining([&] { cl::kernelParamsFor(d, "conv2d.local=3x"); }, {"conv2d.local", "not an integer"});

@@ -36,15 +36,16 @@ struct Conv2dParams {
   size_t gradPartialsBytes = size_t(32) << 20;
 };
 
-// kernels/photometric_conv.cl, kernels/spatial_conv.cl, kernels/conv4d_fused.cl: the widest vector
-// over channels (4, 8 or 16 lanes: the narrowest of these that holds the channels, up to this).
+// kernels/photometric_conv.cl, kernels/spatial_conv.cl, kernels/conv4d_fused.cl. Each op's widest
+// vector over channels is its own entry (photometric.max_vector, ...): the narrowest of 4, 8, 16
+// lanes that holds the channels, up to it; 0 = the device's native float width (8 or 16).
 struct Conv4dParams {
-  int maxVector = 16;
   size_t packLocal = 16;      // work-group of their pack, reduce and contract kernels
 };
 
 // kernels/photometric_conv.cl (PhotometricConv).
 struct PhotometricParams {
+  int maxVector = 16;
   int cellsPerItem = 8;       // PC_R: 8 accumulators; 12 spill input pointers to the stack (PoCL)
   int rowsPerGroup = 8;       // map rows per work-group of the convolution
   int gradChannelGroup = 2;   // PC_CG: 9 x 2 accumulators
@@ -54,6 +55,7 @@ struct PhotometricParams {
 
 // kernels/spatial_conv.cl (SpatialConv).
 struct SpatialParams {
+  int maxVector = 16;
   int accumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
   int maxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers (PoCL)
   int maxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
@@ -67,6 +69,8 @@ struct SpatialParams {
 
 // kernels/conv4d_fused.cl (FusedConv4d, FirstConv4dBackward).
 struct FusedParams {
+  int maxVector = 16;              // FusedConv4d (forward)
+  int backwardMaxVector = 16;      // FirstConv4dBackward
   int cellsPerItem = 8;            // FU_R
   int maxColumnsPerItem = 8;       // FU_J
   size_t rowsPerGroup = 2;         // conv4d_fused_forward
