@@ -26,6 +26,9 @@ KernelParams cpuParams() {
   // (docs/measurements/2026-12-18-amd-epyc-issue23.md). With AVX-512 native is 16 for all.
   p.photometric.maxVector = 0;
   p.fused.maxVector = 0;
+  // The photometric weight gradient's 9 x PC_CG accumulators: 2 input channels with AVX-512's 32
+  // vector registers, 1 with AVX2's 16, where 18 spill (0.63x the time at w = 32, 0.79x at 48).
+  p.photometric.gradChannelGroup = 0;
   p.observationMap.local = 16;
   return p;
 }
@@ -125,8 +128,9 @@ void forEachEntry(KernelParams& p, F&& f) {
 
 bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
 
-// The values the kernels accept: vector widths 0 (native), 4, 8, 16; work-group
-// sizes powers of two (the loss reduction halves its group); every other entry >= 1.
+// The values the kernels accept: vector widths 0 (native), 4, 8, 16; photometric.grad_channel_group
+// also 0 (by the native width); work-group sizes powers of two (the loss reduction halves its
+// group); every other entry >= 1.
 void checkEntry(const std::string& name, long long v) {
   auto fail = [&](const std::string& what) {
     throw clps::Error("kernel parameter " + name + " = " + std::to_string(v) + ": " + what);
@@ -136,6 +140,8 @@ void checkEntry(const std::string& name, long long v) {
     if (!(v == 0 || v == 4 || v == 8 || v == 16)) fail("must be 0 (native), 4, 8 or 16");
   } else if (name == "elementwise.loss_reduce_group") {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
+  } else if (name == "photometric.grad_channel_group") {
+    if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
   } else if (name == "conv2d.grad_chunk_bytes" || name == "conv2d.grad_partials_bytes") {
@@ -179,6 +185,7 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
   for (int* v : {&p.conv2d.maxVector, &p.photometric.maxVector, &p.spatial.maxVector, &p.fused.maxVector,
                  &p.fused.backwardMaxVector})
     if (*v == 0) *v = native;
+  if (p.photometric.gradChannelGroup == 0) p.photometric.gradChannelGroup = native >= 16 ? 2 : 1;
   return p;
 }
 

@@ -48,7 +48,7 @@ struct PhotometricParams {
   int maxVector = 16;
   int cellsPerItem = 8;       // PC_R: 8 accumulators; 12 spill input pointers to the stack (PoCL)
   int rowsPerGroup = 8;       // map rows per work-group of the convolution
-  int gradChannelGroup = 2;   // PC_CG: 9 x 2 accumulators
+  int gradChannelGroup = 2;   // PC_CG: 9 x PC_CG vector accumulators; 0 = by the native width (below)
   int gradRowBlock = 4;       // PC_RB: rows per block, re-read from L1/L2 per channel group
   int maxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
 };
