@@ -36,23 +36,17 @@ Timing timeIt(const std::function<void()>& fn, int minReps, double minSeconds, i
   return t;
 }
 
-namespace {
-// The probe's vector (kernels/peak.cl): a CPU's native float width, 8 or 16 lanes; 16 elsewhere.
-int probeLanes(const cl::Context& ctx) {
-  const auto& d = ctx.device();
-  return d.deviceClass == cl::DeviceClass::Cpu && d.nativeVectorWidthFloat < 16 ? 8 : 16;
-}
-}  // namespace
-
-FmaProbe::FmaProbe(cl::Context& ctx)
-    : ctx_(ctx), kernel_(ctx.kernel("peak", "fma_peak", "-DPEAK_VEC=" + std::to_string(probeLanes(ctx)))) {
+FmaProbe::FmaProbe(cl::Context& ctx) : ctx_(ctx) {
+  // The probe's vector (kernels/peak.cl): a CPU's native float width, 8 or 16 lanes; 16 elsewhere.
+  const int lanes = ctx.device().deviceClass == cl::DeviceClass::Cpu ? ctx.device().nativeFloatLanes() : 16;
+  kernel_ = ctx.kernel("peak", "fma_peak", "-DPEAK_VEC=" + std::to_string(lanes));
   // Enough work-items to fill every compute unit many times over; each does 12 chains of
-  // probeLanes()-lane FMAs per iteration.
+  // `lanes`-lane FMAs per iteration.
   global_ = cl::roundUp(std::max<size_t>(ctx.device().computeUnits, 1) * 256, local_);
   const int iters = ctx.device().deviceClass == cl::DeviceClass::Cpu ? 20000 : 200000;
   out_ = cl::Buffer(ctx, global_ * sizeof(float));
   kernel_.setArgs(out_, iters, 0.999f, 0.001f);
-  flop_ = 2.0 * probeLanes(ctx) * 12 * static_cast<double>(iters) * static_cast<double>(global_);
+  flop_ = 2.0 * lanes * 12 * static_cast<double>(iters) * static_cast<double>(global_);
 }
 
 void FmaProbe::run() { cl::launch(ctx_, kernel_, global_, local_).wait(); }

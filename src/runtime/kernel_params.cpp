@@ -181,7 +181,7 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
     });
     if (!found) throw clps::Error("CLPS_KERNEL_PARAMS: no kernel parameter named " + name + " (clps-info lists them)");
   }
-  const int native = device.nativeVectorWidthFloat >= 16 ? 16 : 8;
+  const int native = device.nativeFloatLanes();
   for (int* v : {&p.conv2d.maxVector, &p.photometric.maxVector, &p.spatial.maxVector, &p.fused.maxVector,
                  &p.fused.backwardMaxVector})
     if (*v == 0) *v = native;

@@ -36,6 +36,9 @@ struct DeviceInfo {
   bool profiling = false;
   bool classForced = false;  // class and limits set by CLPS_DEVICE_CLASS (kernel_params.hpp)
 
+  // The float lanes the CPU row of the device table and the FMA probe take as native: 16 where
+  // the device reports 16 (AVX-512), else 8 (AVX2; also narrower, where 8 lanes are two registers).
+  int nativeFloatLanes() const { return nativeVectorWidthFloat >= 16 ? 16 : 8; }
   std::string typeName() const;  // "CPU", "GPU", "ACCELERATOR", ...
   std::string label() const;     // "<platform> / <device>", what substring selectors match
 };
