@@ -48,7 +48,8 @@ int runInfer(const InferOptions& o) {
   const double flopPerPixelRotation = 2 * o.config.macsPerPixelFullyConvolutional();
   auto stagesJson = [](const std::vector<nn::StepTimer::StepTime>& times, double total) {
     nlohmann::json list = nlohmann::json::array();
-    for (const auto& t : times) list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
+    for (const auto& t : times)
+      list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
     return list;
   };
   nlohmann::json runs = nlohmann::json::array();
@@ -127,7 +128,8 @@ CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole o
                      sub.add_option("--tile", o->tile, "fully-convolutional tile side");
                      sub.add_option("--per-patch-pixels", o->perPatchPixels, "pixels for the per-patch rate");
                      sub.add_flag("!--no-per-patch", o->perPatch, "skip the per-patch measurement");
-                     sub.add_flag("--profile", o->profile, "add a profiled run per K_test: seconds per stage and per U-Net layer");
+                     sub.add_flag("--profile", o->profile,
+                                  "add a profiled run per K_test: seconds per stage and per U-Net layer");
                      sub.add_option("--w", o->config.w, "observation-map size");
                      return [o] { return runInfer(*o); };
                    });

@@ -34,7 +34,8 @@ std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int 
   const ItemTile tile = itemTileFor(t, ow, static_cast<size_t>(w) * w);
   return d("SC_W", w) + d("SC_IH", ih) + d("SC_IW", iw) + d("SC_PAD", pad) + d("SC_PJ", tile.columns) +
          d("SC_CIN", cin) + d("SC_COUT", cout) + d("SC_VEC", vec) + d("SC_RELU", relu ? 1 : 0) + d("SC_R", tile.cells) +
-         d("SC_GV", detail::conv4dVectorWidth(ctx.params().spatial.maxVector, cin)) + d("SC_GO", t.gradOutputGroup) + d("SC_CB", t.gradCellBlock);
+         d("SC_GV", detail::conv4dVectorWidth(ctx.params().spatial.maxVector, cin)) + d("SC_GO", t.gradOutputGroup) +
+         d("SC_CB", t.gradCellBlock);
 }
 
 }  // namespace

@@ -73,7 +73,7 @@ struct SceneGenerator {
   // rotation, plus slack; so a grid needs at least kMinGridSize pixels a side.
   static constexpr int kMargin = 2 + 3 + 4;  // 2 + ceil(2 sqrt 2) + 4
   static constexpr int kMinGridSize = 2 * kMargin + 1;
-  int gridSize = 64;                      // scene grid, pixels (>= kMinGridSize)
+  int gridSize = 64;                       // scene grid, pixels (>= kMinGridSize)
   int minLights = 1000, maxLights = 1300;  // per scene, uniform over the hemisphere
   double lightJitterDegrees = 2;           // CyclesPS-style jitter of the uniform pattern
   // Light intensities: log-uniform in [R^-1/2, R^1/2], the ratio R drawn log-uniformly in
