@@ -52,6 +52,20 @@ int runInfer(const InferOptions& o) {
       list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
     return list;
   };
+  // Warm-up on the first masked pixels (a tile or two): the context then holds every program the
+  // timed runs use, so their rates exclude the one-off builds (from PoCL's kernel cache, about 1 s).
+  double warmupSeconds = 0;
+  {
+    ps::PhotometricData first = data;
+    size_t kept = 0;
+    for (auto& m : first.mask)
+      if (m) m = kept < 64 ? (++kept, 1) : 0;
+    infer::UNet4dOptions fc;
+    fc.tile = o.tile;
+    infer::EstimateTiming t;
+    infer::UNet4dEstimator(ctx, model, fc).estimate(first, {}, &t);
+    warmupSeconds = t.seconds;
+  }
   nlohmann::json runs = nlohmann::json::array();
   for (int k : o.rotations) {
     infer::UNet4dOptions fc;
@@ -107,6 +121,7 @@ int runInfer(const InferOptions& o) {
                    {"peak", peak.toJson()},
                    {"object", o.folder},
                    {"masked_pixels", pixels},
+                   {"warmup_seconds", warmupSeconds},
                    {"lights", data.numLights()},
                    {"load_seconds", loadSeconds},
                    {"config", o.config.toJson()},

@@ -17,13 +17,14 @@ const cl::SpatialParams& tiles(const cl::Context& ctx) { return ctx.params().spa
 
 // A work-item's block of the output (kernel header): SC_PJ columns of one row x SC_R cells. Whole
 // rows where they are narrow (every input value then feeds up to three of its columns), cells up
-// to the accumulator budget.
+// to the accumulator budget (wide rows have their own columns and budget).
 struct ItemTile {
   int columns, cells;
 };
 ItemTile itemTileFor(const cl::SpatialParams& t, int ow, size_t cells) {
-  const int columns = ow <= t.maxWholeRow ? ow : t.columnsPerItem;
-  const int r = std::min(t.maxCellsPerItem, std::max(1, t.accumulators / columns));
+  const bool whole = ow <= t.maxWholeRow;
+  const int columns = whole ? ow : std::min(ow, t.columnsPerItem);
+  const int r = std::min(t.maxCellsPerItem, std::max(1, (whole ? t.accumulators : t.wideRowAccumulators) / columns));
   return {columns, static_cast<int>(std::min<size_t>(r, cells))};
 }
 
@@ -83,10 +84,11 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
   const ItemTile tile = itemTileFor(t, ow, cells);
   const size_t cblocks = (cells + tile.cells - 1) / tile.cells;
   const size_t positions = static_cast<size_t>(oh) * ((ow + tile.columns - 1) / tile.columns);
-  // Work-groups of about spatial.items_per_group items: row blocks first (neighbours share input
-  // cells), then cell blocks.
-  const size_t local0 = std::min(positions, t.itemsPerGroup);
-  const size_t local1 = std::min(cblocks, std::max<size_t>(1, t.itemsPerGroup / local0));
+  // Work-groups of about spatial.items_per_group items: cell blocks first (a group's inputs and
+  // outputs are then contiguous runs of cells: 0.81x the time of row blocks first on the
+  // fully-convolutional tiles, 0.85-0.91x on the first pair's training shapes), then positions.
+  const size_t local1 = std::min(cblocks, t.itemsPerGroup);
+  const size_t local0 = std::min(positions, std::max<size_t>(1, t.itemsPerGroup / local1));
   conv.setArgs(in, packed, out, batch);
   cl::launch(ctx, conv,
              cl::NDRange(cl::roundUp(positions, local0), cl::roundUp(cblocks, local1),

@@ -29,6 +29,11 @@ KernelParams cpuParams() {
   // The photometric weight gradient's 9 x PC_CG accumulators: 2 input channels with AVX-512's 32
   // vector registers, 1 with AVX2's 16, where 18 spill (0.63x the time at w = 32, 0.79x at 48).
   p.photometric.gradChannelGroup = 0;
+  // The spatial convolution on the fully-convolutional tiles: 16-lane vectors take two of AVX2's
+  // 16 registers, so 6 x 2 accumulators spill there; 2 columns x 2 cells took 0.53x the time
+  // (clps-bench conv4d --tile 24, w = 32). AVX-512 keeps 6 x 2.
+  p.spatial.columnsPerItem = 0;
+  p.spatial.wideRowAccumulators = 0;
   p.observationMap.local = 16;
   return p;
 }
@@ -110,6 +115,7 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("spatial.max_cells_per_item", p.spatial.maxCellsPerItem);
   f("spatial.max_whole_row", p.spatial.maxWholeRow);
   f("spatial.columns_per_item", p.spatial.columnsPerItem);
+  f("spatial.wide_row_accumulators", p.spatial.wideRowAccumulators);
   f("spatial.items_per_group", p.spatial.itemsPerGroup);
   f("spatial.grad_output_group", p.spatial.gradOutputGroup);
   f("spatial.grad_cell_block", p.spatial.gradCellBlock);
@@ -129,7 +135,7 @@ void forEachEntry(KernelParams& p, F&& f) {
 bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
 
 // The values the kernels accept: vector widths 0 (native), 4, 8, 16; photometric.grad_channel_group
-// also 0 (by the native width); work-group sizes powers of two (the loss reduction halves its
+// and the spatial convolution's wide-row tile also 0 (by the native width); work-group sizes powers of two (the loss reduction halves its
 // group); every other entry >= 1.
 void checkEntry(const std::string& name, long long v) {
   auto fail = [&](const std::string& what) {
@@ -140,7 +146,8 @@ void checkEntry(const std::string& name, long long v) {
     if (!(v == 0 || v == 4 || v == 8 || v == 16)) fail("must be 0 (native), 4, 8 or 16");
   } else if (name == "elementwise.loss_reduce_group") {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
-  } else if (name == "photometric.grad_channel_group") {
+  } else if (name == "photometric.grad_channel_group" || name == "spatial.columns_per_item" ||
+             name == "spatial.wide_row_accumulators") {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
@@ -186,6 +193,8 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
                  &p.fused.backwardMaxVector})
     if (*v == 0) *v = native;
   if (p.photometric.gradChannelGroup == 0) p.photometric.gradChannelGroup = native >= 16 ? 2 : 1;
+  if (p.spatial.columnsPerItem == 0) p.spatial.columnsPerItem = native >= 16 ? 6 : 2;
+  if (p.spatial.wideRowAccumulators == 0) p.spatial.wideRowAccumulators = native >= 16 ? 16 : 4;
   return p;
 }
 

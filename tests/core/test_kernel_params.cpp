@@ -90,8 +90,15 @@ TEST(DeviceTable, CpuRowTakesTheNativeVectorWidth) {
   d.deviceClass = cl::DeviceClass::Cpu;
   d.nativeVectorWidthFloat = 8;
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 8);
+  // Entries sized by the register file: AVX2's 16 registers hold fewer 16-lane accumulators.
+  EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 1);
+  EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 4);
+  EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 2);
   d.nativeVectorWidthFloat = 16;
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 16);
+  EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 2);
+  EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 16);
+  EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 6);
   d.nativeVectorWidthFloat = 1;  // Oclgrind reports 1: the AVX2 path
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 8);
   d.deviceClass = cl::DeviceClass::NvidiaGpu;

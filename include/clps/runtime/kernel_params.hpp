@@ -59,8 +59,10 @@ struct SpatialParams {
   int accumulators = 16;      // SC_PJ x SC_R vector accumulators per work-item, at most
   int maxCellsPerItem = 12;   // SC_R on one-column rows: 16 spill the cell pointers (PoCL)
   int maxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
-  int columnsPerItem = 6;     // SC_PJ on wider rows (the fully-convolutional tiles; 4 x 4 and 8 x 3
-                              // measured within the noise of 6 x 2)
+  // Wider rows (the fully-convolutional tiles): SC_PJ columns and an accumulator budget of their
+  // own; 0 = by the native width (kernel_params.cpp).
+  int columnsPerItem = 6;        // (AVX-512: 4 x 4 and 8 x 3 measured within the noise of 6 x 2)
+  int wideRowAccumulators = 16;
   size_t itemsPerGroup = 16;  // work-items per work-group of the convolution
   int gradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
   int gradCellBlock = 16;     // SC_CB: cells per weight-gradient unit
