@@ -50,7 +50,8 @@ struct PhotometricParams {
   int rowsPerGroup = 8;       // map rows per work-group of the convolution
   int gradChannelGroup = 2;   // PC_CG: 9 x PC_CG vector accumulators; 0 = by the native width (below)
   int gradRowBlock = 4;       // PC_RB: rows per block, re-read from L1/L2 per channel group
-  int maxSlabs = 64;          // weight-gradient partial sums (scratch = slabs x weights)
+  int maxSlabs = 128;         // weight-gradient partial sums (scratch = slabs x weights); 64 took
+                              // 1.1-1.5x the time of 128 on the second pair (AVX2, batch 128)
 };
 
 // kernels/spatial_conv.cl (SpatialConv).
