@@ -62,7 +62,7 @@ struct SpatialParams {
   int maxWholeRow = 5;        // rows up to this wide go whole to one work-item (SC_PJ = OW)
   // Wider rows (the fully-convolutional tiles): SC_PJ columns and an accumulator budget of their
   // own; 0 = by the native width (kernel_params.cpp).
-  int columnsPerItem = 6;        // (AVX-512: 4 x 4 and 8 x 3 measured within the noise of 6 x 2)
+  int columnsPerItem = 6;  // (AVX-512: 4 x 4 and 8 x 3 measured within the noise of 6 x 2)
   int wideRowAccumulators = 16;
   size_t itemsPerGroup = 16;  // work-items per work-group of the convolution
   int gradOutputGroup = 8;    // SC_GO: 3 x 8 accumulators per (tap row, output-channel group)
