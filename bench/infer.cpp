@@ -1,11 +1,12 @@
 // clps-bench infer: pixels/s of normal estimation with the network over a whole object (a
-// DiLiGenT-layout folder), fully-convolutional and per-patch, at the given K_test values, with the
-// process's peak memory, the FMA peak measured in the same run and the fraction of it reached
-// (FLOP: ModelConfig::macsPerPixelFullyConvolutional per pixel and rotation); --profile adds a
-// second, profiled run per K_test with the time of each stage and of each U-Net layer. The
-// weights are Glorot-initialised: speed does not depend on them.
+// DiLiGenT-layout folder), fully-convolutional (after a warm-up) and per-patch, at the given
+// K_test values, with the process's peak memory, the FMA peak measured in the same run and the
+// fraction of it reached (FLOP: ModelConfig::macsPerPixelFullyConvolutional per pixel and
+// rotation); --profile adds a second, profiled run per K_test with the time of each stage and of
+// each U-Net layer. The weights are Glorot-initialised: speed does not depend on them.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <iostream>
 
 #include "clps/cli/app.hpp"
@@ -52,14 +53,17 @@ int runInfer(const InferOptions& o) {
       list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
     return list;
   };
-  // Warm-up on the first masked pixels (a tile or two): the context then holds every program the
-  // timed runs use, so their rates exclude the one-off builds (from PoCL's kernel cache, about 1 s).
+  // Warm-up on the masked pixels of an 8 x 8 box at the first one (one to four tiles): the context
+  // then holds every program the timed runs use, so their rates exclude the one-off builds.
   double warmupSeconds = 0;
   {
     ps::PhotometricData first = data;
-    size_t kept = 0;
-    for (auto& m : first.mask)
-      if (m) m = kept < 64 ? (++kept, 1) : 0;
+    const size_t start = static_cast<size_t>(std::find_if(first.mask.begin(), first.mask.end(), [](uint8_t m) { return m != 0; }) - first.mask.begin());
+    const size_t r0 = start / data.width, c0 = start % data.width;
+    for (size_t i = 0; i < first.mask.size(); ++i) {
+      const size_t r = i / data.width, c = i % data.width;
+      if (r < r0 || r >= r0 + 8 || c < c0 || c >= c0 + 8) first.mask[i] = 0;
+    }
     infer::UNet4dOptions fc;
     fc.tile = o.tile;
     infer::EstimateTiming t;
