@@ -158,7 +158,8 @@ using detail::ConvForwardTiling;
 // About conv2d.accumulators vector accumulators per work-item: CONV_PX pixels of a row, CONV_STEP
 // apart, times CONV_NB images (at most conv2d.max_images: each holds a row pointer, and 16 spilled
 // them on a 4 x 4 bottleneck, a fifth of the FMA rate of the 8 x 8 layers). Chosen in order:
-//  1. the least work: pixels computed per row x (1 + 1 / accumulators). A row's last tile,
+//  1. the least work: pixels computed per row x (1 + 1 / accumulators), within each step's
+//     accumulator budget (conv2d.accumulators, conv2d.step3_accumulators). A row's last tile,
 //     shifted back to end at its last pixel, recomputes pixels of the tile before it (10 pixels
 //     3 apart on rows of 32 computed 60), and an item's 3 weight loads per input channel and
 //     kernel row are spread over its accumulators;
@@ -173,10 +174,11 @@ ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, in
   double bestWork = 0;
   for (int step : {3, 1}) {
     if (step == 3 && !(s.kernel == 3 && s.w >= 3)) continue;
-    const int maxPx = std::min(s.w / step, p.accumulators);
+    const int budget = step == 3 ? p.step3Accumulators : p.accumulators;
+    const int maxPx = std::min(s.w / step, budget);
     for (int i = 0; i < maxPx; ++i) {
       const int px = step == 3 ? i + 1 : maxPx - i;  // rule 3: the order of equal candidates
-      const int span = step * px, nb = std::max(1, std::min({p.accumulators / px, s.n, p.maxImages}));
+      const int span = step * px, nb = std::max(1, std::min({budget / px, s.n, p.maxImages}));
       const double work = double(detail::divUp(s.w, span)) * span * (1.0 + 1.0 / (px * nb));
       if (bestWork == 0 || work < bestWork * (1 - 1e-9)) {
         bestWork = work;

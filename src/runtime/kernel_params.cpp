@@ -20,6 +20,10 @@ KernelParams cpuParams() {
   p.conv2d.maxVector = 0;
   p.conv2d.local = 64;
   p.conv2d.minGroups = 64;
+  // The conv2d tiles with CONV_STEP = 3 hold 3 weight vectors and 2 edge-scaled ones beside their
+  // accumulators: 16 of them spill AVX2's 16 registers (10: 0.72x the forward time of the U-Net's
+  // 3x3 layers at w = 48, 0.79x backward data); AVX-512's 32 keep 16.
+  p.conv2d.step3Accumulators = 0;
   // 4D ops (clps-bench conv4d --w 32, AVX2 Zen 3): the photometric convolution and the fused
   // forward 1.6-2.4x faster at the native 8 lanes than at 16 (two registers each: their
   // accumulator rows spill); the spatial convolution and the first pair's backward faster at 16
@@ -97,6 +101,7 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.local", p.conv2d.local);
   f("conv2d.min_groups", p.conv2d.minGroups);
   f("conv2d.accumulators", p.conv2d.accumulators);
+  f("conv2d.step3_accumulators", p.conv2d.step3Accumulators);
   f("conv2d.max_images", p.conv2d.maxImages);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators);
   f("conv2d.grad_min_items", p.conv2d.gradMinItems);
@@ -147,7 +152,7 @@ void checkEntry(const std::string& name, long long v) {
   } else if (name == "elementwise.loss_reduce_group") {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (name == "photometric.grad_channel_group" || name == "spatial.columns_per_item" ||
-             name == "spatial.wide_row_accumulators") {
+             name == "spatial.wide_row_accumulators" || name == "conv2d.step3_accumulators") {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
@@ -193,6 +198,7 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
                  &p.fused.backwardMaxVector})
     if (*v == 0) *v = native;
   if (p.photometric.gradChannelGroup == 0) p.photometric.gradChannelGroup = native >= 16 ? 2 : 1;
+  if (p.conv2d.step3Accumulators == 0) p.conv2d.step3Accumulators = native >= 16 ? 16 : 10;
   if (p.spatial.columnsPerItem == 0) p.spatial.columnsPerItem = native >= 16 ? 6 : 2;
   if (p.spatial.wideRowAccumulators == 0) p.spatial.wideRowAccumulators = native >= 16 ? 16 : 4;
   return p;

@@ -94,11 +94,13 @@ TEST(DeviceTable, CpuRowTakesTheNativeVectorWidth) {
   EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 1);
   EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 4);
   EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 2);
+  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.step3Accumulators, 10);
   d.nativeVectorWidthFloat = 16;
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 16);
   EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 2);
   EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 16);
   EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 6);
+  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.step3Accumulators, 16);
   d.nativeVectorWidthFloat = 1;  // Oclgrind reports 1: the AVX2 path
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 8);
   d.deviceClass = cl::DeviceClass::NvidiaGpu;

@@ -25,6 +25,8 @@ struct Conv2dParams {
   size_t local = 64;        // work-group size
   size_t minGroups = 0;     // > 0: halve `local` (down to 1) until at least this many groups (PoCL)
   int accumulators = 16;    // Conv2d forward / backwardData: vector accumulators per work-item, about
+  int step3Accumulators = 16;  // the same for the CONV_STEP = 3 tiles, which hold two more weight
+                               // vectors (the edge taps); 0 = by the native width
   int maxImages = 4;        // Conv2d forward / backwardData: images per work-item (a row pointer each)
   int transposedAccumulators = 24;  // TransposedConv2d forward: 4 x pixels x images, at most
   // The weight gradient's split of the N x H x W reduction (ConvWeightGradient): at least this
