@@ -58,7 +58,8 @@ int runInfer(const InferOptions& o) {
   double warmupSeconds = 0;
   {
     ps::PhotometricData first = data;
-    const size_t start = static_cast<size_t>(std::find_if(first.mask.begin(), first.mask.end(), [](uint8_t m) { return m != 0; }) - first.mask.begin());
+    const size_t start = static_cast<size_t>(
+        std::find_if(first.mask.begin(), first.mask.end(), [](uint8_t m) { return m != 0; }) - first.mask.begin());
     const size_t r0 = start / data.width, c0 = start % data.width;
     for (size_t i = 0; i < first.mask.size(); ++i) {
       const size_t r = i / data.width, c = i % data.width;

@@ -139,9 +139,10 @@ void forEachEntry(KernelParams& p, F&& f) {
 
 bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
 
-// The values the kernels accept: vector widths 0 (native), 4, 8, 16; photometric.grad_channel_group
-// and the spatial convolution's wide-row tile also 0 (by the native width); work-group sizes powers of two (the loss
-// reduction halves its group); every other entry >= 1.
+// The values the kernels accept: vector widths 0 (native), 4, 8, 16; the entries sized by the
+// register file (photometric.grad_channel_group, conv2d.step3_accumulators, the spatial
+// convolution's wide-row tile) also 0 (by the native width); work-group sizes powers of two (the
+// loss reduction halves its group); every other entry >= 1.
 void checkEntry(const std::string& name, long long v) {
   auto fail = [&](const std::string& what) {
     throw clps::Error("kernel parameter " + name + " = " + std::to_string(v) + ": " + what);
