@@ -1,5 +1,6 @@
 // clps-bench conv4d: the separable 4D convolution's kernels (photometric and spatial
-// convolutions, forward and both backward passes, and the fused forms of each pair) at the model's
+// convolutions, forward and both backward passes, the fused forms of each pair and the combined
+// form of the pair at one output position) at the model's
 // shapes (clps/nn/layer_shapes.hpp; default w = 48, b = 5, f = 16) for each batch asked, and the
 // forward passes of the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6.
 // Each pass is first checked against its op's reference (the record's "reference_check"): at
@@ -251,6 +252,70 @@ void benchFused(cl::Context& ctx, const std::string& name, const nn::FusedConv4d
       [&] { first->backward(x, dy, wo, ws, dwo, dws); }, seconds, checks["backward_first"], out);
 }
 
+// A pair at one output position as one 4D convolution (CombinedConv4d, training and per-patch
+// inference): its forward and its backward (dx and both weight gradients), checked at batch 1
+// against the two ops' references in sequence. FLOP are the multiply-adds each does; in the
+// shape, "nominal_flop" holds the two ops' forward and "replaced_flop" their four backward passes.
+void benchCombined(cl::Context& ctx, const std::string& name, const nn::FusedConv4dShape& s, bool backward,
+                   double seconds, const std::string& only, Records& out) {
+  if (name.find(only) == std::string::npos) return;
+  nn::CombinedConv4d combined(ctx, s);
+  nn::FusedConv4dShape one = s;
+  one.n = 1;
+  std::mt19937 rng(97);
+  const auto x = randomFloats(one.photometric().inputCount(), rng);
+  const auto wo = randomFloats(s.photometric().weightCount(), rng, 0.25f);
+  const auto ws = randomFloats(s.spatial().weightCount(), rng, 0.25f);
+  const auto dy = randomFloats(one.spatial().outputCount(), rng);
+  const std::vector<double> xd(x.begin(), x.end()), wod(wo.begin(), wo.end()), wsd(ws.begin(), ws.end()),
+      dyd(dy.begin(), dy.end());
+  cl::Buffer bx = upload(ctx, x), bwo = upload(ctx, wo), bws = upload(ctx, ws), bdy = upload(ctx, dy);
+  cl::Buffer y(ctx, dy.size() * sizeof(float)), dx(ctx, x.size() * sizeof(float));
+  cl::Buffer dwo(ctx, wo.size() * sizeof(float)), dws(ctx, ws.size() * sizeof(float));
+  combined.forward(bx, bwo, bws, y, 1);
+  combined.backward(bx, bdy, bwo, bws, &dx, dwo, dws, 1);
+  ctx.finish();
+  nlohmann::json checks;
+  checks["forward"] = checkAgainstReference(name + " forward", y.readAll<float>(),
+                                            nn::ref::fusedConv4dForward(one, xd, wod, wsd), nn::kForwardTol);
+  checks["forward"]["n"] = 1;
+  const auto dz = nn::ref::spatialConvBackwardData(one.spatial(), dyd, wsd);
+  nlohmann::json b;
+  b["data"] =
+      checkAgainstReference(name + " backward (dx)", dx.readAll<float>(),
+                            nn::ref::photometricConvBackwardData(one.photometric(), dz, wod), nn::kBackwardTol);
+  b["photometric_weights"] =
+      checkAgainstReference(name + " backward (photometric weights)", dwo.readAll<float>(),
+                            nn::ref::photometricConvBackwardWeights(one.photometric(), xd, dz), nn::kBackwardTol);
+  b["spatial_weights"] =
+      checkAgainstReference(name + " backward (spatial weights)", dws.readAll<float>(),
+                            nn::ref::spatialConvBackwardWeights(
+                                one.spatial(), nn::ref::photometricConvForward(one.photometric(), xd, wod), dyd),
+                            nn::kBackwardTol);
+  b["n"] = 1;
+  b["passed"] = true;
+  checks["backward"] = b;
+  cl::Buffer bxs = filled(ctx, s.photometric().inputCount(), 0.5f);
+  cl::Buffer bwos = filled(ctx, s.photometric().weightCount(), 0.1f),
+             bwss = filled(ctx, s.spatial().weightCount(), 0.1f);
+  cl::Buffer ys(ctx, s.spatial().outputCount() * sizeof(float));
+  nlohmann::json forwardShape = shapeJson(s);
+  forwardShape["op"] = "conv4d_combined";
+  forwardShape["nominal_flop"] = s.flops();
+  measure(
+      ctx, makeRecord(name + ".forward", forwardShape, combined.flops(), s.bytes()),
+      [&] { combined.forward(bxs, bwos, bwss, ys); }, seconds, checks["forward"], out);
+  if (!backward) return;
+  ys = cl::Buffer();
+  cl::Buffer dys = filled(ctx, s.spatial().outputCount(), 0.25f),
+             dxs(ctx, s.photometric().inputCount() * sizeof(float));
+  nlohmann::json shape = forwardShape;
+  shape["replaced_flop"] = 2 * s.spatial().flops() + 2 * s.photometric().flops();
+  measure(
+      ctx, makeRecord(name + ".backward", shape, 2 * combined.flops(), s.bytes()),
+      [&] { combined.backward(bxs, dys, bwos, bwss, &dxs, dwo, dws); }, seconds, checks["backward"], out);
+}
+
 int run(const Options& o) {
   auto choice = cl::selectDevice(o.device);
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
@@ -283,6 +348,9 @@ int run(const Options& o) {
       const auto& [photometric, spatial] = pairs[k];
       benchFused(ctx, tag + "conv" + std::to_string(k + 1) + "_fused",
                  nn::fusedConv4dShape(photometric, spatial, n, tile ? s : 0), o.backward, tile, o.seconds, o.only, out);
+      if (!tile && s == 3 && photometric.cin > 1)  // the pair the network runs combined
+        benchCombined(ctx, tag + "conv" + std::to_string(k + 1) + "_combined",
+                      nn::fusedConv4dShape(photometric, spatial, n, 0), o.backward, o.seconds, o.only, out);
     }
   };
   for (int n : o.batches) benchPairs("n" + std::to_string(n) + ".", n, config.b, false);

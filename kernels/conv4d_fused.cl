@@ -377,3 +377,57 @@ __kernel void conv4d_first_photometric_grad_contract(__global const float* restr
     for (int co = 0; co < FU_COUT; ++co) s = fma(ws[(k * FU_F + f) * FU_COUT + co], g[(k * 9 + t) * FU_COUT + co], s);
   dwo[i] = s;
 }
+
+// ---------------------------------------------------------------------------------------------
+// The pair on a 3x3 neighbourhood (one output position: the network's last pair in training and
+// in inference on patches) as one 4D convolution, CombinedConv4d: the photometric convolution of
+// photometric_conv.cl over the 9 positions' maps read as 9 x FU_CIN stacked channels
+// (PC_XPLANES = 9), with the combined weights
+//   wc[t][p][ci][co] = sum_f wo[t][ci][f] ws[p][f][co]      (t: map tap, p = kp * 3 + kq)
+// (81 FU_CIN FU_COUT multiply-adds per output cell where the two convolutions need
+// 81 FU_CIN FU_F + 9 FU_F FU_COUT), and its weight gradient dwc contracted back to the two:
+//   dwo[t][ci][f] = sum_{p,co} dwc[t][p][ci][co] ws[p][f][co]
+//   dws[p][f][co] = sum_{t,ci} dwc[t][p][ci][co] wo[t][ci][f]
+// Weights as the model stores them: wo [3][3][FU_CIN][FU_F], ws [3][3][FU_F][FU_COUT].
+
+// wc [3][3][9 * FU_CIN][FU_COUT] (the photometric weight layout); global 81 * FU_CIN * FU_COUT.
+__kernel void conv4d_combine_weights(__global const float* restrict wo, __global const float* restrict ws,
+                                     __global float* restrict wc) {
+  const int i = get_global_id(0);
+  if (i >= 81 * FU_CIN * FU_COUT) return;
+  const int co = i % FU_COUT, ci = (i / FU_COUT) % FU_CIN, p = (i / (FU_COUT * FU_CIN)) % 9,
+            t = i / (FU_COUT * FU_CIN * 9);
+  float s = 0.0f;
+  for (int f = 0; f < FU_F; ++f) s = fma(wo[(t * FU_CIN + ci) * FU_F + f], ws[(p * FU_F + f) * FU_COUT + co], s);
+  wc[i] = s;
+}
+
+// dwo from dwc [3][3][9 * FU_CIN][FU_COUT]; global 9 * FU_CIN * FU_F.
+__kernel void conv4d_combined_photometric_grad_contract(__global const float* restrict dwc,
+                                                        __global const float* restrict ws,
+                                                        __global float* restrict dwo) {
+  const int i = get_global_id(0);
+  if (i >= 9 * FU_CIN * FU_F) return;
+  const int f = i % FU_F, ci = (i / FU_F) % FU_CIN, t = i / (FU_F * FU_CIN);
+  float s = 0.0f;
+  for (int p = 0; p < 9; ++p) {
+    __global const float* g = dwc + ((t * 9 + p) * FU_CIN + ci) * FU_COUT;
+    __global const float* wsp = ws + (p * FU_F + f) * FU_COUT;
+    for (int co = 0; co < FU_COUT; ++co) s = fma(g[co], wsp[co], s);
+  }
+  dwo[i] = s;
+}
+
+// dws from dwc; global 9 * FU_F * FU_COUT.
+__kernel void conv4d_combined_spatial_grad_contract(__global const float* restrict dwc,
+                                                    __global const float* restrict wo,
+                                                    __global float* restrict dws) {
+  const int i = get_global_id(0);
+  if (i >= 9 * FU_F * FU_COUT) return;
+  const int co = i % FU_COUT, f = (i / FU_COUT) % FU_F, p = i / (FU_COUT * FU_F);
+  float s = 0.0f;
+  for (int t = 0; t < 9; ++t)
+    for (int ci = 0; ci < FU_CIN; ++ci)
+      s = fma(dwc[((t * 9 + p) * FU_CIN + ci) * FU_COUT + co], wo[(t * FU_CIN + ci) * FU_F + f], s);
+  dws[i] = s;
+}

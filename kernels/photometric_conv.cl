@@ -12,6 +12,13 @@
 // (packed by photometric_pack_transposed), so one kernel serves both; the program is then built
 // with PC_CIN = the layer's Cout and PC_COUT = the layer's Cin.
 //
+// Stacked planes (the pair of a 3x3 neighbourhood as one 4D convolution, CombinedConv4d): a map's
+// channels may lie in PC_XPLANES (input) or PC_YPLANES (output) planes of w x w cells, each with
+// PC_CIN / PC_XPLANES (PC_COUT / PC_YPLANES) channels:
+//   x  [M][PC_XPLANES][W][W][PC_CIN / PC_XPLANES]   channel c = plane * (PC_CIN / PC_XPLANES) + ci
+// so the 9 neighbourhood positions of one output position are 9 x cin input channels, read in
+// place. Forward and the weight gradient read stacked inputs; backwardData writes stacked outputs.
+//
 // Kernels and launch geometry:
 //   photometric_pack_forward    (w[3][3][CIN][COUT] -> wp)           global 9*CIN*COUTP, any local
 //   photometric_pack_transposed (w[3][3][COUT][CIN] -> wp, flipped)  global 9*CIN*COUTP, any local
@@ -32,6 +39,8 @@
 //   PC_VEC    output-channel vector width (4, 8 or 16)
 //   PC_R      cells per work-item along u       PC_CG   input channels per weight-gradient group
 //   PC_RB     rows per weight-gradient block
+//   PC_XPLANES, PC_YPLANES  input / output planes (1: the plain layout)
+//   PC_RELU   1: ReLU on the forward output
 
 #ifndef PC_W
 #define PC_W 8
@@ -54,6 +63,15 @@
 #ifndef PC_RB
 #define PC_RB 4
 #endif
+#ifndef PC_XPLANES
+#define PC_XPLANES 1
+#endif
+#ifndef PC_YPLANES
+#define PC_YPLANES 1
+#endif
+#ifndef PC_RELU
+#define PC_RELU 0
+#endif
 
 #define PC_CAT_(a, b) a##b
 #define PC_CAT(a, b) PC_CAT_(a, b)
@@ -66,6 +84,13 @@
 #define PC_UBLOCKS CLPS_DIV_UP(PC_W, PC_R)            // cell blocks per map row
 #define PC_NCG CLPS_DIV_UP(PC_CIN, PC_CG)             // input-channel groups (weight gradient)
 #define PC_TAIL (PC_COUT - (PC_NCB - 1) * PC_VEC)     // channels in the last output block
+#define PC_XCP (PC_CIN / PC_XPLANES)                  // channels per input plane
+#define PC_YCP (PC_COUT / PC_YPLANES)                 // channels per output plane
+#define PC_XPLANE (PC_W * PC_W * PC_XCP)              // floats per input plane
+#define PC_YPLANE (PC_W * PC_W * PC_YCP)              // floats per output plane
+#if PC_XCP * PC_XPLANES != PC_CIN || PC_YCP * PC_YPLANES != PC_COUT
+#error "photometric_conv: the planes must divide the channels"
+#endif
 
 // PC_VEC channels starting at p, of which only `valid` exist (the rest read as zero).
 inline floatV pc_load_channels(__global const float* p, const int valid) {
@@ -114,12 +139,13 @@ __kernel void photometric_pack_transposed(__global const float* restrict w, __gl
 // scalar loads into a gather plus permutes; each value is then one broadcast.
 #define PC_ROW(acc, xrow, wk, xp, halo, lo, hi, u0)                                          \
   for (int ci = 0; ci < PC_CIN; ++ci) {                                                       \
+    const int xc = (ci / PC_XCP) * PC_XPLANE + ci % PC_XCP; /* plane and channel */          \
     const floatV w0 = vloadV(0, (wk) + (0 * PC_CIN + ci) * PC_COUTP);                         \
     const floatV w1 = vloadV(0, (wk) + (1 * PC_CIN + ci) * PC_COUTP);                         \
     const floatV w2 = vloadV(0, (wk) + (2 * PC_CIN + ci) * PC_COUTP);                         \
     float xs[PC_R + 2];                                                                       \
     _Pragma("unroll") for (int t = 0; t < PC_R + 2; ++t) {                                    \
-      xs[t] = (xp)[t][ci];                                                                    \
+      xs[t] = (xp)[t][xc];                                                                    \
       if ((halo) == 1 && ((t == 0 && (lo)) || (t == PC_R + 1 && (hi)))) xs[t] = 0.0f;         \
       if ((halo) == 2 && ((u0) - 1 + t < 0 || (u0) - 1 + t >= PC_W)) xs[t] = 0.0f;           \
     }                                                                                         \
@@ -142,14 +168,14 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
   const int partial = PC_W % PC_R != 0 && u0 + PC_R > PC_W;
   int off[PC_R + 2];
 #pragma unroll
-  for (int t = 0; t < PC_R + 2; ++t) off[t] = clamp(u0 - 1 + t, 0, PC_W - 1) * PC_CIN;
+  for (int t = 0; t < PC_R + 2; ++t) off[t] = clamp(u0 - 1 + t, 0, PC_W - 1) * PC_XCP;
   __global const float* xp[PC_R + 2];
   __global const float* wcb = wp + cb * PC_VEC;
 #pragma unroll
   for (int kv = 0; kv < 3; ++kv) {
     const int vv = v + kv - 1;
     if (vv < 0 || vv >= PC_W) continue;
-    __global const float* xrow = x + (mapCell + (size_t)vv * PC_W) * PC_CIN;
+    __global const float* xrow = x + (mapCell * PC_XPLANES + (size_t)vv * PC_W) * PC_XCP;
     __global const float* wk = wcb + kv * 3 * PC_CIN * PC_COUTP;
 #pragma unroll
     for (int t = 0; t < PC_R + 2; ++t) xp[t] = xrow + off[t];
@@ -161,11 +187,34 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
       PC_ROW(acc, xrow, wk, xp, 2, lo, hi, u0)
     }
   }
-  __global float* yrow = y + (mapCell + (size_t)v * PC_W + u0) * PC_COUT + cb * PC_VEC;
-  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
+#if PC_RELU
 #pragma unroll
-  for (int r = 0; r < PC_R; ++r)
-    if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_channels(acc[r], yrow + r * PC_COUT, valid);
+  for (int r = 0; r < PC_R; ++r) acc[r] = fmax(acc[r], (floatV)(0.0f));
+#endif
+  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
+#if PC_YPLANES == 1 || PC_YCP % PC_VEC == 0  // the block lies in one plane
+  {
+    const int c0 = cb * PC_VEC;
+    __global float* yrow =
+        y + (mapCell * PC_YPLANES + (size_t)(c0 / PC_YCP) * PC_W * PC_W + (size_t)v * PC_W + u0) * PC_YCP + c0 % PC_YCP;
+#pragma unroll
+    for (int r = 0; r < PC_R; ++r)
+      if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_channels(acc[r], yrow + r * PC_YCP, valid);
+  }
+#else  // lanes in two planes: one store each
+  {
+    for (int r = 0; r < PC_R; ++r) {
+      if (PC_W % PC_R != 0 && u0 + r >= PC_W) continue;
+      float t[PC_VEC];
+      vstoreV(acc[r], 0, t);
+      for (int l = 0; l < valid; ++l) {
+        const int c = cb * PC_VEC + l;
+        y[(mapCell * PC_YPLANES + (size_t)(c / PC_YCP) * PC_W * PC_W + (size_t)v * PC_W + u0 + r) * PC_YCP + c % PC_YCP] =
+            t[l];
+      }
+    }
+  }
+#endif
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -185,7 +234,7 @@ inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xr
 #pragma unroll
     for (int kv = 0; kv < 3; ++kv) {
       if (kv < kvlo || kv >= kvhi) continue;
-      __global const float* xp = xrow[kv] + u * PC_CIN;
+      __global const float* xp = xrow[kv] + u * PC_XCP;
 #pragma unroll
       for (int c = 0; c < PC_CG; ++c) {
         if (PC_CIN % PC_CG != 0 && ci0 + c >= PC_CIN) continue;
@@ -217,12 +266,16 @@ __kernel void photometric_grad_weights_partial(__global const float* restrict x,
       for (int k = 0; k < 9 * PC_CG; ++k) acc[k] = (floatV)(0.0f);
       int chan[PC_CG];
 #pragma unroll
-      for (int c = 0; c < PC_CG; ++c) chan[c] = min(ci0 + c, PC_CIN - 1);
+      for (int c = 0; c < PC_CG; ++c) {  // offset of channel ci0 + c from its plane-0 cell
+        const int ci = min(ci0 + c, PC_CIN - 1);
+        chan[c] = (ci / PC_XCP) * PC_XPLANE + ci % PC_XCP;
+      }
       for (int row = rb; row < rbEnd; ++row) {
         const int v = row % PC_W;
         __global const float* xrow[3];  // input rows v - 1, v, v + 1 of this map (clamped)
 #pragma unroll
-        for (int kv = 0; kv < 3; ++kv) xrow[kv] = x + ((size_t)(row - v) + clamp(v + kv - 1, 0, PC_W - 1)) * PC_W * PC_CIN;
+        for (int kv = 0; kv < 3; ++kv)
+          xrow[kv] = x + ((size_t)(row - v) * PC_W * PC_XPLANES + clamp(v + kv - 1, 0, PC_W - 1) * PC_W) * PC_XCP;
         __global const float* dyrow = dy + (size_t)row * PC_W * PC_COUT + cb * PC_VEC;
         if (v > 0 && v < PC_W - 1) pc_grad_row(acc, xrow, dyrow, chan, ci0, valid, 0, 3);
         else pc_grad_row(acc, xrow, dyrow, chan, ci0, valid, v == 0 ? 1 : 0, v == PC_W - 1 ? 2 : 3);

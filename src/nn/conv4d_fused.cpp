@@ -1,6 +1,6 @@
-// Host side of the fused photometric + spatial convolution forward and of the first pair's
-// backward (kernels/conv4d_fused.cl). Weights are packed with the two ops' own pack kernels, at
-// the fused kernel's vector width.
+// Host side of the fused photometric + spatial convolution forward, of the first pair's backward
+// and of the combined pair at one output position (kernels/conv4d_fused.cl). Weights are packed
+// with the two ops' own pack kernels, at the fused kernel's vector width.
 #include <algorithm>
 #include <string>
 
@@ -140,6 +140,58 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   detail::launchSmall(ctx_, spatialContract_, s.spatial().weightCount());
   photometricContract_.setArgs(correlations_, spatialWeights, photometricGradWeights);
   detail::launchSmall(ctx_, photometricContract_, s.photometric().weightCount());
+}
+
+CombinedConv4d::CombinedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+  shape_.validate();
+  const auto& s = shape_;
+  if (s.bh != 3 || s.bw != 3)
+    throw clps::Error("CombinedConv4d: the neighbourhood must be 3x3 (one output position), got " +
+                      std::to_string(s.bh) + "x" + std::to_string(s.bw));
+  conv_ = std::make_unique<PhotometricConv>(ctx, PhotometricConvShape{s.n, 1, 1, s.w, s.cin, s.cout, 9, s.relu});
+  const std::string fu = d("FU_CIN", s.cin) + d("FU_F", s.f) + d("FU_COUT", s.cout);
+  combine_ = ctx.kernel("conv4d_fused", "conv4d_combine_weights", fu);
+  photometricContract_ = ctx.kernel("conv4d_fused", "conv4d_combined_photometric_grad_contract", fu);
+  spatialContract_ = ctx.kernel("conv4d_fused", "conv4d_combined_spatial_grad_contract", fu);
+  combined_ = cl::Buffer(ctx, conv_->shape().weightCount() * sizeof(float));
+  combinedGrad_ = cl::Buffer(ctx, conv_->shape().weightCount() * sizeof(float));
+}
+
+void CombinedConv4d::combine(const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights) {
+  detail::requireFloats(photometricWeights, shape_.photometric().weightCount(), "CombinedConv4d", "photometricWeights");
+  detail::requireFloats(spatialWeights, shape_.spatial().weightCount(), "CombinedConv4d", "spatialWeights");
+  combine_.setArgs(photometricWeights, spatialWeights, combined_);
+  detail::launchSmall(ctx_, combine_, conv_->shape().weightCount());
+}
+
+void CombinedConv4d::forward(const cl::Buffer& x, const cl::Buffer& photometricWeights,
+                             const cl::Buffer& spatialWeights, cl::Buffer& y, int n) {
+  const Shape s = withBatch(shape_, n, "CombinedConv4d");
+  n = s.n;
+  detail::requireFloats(x, s.photometric().inputCount(), "CombinedConv4d", "x");
+  detail::requireFloats(y, s.spatial().outputCount(), "CombinedConv4d", "y");
+  combine(photometricWeights, spatialWeights);
+  conv_->forward(x, combined_, y, n);
+}
+
+void CombinedConv4d::backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& photometricWeights,
+                              const cl::Buffer& spatialWeights, cl::Buffer* dx, cl::Buffer& photometricGradWeights,
+                              cl::Buffer& spatialGradWeights, int n) {
+  const Shape s = withBatch(shape_, n, "CombinedConv4d");
+  n = s.n;
+  detail::requireFloats(x, s.photometric().inputCount(), "CombinedConv4d", "x");
+  detail::requireFloats(dy, s.spatial().outputCount(), "CombinedConv4d", "dy");
+  if (dx) detail::requireFloats(*dx, s.photometric().inputCount(), "CombinedConv4d", "dx");
+  detail::requireFloats(photometricGradWeights, shape_.photometric().weightCount(), "CombinedConv4d",
+                        "photometricGradWeights");
+  detail::requireFloats(spatialGradWeights, shape_.spatial().weightCount(), "CombinedConv4d", "spatialGradWeights");
+  combine(photometricWeights, spatialWeights);
+  if (dx) conv_->backwardData(dy, combined_, *dx, n);
+  conv_->backwardWeights(x, dy, combinedGrad_, n);
+  photometricContract_.setArgs(combinedGrad_, spatialWeights, photometricGradWeights);
+  detail::launchSmall(ctx_, photometricContract_, shape_.photometric().weightCount());
+  spatialContract_.setArgs(combinedGrad_, photometricWeights, spatialGradWeights);
+  detail::launchSmall(ctx_, spatialContract_, shape_.spatial().weightCount());
 }
 
 }  // namespace clps::nn

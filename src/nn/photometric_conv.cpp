@@ -15,11 +15,19 @@ namespace {
 // the kernel's header comment and docs/kernels.md).
 const cl::PhotometricParams& tiles(const cl::Context& ctx) { return ctx.params().photometric; }
 
-std::string options(const cl::Context& ctx, int w, int cin, int cout, int vec) {
+// One of the two convolutions: cin -> cout channels in all, the input (forward) or the output
+// (backwardData) in `planes` stacked planes.
+struct ConvProgram {
+  int cin, cout, vec, inPlanes = 1, outPlanes = 1;
+  bool relu = false;
+};
+
+std::string options(const cl::Context& ctx, int w, const ConvProgram& c) {
   const auto& t = tiles(ctx);
-  return "-DPC_W=" + std::to_string(w) + " -DPC_CIN=" + std::to_string(cin) + " -DPC_COUT=" + std::to_string(cout) +
-         " -DPC_VEC=" + std::to_string(vec) + " -DPC_R=" + std::to_string(t.cellsPerItem) +
-         " -DPC_CG=" + std::to_string(t.gradChannelGroup) + " -DPC_RB=" + std::to_string(t.gradRowBlock);
+  auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
+  return d("PC_W", w) + d("PC_CIN", c.cin) + d("PC_COUT", c.cout) + d("PC_VEC", c.vec) + d("PC_R", t.cellsPerItem) +
+         d("PC_CG", t.gradChannelGroup) + d("PC_RB", t.gradRowBlock) + d("PC_XPLANES", c.inPlanes) +
+         d("PC_YPLANES", c.outPlanes) + d("PC_RELU", c.relu ? 1 : 0);
 }
 
 }  // namespace
@@ -32,26 +40,28 @@ void PhotometricConvShape::validate() const {
   need(bh >= 1 && bw >= 1, "bh and bw must be >= 1, got " + std::to_string(bh) + "x" + std::to_string(bw));
   need(w >= 1, "w must be >= 1, got " + std::to_string(w));
   need(cin >= 1 && cout >= 1, "cin and cout must be >= 1, got " + std::to_string(cin) + ", " + std::to_string(cout));
-  need(static_cast<double>(maps()) * w * w * std::max(cin, cout) < 2147483647.0,
+  need(planes >= 1, "planes must be >= 1, got " + std::to_string(planes));
+  need(static_cast<double>(maps()) * w * w * std::max(stackedCin(), cout) < 2147483647.0,
        "tensor too large for 32-bit row indexing");
 }
 
 PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
   shape_.validate();
+  const int stacked = shape_.stackedCin();
   vecForward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cout);
+  // backwardData's vectors span one output plane's channels (a vector across two planes is stored lane by lane).
   vecBackward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cin);
-  const std::string fwd = options(ctx, shape_.w, shape_.cin, shape_.cout, vecForward_);
-  const std::string bwd = options(ctx, shape_.w, shape_.cout, shape_.cin, vecBackward_);
+  const std::string fwd = options(ctx, shape_.w, {stacked, shape_.cout, vecForward_, shape_.planes, 1, shape_.relu});
+  const std::string bwd = options(ctx, shape_.w, {shape_.cout, stacked, vecBackward_, 1, shape_.planes, false});
   packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);
   convForward_ = ctx.kernel("photometric_conv", "photometric_conv", fwd);
   gradPartial_ = ctx.kernel("photometric_conv", "photometric_grad_weights_partial", fwd);
   gradReduce_ = ctx.kernel("photometric_conv", "photometric_grad_weights_reduce", fwd);
   packTransposed_ = ctx.kernel("photometric_conv", "photometric_pack_transposed", bwd);
   convBackward_ = ctx.kernel("photometric_conv", "photometric_conv", bwd);
-  const size_t padForward = 9u * shape_.cin * detail::paddedChannels(shape_.cout, vecForward_);
+  const size_t padForward = 9u * stacked * detail::paddedChannels(shape_.cout, vecForward_);
   packedForward_ = cl::Buffer(ctx, padForward * sizeof(float));
-  packedBackward_ =
-      cl::Buffer(ctx, 9u * shape_.cout * detail::paddedChannels(shape_.cin, vecBackward_) * sizeof(float));
+  packedBackward_ = cl::Buffer(ctx, 9u * shape_.cout * detail::paddedChannels(stacked, vecBackward_) * sizeof(float));
   const int rows = static_cast<int>(shape_.maps() * shape_.w);
   maxSlabs_ = std::min(tiles(ctx).maxSlabs, rows);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
@@ -74,7 +84,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
-  const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
+  const size_t packed = 9u * s.stackedCin() * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   detail::launchSmall(ctx_, packForward_, packed);
   launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
@@ -84,10 +94,11 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
   Shape s = shape_;
   s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
-  const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
+  const size_t packed = 9u * s.cout * detail::paddedChannels(s.stackedCin(), vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   detail::launchSmall(ctx_, packTransposed_, packed);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.cin, vecBackward_);
+  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.stackedCin(),
+             vecBackward_);
 }
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {

@@ -54,7 +54,9 @@ struct Front4d::Pair {
   // The first pair (cin = 1): both convolutions as one op each way; z and dz never exist.
   std::unique_ptr<FusedConv4d> fused;
   std::unique_ptr<FirstConv4dBackward> fusedBackward;
-  // Later pairs: the two ops, z and (training) dz in memory.
+  // A later pair at one output position (s = 3): one op each way, no z or dz either.
+  std::unique_ptr<CombinedConv4d> combined;
+  // Other pairs (tiles): the two ops, z and (training) dz in memory.
   std::unique_ptr<PhotometricConv> photometric;
   std::unique_ptr<SpatialConv> spatialConv;
   cl::Buffer z, dz;
@@ -87,7 +89,9 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
       const FusedConv4dShape shape = fusedConv4dShape(photometricLayer, spatialLayer, n, s);
       p->fused = std::make_unique<FusedConv4d>(ctx, shape);
       if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
-    } else {
+    } else if (s == 3) {  // one output position: the combined 4D convolution (fewer multiply-adds)
+      p->combined = std::make_unique<CombinedConv4d>(ctx, fusedConv4dShape(photometricLayer, spatialLayer, n, s));
+    } else {  // a tile: the two ops share each position's photometric output among its neighbours
       p->photometric = std::make_unique<PhotometricConv>(ctx, photometricShape);
       p->spatialConv = std::make_unique<SpatialConv>(ctx, spatialShape);
       p->z = floats(p->photometric->shape().outputCount());
@@ -117,6 +121,9 @@ void Front4d::forward(const cl::Buffer& x, StepTimer* timer) {
     if (p->fused) {
       t.run(p->spatialName, "forward (fused with photometric)",
             [&] { p->fused->forward(*in, p->photometricParams.weights, p->spatialParams.weights, p->y); });
+    } else if (p->combined) {
+      t.run(p->spatialName, "forward (combined with photometric)",
+            [&] { p->combined->forward(*in, p->photometricParams.weights, p->spatialParams.weights, p->y); });
     } else {
       t.run(p->photometricName, "forward", [&] { p->photometric->forward(*in, p->photometricParams.weights, p->z); });
       t.run(p->spatialName, "forward", [&] { p->spatialConv->forward(p->z, p->spatialParams.weights, p->y); });
@@ -138,6 +145,12 @@ void Front4d::backward(const cl::Buffer& x, StepTimer* timer) {
         p.fusedBackward->backward(in, p.dy, p.photometricParams.weights, p.spatialParams.weights,
                                   p.photometricParams.gradients, p.spatialParams.gradients);
       });
+    } else if (p.combined) {
+      t.run(p.spatialName, "backward (combined with photometric)", [&] {
+        p.relu->backward(p.y, p.dy, p.dy);
+        p.combined->backward(in, p.dy, p.photometricParams.weights, p.spatialParams.weights, dIn,
+                             p.photometricParams.gradients, p.spatialParams.gradients);
+      });
     } else {
       t.run(p.spatialName, "backward", [&] {
         p.relu->backward(p.y, p.dy, p.dy);
@@ -156,7 +169,8 @@ const cl::Buffer* Front4d::activation(const std::string& layerName) const {
   for (const auto& p : pairs_) {
     if (layerName == p->spatialName) return &p->y;
     if (layerName == p->photometricName) {
-      if (p->fused) throw clps::Error("Front4d: layer " + layerName + " keeps no activation (the first pair runs fused)");
+      if (!p->photometric)
+        throw clps::Error("Front4d: layer " + layerName + " keeps no activation (its pair runs as one 4D convolution)");
       return &p->z;
     }
   }

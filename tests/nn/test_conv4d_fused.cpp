@@ -1,23 +1,26 @@
-// The fused forms of the separable 4D convolution (kernels/conv4d_fused.cl via FusedConv4d and
-// FirstConv4dBackward) on the device against the two ops' references in sequence.
+// The fused forms of the separable 4D convolution (kernels/conv4d_fused.cl via FusedConv4d,
+// FirstConv4dBackward and CombinedConv4d) on the device against the two ops' references in
+// sequence (each of which is checked against finite differences in its own test).
 // CLPS_TEST_LABEL_DEVICE
 #include <gtest/gtest.h>
 
 #include <vector>
 
 #include "clps/nn/conv4d_fused.hpp"
+#include "clps/nn/photometric_conv.hpp"
+#include "clps/nn/spatial_conv.hpp"
 #include "support/harness.hpp"
 #include "support/ops.hpp"
 
 using namespace clps;
 using clps::testing::CanaryBuffer;
 using clps::testing::compareNear;
-using clps::testing::toDouble;
 using clps::testing::kBackwardTol;
 using clps::testing::kForwardTol;
 using clps::testing::modelMapWidth;
 using clps::testing::testContext;
 using clps::testing::TestRng;
+using clps::testing::toDouble;
 
 // The fused photometric + spatial forward against the two references in sequence, both paths
 // (cin = 1: one 4D convolution with combined weights; else the ring of z rows): the model's first
@@ -113,4 +116,72 @@ TEST(FirstConv4dBackward, MatchesReference) {
     EXPECT_TRUE(bdws.canaryIntact("first backward dws"));
   }
   EXPECT_THROW(nn::FirstConv4dBackward(ctx, nn::FusedConv4dShape{1, 5, 5, 7, 3, 16, 16, true}), clps::Error);
+}
+
+// The pair at one output position as one 4D convolution, forward and backward, against the two
+// ops' references in sequence: forward = spatial(photometric(x)) [+ ReLU]; with dz the spatial
+// backwardData of dy, dx = photometric backwardData of dz, dwo = photometric weight gradient of
+// (x, dz), dws = spatial weight gradient of (photometric(x), dy). The model's second pair (at an
+// odd map width and at its own), odd channel counts (cin, f, cout unequal, not multiples of a
+// vector), w = 1, a smaller batch than built, dx skipped; a tile (bh > 3) is refused.
+TEST(CombinedConv4d, MatchesTheTwoOpsReferences) {
+  auto& ctx = testContext();
+  struct Case {
+    nn::FusedConv4dShape shape;
+    int n;
+    bool wantDx;
+  };
+  const std::vector<Case> cases = {
+      {{2, 3, 3, 7, 16, 16, 16, true}, 2, true},
+      {{1, 3, 3, 9, 5, 4, 17, false}, 1, true},
+      {{3, 3, 3, 9, 16, 16, 16, true}, 2, true},
+      {{2, 3, 3, 1, 3, 3, 5, true}, 2, true},
+      {{1, 3, 3, modelMapWidth(), 16, 16, 16, true}, 1, true},
+      {{1, 3, 3, 9, 16, 16, 16, true}, 1, false},
+  };
+  for (const auto& [s, n, wantDx] : cases) {
+    SCOPED_TRACE("n=" + std::to_string(n) + "/" + std::to_string(s.n) + " w=" + std::to_string(s.w) +
+                 " cin=" + std::to_string(s.cin) + " f=" + std::to_string(s.f) + " cout=" + std::to_string(s.cout));
+    TestRng rng;
+    nn::CombinedConv4d op(ctx, s);
+    nn::FusedConv4dShape used = s;
+    used.n = n;
+    const auto x = rng.uniformVector(used.photometric().inputCount());
+    const auto dy = rng.uniformVector(used.spatial().outputCount());
+    // Weights of the scale of trained ones (sums of up to 81 x 9 x 16 products stay within
+    // float's reach of the tolerances).
+    const auto wo = rng.uniformVector(s.photometric().weightCount(), -0.25f, 0.25f);
+    const auto ws = rng.uniformVector(s.spatial().weightCount(), -0.25f, 0.25f);
+    CanaryBuffer bx(ctx, x.size()), bdy(ctx, dy.size()), bwo(ctx, wo.size()), bws(ctx, ws.size()), by(ctx, dy.size()),
+        bdx(ctx, x.size()), bdwo(ctx, wo.size()), bdws(ctx, ws.size());
+    bx.write(x);
+    bdy.write(dy);
+    bwo.write(wo);
+    bws.write(ws);
+    op.forward(bx, bwo, bws, by.buffer(), n);
+    cl::Buffer& dx = bdx.buffer();
+    op.backward(bx, bdy, bwo, bws, wantDx ? &dx : nullptr, bdwo.buffer(), bdws.buffer(), n);
+    ctx.finish();
+    const auto xd = toDouble(x), dyd = toDouble(dy), wod = toDouble(wo), wsd = toDouble(ws);
+    const auto dz = nn::ref::spatialConvBackwardData(used.spatial(), dyd, wsd);
+    EXPECT_TRUE(
+        compareNear("combined forward", by.read(), nn::ref::fusedConv4dForward(used, xd, wod, wsd), kForwardTol));
+    if (wantDx) {
+      EXPECT_TRUE(compareNear("combined dx", bdx.read(),
+                              nn::ref::photometricConvBackwardData(used.photometric(), dz, wod), kBackwardTol));
+    } else {  // not asked for: left as it was
+      for (float v : bdx.read()) ASSERT_EQ(v, CanaryBuffer::kSentinel);
+    }
+    EXPECT_TRUE(compareNear("combined dwo", bdwo.read(),
+                            nn::ref::photometricConvBackwardWeights(used.photometric(), xd, dz), kBackwardTol));
+    const auto z = nn::ref::photometricConvForward(used.photometric(), xd, wod);
+    EXPECT_TRUE(compareNear("combined dws", bdws.read(), nn::ref::spatialConvBackwardWeights(used.spatial(), z, dyd),
+                            kBackwardTol));
+    EXPECT_TRUE(by.canaryIntact("combined y"));
+    EXPECT_TRUE(bdx.canaryIntact("combined dx"));
+    EXPECT_TRUE(bdwo.canaryIntact("combined dwo"));
+    EXPECT_TRUE(bdws.canaryIntact("combined dws"));
+  }
+  EXPECT_THROW(nn::CombinedConv4d(ctx, nn::FusedConv4dShape{1, 5, 5, 7, 16, 16, 16, true}), clps::Error);
+  EXPECT_THROW(nn::CombinedConv4d(ctx, nn::FusedConv4dShape{1, 3, 4, 7, 16, 16, 16, true}), clps::Error);
 }

@@ -25,16 +25,18 @@ namespace {
 
 std::string describe(const PhotometricConvShape& s) {
   return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
-         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout);
+         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
+         " planes=" + std::to_string(s.planes) + (s.relu ? " relu" : "");
 }
 
 // The three passes at batch `n` of a PhotometricConv built for `built` against the references,
-// with canaries (clps::testing::checkPassesAgainstReferences).
+// with canaries (clps::testing::checkPassesAgainstReferences). Stacked planes sum 9 x planes x
+// cin products: weights of a trained layer's scale keep float's rounding within the tolerances.
 void checkAgainstReference(const PhotometricConvShape& built, int n) {
   SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  clps::testing::checkPassesAgainstReferences<PhotometricConv>(built, n, nn::ref::photometricConvForward,
-                                                               nn::ref::photometricConvBackwardData,
-                                                               nn::ref::photometricConvBackwardWeights);
+  clps::testing::checkPassesAgainstReferences<PhotometricConv>(
+      built, n, nn::ref::photometricConvForward, nn::ref::photometricConvBackwardData,
+      nn::ref::photometricConvBackwardWeights, built.planes > 1 ? 0.25f : 1.f);
 }
 
 }  // namespace
@@ -66,6 +68,18 @@ TEST(PhotometricConv, SmallerBatchThanBuilt) {
   checkAgainstReference({3, 2, 2, 9, 16, 16}, 2);
 }
 
+// Stacked input planes (CombinedConv4d's 9 neighbourhood maps as 9 x cin channels): the forward
+// and weight gradient read them in place, backwardData writes them; with the fused ReLU. Channel
+// counts a vector spans two planes of (cin = 5, 3 with 8- and 4-lane vectors: stored lane by
+// lane), the model's 16 at its map width, a smaller batch than built.
+TEST(PhotometricConv, StackedPlanesMatchReference) {
+  checkAgainstReference({2, 1, 1, 7, 16, 16, 9, true}, 2);
+  checkAgainstReference({1, 1, 2, 9, 5, 3, 9, false}, 1);
+  checkAgainstReference({1, 2, 1, 5, 3, 17, 2, true}, 1);
+  checkAgainstReference({3, 1, 1, 9, 16, 16, 9, true}, 2);
+  checkAgainstReference({1, 1, 1, clps::testing::modelMapWidth(), 16, 16, 9, true}, 1);
+}
+
 // The reference backward against central finite differences of L = <conv(x, w), g> in double.
 TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
@@ -81,10 +95,39 @@ TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
 }
 
+// The same with stacked input planes, and with the ReLU (the backward passes take d loss / d
+// pre-ReLU: the forward without ReLU is their function).
+TEST(PhotometricConvReference, StackedPlanesBackwardMatchesFiniteDifferences) {
+  TestRng rng;
+  PhotometricConvShape s{2, 1, 1, 4, 2, 3, 3, false};
+  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
+  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
+  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
+  const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
+  const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
+  const auto dxFd = finiteDifferenceGradient(
+      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
+  const auto dwFd = finiteDifferenceGradient(
+      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
+  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  // The ReLU clamps the forward output and only that.
+  const auto linear = nn::ref::photometricConvForward(s, x, w);
+  s.relu = true;
+  const auto clamped = nn::ref::photometricConvForward(s, x, w);
+  size_t negatives = 0;
+  for (size_t i = 0; i < linear.size(); ++i) {
+    EXPECT_EQ(clamped[i], linear[i] < 0 ? 0.0 : linear[i]) << "y[" << i << "]";
+    negatives += linear[i] < 0;
+  }
+  EXPECT_GT(negatives, 0u);
+}
+
 TEST(PhotometricConv, BadShapesAndBuffersAreClearErrors) {
   auto& ctx = testContext();
   EXPECT_THROW(PhotometricConv(ctx, {0, 1, 1, 8, 1, 16}), clps::Error);
   EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 0, 16}), clps::Error);
+  EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 16, 16, 0}), clps::Error);
   const PhotometricConvShape s{2, 1, 1, 8, 1, 16};
   PhotometricConv conv(ctx, s);
   cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);

@@ -59,7 +59,8 @@ TEST(UNet4dGolden, ReproducesThePyTorchReferenceForThreeSteps) {
     net.forward(input);
     if (step == 0) {  // layer by layer, so a failure points at the first layer that disagrees
       for (const auto& l : config.layers()) {
-        if (l.name == "conv1_obs") {  // fused away: the first pair runs as one op (FusedConv4d)
+        // The pairs run as one op each (FusedConv4d, CombinedConv4d): their conv{k}_obs outputs never exist.
+        if (l.name == "conv1_obs" || l.name == "conv2_obs") {
           EXPECT_THROW(net.activation(l.name), clps::Error);
           continue;
         }

@@ -5,6 +5,7 @@
 // sequence, clps/nn/photometric_conv.hpp and clps/nn/spatial_conv.hpp).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "clps/nn/op.hpp"
@@ -90,6 +91,40 @@ class FirstConv4dBackward {
   int coutVec_ = 16;
   cl::Kernel correlate_, reduce_, spatialContract_, photometricContract_;
   cl::Buffer partial_, correlations_;
+};
+
+// A pair on a 3x3 neighbourhood (bh = bw = 3: one output position, which is the network's last
+// pair in training and in inference on patches) as one 4D convolution, forward and backward:
+// the 9 positions' maps are 9 x cin stacked channels of one photometric convolution
+// (PhotometricConv with planes = 9) with the combined weights
+// wc[t][p][ci][co] = sum_f wo[t][ci][f] ws[p][f][co] (kernels/conv4d_fused.cl). 81 cin cout
+// multiply-adds per output cell where the two ops need 81 cin f + 9 f cout (0.9x at
+// cin = f = cout), and z and dz are neither stored nor computed. On a tile (bh > 3) the two
+// ops share each position's photometric output among 9 neighbours and need 4.5x fewer, so
+// Front4d runs this only at one output position.
+class CombinedConv4d {
+ public:
+  using Shape = FusedConv4dShape;
+  CombinedConv4d(cl::Context& ctx, const Shape& shape);  // throws unless bh = bw = 3
+  const Shape& shape() const { return shape_; }
+  // y = [relu](spatial(photometric(x))); enqueued, any batch n up to the constructed one.
+  void forward(const cl::Buffer& x, const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights,
+               cl::Buffer& y, int n = kBuiltBatch);
+  // From dy, the gradient w.r.t. the pre-ReLU output: the input gradient dx (skipped when null)
+  // and both weight gradients (overwritten).
+  void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& photometricWeights,
+                const cl::Buffer& spatialWeights, cl::Buffer* dx, cl::Buffer& photometricGradWeights,
+                cl::Buffer& spatialGradWeights, int n = kBuiltBatch);
+  // Multiply-adds x 2 of one pass (forward, backwardData and the weight gradient alike).
+  double flops() const { return conv_->shape().flops(); }
+
+ private:
+  void combine(const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights);
+  cl::Context& ctx_;
+  Shape shape_;
+  std::unique_ptr<PhotometricConv> conv_;  // planes = 9, cin -> cout, the pair's ReLU
+  cl::Kernel combine_, photometricContract_, spatialContract_;
+  cl::Buffer combined_, combinedGrad_;  // wc and dwc, [3][3][9 cin][cout]
 };
 
 namespace ref {

@@ -5,6 +5,9 @@
 //   x  [n][bh][bw][w][w][cin]    (docs/kernels.md: channel-last)
 //   y  [n][bh][bw][w][w][cout]
 //   weights [3][3][cin][cout]
+// With planes = P > 1 each output map reads P stacked input maps as P x cin channels (the 3x3
+// neighbourhood of a pair's single output position, CombinedConv4d in clps/nn/conv4d_fused.hpp):
+//   x  [n][bh][bw][P][w][w][cin],  weights [3][3][P * cin][cout]  (channel p * cin + ci)
 #pragma once
 
 #include <vector>
@@ -19,16 +22,19 @@ struct PhotometricConvShape {
   int bh = 1;   // spatial rows
   int bw = 1;   // spatial columns
   int w = 48;   // observation-map width (maps are w x w)
-  int cin = 1;
+  int cin = 1;  // channels per input plane
   int cout = 16;
+  int planes = 1;     // input maps stacked per output map
+  bool relu = false;  // forward output through ReLU (the backward passes take d loss / d pre-ReLU)
 
-  size_t maps() const { return static_cast<size_t>(n) * bh * bw; }
-  size_t inputCount() const { return maps() * w * w * cin; }
+  size_t maps() const { return static_cast<size_t>(n) * bh * bw; }  // output maps
+  int stackedCin() const { return planes * cin; }                   // the convolution's input channels
+  size_t inputCount() const { return maps() * planes * w * w * cin; }
   size_t outputCount() const { return maps() * w * w * cout; }
-  size_t weightCount() const { return 9u * cin * cout; }
+  size_t weightCount() const { return 9u * stackedCin() * cout; }
   // Multiply-adds x 2 of one pass (forward, backwardData and backwardWeights all do the same
   // count; taps on the zero padding are counted).
-  double flops() const { return 2.0 * maps() * w * w * 9 * cin * cout; }
+  double flops() const { return 2.0 * maps() * w * w * 9 * stackedCin() * cout; }
   // Compulsory traffic of one pass: input, output and weights once each (same for every pass).
   double bytes() const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
   void validate() const;  // throws clps::Error naming the bad field

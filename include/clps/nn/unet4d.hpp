@@ -62,9 +62,10 @@ class StepTimer {
 // side = b: one sample per patch (UNet4d; y is skip 1); side = T + b - 1: a T x T tile of pixels
 // evaluated fully-convolutionally (UNet4dEstimator), neighbours sharing the work.
 // The fused forms are chosen here, once: the first pair (one input channel) runs as one
-// FusedConv4d forward and, in training, one FirstConv4dBackward, so its intermediate and that
-// intermediate's gradient never reach memory; later pairs run as their two ops (their fused tile
-// form measured slower, docs/kernels.md).
+// FusedConv4d forward and, in training, one FirstConv4dBackward; a later pair at one output
+// position (side 3: the last pair with side = b) as one CombinedConv4d each way. Their
+// intermediates and those intermediates' gradients never reach memory. Later pairs on a tile run
+// as their two ops (fewer multiply-adds there: docs/kernels.md).
 class Front4d {
  public:
   // `params` gives each front layer's weights (and, when training, gradients) by name.
@@ -83,7 +84,8 @@ class Front4d {
   const cl::Buffer& output() const;
   cl::Buffer& gradOutput();
   // A front layer's output (conv{k}_spatial: after its ReLU); null when `layerName` is no front
-  // layer; throws for the first pair's conv1_obs, whose output never exists (fused).
+  // layer; throws for the conv{k}_obs of a pair that runs as one op (fused or combined), whose
+  // output never exists.
   const cl::Buffer* activation(const std::string& layerName) const;
 
  private:
@@ -145,7 +147,8 @@ class UNet4d {
   cl::Buffer layerWeights(const std::string& layerName) const { return params(layerName).weights; }
 
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging;
-  // throws for conv1_obs (the first pair runs fused in every mode, that output never exists).
+  // throws for conv{k}_obs of the pairs that run as one op (with side = b: every pair's but the
+  // tile pairs', docs/kernels.md), whose output never exists.
   const cl::Buffer& activation(const std::string& layerName) const;
 
  private:
