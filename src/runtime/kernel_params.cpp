@@ -139,10 +139,26 @@ void forEachEntry(KernelParams& p, F&& f) {
 
 bool isPowerOfTwo(long long v) { return v > 0 && (v & (v - 1)) == 0; }
 
+// The entries sized by the register file, which a row may leave at 0 ("by the native width"):
+// f(name, field, value with 16 or more float lanes (AVX-512), value with fewer (AVX2)).
+template <class F>
+void forEachNativeSizedEntry(KernelParams& p, F&& f) {
+  f("photometric.grad_channel_group", p.photometric.gradChannelGroup, 2, 1);
+  f("conv2d.step3_accumulators", p.conv2d.step3Accumulators, 16, 10);
+  f("spatial.columns_per_item", p.spatial.columnsPerItem, 6, 2);
+  f("spatial.wide_row_accumulators", p.spatial.wideRowAccumulators, 16, 4);
+}
+
+bool sizedByNativeWidth(const std::string& name) {
+  KernelParams unused;
+  bool found = false;
+  forEachNativeSizedEntry(unused, [&](const char* entry, int&, int, int) { found = found || name == entry; });
+  return found;
+}
+
 // The values the kernels accept: vector widths 0 (native), 4, 8, 16; the entries sized by the
-// register file (photometric.grad_channel_group, conv2d.step3_accumulators, the spatial
-// convolution's wide-row tile) also 0 (by the native width); work-group sizes powers of two (the
-// loss reduction halves its group); every other entry >= 1.
+// register file (forEachNativeSizedEntry) also 0 (by the native width); work-group sizes powers
+// of two (the loss reduction halves its group); every other entry >= 1.
 void checkEntry(const std::string& name, long long v) {
   auto fail = [&](const std::string& what) {
     throw clps::Error("kernel parameter " + name + " = " + std::to_string(v) + ": " + what);
@@ -152,8 +168,7 @@ void checkEntry(const std::string& name, long long v) {
     if (!(v == 0 || v == 4 || v == 8 || v == 16)) fail("must be 0 (native), 4, 8 or 16");
   } else if (name == "elementwise.loss_reduce_group") {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
-  } else if (name == "photometric.grad_channel_group" || name == "spatial.columns_per_item" ||
-             name == "spatial.wide_row_accumulators" || name == "conv2d.step3_accumulators") {
+  } else if (sizedByNativeWidth(name)) {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
@@ -198,10 +213,9 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
   for (int* v : {&p.conv2d.maxVector, &p.photometric.maxVector, &p.spatial.maxVector, &p.fused.maxVector,
                  &p.fused.backwardMaxVector})
     if (*v == 0) *v = native;
-  if (p.photometric.gradChannelGroup == 0) p.photometric.gradChannelGroup = native >= 16 ? 2 : 1;
-  if (p.conv2d.step3Accumulators == 0) p.conv2d.step3Accumulators = native >= 16 ? 16 : 10;
-  if (p.spatial.columnsPerItem == 0) p.spatial.columnsPerItem = native >= 16 ? 6 : 2;
-  if (p.spatial.wideRowAccumulators == 0) p.spatial.wideRowAccumulators = native >= 16 ? 16 : 4;
+  forEachNativeSizedEntry(p, [&](const char*, int& field, int wide, int narrow) {
+    if (field == 0) field = native >= 16 ? wide : narrow;
+  });
   return p;
 }
 
