@@ -122,7 +122,8 @@ if quick:
     L.append("")
     L.append("**Quick run**: K_test 1 and 4 only, specular suite only (`--quick`); not the full protocol.")
 L.append("")
-paper = {"ballPNG": 2.49, "catPNG-crop": 4.69, "pot1PNG-crop": 5.10}
+# The paper's K_test = 12 figures, on the full 16-bit objects (a crop shows its object's figure).
+paper = {"ballPNG": 2.49, "catPNG": 4.69, "catPNG-crop": 4.69, "pot1PNG-crop": 5.10}
 lst = load("diligent-lstsq")
 if lst:
     names = [o["object"] for o in lst["objects"]]
@@ -138,10 +139,11 @@ if lst:
         row.append(str(paper.get(o["object"], "")))
         L.append("| " + " | ".join(row) + " |")
     mean_of = lambda k: sum(net_object(o, k)["mean_deg"] for o in names) / len(names)
-    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{mean_of(k):.2f}" for k in ks] + [f"{sum(paper.values())/3:.2f}"]
+    shown = [paper[o] for o in names if o in paper]
+    row = ["mean", f"{lst['mean']['mean_deg']:.2f}"] + [f"{mean_of(k):.2f}" for k in ks] + [f"{sum(shown) / len(shown):.2f}" if shown else ""]
     L.append("| " + " | ".join(row) + " |")
     L.append("")
-    L.append("The crops (cat, pot1) are 8-bit; the paper's figures are on the full 16-bit images.")
+    L.append("catPNG is the full 16-bit cat; the crops (cat, pot1) are 8-bit, and the paper's figures are on the full 16-bit images.")
     L.append("")
     L.append("### Inference time per object (clps-eval's solve time, fully-convolutional path, tile 24)")
     L.append("")

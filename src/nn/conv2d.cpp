@@ -166,7 +166,11 @@ using detail::ConvForwardTiling;
 //  2. CONV_STEP = 3, disjoint input windows (kernels/conv2d.cl);
 //  3. with CONV_STEP = 3 the most images, with CONV_STEP = 1 the longest run of pixels, whose
 //     neighbours share input values (both measured on the U-Net's layers at w = 48 and 32 on a
-//     Zen 3, docs/measurements/2026-12-18-amd-epyc-issue23.md).
+//     Zen 3, docs/measurements/2026-12-18-amd-epyc-issue23.md);
+//  4. rule 1 compares the steps; within CONV_STEP = 1 the tile is the one with the fewest loads
+//     per pixel computed: a run of px pixels loads px + 2 inputs per image, kernel row and input
+//     channel, beside its 3 weights, so 12 pixels of one image beat 4 pixels of 4 images on a
+//     12-wide row (1.7x the FMA rate there; docs/measurements/2026-12-23-amd-epyc-issue23.md).
 ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, int channelsOut) {
   const auto& p = ctx.params().conv2d;
   ConvForwardTiling best;
@@ -176,14 +180,22 @@ ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, in
     if (step == 3 && !(s.kernel == 3 && s.w >= 3)) continue;
     const int budget = step == 3 ? p.step3Accumulators : p.accumulators;
     const int maxPx = std::min(s.w / step, budget);
+    ConvForwardTiling pick = best;  // this step's tile (rule 4), then the steps by rules 1 and 2
+    double pickWork = 0, pickCost = 0;
     for (int i = 0; i < maxPx; ++i) {
       const int px = step == 3 ? i + 1 : maxPx - i;  // rule 3: the order of equal candidates
       const int span = step * px, nb = std::max(1, std::min({budget / px, s.n, p.maxImages}));
-      const double work = double(detail::divUp(s.w, span)) * span * (1.0 + 1.0 / (px * nb));
-      if (bestWork == 0 || work < bestWork * (1 - 1e-9)) {
-        bestWork = work;
-        best.step = step, best.px = px, best.nb = nb;
+      const double computed = double(detail::divUp(s.w, span)) * span;
+      const double work = computed * (1.0 + 1.0 / (px * nb));
+      const double cost = step == 1 ? computed * (nb * (px + 2.0) + 3.0) / (px * nb) : work;
+      if (pickCost == 0 || cost < pickCost * (1 - 1e-9)) {
+        pickCost = cost, pickWork = work;
+        pick.step = step, pick.px = px, pick.nb = nb;
       }
+    }
+    if (pickWork > 0 && (bestWork == 0 || pickWork < bestWork * (1 - 1e-9))) {
+      bestWork = pickWork;
+      best = pick;
     }
   }
   return best;
