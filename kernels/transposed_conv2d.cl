@@ -74,22 +74,46 @@
 // TCONV_VEC consecutive channels, lanes past TCONV_CO_PARTIAL masked (common.clh).
 CLPS_DEFINE_CHANNEL_IO(tconv, TCONV_VEC, TCONV_CO_PARTIAL)
 
-// Channel ci of the forward's input window: xv[p + 1] = in[row][b0 + p] for p < TCONV_PX, xv[0]
-// = in[row][b0 - 1] (zero at the left edge); src points at in[row][b0].
-inline void tconv_input_window(__global const float* src, const int ci, const int Cin, const bool hasLeft,
-                               __private float* xv) {
-  xv[0] = hasLeft ? src[ci - Cin] : 0.0f;
-#pragma unroll
-  for (int p = 0; p < TCONV_PX; ++p) xv[p + 1] = src[p * Cin + ci];
-}
+// One pass of the forward over Cin for kernel row KY, reading input row a + ROW_SHIFT of each image
+// into the accumulators of one output row: ev[m][p] (output column 2(b0+p)) gets tap (KY,0) of
+// input column b0+p and tap (KY,2) of column b0+p-1, od[m][p] (column 2(b0+p)+1) tap (KY,1) of
+// column b0+p. Each input value is broadcast once and feeds its three FMAs at once (the tap (KY,2)
+// one into the next pixel), so only one broadcast is live beside the accumulators and the three
+// weight vectors. HAS_LEFT (a literal, so each expansion compiles its own loop) says whether
+// column b0-1 exists; at the left edge its taps read zero and are skipped.
+#define TCONV_ROW_PASS(ROW_SHIFT, KY, HAS_LEFT)                                                    \
+  {                                                                                                \
+    __global const float* src[TCONV_NB];                                                           \
+    _Pragma("unroll") for (int m = 0; m < TCONV_NB; ++m) src[m] =                                  \
+        in + ((size_t)(row[m] + (ROW_SHIFT)) * W + b0) * Cin;                                      \
+    __global const float* w = wgt + (size_t)(3 * (KY)) * tapStride + co0;                          \
+    for (int ci = 0; ci < Cin; ++ci) {                                                             \
+      const size_t wi = (size_t)ci * Cout;                                                         \
+      const vec_t wCur = tconv_load_channels(w + wi);                 /* tap (KY,0) */             \
+      const vec_t wOdd = tconv_load_channels(w + tapStride + wi);     /* tap (KY,1) */             \
+      const vec_t wLeft = tconv_load_channels(w + 2 * tapStride + wi); /* tap (KY,2) */            \
+      _Pragma("unroll") for (int m = 0; m < TCONV_NB; ++m) {                                       \
+        __global const float* s = src[m] + ci;                                                     \
+        if (HAS_LEFT) ev[m][0] = fma((vec_t)(s[-Cin]), wLeft, ev[m][0]);                           \
+        _Pragma("unroll") for (int p = 0; p < TCONV_PX; ++p) {                                     \
+          const vec_t x = (vec_t)(s[p * Cin]);                                                     \
+          ev[m][p] = fma(x, wCur, ev[m][p]);                                                       \
+          od[m][p] = fma(x, wOdd, od[m][p]);                                                       \
+          if (p + 1 < TCONV_PX) ev[m][p + 1] = fma(x, wLeft, ev[m][p + 1]);                        \
+        }                                                                                          \
+      }                                                                                            \
+    }                                                                                              \
+  }
 
 // Forward. Launch: 1-D, global >= coTiles * bTiles * nBlocks * H (guarded); order: channel tile
 // fastest, then column tile, then input row (nBlock * H + a). Each work-item: input row a, input
 // columns b0..b0+PX-1 (tiles shifted back to end at W; such a tile stores only the columns from
 // bTile * PX) of TCONV_NB images (images past the batch are computed again, not stored), one
-// TCONV_VEC channel tile: the 2 x 2*PX output pixels rows 2a, 2a+1, columns
-// 2b0 .. 2b0+2PX-1 of each image, 4*PX*NB vector accumulators; every weight vector loaded feeds
-// PX*NB pixels. Two passes over Cin: input row a (6 taps), then row a-1 (3 taps; skipped for a = 0).
+// TCONV_VEC channel tile: the 2 x 2*PX output pixels rows 2a, 2a+1, columns 2b0 .. 2b0+2PX-1 of
+// each image. The two output rows are computed one after the other in the same 2*PX*NB vector
+// accumulators (4*PX*NB for both at once spilled AVX2's 16 registers on every FMA): row 2a from
+// kernel rows 0 (input row a) and 2 (row a-1, none for a = 0), then row 2a+1 from kernel row 1.
+// Every weight vector loaded feeds PX*NB pixels.
 __kernel void tconv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
                               __global float* restrict out, const int N, const int H, const int W, const int CinArg,
                               const int Cout) {
@@ -112,86 +136,47 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
   const int coFirst = clps_owned_from(co0, coTile * TCONV_VEC), bOwned = bTile * TCONV_PX;
   const bool hasLeft = b0 > 0;
   const size_t tapStride = (size_t)Cin * Cout;  // distance between w[ky][kx] and the next tap
+  const int Wo = 2 * W;
   int row[TCONV_NB];                            // n * H + a of each image
 #pragma unroll
   for (int m = 0; m < TCONV_NB; ++m) row[m] = min(nBlock * TCONV_NB + m, N - 1) * H + a;
 
-  // (out row parity, out column parity) of image m, input column p
-  vec_t ee[TCONV_NB][TCONV_PX], eo[TCONV_NB][TCONV_PX], oe[TCONV_NB][TCONV_PX], oo[TCONV_NB][TCONV_PX];
+  vec_t ev[TCONV_NB][TCONV_PX], od[TCONV_NB][TCONV_PX];  // output row's even / odd columns
+  for (int outParity = 0; outParity < 2; ++outParity) {
 #pragma unroll
-  for (int m = 0; m < TCONV_NB; ++m)
+    for (int m = 0; m < TCONV_NB; ++m)
 #pragma unroll
-    for (int p = 0; p < TCONV_PX; ++p) ee[m][p] = eo[m][p] = oe[m][p] = oo[m][p] = (vec_t)(0.0f);
-
-  {  // input row a: taps (0,0) (0,1) (0,2) (1,0) (1,1) (1,2)
-    __global const float* src[TCONV_NB];
-#pragma unroll
-    for (int m = 0; m < TCONV_NB; ++m) src[m] = in + ((size_t)row[m] * W + b0) * Cin;
-    __global const float* w = wgt + co0;
-    for (int ci = 0; ci < Cin; ++ci) {
-      const size_t wi = (size_t)ci * Cout;
-      const vec_t w00 = tconv_load_channels(w + wi), w01 = tconv_load_channels(w + tapStride + wi);
-      const vec_t w02 = tconv_load_channels(w + 2 * tapStride + wi);
-      const vec_t w10 = tconv_load_channels(w + 3 * tapStride + wi), w11 = tconv_load_channels(w + 4 * tapStride + wi);
-      const vec_t w12 = tconv_load_channels(w + 5 * tapStride + wi);
-#pragma unroll
-      for (int m = 0; m < TCONV_NB; ++m) {
-        float xv[TCONV_PX + 1];
-        tconv_input_window(src[m], ci, Cin, hasLeft, xv);
-#pragma unroll
-        for (int p = 0; p < TCONV_PX; ++p) {
-          const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
-          ee[m][p] = fma(left, w02, fma(cur, w00, ee[m][p]));
-          eo[m][p] = fma(cur, w01, eo[m][p]);
-          oe[m][p] = fma(left, w12, fma(cur, w10, oe[m][p]));
-          oo[m][p] = fma(cur, w11, oo[m][p]);
-        }
+      for (int p = 0; p < TCONV_PX; ++p) ev[m][p] = od[m][p] = (vec_t)(0.0f);
+    if (outParity == 0) {  // output row 2a: kernel row 0 on input row a, kernel row 2 on row a-1
+      if (hasLeft) {
+        TCONV_ROW_PASS(0, 0, 1)
+        if (a > 0) TCONV_ROW_PASS(-1, 2, 1)
+      } else {
+        TCONV_ROW_PASS(0, 0, 0)
+        if (a > 0) TCONV_ROW_PASS(-1, 2, 0)
+      }
+    } else {  // output row 2a+1: kernel row 1 on input row a
+      if (hasLeft) {
+        TCONV_ROW_PASS(0, 1, 1)
+      } else {
+        TCONV_ROW_PASS(0, 1, 0)
       }
     }
-  }
-  if (a > 0) {  // input row a-1: taps (2,0) (2,1) (2,2), into the even output row only
-    __global const float* src[TCONV_NB];
 #pragma unroll
-    for (int m = 0; m < TCONV_NB; ++m) src[m] = in + ((size_t)(row[m] - 1) * W + b0) * Cin;
-    __global const float* w = wgt + 6 * tapStride + co0;
-    for (int ci = 0; ci < Cin; ++ci) {
-      const size_t wi = (size_t)ci * Cout;
-      const vec_t w20 = tconv_load_channels(w + wi), w21 = tconv_load_channels(w + tapStride + wi);
-      const vec_t w22 = tconv_load_channels(w + 2 * tapStride + wi);
+    for (int m = 0; m < TCONV_NB; ++m) {
+      if (nBlock * TCONV_NB + m >= N) break;
+      __global float* dst = out + ((size_t)(2 * row[m] + outParity) * Wo + 2 * b0) * Cout + co0;
 #pragma unroll
-      for (int m = 0; m < TCONV_NB; ++m) {
-        float xv[TCONV_PX + 1];
-        tconv_input_window(src[m], ci, Cin, hasLeft, xv);
-#pragma unroll
-        for (int p = 0; p < TCONV_PX; ++p) {
-          const vec_t cur = (vec_t)(xv[p + 1]), left = (vec_t)(xv[p]);
-          ee[m][p] = fma(left, w22, fma(cur, w20, ee[m][p]));
-          eo[m][p] = fma(cur, w21, eo[m][p]);
-        }
-      }
-    }
-  }
-
-  const int Wo = 2 * W;
-#pragma unroll
-  for (int m = 0; m < TCONV_NB; ++m) {
-    if (nBlock * TCONV_NB + m >= N) break;
-    __global float* even = out + ((size_t)(2 * row[m]) * Wo + 2 * b0) * Cout + co0;  // row 2a of the image
-    __global float* odd = even + (size_t)Wo * Cout;                                  // row 2a+1
-#pragma unroll
-    for (int p = 0; p < TCONV_PX; ++p) {
-      if (b0 + p < bOwned) continue;
-      vec_t v00 = ee[m][p], v01 = eo[m][p], v10 = oe[m][p], v11 = oo[m][p];
+      for (int p = 0; p < TCONV_PX; ++p) {
+        if (b0 + p < bOwned) continue;
+        vec_t v0 = ev[m][p], v1 = od[m][p];
 #if TCONV_RELU
-      v00 = fmax(v00, (vec_t)(0.0f));
-      v01 = fmax(v01, (vec_t)(0.0f));
-      v10 = fmax(v10, (vec_t)(0.0f));
-      v11 = fmax(v11, (vec_t)(0.0f));
+        v0 = fmax(v0, (vec_t)(0.0f));
+        v1 = fmax(v1, (vec_t)(0.0f));
 #endif
-      tconv_store_channels_from(v00, even + (size_t)(2 * p) * Cout, coFirst);
-      tconv_store_channels_from(v01, even + (size_t)(2 * p + 1) * Cout, coFirst);
-      tconv_store_channels_from(v10, odd + (size_t)(2 * p) * Cout, coFirst);
-      tconv_store_channels_from(v11, odd + (size_t)(2 * p + 1) * Cout, coFirst);
+        tconv_store_channels_from(v0, dst + (size_t)(2 * p) * Cout, coFirst);
+        tconv_store_channels_from(v1, dst + (size_t)(2 * p + 1) * Cout, coFirst);
+      }
     }
   }
 }

@@ -50,9 +50,8 @@ int forwardColumns(int w) {
   if (w % 4 == 0) return 4;
   return std::min(w, 4);
 }
-// Images per forward work-item: as many as 4 * px * nb <= conv2d.transposed_accumulators allows
-// (each weight vector loaded then feeds px * nb pixels; 3 columns x 2 images measured 1.45x faster
-// than 4 x 1 on dec3_tconv, W = 6, and equal on the wider maps).
+// Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
+// (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
 
 }  // namespace
 
@@ -63,7 +62,7 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = detail::divUp(shape.cout, fv.width);
-  forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (4 * forwardPx_), shape.n));
+  forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (2 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1); two channel vectors per work-item where
   // Cin holds two (each dOut value loaded then feeds two FMAs; 1.1-1.3x side by side on the three

@@ -24,6 +24,10 @@ KernelParams cpuParams() {
   // accumulators: 16 of them spill AVX2's 16 registers (10: 0.72x the forward time of the U-Net's
   // 3x3 layers at w = 48, 0.79x backward data); AVX-512's 32 keep 16.
   p.conv2d.step3Accumulators = 0;
+  // The transposed forward's accumulators beside its 3 weight vectors and a broadcast: 12 fill
+  // AVX2's 16 registers (0.58-0.65x the time of 24 and 6 on the w = 48 decoder); AVX-512's 32
+  // hold 24 (not measured with this tile).
+  p.conv2d.transposedAccumulators = 0;
   // 4D ops (clps-bench conv4d --w 32, AVX2 Zen 3): the photometric convolution and the fused
   // forward 1.6-2.4x faster at the native 8 lanes than at 16 (two registers each: their
   // accumulator rows spill); the spatial convolution and the first pair's backward faster at 16
@@ -145,6 +149,7 @@ template <class F>
 void forEachNativeSizedEntry(KernelParams& p, F&& f) {
   f("photometric.grad_channel_group", p.photometric.gradChannelGroup, 2, 1);
   f("conv2d.step3_accumulators", p.conv2d.step3Accumulators, 16, 10);
+  f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators, 24, 12);
   f("spatial.columns_per_item", p.spatial.columnsPerItem, 6, 2);
   f("spatial.wide_row_accumulators", p.spatial.wideRowAccumulators, 16, 4);
 }

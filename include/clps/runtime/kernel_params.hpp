@@ -28,7 +28,8 @@ struct Conv2dParams {
   int step3Accumulators = 16;  // the same for the CONV_STEP = 3 tiles, which hold two more weight
                                // vectors (the edge taps); 0 = by the native width
   int maxImages = 4;        // Conv2d forward / backwardData: images per work-item (a row pointer each)
-  int transposedAccumulators = 24;  // TransposedConv2d forward: 4 x pixels x images, at most
+  int transposedAccumulators = 24;  // TransposedConv2d forward: at most 2 x pixels x images (one
+                                    // output row's accumulators); 0 = by the native width
   // The weight gradient's split of the N x H x W reduction (ConvWeightGradient): at least this
   // many work-items, chunks of about this many bytes of input rows (a core's L2 share), at most
   // this many chunks and this many bytes of partial sums.
