@@ -64,14 +64,14 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   forwardTiles_ = detail::divUp(shape.cout, fv.width);
   forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (2 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
-  // backwardData: pixels two apart (one apart when W = 1); two channel vectors per work-item where
-  // Cin holds two (each dOut value loaded then feeds two FMAs; 1.1-1.3x side by side on the three
-  // decoder shapes), about 24 accumulators over pixels x images x vectors, else about 16 over
-  // pixels x images.
+  // backwardData: pixels two apart (one apart when W = 1); conv2d.transposed_backward_vectors
+  // channel vectors per work-item where Cin holds them (each dOut value loaded then feeds that
+  // many FMAs), conv2d.transposed_backward_accumulators over pixels x images x vectors.
   const auto bv = detail::channelVector(ctx, shape.cin);
   const int step = shape.w >= 2 ? 2 : 1;
-  backwardBv_ = (bv.partial == 0 && shape.cin >= 2 * bv.width) ? 2 : 1;
-  const int budget = backwardBv_ == 2 ? 24 : 16;
+  const auto& params = ctx.params().conv2d;
+  backwardBv_ = (params.transposedBackwardVectors >= 2 && bv.partial == 0 && shape.cin >= 2 * bv.width) ? 2 : 1;
+  const int budget = std::max(backwardBv_, params.transposedBackwardAccumulators);
   backwardPx_ = std::max(1, std::min(shape.w / step, budget / backwardBv_));
   backwardNb_ = std::max(1, std::min(budget / (backwardPx_ * backwardBv_), shape.n));
   backwardTiles_ = detail::divUp(shape.cin, backwardBv_ * bv.width);

@@ -24,10 +24,14 @@ KernelParams cpuParams() {
   // accumulators: 16 of them spill AVX2's 16 registers (10: 0.72x the forward time of the U-Net's
   // 3x3 layers at w = 48, 0.79x backward data); AVX-512's 32 keep 16.
   p.conv2d.step3Accumulators = 0;
-  // The transposed forward's accumulators beside its 3 weight vectors and a broadcast: 12 fill
-  // AVX2's 16 registers (0.58-0.65x the time of 24 and 6 on the w = 48 decoder); AVX-512's 32
-  // hold 24 (not measured with this tile).
+  // The transposed convolution's accumulators (clps-bench conv2d --batch 576 / 128, the three
+  // decoder layers, AVX2 Zen 3; docs/measurements/2026-12-23-amd-epyc-issue23.md, section 12):
+  // forward 12 beside its 3 weight vectors and a broadcast (0.58-0.94x the time of 24, 0.74-0.82x
+  // that of 6 at w = 48); backwardData 12 over two channel vectors (0.51-0.71x the time of 24).
+  // AVX-512 keeps the 24 measured on a Xeon with the forward's earlier tile.
   p.conv2d.transposedAccumulators = 0;
+  p.conv2d.transposedBackwardVectors = 0;
+  p.conv2d.transposedBackwardAccumulators = 0;
   // 4D ops (clps-bench conv4d --w 32, AVX2 Zen 3): the photometric convolution and the fused
   // forward 1.6-2.4x faster at the native 8 lanes than at 16 (two registers each: their
   // accumulator rows spill); the spatial convolution and the first pair's backward faster at 16
@@ -108,6 +112,8 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("conv2d.step3_accumulators", p.conv2d.step3Accumulators);
   f("conv2d.max_images", p.conv2d.maxImages);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators);
+  f("conv2d.transposed_backward_vectors", p.conv2d.transposedBackwardVectors);
+  f("conv2d.transposed_backward_accumulators", p.conv2d.transposedBackwardAccumulators);
   f("conv2d.grad_min_items", p.conv2d.gradMinItems);
   f("conv2d.grad_chunk_bytes", p.conv2d.gradChunkBytes);
   f("conv2d.grad_max_splits", p.conv2d.gradMaxSplits);
@@ -150,6 +156,8 @@ void forEachNativeSizedEntry(KernelParams& p, F&& f) {
   f("photometric.grad_channel_group", p.photometric.gradChannelGroup, 2, 1);
   f("conv2d.step3_accumulators", p.conv2d.step3Accumulators, 16, 10);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators, 24, 12);
+  f("conv2d.transposed_backward_vectors", p.conv2d.transposedBackwardVectors, 2, 2);
+  f("conv2d.transposed_backward_accumulators", p.conv2d.transposedBackwardAccumulators, 24, 12);
   f("spatial.columns_per_item", p.spatial.columnsPerItem, 6, 2);
   f("spatial.wide_row_accumulators", p.spatial.wideRowAccumulators, 16, 4);
 }
