@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # Error analysis of the DiLiGenT development objects (docs/inputs.md, "Error analysis"):
-#   scripts/analyse.sh [MODEL] [--lstsq-only] [--subset-objects A,B]
+#   scripts/analyse.sh [MODEL] [--lstsq-only] [--subset-objects A,B] [--k-test K] [--out DIR]
 # MODEL defaults to models/clps-default.safetensors. For each object of $CLPS_DILIGENT_DIR
 # (default ../shared/data/diligent: ballPNG, catPNG, catPNG-crop, pot1PNG-crop), with clps-eval
 # --analysis, one object per run:
 #   - least squares with all lights, --light-subset even:10 and first:40;
-#   - the model at K_test = 1 with all lights on every object, then with even:10 and first:40
-#     on ballPNG, catPNG-crop, catPNG, pot1PNG-crop in that order (--subset-objects: only these),
-#     unless --lstsq-only.
+#   - the model at K_test = K (default 1) with all lights on every object, then with even:10 and
+#     first:40 on ballPNG, catPNG-crop, catPNG, pot1PNG-crop in that order (--subset-objects:
+#     only these), unless --lstsq-only.
 # Raw outputs (eval.json, eval.csv, <object>/analysis.json and analysis.md: a few kB each) go to
-# docs/analysis-raw/<object>/<method>-<subset>/, with machine.txt (CPU, cores, date); the summary
-# to docs/analysis.md, every table with the times to docs/measurements/<date>-<machine>-analysis.md.
+# docs/analysis-raw/<object>/<method>-<subset>/ (unet4d-k<K>-<subset> for K > 1), with
+# machine.txt (CPU, cores, date); the summary to docs/analysis.md, every table with the times to
+# docs/measurements/<date>-<machine>-analysis.md. With --out DIR (a candidate model, not the
+# shipped one) they go to DIR/analysis-raw/, DIR/analysis.md and DIR/measurements/ instead.
 # Resumable: a run is skipped when its eval.json exists for the same model file
 # (docs/analysis-raw/model.sha256); another model starts afresh. About 30 min of unet4d on the
 # 2-core AMD EPYC (K_test 1: ~50 s for the ball to ~180 s for pot1 per run).
@@ -18,18 +20,24 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 model="models/clps-default.safetensors"
 lstsq_only=0
+k_test=1
+out_dir=docs
 subset_objects="ballPNG catPNG-crop catPNG pot1PNG-crop"
 while [ $# -gt 0 ]; do
   case "$1" in
     --lstsq-only) lstsq_only=1 ;;
     --subset-objects) subset_objects="${2:?analyse: --subset-objects needs a list}"; subset_objects="${subset_objects//,/ }"; shift ;;
+    --k-test) k_test="${2:?analyse: --k-test needs a count}"; shift ;;
+    --out) out_dir="${2:?analyse: --out needs a folder}"; shift ;;
     *) model="$1" ;;
   esac
   shift
 done
 build="${CLPS_BUILD_DIR:-build}"
 diligent="${CLPS_DILIGENT_DIR:-../shared/data/diligent}"
-raw=docs/analysis-raw
+[[ "$k_test" =~ ^[1-9][0-9]*$ ]] || { echo "analyse: --k-test must be a positive integer, not '$k_test'" >&2; exit 2; }
+raw="$out_dir/analysis-raw"
+mkdir -p "$out_dir/measurements"
 roots=out/analysis-roots  # one root of one symlink per object: machine-specific, not committed
 [ -f "$model" ] || { echo "analyse: no model file $model" >&2; exit 2; }
 [ -d "$diligent" ] || { echo "analyse: no DiLiGenT folder $diligent (set CLPS_DILIGENT_DIR)" >&2; exit 2; }
@@ -39,17 +47,18 @@ objects=()
 for d in "$diligent"/*/; do
   [ -f "$d/filenames.txt" ] && objects+=("$(basename "$d")")
 done
-run() {  # run OBJECT METHOD SUBSET [clps-eval options]
-  local obj="$1" method="$2" subset="$3"
+run() {  # run OBJECT TAG SUBSET [clps-eval options]; TAG: the method, "-k<K>" added for K_test > 1
+  local obj="$1" tag="$2" subset="$3"
+  local method="${tag%%-k*}"
   shift 3
-  local out="$raw/$obj/$method-${subset//:/}"
+  local out="$raw/$obj/$tag-${subset//:/}"
   if [ -f "$out/eval.json" ]; then
-    echo "analyse: $obj $method $subset done, kept"
+    echo "analyse: $obj $tag $subset done, kept"
     return
   fi
   mkdir -p "$roots/$obj"
   ln -sfn "$(realpath "$diligent/$obj")" "$roots/$obj/$obj"
-  echo "analyse: $obj $method $subset"
+  echo "analyse: $obj $tag $subset"
   "$build/clps-eval" "$roots/$obj" --method "$method" --light-subset "$subset" --analysis -o "$out" "$@" > /dev/null
   record_machine "$out"
 }
@@ -59,15 +68,17 @@ done
 if [ "$lstsq_only" != 1 ]; then
   # All lights on every object first, then the subsets: the ball and the cat crop (the quick ones)
   # before the full cat and pot1 (so an interrupted run has the most useful part).
-  for obj in "${objects[@]}"; do run "$obj" unet4d all --model "$model" --k-test 1; done
+  method=unet4d
+  [ "$k_test" = 1 ] || method="unet4d-k$k_test"  # the run folder's name; clps-eval's method is unet4d
+  for obj in "${objects[@]}"; do run "$obj" "$method" all --model "$model" --k-test "$k_test"; done
   for obj in $subset_objects; do
     [ -d "$diligent/$obj" ] || continue
-    for subset in even:10 first:40; do run "$obj" unet4d "$subset" --model "$model" --k-test 1; done
+    for subset in even:10 first:40; do run "$obj" "$method" "$subset" --model "$model" --k-test "$k_test"; done
   done
 fi
-/usr/bin/python3 - "$raw" "$model" <<'PY'
+/usr/bin/python3 - "$raw" "$model" "$out_dir" "$k_test" <<'PY'
 import json, os, re, sys, datetime
-raw, model = sys.argv[1], sys.argv[2]
+raw, model, out_dir, k_test = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 runs = {}  # (object, method, subset) -> (eval.json's object, analysis.md, machine)
 for obj in sorted(os.listdir(raw)):
     if not os.path.isdir(os.path.join(raw, obj)):
@@ -95,8 +106,9 @@ cpu = "-".join(re.sub(r"[^a-z0-9]+", " ", cpu).split()[:3]) or "unknown"
 page = f"{date}-{cpu}-analysis.md"
 # docs/analysis.md: the reference summary
 S = ["# Error analysis of the development objects", ""]
-S.append(f"Generated by `scripts/analyse.sh {model}`: the mean angular error of each run; raw outputs in")
-S.append("`docs/analysis-raw/`. How the tables are defined: docs/inputs.md, \"Error analysis\" and \"Light")
+args = model + (f" --k-test {k_test}" if k_test != "1" else "") + (f" --out {out_dir}" if out_dir != "docs" else "")
+S.append(f"Generated by `scripts/analyse.sh {args}`: the mean angular error of each run; raw outputs in")
+S.append(f"`{raw}/`. How the tables are defined: docs/inputs.md, \"Error analysis\" and \"Light")
 S.append(f"subsets\". Every table of every run, with the machine and times: [measurements/{page}](measurements/{page}).")
 S.append("")
 S.append("## Mean angular error (degrees)")
@@ -108,12 +120,13 @@ for o in objects:
     S.append(f"| {o} | " + " | ".join(cells) + " |")
 # docs/measurements/<page>: the machine, the times and every table
 L = [f"# Measurements, {date}, {name}: the error analysis of the development objects", ""]
-L.append(f"Generated by `scripts/analyse.sh {model}`, which runs, one object per run (raw outputs in")
-L.append("`docs/analysis-raw/`; the summary: docs/analysis.md):")
+tag = "unet4d" + (f"-k{k_test}" if k_test != "1" else "")
+L.append(f"Generated by `scripts/analyse.sh {args}`, which runs, one object per run (raw outputs in")
+L.append(f"`{raw}/`; the summary: {out_dir}/analysis.md):")
 L.append("")
-L.append("    build/clps-eval out/analysis-roots/OBJECT --method lstsq --light-subset SUBSET --analysis -o docs/analysis-raw/OBJECT/lstsq-SUBSET")
-L.append("    build/clps-eval out/analysis-roots/OBJECT --method unet4d --light-subset SUBSET --analysis -o docs/analysis-raw/OBJECT/unet4d-SUBSET \\")
-L.append(f"        --model {model} --k-test 1")
+L.append(f"    build/clps-eval out/analysis-roots/OBJECT --method lstsq --light-subset SUBSET --analysis -o {raw}/OBJECT/lstsq-SUBSET")
+L.append(f"    build/clps-eval out/analysis-roots/OBJECT --method unet4d --light-subset SUBSET --analysis -o {raw}/OBJECT/{tag}-SUBSET \\")
+L.append(f"        --model {model} --k-test {k_test}")
 L.append("")
 L.append("(SUBSET `all`, `even:10`, `first:40`; the folder name drops the colon.)")
 L.append("")
@@ -128,7 +141,7 @@ L.append("## Tables")
 for (o, m, s), (_, md, _) in sorted(runs.items()):
     L.append("")
     L.append(md.rstrip())
-for path, lines in ((os.path.join("docs", "measurements", page), L), (os.path.join("docs", "analysis.md"), S)):
+for path, lines in ((os.path.join(out_dir, "measurements", page), L), (os.path.join(out_dir, "analysis.md"), S)):
     open(path + ".tmp", "w").write("\n".join(lines) + "\n")
     os.replace(path + ".tmp", path)  # never a half-written page
 print("\n".join(S))
