@@ -99,6 +99,9 @@ int main(int argc, char** argv) {
       ->check(clps::cli::integerIn(1, 1 << 24));
   app.add_option("--validate-every", o.validateEverySteps, "steps between validations (0: only at the end)")
       ->check(clps::cli::integerAtLeast(0));
+  app.add_option("--snapshot-every", o.snapshotEverySteps,
+                 "steps between snapshots of the weights, OUT/snapshots/step-<steps>.safetensors (0: none)")
+      ->check(clps::cli::integerAtLeast(0));
   app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(clps::cli::positiveNumber());
   app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(clps::cli::integerAtLeast(1));
   bool overwrite = false;

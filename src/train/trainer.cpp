@@ -299,6 +299,14 @@ class TrainingRun {
     return err;
   }
 
+  void saveSnapshot() {
+    const auto folder = o_.outDir / "snapshots";
+    std::error_code ec;
+    std::filesystem::create_directories(folder, ec);
+    if (ec) throw clps::Error("cannot create the snapshot folder " + folder.string() + ": " + ec.message());
+    save(folder / ("step-" + std::to_string(r_.steps) + ".safetensors"), false);
+  }
+
   // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
   // and, on request, the curves.
   void saveAll() {
@@ -376,6 +384,7 @@ class TrainingRun {
   // a progress line at most every 5 s. Rank 0 only.
   void validateAndLog(double lr) {
     if (!root_) return;
+    if (o_.snapshotEverySteps > 0 && r_.steps % o_.snapshotEverySteps == 0) saveSnapshot();
     const bool validateNow = o_.validateEverySteps > 0 && r_.steps % o_.validateEverySteps == 0;
     const double valErr = validateNow ? validate() : -1;
     if (r_.steps % o_.logEverySteps != 0 && !validateNow) return;

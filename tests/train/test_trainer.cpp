@@ -3,6 +3,7 @@
 // CLPS_TEST_LABEL_DEVICE
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <filesystem>
@@ -70,6 +71,26 @@ TEST(Trainer, WritesModelCheckpointLogAndPlot) {
     ASSERT_TRUE(fs::exists(dir.path / "best.safetensors"));
     EXPECT_EQ(nn::ModelFile::load(dir.path / "best.safetensors", &o.model).step, r.validation[best].step);
   }
+}
+
+TEST(Trainer, SnapshotsKeepTheWeightsOfEveryNthStep) {
+  TempDir dir("snapshots");
+  auto o = smallOptions(dir.path);
+  o.maxSteps = 5;
+  o.snapshotEverySteps = 2;
+  train::Trainer trainer(clps::testing::testContext(), o);
+  trainer.run();
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir.path / "snapshots")) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  ASSERT_EQ(names, (std::vector<std::string>{"step-2.safetensors", "step-4.safetensors"}));
+  const auto at4 = nn::ModelFile::load(dir.path / "snapshots" / "step-4.safetensors", &o.model);
+  EXPECT_EQ(at4.step, 4);
+  EXPECT_FALSE(at4.optimiserState.has_value());
+  // Step 4's weights are not the final ones (step 5): a snapshot is not a copy of model.safetensors.
+  const auto last = nn::ModelFile::load(dir.path / "model.safetensors", &o.model);
+  EXPECT_EQ(last.step, 5);
+  EXPECT_NE(at4.weights, last.weights);
 }
 
 TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {

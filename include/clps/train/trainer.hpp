@@ -41,6 +41,9 @@ struct TrainerOptions {
   int64_t validateEverySteps = 250;
   double checkpointEverySeconds = 300;
   int64_t logEverySteps = 10;
+  // > 0: also keep the weights every this many steps, OUT/snapshots/step-<steps>.safetensors, for
+  // choosing (or averaging) checkpoints on other data than the validation set afterwards.
+  int64_t snapshotEverySteps = 0;
   // Stop conditions: the first reached ends the run (0 = not set; at least one must be set).
   int64_t maxSteps = 0, maxSamples = 0;
   double maxSeconds = 0;
