@@ -26,7 +26,7 @@ KernelParams cpuParams() {
   p.conv2d.step3Accumulators = 0;
   // The transposed convolution's accumulators (clps-bench conv2d --batch 576 / 128, the three
   // decoder layers, AVX2 Zen 3; docs/measurements/2026-12-23-amd-epyc-issue23.md, section 12):
-  // forward 12 beside its 3 weight vectors and a broadcast (0.58-0.94x the time of 24, 0.74-0.82x
+  // forward 12 beside its 3 weight vectors and a broadcast (0.58-0.94x the time of 24, 0.73-0.82x
   // that of 6 at w = 48); backwardData 12 over two channel vectors (0.51-0.71x the time of 24).
   // AVX-512 keeps the 24 measured on a Xeon with the forward's earlier tile.
   p.conv2d.transposedAccumulators = 0;
