@@ -30,7 +30,6 @@ KernelParams cpuParams() {
   // that of 6 at w = 48); backwardData 12 over two channel vectors (0.51-0.71x the time of 24).
   // AVX-512 keeps the 24 measured on a Xeon with the forward's earlier tile.
   p.conv2d.transposedAccumulators = 0;
-  p.conv2d.transposedBackwardVectors = 0;
   p.conv2d.transposedBackwardAccumulators = 0;
   // 4D ops (clps-bench conv4d --w 32, AVX2 Zen 3): the photometric convolution and the fused
   // forward 1.6-2.4x faster at the native 8 lanes than at 16 (two registers each: their
@@ -156,7 +155,6 @@ void forEachNativeSizedEntry(KernelParams& p, F&& f) {
   f("photometric.grad_channel_group", p.photometric.gradChannelGroup, 2, 1);
   f("conv2d.step3_accumulators", p.conv2d.step3Accumulators, 16, 10);
   f("conv2d.transposed_accumulators", p.conv2d.transposedAccumulators, 24, 12);
-  f("conv2d.transposed_backward_vectors", p.conv2d.transposedBackwardVectors, 2, 2);
   f("conv2d.transposed_backward_accumulators", p.conv2d.transposedBackwardAccumulators, 24, 12);
   f("spatial.columns_per_item", p.spatial.columnsPerItem, 6, 2);
   f("spatial.wide_row_accumulators", p.spatial.wideRowAccumulators, 16, 4);

@@ -16,6 +16,7 @@
 #include "clps/runtime/error.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 
 namespace clps::train {
 namespace {
@@ -301,9 +302,7 @@ class TrainingRun {
 
   void saveSnapshot() {
     const auto folder = o_.outDir / "snapshots";
-    std::error_code ec;
-    std::filesystem::create_directories(folder, ec);
-    if (ec) throw clps::Error("cannot create the snapshot folder " + folder.string() + ": " + ec.message());
+    paths::createFolders(folder);
     save(folder / ("step-" + std::to_string(r_.steps) + ".safetensors"), false);
   }
 

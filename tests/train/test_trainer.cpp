@@ -3,7 +3,6 @@
 // CLPS_TEST_LABEL_DEVICE
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include "clps/nn/model_file.hpp"
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
+#include "clps/util/paths.hpp"
 #include "support/harness.hpp"
 #include "support/training.hpp"
 
@@ -81,8 +81,7 @@ TEST(Trainer, SnapshotsKeepTheWeightsOfEveryNthStep) {
   train::Trainer trainer(clps::testing::testContext(), o);
   trainer.run();
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir.path / "snapshots")) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
+  for (const auto& e : paths::listFolder(dir.path / "snapshots")) names.push_back(e.filename().string());
   ASSERT_EQ(names, (std::vector<std::string>{"step-2.safetensors", "step-4.safetensors"}));
   const auto at4 = nn::ModelFile::load(dir.path / "snapshots" / "step-4.safetensors", &o.model);
   EXPECT_EQ(at4.step, 4);

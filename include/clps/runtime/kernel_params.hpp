@@ -31,7 +31,7 @@ struct Conv2dParams {
   int transposedAccumulators = 24;  // TransposedConv2d forward: at most 2 x pixels x images (one
                                     // output row's accumulators); 0 = by the native width
   int transposedBackwardVectors = 2;        // TransposedConv2d backwardData: channel vectors per
-                                            // work-item (1 or 2, 2 where Cin holds two); 0 = by the native width
+                                            // work-item (1 or 2, 2 where Cin holds two)
   int transposedBackwardAccumulators = 24;  // its accumulators, pixels x images x vectors, at most;
                                             // 0 = by the native width
   // The weight gradient's split of the N x H x W reduction (ConvWeightGradient): at least this
