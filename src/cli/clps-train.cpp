@@ -3,6 +3,7 @@
 // SIGINT/SIGTERM/SIGUSR1; --resume continues exactly. Under mpirun (a build with MPI), the
 // processes train one model together: docs/training.md, "Several devices and nodes".
 #include <csignal>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -88,11 +89,16 @@ int main(int argc, char** argv) {
   auto* fOpt = app.add_option("--f", o.model.f, "base channel count");
   auto* levelsOpt = app.add_option("--levels", o.model.levels, "U-Net poolings (B)");
   auto* convsOpt = app.add_option("--convs", o.model.convsPerLevel, "3x3 convolutions per U-Net level");
-  app.add_option("--lr", o.schedule.base, "initial learning rate")->check(clps::cli::positiveNumber());
-  app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples, in (0, 1]")
-      ->check(clps::cli::numberIn(0, 1, true));
-  app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")
-      ->check(clps::cli::integerAtLeast(1));
+  // The schedule's options; on --resume, each one not given keeps the checkpoint's value.
+  auto* lrOpt = app.add_option("--lr", o.schedule.base, "initial learning rate (--resume: the checkpoint's unless given)")
+                    ->check(clps::cli::positiveNumber());
+  auto* lrDecayOpt = app.add_option("--lr-decay", o.schedule.decay, "learning-rate factor per --lr-every samples, in (0, 1]")
+                         ->check(clps::cli::numberIn(0, 1, true));
+  auto* lrEveryOpt = app.add_option("--lr-every", o.schedule.everySamples, "samples between learning-rate decays")
+                         ->check(clps::cli::integerAtLeast(1));
+  auto* lrFromOpt = app.add_option("--lr-decay-from", o.schedule.decayFromSamples,
+                                   "samples seen before the first decay (the rate is --lr until then; e.g. a final anneal)")
+                        ->check(clps::cli::integerAtLeast(0));
   auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights");
   app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(clps::cli::integerIn(1, 1024));
   app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set")
@@ -144,6 +150,7 @@ int main(int argc, char** argv) {
     std::unique_ptr<clps::cl::Context> ctx;
     std::unique_ptr<clps::train::Trainer> trainer;
     std::exception_ptr setupError;
+    int64_t resumedSamples = 0;  // where the schedule stands at the start
     try {
       if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
       // A folder that holds a run is not silently replaced: continue it, or say so.
@@ -181,6 +188,7 @@ int main(int argc, char** argv) {
         keep(levelsOpt, m.config.levels, o.model.levels, "levels");
         keep(convsOpt, m.config.convsPerLevel, o.model.convsPerLevel, "convs");
         if (!resume.empty()) {
+          resumedSamples = static_cast<int64_t>(m.samplesSeen);
           // A checkpoint's field of the wrong type or range is the file's fault: named, exit 2.
           auto field = [&](const char* key, uint64_t max) {
             const auto& v = m.trainingState[key];
@@ -191,6 +199,29 @@ int main(int argc, char** argv) {
           };
           if (m.trainingState.contains("batch"))
             keep(batchOpt, static_cast<int>(field("batch", 1 << 20)), o.batch, "batch");
+          if (m.trainingState.contains("schedule")) {
+            const auto& sch = m.trainingState["schedule"];
+            // A field of the wrong type or range is the file's fault, named like the others (exit 2).
+            auto number = [&](const char* key, bool upToOne) {
+              const auto& v = sch.contains(key) ? sch[key] : nlohmann::json();
+              if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()) || (upToOne && v.get<double>() > 1))
+                throw clps::Error(resume + ": training_state.schedule." + key + " is not " +
+                                  (upToOne ? "a number in (0, 1]" : "a positive number") + " (" + v.dump() + ")");
+              return v.get<double>();
+            };
+            auto count = [&](const char* key, int64_t lo) {
+              const auto& v = sch.contains(key) ? sch[key] : nlohmann::json();
+              if (!v.is_number_integer() || v.get<int64_t>() < lo)
+                throw clps::Error(resume + ": training_state.schedule." + key + " is not an integer >= " + std::to_string(lo) +
+                                  " (" + v.dump() + ")");
+              return v.get<int64_t>();
+            };
+            if (!lrOpt->count()) o.schedule.base = number("base", false);
+            if (!lrDecayOpt->count()) o.schedule.decay = number("decay", true);
+            if (!lrEveryOpt->count()) o.schedule.everySamples = count("every_samples", 1);
+            if (!lrFromOpt->count() && sch.contains("decay_from_samples"))
+              o.schedule.decayFromSamples = count("decay_from_samples", 0);
+          }
           if (m.trainingState.contains("seed")) {
             const auto s = field("seed", UINT64_MAX);
             if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
@@ -209,7 +240,10 @@ int main(int argc, char** argv) {
       if (comm.root())
         std::cerr << "model: " << o.model.describe() << ", " << o.model.parameterCount() << " parameters; batch " << o.batch
                   << (comm.size() > 1 ? " (" + std::to_string(o.batch / std::max(1, comm.size())) + " per rank)" : "")
-                  << "; output " << out << "\n";
+                  << "; output " << out << "\n"
+                  << "learning rate: " << o.schedule.base << " x " << o.schedule.decay << " per " << o.schedule.everySamples
+                  << " samples" << (o.schedule.decayFromSamples ? " after " + std::to_string(o.schedule.decayFromSamples) : "")
+                  << "; now " << o.schedule.at(resumedSamples) << "\n";
       ctx = std::make_unique<clps::cl::Context>(choice.device);
       o.communicator = &comm;
       trainer = std::make_unique<clps::train::Trainer>(*ctx, o);

@@ -159,7 +159,11 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const Ru
                      {"ranks", o.communicator ? o.communicator->size() : 1},
                      {"seed", o.seed},
                      {"learning_rate", o.schedule.at(r.samples)},
-                     {"schedule", {{"base", o.schedule.base}, {"decay", o.schedule.decay}, {"every_samples", o.schedule.everySamples}}},
+                     {"schedule",
+                      {{"base", o.schedule.base},
+                       {"decay", o.schedule.decay},
+                       {"every_samples", o.schedule.everySamples},
+                       {"decay_from_samples", o.schedule.decayFromSamples}}},
                      {"elapsed_seconds", elapsed},
                      {"validation", val},
                      {"loss_curve", curve}};

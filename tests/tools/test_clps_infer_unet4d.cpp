@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "support/files.hpp"
@@ -323,6 +324,52 @@ TEST(ClpsTrain, RefusesAFolderHoldingARunAndCheckpointFieldsOfTheWrongType) {
   EXPECT_EQ(bad.exitCode, 2) << bad.output;
   EXPECT_NE(bad.err.find("training_state.batch is not an integer"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+  fs::remove_all(tmp);
+}
+
+// A resume that does not name the schedule continues the checkpoint's (before, it silently fell
+// back to --lr's default, 1e-3); each option given replaces its part, --lr-decay-from included.
+TEST(ClpsTrain, ResumeKeepsTheCheckpointsScheduleUnlessAnOptionReplacesIt) {
+  const fs::path tmp = clps::testing::freshTempDir("train-schedule");
+  const fs::path run = tmp / "run";
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 2 --log-every 1";
+  const auto first = runTool("clps-train", "-o " + run.string() + small + " --steps 2 --lr 2e-4 --lr-decay 0.5 --lr-every 2");
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  const std::string resume = "-o " + run.string() + " --resume " + (run / "checkpoint.safetensors").string() +
+                             " --validation-samples 2 --log-every 1";
+  const auto kept = runTool("clps-train", resume + " --steps 4");
+  ASSERT_EQ(kept.exitCode, 0) << kept.output;
+  EXPECT_NE(kept.err.find("learning rate: 0.0002 x 0.5 per 2 samples; now 5e-05"), std::string::npos) << kept.output;
+  const auto held = runTool("clps-train", resume + " --steps 6 --lr-decay-from 8");
+  ASSERT_EQ(held.exitCode, 0) << held.output;
+  // log.csv: step,samples,elapsed_s,lr,... ; the rate of each step as it was applied.
+  std::vector<std::string> rates;
+  std::istringstream lines(readFile(run / "log.csv"));
+  std::string line;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    std::string f;
+    for (int i = 0; i < 4; ++i) std::getline(fields, f, ',');
+    rates.push_back(f);
+  }
+  const std::vector<std::string> expected = {"2.0000e-04", "1.0000e-04", "5.0000e-05", "2.5000e-05", "2.0000e-04", "1.0000e-04"};
+  EXPECT_EQ(rates, expected);
+
+  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
+    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
+    st["schedule"]["decay"] = 2;
+    h["__metadata__"]["training_state"] = st.dump();
+  });
+  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
+                                             " --steps 8");
+  EXPECT_EQ(bad.exitCode, 2) << bad.output;
+  EXPECT_NE(bad.err.find("bad.safetensors: training_state.schedule.decay is not a number in (0, 1] (2)"), std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+  const auto given = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
+                                               " --steps 7 --lr-decay 0.5 --validation-samples 2");
+  EXPECT_EQ(given.exitCode, 0) << "the option replaces the bad field: " << given.output;
   fs::remove_all(tmp);
 }
 
