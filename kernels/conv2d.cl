@@ -30,6 +30,9 @@
 //   CONV_RELU        1: the forward output is max(acc, 0)
 //   CONV_CIN         0, or Cin as a compile-time constant for conv2d_forward: the pixel stride of
 //                    the input then folds into the load addresses (else one integer add per FMA)
+//   CONV_CIN_SECOND  0, or (3x3 forward only) the channel count of a second input tensor `in2`:
+//                    the convolution's input is then in's Cin channels followed by in2's, a
+//                    concatenation that is never stored (the U-Net decoder's skip joins, inference)
 //   CONV_CI_BLK      input channels per work-item of conv2d_weight_grad (host makes it <= Cin)
 //   CONV_GRAD_COV    output-channel vectors per work-item of conv2d_weight_grad (1 or 2)
 //   CONV_ROW_SHARED_A, CONV_ROW_BC   conv2d_weight_grad_row (see there)
@@ -56,6 +59,12 @@
 #endif
 #ifndef CONV_CIN
 #define CONV_CIN 0
+#endif
+#ifndef CONV_CIN_SECOND
+#define CONV_CIN_SECOND 0
+#endif
+#if CONV_CIN_SECOND && CONV_KSIZE != 3
+#error "CONV_CIN_SECOND: 3x3 convolutions only"
 #endif
 #ifndef CONV_CI_BLK
 #define CONV_CI_BLK 8
@@ -84,14 +93,47 @@ CLPS_DEFINE_CHANNEL_IO(conv, CONV_VEC, CONV_CO_PARTIAL)
 // limited a contiguous pixel block. Per input channel and kernel row: 3 weight vectors and
 // 3*NB*PX FMAs. Zero padding: rows outside the image are skipped; the two taps that can fall
 // left/right of the image (first pixel kx = 0, last pixel kx = 2) use a weight scaled by 0 or 1.
-__kernel void conv2d_forward(__global const float* restrict in, __global const float* restrict wgt,
-                             __global float* restrict out, const int N, const int H, const int W,
-                             const int CinArg, const int Cout) {
+// One kernel row's taps of the input channels [CI0, CI0 + PART) of the convolution, read from
+// INPUT, a tensor of PART channels (the whole input, or one of the two of CONV_CIN_SECOND).
+#define CONV_3X3_ROW_TAPS(INPUT, PART, CI0)                                                          \
+  {                                                                                                \
+    const size_t pixStride = (size_t)CONV_STEP * (PART); /* between the item's pixels */           \
+    const int leftOffset = hasLeft ? -(PART) : 0;                                                  \
+    const int rightOffset = (CONV_PX - 1) * CONV_STEP * (PART) + (hasRight ? (PART) : 0);          \
+    __global const float* src[CONV_NB]; /* pixel x0 of row yy of each image */                     \
+    _Pragma("unroll") for (int b = 0; b < CONV_NB; ++b) src[b] =                                   \
+        (INPUT) + ((size_t)(image[b] * H + yy) * W + x0) * (PART);                                 \
+    for (int ci = 0; ci < (PART); ++ci) {                                                          \
+      const vec_t w0 = conv_load_channels(wrow + (size_t)((CI0) + ci) * Cout);                     \
+      const vec_t w1 = conv_load_channels(wrow + (size_t)(CinAll + (CI0) + ci) * Cout);            \
+      const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * CinAll + (CI0) + ci) * Cout);        \
+      const vec_t w0Edge = w0 * leftScale, w2Edge = w2 * rightScale;                               \
+      /* Every pixel adds its taps in the same order (kx = 0, 1, 2), whatever its place in the     \
+         tile: an output pixel that two overlapping tiles compute must get the same bits from      \
+         both, or the value kept would depend on which work-group writes last (PoCL's thread      \
+         timing: training runs were not reproducible). */                                         \
+      _Pragma("unroll") for (int b = 0; b < CONV_NB; ++b) {                                        \
+        acc[b][0] = fma((vec_t)(src[b][leftOffset + ci]), w0Edge, acc[b][0]);                      \
+        _Pragma("unroll") for (int m = 0; m < CONV_PX; ++m) {                                      \
+          __global const float* px = src[b] + m * pixStride + ci; /* input pixel x0 + STEP*m */    \
+          if (m > 0) acc[b][m] = fma((vec_t)(px[-(PART)]), w0, acc[b][m]);                         \
+          acc[b][m] = fma((vec_t)(px[0]), w1, acc[b][m]);                                          \
+          if (m < CONV_PX - 1) acc[b][m] = fma((vec_t)(px[(PART)]), w2, acc[b][m]);                \
+        }                                                                                          \
+        acc[b][CONV_PX - 1] = fma((vec_t)(src[b][rightOffset + ci]), w2Edge, acc[b][CONV_PX - 1]); \
+      }                                                                                            \
+    }                                                                                              \
+  }
+
+__kernel void conv2d_forward(__global const float* restrict in, __global const float* restrict in2,
+                             __global const float* restrict wgt, __global float* restrict out, const int N,
+                             const int H, const int W, const int CinArg, const int Cout) {
 #if CONV_CIN
   const int Cin = CONV_CIN;  // the host passes the same value as CinArg
 #else
   const int Cin = CinArg;
 #endif
+  const int CinAll = Cin + CONV_CIN_SECOND;  // the weights' input channels
   const int coTiles = CLPS_DIV_UP(Cout, CONV_VEC);
   const int span = CONV_STEP * CONV_PX;  // pixels covered by the CONV_STEP phases of a tile
   const int xTiles = CLPS_DIV_UP(W, span);
@@ -114,7 +156,6 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
   int image[CONV_NB];
 #pragma unroll
   for (int b = 0; b < CONV_NB; ++b) image[b] = min(nBlock * CONV_NB + b, N - 1);
-  const size_t pixStride = (size_t)CONV_STEP * Cin;  // between the item's pixels
 
   vec_t acc[CONV_NB][CONV_PX];
 #pragma unroll
@@ -128,40 +169,18 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
   // non-finite input then gives NaN where a padded zero would give +-Inf: both are non-finite.)
   const bool hasLeft = x0 > 0;
   const bool hasRight = x0 + CONV_STEP * (CONV_PX - 1) + 1 < W;
-  const int leftOffset = hasLeft ? -Cin : 0;
-  const int rightOffset = (CONV_PX - 1) * CONV_STEP * Cin + (hasRight ? Cin : 0);
   const float leftScale = hasLeft ? 1.0f : 0.0f, rightScale = hasRight ? 1.0f : 0.0f;
   for (int ky = 0; ky < 3; ++ky) {
     const int yy = y + ky - 1;
     if (yy < 0 || yy >= H) continue;
-    __global const float* src[CONV_NB];  // pixel x0 of row yy of each image
-#pragma unroll
-    for (int b = 0; b < CONV_NB; ++b) src[b] = in + ((size_t)(image[b] * H + yy) * W + x0) * Cin;
-    __global const float* wrow = wgt + (size_t)ky * 3 * Cin * Cout + co0;
-    for (int ci = 0; ci < Cin; ++ci) {
-      const vec_t w0 = conv_load_channels(wrow + (size_t)ci * Cout);
-      const vec_t w1 = conv_load_channels(wrow + (size_t)(Cin + ci) * Cout);
-      const vec_t w2 = conv_load_channels(wrow + (size_t)(2 * Cin + ci) * Cout);
-      const vec_t w0Edge = w0 * leftScale, w2Edge = w2 * rightScale;
-      // Every pixel adds its taps in the same order (kx = 0, 1, 2), whatever its place in the
-      // tile: an output pixel that two overlapping tiles compute must get the same bits from
-      // both, or the value kept would depend on which work-group writes last (PoCL's thread
-      // timing: training runs were not reproducible).
-#pragma unroll
-      for (int b = 0; b < CONV_NB; ++b) {
-        acc[b][0] = fma((vec_t)(src[b][leftOffset + ci]), w0Edge, acc[b][0]);
-#pragma unroll
-        for (int m = 0; m < CONV_PX; ++m) {
-          __global const float* px = src[b] + m * pixStride + ci;  // input pixel x0 + STEP*m
-          if (m > 0) acc[b][m] = fma((vec_t)(px[-Cin]), w0, acc[b][m]);
-          acc[b][m] = fma((vec_t)(px[0]), w1, acc[b][m]);
-          if (m < CONV_PX - 1) acc[b][m] = fma((vec_t)(px[Cin]), w2, acc[b][m]);
-        }
-        acc[b][CONV_PX - 1] = fma((vec_t)(src[b][rightOffset + ci]), w2Edge, acc[b][CONV_PX - 1]);
-      }
-    }
+    __global const float* wrow = wgt + (size_t)ky * 3 * CinAll * Cout + co0;
+    CONV_3X3_ROW_TAPS(in, Cin, 0)
+#if CONV_CIN_SECOND
+    CONV_3X3_ROW_TAPS(in2, CONV_CIN_SECOND, Cin)
+#endif
   }
 #else  // 1x1
+  const size_t pixStride = (size_t)CONV_STEP * Cin;  // between the item's pixels
   __global const float* src[CONV_NB];
 #pragma unroll
   for (int b = 0; b < CONV_NB; ++b) src[b] = in + ((size_t)(image[b] * H + y) * W + x0) * Cin;

@@ -35,7 +35,10 @@ double Conv2dShape::bytes(ConvPass pass) const {
 
 std::string Conv2dShape::describe() const {
   std::ostringstream s;
-  s << "n" << n << " " << h << "x" << w << " " << cin << "->" << cout << " k" << kernel << (relu ? " relu" : "");
+  s << "n" << n << " " << h << "x" << w << " ";
+  if (firstInputChannels > 0) s << firstInputChannels << "+" << cin - firstInputChannels;
+  else s << cin;
+  s << "->" << cout << " k" << kernel << (relu ? " relu" : "");
   return s.str();
 }
 
@@ -45,6 +48,8 @@ void Conv2dShape::validate() const {
   if (cin < 1 || cin > 256 || cout < 1 || cout > 256) fail("channel counts must be in 1..256");
   if (kernel != 1 && kernel != 3) fail("kernel size must be 1 or 3");
   if (inputCount() > (1u << 30) || outputCount() > (1u << 30)) fail("tensor too large for 32-bit indexing");
+  if (firstInputChannels < 0 || firstInputChannels >= cin) fail("the first input's channels must be in 0..cin-1");
+  if (firstInputChannels > 0 && kernel != 3) fail("two inputs need a 3x3 kernel");
 }
 
 namespace detail {
@@ -201,8 +206,9 @@ ConvForwardTiling forwardTiling(const cl::Context& ctx, const Conv2dShape& s, in
   return best;
 }
 
-std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu, int channelsIn) {
+std::string kernelOptions(const ConvForwardTiling& t, int kernel, bool relu, int channelsIn, int secondChannels = 0) {
   std::ostringstream o;
+  if (secondChannels > 0) o << "-DCONV_CIN_SECOND=" << secondChannels << " ";
   o << "-DCONV_CIN=" << channelsIn << " -DCONV_KSIZE=" << kernel << " -DCONV_VEC=" << t.vec.width << " -DCONV_CO_PARTIAL=" << t.vec.partial
     << " -DCONV_PX=" << t.px << " -DCONV_STEP=" << t.step << " -DCONV_NB=" << t.nb
     << " -DCONV_RELU=" << (relu ? 1 : 0);
@@ -228,7 +234,9 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   backwardTiling_ = forwardTiling(ctx, shape, shape.cin);
   const auto& fwd = forwardTiling_;
   const auto& bwd = backwardTiling_;
-  forwardOptions_ = kernelOptions(fwd, shape.kernel, shape.relu, shape.cin);
+  forwardOptions_ = shape.firstInputChannels > 0 ? kernelOptions(fwd, shape.kernel, shape.relu, shape.firstInputChannels,
+                                                                  shape.cin - shape.firstInputChannels)
+                                                  : kernelOptions(fwd, shape.kernel, shape.relu, shape.cin);
   backwardDataOptions_ = kernelOptions(bwd, shape.kernel, false, shape.cout);
   forward_ = ctx.kernel("conv2d", "conv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("conv2d", "conv2d_forward", backwardDataOptions_);
@@ -240,15 +248,32 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
 }
 
 void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
+  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": forward takes two inputs");
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "conv2d");
-  forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
+  forward_.setArgs(x, x, weights, y, n, s.h, s.w, s.cin, s.cout);  // the kernel reads no second input
+  const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
+  cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
+}
+
+void Conv2d::forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffer& weights, cl::Buffer& y, int n) {
+  if (shape_.firstInputChannels == 0) throw Error("conv2d " + shape_.describe() + ": forward takes one input");
+  Shape s = shape_;
+  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
+  const std::string what = "conv2d " + s.describe() + " forward";
+  const size_t pixels = size_t(n) * s.h * s.w;
+  detail::requireBytes(x1, pixels * s.firstInputChannels * sizeof(float), what, "x1");
+  detail::requireBytes(x2, pixels * (s.cin - s.firstInputChannels) * sizeof(float), what, "x2");
+  detail::requireBytes(weights, s.weightCount() * sizeof(float), what, "weights");
+  detail::requireBytes(y, s.outputCount() * sizeof(float), what, "y");
+  forward_.setArgs(x1, x2, weights, y, n, s.h, s.w, s.firstInputChannels, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
 }
 
 void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
+  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": a two-input convolution has no backward pass");
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "conv2d");
@@ -256,12 +281,13 @@ void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::B
   transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   // The forward kernel with the roles of the channel counts swapped.
-  backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cout, s.cin);
+  backwardData_.setArgs(dy, dy, transposedWeights_, dx, n, s.h, s.w, s.cout, s.cin);
   const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
   cl::launch(ctx_, backwardData_, cl::roundUp(items, backwardLocal_), backwardLocal_);
 }
 
 void Conv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
+  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": a two-input convolution has no backward pass");
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "conv2d");

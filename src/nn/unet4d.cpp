@@ -6,6 +6,7 @@
 #include "clps/nn/unet4d.hpp"
 
 #include <chrono>
+#include <type_traits>
 
 #include "clps/nn/activation.hpp"
 #include "clps/nn/concat.hpp"
@@ -188,12 +189,17 @@ struct UNet4d::Layer {
   std::unique_ptr<Op> op;
   LayerParams params;
   const cl::Buffer* x = nullptr;
+  const cl::Buffer* x2 = nullptr;  // inference, a decoder's first convolution: the skip tensor, x ++ x2 its input
   cl::Buffer* dx = nullptr;
   cl::Buffer y, dy;            // dy: d loss / d y, then in place d loss / d (pre-ReLU output)
   std::unique_ptr<Relu> relu;  // training with a ReLU: its backward
 
   void forward(StepTimer& t) {
-    t.run(name, "forward", [&] { op->forward(*x, params.weights, y); });
+    t.run(name, "forward", [&] {
+      if constexpr (std::is_same_v<Op, Conv2d>)
+        if (x2) return op->forward(*x, *x2, params.weights, y);
+      op->forward(*x, params.weights, y);
+    });
   }
   void backward(StepTimer& t) {
     t.run(name, "backward", [&] {
@@ -214,11 +220,13 @@ struct UNet4d::EncoderLevel {
   std::vector<Layer<Conv2d>> convs;
 };
 
-// Decoder level l: joined = concat(relu(tconv(previous)), skip l), then convolutions.
+// Decoder level l: joined = concat(relu(tconv(previous)), skip l), then convolutions. In
+// inference the join is never stored: the first convolution reads its two parts (Conv2d's
+// two-input forward); training keeps joined for the weight gradient.
 struct UNet4d::DecoderLevel {
   std::string concatName;  // "concat<l>"
   Layer<TransposedConv2d> up;
-  std::unique_ptr<ChannelConcat> concat;
+  std::unique_ptr<ChannelConcat> concat;  // training only
   const cl::Buffer* skip = nullptr;
   cl::Buffer* dSkip = nullptr;
   cl::Buffer joined, dJoined;
@@ -264,11 +272,16 @@ struct UNet4d::Builder {
     ++used;
     return l;
   }
-  // The 3x3 or 1x1 convolution `name` on `in` at spatial size `size`.
-  Layer<Conv2d> conv(const std::string& name, Activation in, int size) {
-    const Conv2dShape s = conv2dShape(specOf(net.layers_, name), net.batch_);
+  // The 3x3 or 1x1 convolution `name` on `in` at spatial size `size`; with `second` (inference),
+  // on in.y's channels followed by second's, read from the two tensors.
+  Layer<Conv2d> conv(const std::string& name, Activation in, int size, const cl::Buffer* second = nullptr,
+                     int firstChannels = 0) {
+    Conv2dShape s = conv2dShape(specOf(net.layers_, name), net.batch_);
     if (s.h != size) throw clps::Error("UNet4d: internal error, " + name + " at size " + std::to_string(size));
-    return layer(name, std::make_unique<Conv2d>(net.ctx_, s), in, s.outputCount());
+    if (second) s.firstInputChannels = firstChannels;
+    Layer<Conv2d> l = layer(name, std::make_unique<Conv2d>(net.ctx_, s), in, s.outputCount());
+    l.x2 = second;
+    return l;
   }
   // The 3x3 stride-2 transposed convolution `name` on `in` at input size `size`.
   Layer<TransposedConv2d> tconv(const std::string& name, Activation in, int size) {
@@ -278,10 +291,13 @@ struct UNet4d::Builder {
   }
   // convsPerLevel convolutions <prefix>conv1, conv2, ... on `in` at size `size`, into `level`;
   // returns the last one's output.
-  Activation convs(const std::string& prefix, Activation in, int size, std::vector<Layer<Conv2d>>& level) {
+  // With `second`, the first one reads in.y ++ second (firstChannels of in.y).
+  Activation convs(const std::string& prefix, Activation in, int size, std::vector<Layer<Conv2d>>& level,
+                   const cl::Buffer* second = nullptr, int firstChannels = 0) {
     level.reserve(net.config_.convsPerLevel);  // no reallocation: the next layer points into it
     for (int c = 1; c <= net.config_.convsPerLevel; ++c) {
-      level.push_back(conv(prefix + "conv" + std::to_string(c), in, size));
+      level.push_back(c == 1 ? conv(prefix + "conv1", in, size, second, firstChannels)
+                             : conv(prefix + "conv" + std::to_string(c), in, size));
       in = {&level.back().y, &level.back().dy};
     }
     return in;
@@ -359,11 +375,17 @@ UNet4d::Activation UNet4d::buildDecoder(Builder& b, Activation in) {
     level->skip = matching.skip;
     level->dSkip = matching.dSkip;
     level->concatName = "concat" + std::to_string(l);
-    const ImageShape half{batch_, size, size, level->up.op->shape().cout};
-    level->concat = std::make_unique<ChannelConcat>(ctx_, half, half);
-    level->joined = b.floats(level->concat->outShape().count());
-    level->dJoined = b.gradFloats(level->concat->outShape().count());
-    in = b.convs("dec" + std::to_string(l) + "_", {&level->joined, &level->dJoined}, size, level->convs);
+    const std::string prefix = "dec" + std::to_string(l) + "_";
+    const int upChannels = level->up.op->shape().cout;
+    if (b.training) {
+      const ImageShape half{batch_, size, size, upChannels};
+      level->concat = std::make_unique<ChannelConcat>(ctx_, half, half);
+      level->joined = b.floats(level->concat->outShape().count());
+      level->dJoined = b.gradFloats(level->concat->outShape().count());
+      in = b.convs(prefix, {&level->joined, &level->dJoined}, size, level->convs);
+    } else {
+      in = b.convs(prefix, {&level->up.y, nullptr}, size, level->convs, level->skip, upChannels);
+    }
     decoder_.push_back(std::move(level));
   }
   return in;
@@ -381,7 +403,8 @@ void UNet4d::forward(const cl::Buffer& input) {
   }
   for (auto& level : decoder_) {  // 4. decoder
     level->up.forward(timer_);
-    timer_.run(level->concatName, "forward", [&] { level->concat->forward(level->up.y, *level->skip, level->joined); });
+    if (level->concat)
+      timer_.run(level->concatName, "forward", [&] { level->concat->forward(level->up.y, *level->skip, level->joined); });
     for (auto& conv : level->convs) conv.forward(timer_);
   }
   final_->forward(timer_);  // 5. the heat-map

@@ -3,6 +3,7 @@
 // against the reference, on sizes that are not multiples of any tile or vector width, batch 1,
 // Cout = 1, with canaries after every output.
 // CLPS_TEST_LABEL_DEVICE
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -155,4 +156,68 @@ TEST(Conv2dDevice, EveryPixelGetsTheSameBitsWhateverItsTile) {
               }),
               0u);
   }
+}
+
+// The decoder's joins in inference: the forward pass reading its input as two tensors equals, bit
+// for bit, the one-input forward on their channel concatenation (the same taps in the same order),
+// and the reference within the forward tolerance; nothing is written past the output.
+TEST(Conv2dDevice, TwoInputsGiveTheConvolutionOfTheirConcatenation) {
+  auto& ctx = testContext();
+  TestRng rng;
+  struct Case {
+    Conv2dShape joined;
+    int first;
+  };
+  const std::vector<Case> cases =
+      onSimulator() ? std::vector<Case>{{{2, 6, 6, 32, 16, 3, true}, 16}, {{1, 7, 5, 17, 9, 3, false}, 5}}
+                    : std::vector<Case>{{{2, 6, 6, 128, 64, 3, true}, 64}, {{3, 12, 12, 64, 32, 3, true}, 32},
+                                        {{2, 24, 24, 32, 16, 3, true}, 16}, {{1, 7, 5, 17, 9, 3, false}, 5},
+                                        {{2, 5, 13, 24, 12, 3, false}, 16}};
+  for (const auto& [joined, first] : cases) {
+    Conv2dShape split = joined;
+    split.firstInputChannels = first;
+    SCOPED_TRACE(split.describe());
+    const size_t pixels = size_t(joined.n) * joined.h * joined.w;
+    const int second = joined.cin - first;
+    const auto x1 = rng.uniformVector(pixels * first), x2 = rng.uniformVector(pixels * second);
+    const auto w = rng.uniformVector(joined.weightCount(), -0.3f, 0.3f);
+    std::vector<float> x(pixels * joined.cin);  // x1 ++ x2 along the channels
+    for (size_t p = 0; p < pixels; ++p) {
+      std::copy_n(x1.begin() + p * first, first, x.begin() + p * joined.cin);
+      std::copy_n(x2.begin() + p * second, second, x.begin() + p * joined.cin + first);
+    }
+    CanaryBuffer y(ctx, joined.outputCount());
+    Conv2d(ctx, split).forward(upload(ctx, x1), upload(ctx, x2), upload(ctx, w), y.buffer());
+    EXPECT_TRUE(y.canaryIntact("y"));
+    cl::Buffer yJoined(ctx, joined.outputCount() * sizeof(float));
+    Conv2d(ctx, joined).forward(upload(ctx, x), upload(ctx, w), yJoined);
+    const auto got = y.read(), oneInput = yJoined.readAll<float>();
+    EXPECT_EQ(bitMismatches(got, [&](size_t i) { return oneInput[i]; }), 0u);
+    EXPECT_TRUE(compareNear("two-input forward", got, ref::conv2dForward(joined, toDouble(x), toDouble(w)), kForwardTol));
+  }
+}
+
+TEST(Conv2dDevice, TwoInputShapesAreForwardOnlyAndCheckTheirBuffers) {
+  auto& ctx = testContext();
+  Conv2dShape s{2, 4, 4, 8, 4, 3, false};
+  s.firstInputChannels = 8;
+  EXPECT_THROW(Conv2d(ctx, s), Error);  // no second input left
+  s.firstInputChannels = 3;
+  s.kernel = 1;
+  EXPECT_THROW(Conv2d(ctx, s), Error);
+  s.kernel = 3;
+  Conv2d conv(ctx, s);
+  const size_t pixels = 2 * 4 * 4;
+  cl::Buffer x1(ctx, pixels * 3 * sizeof(float)), x2(ctx, pixels * 5 * sizeof(float)), small(ctx, pixels * 4 * sizeof(float));
+  cl::Buffer w(ctx, s.weightCount() * sizeof(float)), y(ctx, s.outputCount() * sizeof(float));
+  try {
+    conv.forward(x1, small, w, y);
+    FAIL() << "a too small second input was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("buffer x2 holds"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(conv.forward(x1, w, y), Error);  // one input for a two-input shape
+  EXPECT_THROW(conv.backwardData(y, w, x1), Error);
+  EXPECT_THROW(conv.backwardWeights(x1, y, w), Error);
+  EXPECT_EQ(s.describe(), "n2 4x4 3+5->4 k3");
 }

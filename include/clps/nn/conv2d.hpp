@@ -22,6 +22,10 @@ struct Conv2dShape {
   int cin = 1, cout = 1;      // channels, 1..256 (any count; the U-Net uses 16..256 and 16 -> 1)
   int kernel = 3;             // 3 ('same') or 1
   bool relu = false;          // forward output is max(conv, 0)
+  // > 0: the forward pass takes its input as two tensors, the first firstInputChannels channels
+  // and the other cin - firstInputChannels, whose channel concatenation is never stored (the
+  // U-Net decoder's joins in inference). 3x3 only; no backward passes.
+  int firstInputChannels = 0;
 
   size_t inputCount() const { return size_t(n) * h * w * cin; }
   size_t outputCount() const { return size_t(n) * h * w * cout; }
@@ -31,7 +35,7 @@ struct Conv2dShape {
   double flops(ConvPass pass = ConvPass::Forward) const;
   // Compulsory traffic of one pass: its two inputs read once and its output written once.
   double bytes(ConvPass pass = ConvPass::Forward) const;
-  std::string describe() const;  // "n64 48x48 16->16 k3 relu"
+  std::string describe() const;  // "n64 48x48 16->16 k3 relu" ("32+32->32": two inputs)
   void validate() const;         // throws clps::Error naming what is wrong
 };
 
@@ -93,6 +97,9 @@ class Conv2d {
 
   // y [n][h][w][cout] = [relu](conv(x [n][h][w][cin], weights [k][k][cin][cout]))
   void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
+  // The same with the input in two parts (shape.firstInputChannels > 0): y = [relu](conv(x1 ++ x2)),
+  // x1 [n][h][w][firstInputChannels], x2 [n][h][w][cin - firstInputChannels].
+  void forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
   // dx [n][h][w][cin] from dy [n][h][w][cout]
   void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
   // dweights [k][k][cin][cout] from x and dy
