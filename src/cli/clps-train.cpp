@@ -190,40 +190,37 @@ int main(int argc, char** argv) {
         if (!resume.empty()) {
           resumedSamples = static_cast<int64_t>(m.samplesSeen);
           // A checkpoint's field of the wrong type or range is the file's fault: named, exit 2.
-          auto field = [&](const char* key, uint64_t max) {
-            const auto& v = m.trainingState[key];
-            if (!v.is_number_unsigned() || v.get<uint64_t>() > max)
-              throw clps::Error(resume + ": training_state." + key + " is not an integer from 0 to " + std::to_string(max) +
-                                " (" + v.dump() + ")");
+          // `name` is the field's path below training_state, `in` the object holding it.
+          auto field = [&](const nlohmann::json& in, const std::string& name, uint64_t lo, uint64_t max) {
+            const std::string key = name.substr(name.rfind('.') + 1);
+            const auto& v = in.contains(key) ? in[key] : nlohmann::json();
+            if (!v.is_number_unsigned() || v.get<uint64_t>() < lo || v.get<uint64_t>() > max)
+              throw clps::Error(resume + ": training_state." + name + " is not an integer from " + std::to_string(lo) +
+                                " to " + std::to_string(max) + " (" + v.dump() + ")");
             return v.get<uint64_t>();
           };
-          if (m.trainingState.contains("batch"))
-            keep(batchOpt, static_cast<int>(field("batch", 1 << 20)), o.batch, "batch");
-          if (m.trainingState.contains("schedule")) {
-            const auto& sch = m.trainingState["schedule"];
-            // A field of the wrong type or range is the file's fault, named like the others (exit 2).
-            auto number = [&](const char* key, bool upToOne) {
-              const auto& v = sch.contains(key) ? sch[key] : nlohmann::json();
-              if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()) || (upToOne && v.get<double>() > 1))
-                throw clps::Error(resume + ": training_state.schedule." + key + " is not " +
-                                  (upToOne ? "a number in (0, 1]" : "a positive number") + " (" + v.dump() + ")");
-              return v.get<double>();
-            };
-            auto count = [&](const char* key, int64_t lo) {
-              const auto& v = sch.contains(key) ? sch[key] : nlohmann::json();
-              if (!v.is_number_integer() || v.get<int64_t>() < lo)
-                throw clps::Error(resume + ": training_state.schedule." + key + " is not an integer >= " + std::to_string(lo) +
-                                  " (" + v.dump() + ")");
-              return v.get<int64_t>();
-            };
-            if (!lrOpt->count()) o.schedule.base = number("base", false);
-            if (!lrDecayOpt->count()) o.schedule.decay = number("decay", true);
-            if (!lrEveryOpt->count()) o.schedule.everySamples = count("every_samples", 1);
+          auto number = [&](const nlohmann::json& in, const std::string& name, bool upToOne) {
+            const std::string key = name.substr(name.rfind('.') + 1);
+            const auto& v = in.contains(key) ? in[key] : nlohmann::json();
+            if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()) || (upToOne && v.get<double>() > 1))
+              throw clps::Error(resume + ": training_state." + name + " is not " +
+                                (upToOne ? "a number in (0, 1]" : "a positive number") + " (" + v.dump() + ")");
+            return v.get<double>();
+          };
+          const auto& st = m.trainingState;
+          if (st.contains("batch")) keep(batchOpt, static_cast<int>(field(st, "batch", 0, 1 << 20)), o.batch, "batch");
+          if (st.contains("schedule")) {
+            const auto& sch = st["schedule"];
+            constexpr uint64_t kMaxSamples = INT64_MAX;
+            if (!lrOpt->count()) o.schedule.base = number(sch, "schedule.base", false);
+            if (!lrDecayOpt->count()) o.schedule.decay = number(sch, "schedule.decay", true);
+            if (!lrEveryOpt->count())
+              o.schedule.everySamples = static_cast<int64_t>(field(sch, "schedule.every_samples", 1, kMaxSamples));
             if (!lrFromOpt->count() && sch.contains("decay_from_samples"))
-              o.schedule.decayFromSamples = count("decay_from_samples", 0);
+              o.schedule.decayFromSamples = static_cast<int64_t>(field(sch, "schedule.decay_from_samples", 0, kMaxSamples));
           }
           if (m.trainingState.contains("seed")) {
-            const auto s = field("seed", UINT64_MAX);
+            const auto s = field(st, "seed", 0, UINT64_MAX);
             if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");
             o.seed = s;
           }

@@ -296,8 +296,7 @@ struct UNet4d::Builder {
                    const cl::Buffer* second = nullptr, int firstChannels = 0) {
     level.reserve(net.config_.convsPerLevel);  // no reallocation: the next layer points into it
     for (int c = 1; c <= net.config_.convsPerLevel; ++c) {
-      level.push_back(c == 1 ? conv(prefix + "conv1", in, size, second, firstChannels)
-                             : conv(prefix + "conv" + std::to_string(c), in, size));
+      level.push_back(conv(prefix + "conv" + std::to_string(c), in, size, c == 1 ? second : nullptr, firstChannels));
       in = {&level.back().y, &level.back().dy};
     }
     return in;
