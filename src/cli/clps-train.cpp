@@ -14,6 +14,7 @@
 #include "clps/cli/decoder_option.hpp"
 #include "clps/nn/model_file.hpp"
 #include "clps/render/captured.hpp"
+#include "clps/train/recipe.hpp"
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/paths.hpp"
@@ -76,6 +77,10 @@ int main(int argc, char** argv) {
                  "optimiser state and data stream")
       ->check(CLI::ExistingFile)
       ->excludes("--resume");
+  std::string recipeFile;
+  app.add_option("--recipe", recipeFile,
+                 "train on this data recipe: a JSON object of data_recipe's keys (docs/training.md) over the renderer's "
+                 "defaults (--resume: the checkpoint's recipe)");
   app.add_option("--data", dataPaths,
                  "train on these objects instead of rendered scenes: object folders (DiLiGenT or generic layout, "
                  "CyclesPS objects) or folders of them, with ground-truth normals (repeatable)");
@@ -163,7 +168,31 @@ int main(int argc, char** argv) {
       o.outDir = out;
       o.maxSeconds = hours * 3600;
       o.checkpointEverySeconds = checkpointMinutes * 60;
-      if (!dataPaths.empty()) {
+      // The data recipe: a resume's is its checkpoint's, so that the stream continues on the same
+      // data; a new run's is --recipe's fields over the renderer's defaults.
+      const bool objectsOnDisk = !dataPaths.empty();
+      if (!resume.empty()) {
+        if (!recipeFile.empty())
+          throw clps::Error("--recipe: a resume continues on its checkpoint's recipe (" + resume +
+                            "); to train its weights on another, start a new run with --init " + resume + " --recipe " +
+                            recipeFile);
+        const auto stored = clps::nn::ModelFile::load(resume).dataRecipe;
+        try {
+          clps::train::applyRecipe(clps::train::recipeOfModelFile(stored), o.data, resume, objectsOnDisk);
+        } catch (const clps::Error& e) {
+          throw clps::Error("cannot resume from " + resume + ": its data recipe is not one this build renders (" + e.what() +
+                            "); start a new run from its weights with --init");
+        }
+      } else if (!recipeFile.empty()) {
+        nlohmann::json recipe;
+        try {
+          recipe = nlohmann::json::parse(clps::paths::readRegularFile(recipeFile, 1 << 20));
+        } catch (const nlohmann::json::exception& e) {
+          throw clps::Error(recipeFile + ": not JSON (" + e.what() + ")");
+        }
+        clps::train::applyRecipe(recipe, o.data, recipeFile, objectsOnDisk);
+      }
+      if (objectsOnDisk) {
         std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());
         o.data.captured = std::make_shared<clps::render::CapturedObjects>(clps::render::CapturedObjects::load(paths),
                                                                           o.data.augmentation);

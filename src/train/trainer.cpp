@@ -1,4 +1,5 @@
 #include "clps/train/trainer.hpp"
+#include "clps/train/recipe.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -70,10 +71,10 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
                         (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
                         "); resume with the same --data");
     // So is the recipe: the same stream position under another recipe is other data.
-    const nlohmann::json recipe = Trainer::dataRecipe(o.data);
+    const nlohmann::json recipe = dataRecipe(o.data);
     if (m.dataRecipe != recipe)
       throw clps::Error("cannot resume from " + from + ": it was trained on another data recipe (the file's: " +
-                        m.dataRecipe.dump() + "; this build's: " + recipe.dump() +
+                        m.dataRecipe.dump() + "; this run's: " + recipe.dump() +
                         "); start a new run from its weights with --init");
     if (st.contains("initialised_from")) r.initialisedFrom = st["initialised_from"];
     r.steps = st.at("step").get<int64_t>();
@@ -148,7 +149,7 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const Ru
   if (withState) m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
   m.step = r.steps;
   m.samplesSeen = r.samples;
-  m.dataRecipe = Trainer::dataRecipe(o.data);
+  m.dataRecipe = dataRecipe(o.data);
   nlohmann::json val = nlohmann::json::array(), curve = nlohmann::json::array();
   for (const auto& v : r.validation) val.push_back({v.step, v.samples, v.seconds, v.meanAngularError});
   for (const auto& p : r.lossCurve) curve.push_back({p.first, p.second});
@@ -442,47 +443,6 @@ class TrainingRun {
 };
 
 }  // namespace
-
-nlohmann::json Trainer::dataRecipe(const render::PipelineConfig& d) {
-  const auto& s = d.scenes;
-  const auto& a = d.augmentation;
-  const nlohmann::json augmentation = {{"max_light_angle_deg", {a.minAngle, a.maxAngle}},
-                                       {"lights", {a.minLights, a.maxLights}},
-                                       {"sparse_chance", a.sparseChance},
-                                       {"dense_min_lights", a.denseMinLights},
-                                       {"one_sided_chance", a.oneSidedChance},
-                                       {"clustered_chance", a.clusteredChance},
-                                       {"spread_chance", a.spreadChance},
-                                       {"rotations", a.rotations},
-                                       {"intensity_scale", {a.minScale, a.maxScale}}};
-  if (d.captured)
-    return {{"source", "objects on disk (clps-train --data), with the renderer's augmentation"},
-            {"objects", d.captured->names()},
-            {"seed", d.seed},
-            {"w", d.maps.w},
-            {"b", d.maps.b},
-            {"augmentation", augmentation}};
-  return {{"source", "clps renderer (src/render), rendered on the fly"},
-          {"seed", d.seed},
-          {"w", d.maps.w},
-          {"b", d.maps.b},
-          {"scenes_per_block", d.scenesPerBlock},
-          {"samples_per_scene", d.samplesPerScene},
-          {"scene_grid", s.gridSize},
-          {"scene_lights", {s.minLights, s.maxLights}},
-          {"light_jitter_deg", s.lightJitterDegrees},
-          {"light_intensity_max_ratio", s.maxIntensityRatio},
-          {"calibration_error", {{"direction_deg", s.calibrationDirectionDegrees}, {"intensity", s.calibrationIntensity}}},
-          {"max_ambient", s.maxAmbient},
-          {"noise", s.noise},
-          {"exposure_level", {s.minExposureLevel, s.maxExposureLevel}},
-          {"exposure_probe_pixels", s.exposureProbePixels},
-          {"eight_bit_chance", s.eightBitChance},
-          {"base_colour", {{"min", s.sampling.baseColour.min}, {"log_chance", s.sampling.baseColour.logChance}}},
-          {"albedo_pattern_chance", s.sampling.patternChance},
-          {"concave_chance", s.sampling.concaveChance},
-          {"augmentation", augmentation}};
-}
 
 Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
     : ctx_(ctx), o_(std::move(options)), comm_(o_.communicator ? o_.communicator : &alone_) {

@@ -373,6 +373,54 @@ TEST(ClpsTrain, ResumeKeepsTheCheckpointsScheduleUnlessAnOptionReplacesIt) {
   fs::remove_all(tmp);
 }
 
+// The recipe of a model file's training data (its data_recipe), from its header.
+nlohmann::json dataRecipeOf(const fs::path& model) {
+  const std::string b = readFile(model);
+  uint64_t n = 0;
+  std::memcpy(&n, b.data(), 8);
+  return nlohmann::json::parse(nlohmann::json::parse(b.substr(8, n))["__metadata__"]["data_recipe"].get<std::string>());
+}
+
+// --recipe trains on another recipe, recorded in the model; its resume continues on it without
+// --recipe (before, a resume was refused unless the recipe was the renderer's defaults); a bad
+// recipe file exits 2 naming the file and the key, before anything is written.
+TEST(ClpsTrain, ARecipeFileChangesTheTrainingDataAndItsResumeKeepsIt) {
+  const fs::path tmp = clps::testing::freshTempDir("train-recipe");
+  const fs::path run = tmp / "run", recipe = tmp / "dense.json";
+  std::ofstream(recipe) << R"({"augmentation": {"sparse_chance": 0, "one_sided_chance": 0}, "eight_bit_chance": 0.25})";
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 2";
+  const auto first = runTool("clps-train", "-o " + run.string() + small + " --steps 2 --recipe " + recipe.string());
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  const auto stored = dataRecipeOf(run / "model.safetensors");
+  EXPECT_EQ(stored["augmentation"]["sparse_chance"], 0.0);
+  EXPECT_EQ(stored["augmentation"]["one_sided_chance"], 0.0);
+  EXPECT_EQ(stored["augmentation"]["clustered_chance"], 0.1) << "a key the file does not name keeps its default";
+  EXPECT_EQ(stored["eight_bit_chance"], 0.25);
+  const std::string resume = "-o " + run.string() + " --resume " + (run / "checkpoint.safetensors").string() +
+                             " --validation-samples 2";
+  const auto resumed = runTool("clps-train", resume + " --steps 3");
+  ASSERT_EQ(resumed.exitCode, 0) << resumed.output;
+  EXPECT_EQ(dataRecipeOf(run / "model.safetensors"), stored);
+  const auto both = runTool("clps-train", resume + " --steps 4 --recipe " + recipe.string());
+  EXPECT_EQ(both.exitCode, 2) << both.output;
+  EXPECT_NE(both.err.find("--recipe: a resume continues on its checkpoint's recipe"), std::string::npos) << both.output;
+
+  std::ofstream(tmp / "typo.json") << R"({"augmentation": {"sparse_chanse": 0}})";
+  std::ofstream(tmp / "text.json") << "sparse_chance = 0";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"typo.json", "typo.json: recipe key 'augmentation.sparse_chanse' is unknown"},
+      {"text.json", "text.json: not JSON"},
+      {"missing.json", "missing.json: cannot read (missing)"}};
+  for (const auto& [file, expected] : cases) {
+    const fs::path out = tmp / ("out-" + file);
+    const auto r = runTool("clps-train", "-o " + out.string() + small + " --steps 2 --recipe " + (tmp / file).string());
+    EXPECT_EQ(r.exitCode, 2) << file << ": " << r.output;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << file << ": the run began before its recipe was refused";
+  }
+  fs::remove_all(tmp);
+}
+
 // Issue 17, item 12: nonsense training values were accepted (--lr -1 failed later as "training diverged",
 // --lr-decay -1 flipped the rate's sign); item 13 for clps-train's options. All fail while parsing,
 // before any device work.

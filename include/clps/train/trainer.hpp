@@ -80,9 +80,6 @@ class Trainer {
   // then writes a checkpoint and model.safetensors.
   TrainerResult run(const std::atomic<bool>* stop = nullptr);
 
-  // The recipe of the training data, as stored in model files.
-  static nlohmann::json dataRecipe(const render::PipelineConfig& data);
-
  private:
   cl::Context& ctx_;
   TrainerOptions o_;
