@@ -13,6 +13,9 @@
 # machine.txt (CPU, cores, date); the summary to docs/analysis.md, every table with the times to
 # docs/measurements/<date>-<machine>-analysis.md. With --out DIR (a candidate model, not the
 # shipped one) they go to DIR/analysis-raw/, DIR/analysis.md and DIR/measurements/ instead.
+# At K_test 12 the all-lights runs of the model are scripts/results.sh's (its K_test 12 runs carry
+# --analysis): taken from docs/results-raw/ when it holds them for the same model file and the
+# default decoding, else run here.
 # Resumable: a run is skipped when its eval.json exists for the same model file
 # (docs/analysis-raw/model.sha256); another model starts afresh. About 30 min of unet4d on the
 # 2-core AMD EPYC (K_test 1: ~50 s for the ball to ~180 s for pot1 per run).
@@ -44,7 +47,8 @@ roots=out/analysis-roots  # one root of one symlink per object: machine-specific
 [ -d "$diligent" ] || { echo "analyse: no DiLiGenT folder $diligent (set CLPS_DILIGENT_DIR)" >&2; exit 2; }
 mkdir -p "$out_dir/measurements"
 . scripts/raw-outputs.sh
-raw_outputs_for "$raw" "$(sha256sum "$model" | cut -d' ' -f1)"
+model_sha=$(sha256sum "$model" | cut -d' ' -f1)
+raw_outputs_for "$raw" "$model_sha"
 objects=()
 for d in "$diligent"/*/; do
   [ -f "$d/filenames.txt" ] && objects+=("$(basename "$d")")
@@ -56,6 +60,16 @@ run() {  # run OBJECT TAG SUBSET [clps-eval options]; TAG: the method, "-k<K>" a
   local out="$raw/$obj/$tag-${subset//:/}"
   if [ -f "$out/eval.json" ]; then
     echo "analyse: $obj $tag $subset done, kept"
+    return
+  fi
+  # scripts/results.sh's K_test 12 run of the same model file and decoding is this run (with
+  # --analysis): taken, not repeated.
+  local results_run="docs/results-raw/diligent-k12/$obj"
+  if [ "$tag" = unet4d-k12 ] && [ "$subset" = all ] && [ -f "$results_run/$obj/analysis.json" ] &&
+     [ "$(cat docs/results-raw/model.sha256 2>/dev/null)" = "$model_sha quick=0 decoder=log-parabola" ]; then
+    echo "analyse: $obj $tag $subset taken from $results_run"
+    mkdir -p "$out"
+    cp -r "$results_run/." "$out/"
     return
   fi
   mkdir -p "$roots/$obj"

@@ -63,26 +63,17 @@ class RecipeReader {
     throw clps::Error(origin_ + ": recipe key '" + prefix_ + key + "' " + what);
   }
 
-  void number(const std::string& key, double lo, double hi, double& target) {
-    setters_[key] = [this, key, lo, hi, &target](const nlohmann::json& v) { target = checkedNumber(key, v, lo, hi); };
-  }
-  void integer(const std::string& key, int lo, int hi, int& target) {
-    setters_[key] = [this, key, lo, hi, &target](const nlohmann::json& v) { target = checkedInteger(key, v, lo, hi); };
+  // A number (T double) or an integer (T int) in [lo, hi].
+  template <class T>
+  void value(const std::string& key, T lo, T hi, T& target) {
+    setters_[key] = [this, key, lo, hi, &target](const nlohmann::json& v) { target = checked(key, v, lo, hi); };
   }
   // [min, max] with lo <= min <= max <= hi.
-  void numberRange(const std::string& key, double lo, double hi, double& min, double& max) {
+  template <class T>
+  void range(const std::string& key, T lo, T hi, T& min, T& max) {
     setters_[key] = [this, key, lo, hi, &min, &max](const nlohmann::json& v) {
       if (!v.is_array() || v.size() != 2) fail(key, "must be [min, max], got " + v.dump());
-      const double a = checkedNumber(key, v[0], lo, hi), b = checkedNumber(key, v[1], lo, hi);
-      if (a > b) fail(key, "must have min <= max, got " + v.dump());
-      min = a;
-      max = b;
-    };
-  }
-  void integerRange(const std::string& key, int lo, int hi, int& min, int& max) {
-    setters_[key] = [this, key, lo, hi, &min, &max](const nlohmann::json& v) {
-      if (!v.is_array() || v.size() != 2) fail(key, "must be [min, max], got " + v.dump());
-      const int a = checkedInteger(key, v[0], lo, hi), b = checkedInteger(key, v[1], lo, hi);
+      const T a = checked(key, v[0], lo, hi), b = checked(key, v[1], lo, hi);
       if (a > b) fail(key, "must have min <= max, got " + v.dump());
       min = a;
       max = b;
@@ -122,7 +113,7 @@ class RecipeReader {
   bool isRefused(const std::string& key) const { return refused_.count(key) > 0; }
 
  private:
-  double checkedNumber(const std::string& key, const nlohmann::json& v, double lo, double hi) const {
+  double checked(const std::string& key, const nlohmann::json& v, double lo, double hi) const {
     if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < lo || v.get<double>() > hi) {
       std::ostringstream range;
       range << "must be a number from " << lo << " to " << hi << ", got " << v.dump();
@@ -130,7 +121,7 @@ class RecipeReader {
     }
     return v.get<double>();
   }
-  int checkedInteger(const std::string& key, const nlohmann::json& v, int lo, int hi) const {
+  int checked(const std::string& key, const nlohmann::json& v, int lo, int hi) const {
     if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
       fail(key, "must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " + v.dump());
     return static_cast<int>(v.get<int64_t>());
@@ -143,15 +134,15 @@ class RecipeReader {
 
 void readAugmentation(const nlohmann::json& recipe, render::Augmentation& a, const std::string& origin) {
   RecipeReader r(origin, "augmentation.");
-  r.numberRange("max_light_angle_deg", 1, 90, a.minAngle, a.maxAngle);
-  r.integerRange("lights", 1, 100000, a.minLights, a.maxLights);
-  r.number("sparse_chance", 0, 1, a.sparseChance);
-  r.integer("dense_min_lights", 1, 100000, a.denseMinLights);
-  r.number("one_sided_chance", 0, 1, a.oneSidedChance);
-  r.number("clustered_chance", 0, 1, a.clusteredChance);
-  r.number("spread_chance", 0, 1, a.spreadChance);
-  r.integer("rotations", 1, 360, a.rotations);
-  r.numberRange("intensity_scale", 1e-3, 1e3, a.minScale, a.maxScale);
+  r.range("max_light_angle_deg", 1.0, 90.0, a.minAngle, a.maxAngle);
+  r.range("lights", 1, 100000, a.minLights, a.maxLights);
+  r.value("sparse_chance", 0.0, 1.0, a.sparseChance);
+  r.value("dense_min_lights", 1, 100000, a.denseMinLights);
+  r.value("one_sided_chance", 0.0, 1.0, a.oneSidedChance);
+  r.value("clustered_chance", 0.0, 1.0, a.clusteredChance);
+  r.value("spread_chance", 0.0, 1.0, a.spreadChance);
+  r.value("rotations", 1, 360, a.rotations);
+  r.range("intensity_scale", 0.001, 1000.0, a.minScale, a.maxScale);
   r.read(recipe);
   // One draw picks one-sided below oneSidedChance, clustered below the sum of the two.
   if (a.oneSidedChance + a.clusteredChance > 1)
@@ -173,31 +164,31 @@ void applyRecipe(const nlohmann::json& recipe, render::PipelineConfig& d, const 
   render::PipelineConfig next = d;
   r.object("augmentation", [&](const nlohmann::json& v) { readAugmentation(v, next.augmentation, origin); });
   auto& s = next.scenes;
-  r.integer("scenes_per_block", 1, 4096, next.scenesPerBlock);
-  r.integer("samples_per_scene", 1, 1 << 20, next.samplesPerScene);
-  r.integer("scene_grid", render::SceneGenerator::kMinGridSize, 4096, s.gridSize);
-  r.integerRange("scene_lights", 1, 100000, s.minLights, s.maxLights);
-  r.number("light_jitter_deg", 0, 90, s.lightJitterDegrees);
-  r.number("light_intensity_max_ratio", 1, 1e6, s.maxIntensityRatio);
+  r.value("scenes_per_block", 1, 4096, next.scenesPerBlock);
+  r.value("samples_per_scene", 1, 1 << 20, next.samplesPerScene);
+  r.value("scene_grid", render::SceneGenerator::kMinGridSize, 4096, s.gridSize);
+  r.range("scene_lights", 1, 100000, s.minLights, s.maxLights);
+  r.value("light_jitter_deg", 0.0, 90.0, s.lightJitterDegrees);
+  r.value("light_intensity_max_ratio", 1.0, 1000000.0, s.maxIntensityRatio);
   r.object("calibration_error", [&](const nlohmann::json& v) {
     RecipeReader c(origin, "calibration_error.");
-    c.number("direction_deg", 0, 90, s.calibrationDirectionDegrees);
-    c.number("intensity", 0, 1, s.calibrationIntensity);
+    c.value("direction_deg", 0.0, 90.0, s.calibrationDirectionDegrees);
+    c.value("intensity", 0.0, 1.0, s.calibrationIntensity);
     c.read(v);
   });
-  r.number("max_ambient", 0, 1, s.maxAmbient);
+  r.value("max_ambient", 0.0, 1.0, s.maxAmbient);
   r.boolean("noise", s.noise);
-  r.numberRange("exposure_level", 1e-4, 1, s.minExposureLevel, s.maxExposureLevel);
-  r.integer("exposure_probe_pixels", 1, 1 << 20, s.exposureProbePixels);
-  r.number("eight_bit_chance", 0, 1, s.eightBitChance);
+  r.range("exposure_level", 0.0001, 1.0, s.minExposureLevel, s.maxExposureLevel);
+  r.value("exposure_probe_pixels", 1, 1 << 20, s.exposureProbePixels);
+  r.value("eight_bit_chance", 0.0, 1.0, s.eightBitChance);
   r.object("base_colour", [&](const nlohmann::json& v) {
     RecipeReader c(origin, "base_colour.");
-    c.number("min", 1e-4, 1, s.sampling.baseColour.min);
-    c.number("log_chance", 0, 1, s.sampling.baseColour.logChance);
+    c.value("min", 0.0001, 1.0, s.sampling.baseColour.min);
+    c.value("log_chance", 0.0, 1.0, s.sampling.baseColour.logChance);
     c.read(v);
   });
-  r.number("albedo_pattern_chance", 0, 1, s.sampling.patternChance);
-  r.number("concave_chance", 0, 1, s.sampling.concaveChance);
+  r.value("albedo_pattern_chance", 0.0, 1.0, s.sampling.patternChance);
+  r.value("concave_chance", 0.0, 1.0, s.sampling.concaveChance);
   if (objectsOnDisk)  // objects on disk are not rendered: only the augmentation applies to them
     for (const auto& [key, unused] : recipe.items())
       if (r.knows(key) && !r.isRefused(key) && key != "augmentation")
