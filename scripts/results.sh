@@ -4,10 +4,11 @@
 # MODEL defaults to models/clps-default.safetensors, --decoder to log-parabola (clps-eval's default).
 # Evaluates, with clps-eval:
 #   - the DiLiGenT development objects ($CLPS_DILIGENT_DIR, default ../shared/data/diligent) by
-#     least squares and by the model at K_test = 12 (alone, for its time), then 1, 4, 8, 16, 20 in
-#     one pass (rotations they share evaluated once: 32 instead of 49), one object per clps-eval
-#     run (so a run resumes object by object: pot1's pass alone is about 1.5 h at w = 48 on a
-#     2-core AMD EPYC);
+#     least squares and by the model at K_test = 12 (alone, for its time; with --analysis, whose
+#     tables scripts/analyse.sh --k-test 12 takes instead of running it again), then 1, 4, 8, 16
+#     in one pass (rotations they share evaluated once: 16 instead of 29; K_test 20 was dropped
+#     after two models measured it within 0.04 deg of 16 at twice the time), one object
+#     per clps-eval run (so a run resumes object by object), the DiLiGenT objects before the suite;
 #   - the fixed synthetic test suite (clps-render suite, rendered into out/suite when missing),
 #     17 and 305 lights, by least squares and by the model at K_test = 12, scored on every 3rd row
 #     and column (per-patch path: a ninth of the pixels, each with its full-resolution patch);
@@ -54,6 +55,30 @@ evaluate() {
   "$build/clps-eval" "$@" -o "$raw/$out" > /dev/null
   record_machine "$raw/$out"
 }
+if [ -d "$diligent" ]; then
+  evaluate diligent-lstsq diligent-lstsq "$diligent" --method lstsq
+  # One root per object (a symlink), so each clps-eval run is one object.
+  objects=$(/usr/bin/python3 -c "import json,sys;print(' '.join(o['object'] for o in json.load(open(sys.argv[1]))['objects']))" \
+    "$raw/diligent-lstsq/eval.json")
+  for obj in $objects; do
+    mkdir -p "$roots/diligent-$obj"
+    ln -sfn "$(realpath "$diligent/$obj")" "$roots/diligent-$obj/$obj"
+    root="$roots/diligent-$obj"
+    if [ "$quick" = 1 ]; then
+      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_4" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 1 4
+    else
+      evaluate "diligent-k12/$obj" "diligent-k12/$obj" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 12 \
+        --analysis
+    fi
+  done
+  if [ "$quick" != 1 ]; then
+    for obj in $objects; do
+      root="$roots/diligent-$obj"
+      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_16" "$root" --method unet4d --decoder "$decoder" \
+        --model "$model" --k-test 1 4 8 16
+    done
+  fi
+fi
 if [ ! -f out/suite/suite.json ]; then
   "$build/clps-render" suite out/suite
 fi
@@ -67,29 +92,6 @@ for mat in specular metallic; do
   evaluate "suite-$mat-unet4d" "suite-$mat-unet4d" "$roots/$mat" --method unet4d --decoder "$decoder" --model "$model" \
     --k-test "$([ $quick = 1 ] && echo 4 || echo 12)" --per-patch --eval-stride $stride
 done
-if [ -d "$diligent" ]; then
-  evaluate diligent-lstsq diligent-lstsq "$diligent" --method lstsq
-  # One root per object (a symlink), so each clps-eval run is one object.
-  objects=$(/usr/bin/python3 -c "import json,sys;print(' '.join(o['object'] for o in json.load(open(sys.argv[1]))['objects']))" \
-    "$raw/diligent-lstsq/eval.json")
-  for obj in $objects; do
-    mkdir -p "$roots/diligent-$obj"
-    ln -sfn "$(realpath "$diligent/$obj")" "$roots/diligent-$obj/$obj"
-    root="$roots/diligent-$obj"
-    if [ "$quick" = 1 ]; then
-      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_4" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 1 4
-    else
-      evaluate "diligent-k12/$obj" "diligent-k12/$obj" "$root" --method unet4d --decoder "$decoder" --model "$model" --k-test 12
-    fi
-  done
-  if [ "$quick" != 1 ]; then
-    for obj in $objects; do
-      root="$roots/diligent-$obj"
-      evaluate "diligent-ks/$obj" "diligent-ks/$obj/k_test_20" "$root" --method unet4d --decoder "$decoder" \
-        --model "$model" --k-test 1 4 8 16 20
-    done
-  fi
-fi
 /usr/bin/python3 - "$raw" "$model" "$quick" "$diligent" "$decoder" "$default_decoder" <<'PY'
 import json, os, subprocess, sys, datetime
 raw, model, quick, diligent, decoder, default_decoder = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4], sys.argv[5], sys.argv[6]
@@ -127,7 +129,7 @@ paper = {"ballPNG": 2.49, "catPNG": 4.69, "catPNG-crop": 4.69, "pot1PNG-crop": 5
 lst = load("diligent-lstsq")
 if lst:
     names = [o["object"] for o in lst["objects"]]
-    ks = [k for k in [1, 4, 8, 12, 16, 20] if all(net_object(o, k) for o in names)]
+    ks = [k for k in [1, 4, 8, 12, 16] if all(net_object(o, k) for o in names)]
     L.append("## DiLiGenT development objects (mean angular error, degrees)")
     L.append("")
     L.append("| object | lstsq | " + " | ".join(f"unet4d K={k}" for k in ks) + " | paper K=12 |")
@@ -147,15 +149,15 @@ if lst:
     L.append("")
     L.append("### Inference time per object (clps-eval's solve time, fully-convolutional path, tile 24)")
     L.append("")
-    L.append("K_test 12 alone; the other values came from one pass over the 32 rotations of K_test 1, 4, 8, 16 and 20")
+    L.append("K_test 12 alone; the other values came from one pass over the 16 rotations of K_test 1, 4, 8 and 16")
     L.append("(the time of that pass, and per rotation). Wall-clock times: where the K=12 time is well above 12 x the")
     L.append("per-rotation time, other work shared the machine during it. Each object is one clps-eval run; the")
     L.append("machine column says where and when each ran.")
     L.append("")
     L.append("| object | pixels | K=12 (s) | one pass (s) | per rotation (s) | machine (K=12; one pass) |")
     L.append("|---|---|---|---|---|---|")
-    last_k = 20 if not quick else 4
-    rotations_in_pass = 32 if not quick else 4
+    last_k = 16 if not quick else 4
+    rotations_in_pass = 16 if not quick else 4
     for o in lst["objects"]:
         n = o["object"]
         k12, tp = net_object(n, 12), net_object(n, last_k)
