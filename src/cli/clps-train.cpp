@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "clps/cli/app.hpp"
 #include "clps/cli/decoder_option.hpp"
@@ -168,6 +169,12 @@ int main(int argc, char** argv) {
       o.outDir = out;
       o.maxSeconds = hours * 3600;
       o.checkpointEverySeconds = checkpointMinutes * 60;
+      // The checkpoint (--resume) or the initial model (--init), read once: it decides the
+      // configuration; a checkpoint also the recipe and what must stay the same for the run to
+      // continue exactly.
+      const std::string& from = resume.empty() ? init : resume;
+      std::optional<clps::nn::ModelFile> fromFile;
+      if (!from.empty()) fromFile = clps::nn::ModelFile::load(from);
       // The data recipe: a resume's is its checkpoint's, so that the stream continues on the same
       // data; a new run's is --recipe's fields over the renderer's defaults.
       const bool objectsOnDisk = !dataPaths.empty();
@@ -176,9 +183,8 @@ int main(int argc, char** argv) {
           throw clps::Error("--recipe: a resume continues on its checkpoint's recipe (" + resume +
                             "); to train its weights on another, start a new run with --init " + resume + " --recipe " +
                             recipeFile);
-        const auto stored = clps::nn::ModelFile::load(resume).dataRecipe;
         try {
-          clps::train::applyRecipe(clps::train::recipeOfModelFile(stored), o.data, resume, objectsOnDisk);
+          clps::train::applyRecipe(clps::train::recipeOfModelFile(fromFile->dataRecipe), o.data, resume, objectsOnDisk);
         } catch (const clps::Error& e) {
           throw clps::Error("cannot resume from " + resume + ": its data recipe is not one this build renders (" + e.what() +
                             "); start a new run from its weights with --init");
@@ -200,11 +206,8 @@ int main(int argc, char** argv) {
           std::cerr << "training data: " << o.data.captured->objects() << " objects on disk, "
                     << o.data.captured->candidatePixels() << " pixels with ground truth\n";
       }
-      if (!resume.empty() || !init.empty()) {
-        // The checkpoint (or the initial model) decides the configuration; a checkpoint also what
-        // must stay the same for the run to continue exactly.
-        const std::string& from = resume.empty() ? init : resume;
-        const auto m = clps::nn::ModelFile::load(from);
+      if (fromFile) {
+        const clps::nn::ModelFile& m = *fromFile;
         auto keep = [&](CLI::Option* opt, int fileValue, int& value, const char* name) {
           if (opt->count() && value != fileValue)
             throw clps::Error("--" + std::string(name) + " " + std::to_string(value) + " differs from the checkpoint's " +
