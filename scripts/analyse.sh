@@ -47,8 +47,7 @@ roots=out/analysis-roots  # one root of one symlink per object: machine-specific
 [ -d "$diligent" ] || { echo "analyse: no DiLiGenT folder $diligent (set CLPS_DILIGENT_DIR)" >&2; exit 2; }
 mkdir -p "$out_dir/measurements"
 . scripts/raw-outputs.sh
-model_sha=$(sha256sum "$model" | cut -d' ' -f1)
-raw_outputs_for "$raw" "$model_sha"
+raw_outputs_for "$raw" "$(sha256sum "$model" | cut -d' ' -f1)"
 objects=()
 for d in "$diligent"/*/; do
   [ -f "$d/filenames.txt" ] && objects+=("$(basename "$d")")
@@ -66,7 +65,7 @@ run() {  # run OBJECT TAG SUBSET [clps-eval options]; TAG: the method, "-k<K>" a
   # --analysis): taken, not repeated.
   local results_run="docs/results-raw/diligent-k12/$obj"
   if [ "$tag" = unet4d-k12 ] && [ "$subset" = all ] && [ -f "$results_run/$obj/analysis.json" ] &&
-     [ "$(cat docs/results-raw/model.sha256 2>/dev/null)" = "$model_sha quick=0 decoder=log-parabola" ]; then
+     [ "$(cat docs/results-raw/model.sha256 2>/dev/null)" = "$(results_stamp "$model" 0 log-parabola)" ]; then
     echo "analyse: $obj $tag $subset taken from $results_run"
     mkdir -p "$out"
     cp -r "$results_run/." "$out/"

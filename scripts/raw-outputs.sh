@@ -12,6 +12,12 @@ raw_outputs_for() {
   fi
 }
 
+# results_stamp MODEL QUICK DECODER: scripts/results.sh's stamp of its outputs (the model file's
+# hash, --quick as 0 or 1, the decoder), by which scripts/analyse.sh recognises them too.
+results_stamp() {
+  echo "$(sha256sum "$1" | cut -d' ' -f1) quick=$2 decoder=$3"
+}
+
 # record_machine DIR: DIR/machine.txt, the CPU, cores and time a run finished at.
 record_machine() {
   echo "$(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, $(date -u '+%Y-%m-%d %H:%M UTC')" > "$1/machine.txt"

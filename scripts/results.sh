@@ -41,7 +41,7 @@ raw=docs/results-raw
 roots=out/results-roots  # evaluation roots of symlinks (into out/suite, the DiLiGenT folder): machine-specific, not committed
 [ -f "$model" ] || { echo "results: no model file $model" >&2; exit 2; }
 . scripts/raw-outputs.sh
-raw_outputs_for "$raw" "$(sha256sum "$model" | cut -d' ' -f1) quick=$quick decoder=$decoder"
+raw_outputs_for "$raw" "$(results_stamp "$model" "$quick" "$decoder")"
 # Runs clps-eval unless the output folder already holds its result (eval.json is written last,
 # atomically; with several --k-test values the last sub-folder is the marker).
 evaluate() {
