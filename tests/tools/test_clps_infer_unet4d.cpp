@@ -14,6 +14,7 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "support/files.hpp"
@@ -229,13 +230,17 @@ namespace {
 
 // A copy of `from` with its safetensors header and data changed by `edit` (header JSON, data
 // bytes after the header), written to `to`: crafted files with a valid structure.
-void rewriteSafetensors(const fs::path& from, const fs::path& to,
-                        const std::function<void(nlohmann::json&, std::string&)>& edit) {
-  const std::string b = readFile(from);
+// A safetensors file's JSON header and the bytes after it.
+std::pair<nlohmann::json, std::string> readSafetensors(const fs::path& file) {
+  const std::string b = readFile(file);
   uint64_t n = 0;
   std::memcpy(&n, b.data(), 8);
-  nlohmann::json header = nlohmann::json::parse(b.substr(8, n));
-  std::string data = b.substr(8 + n);
+  return {nlohmann::json::parse(b.substr(8, n)), b.substr(8 + n)};
+}
+
+void rewriteSafetensors(const fs::path& from, const fs::path& to,
+                        const std::function<void(nlohmann::json&, std::string&)>& edit) {
+  auto [header, data] = readSafetensors(from);
   edit(header, data);
   std::string text = header.dump();
   text.append((8 - text.size() % 8) % 8, ' ');
@@ -375,10 +380,7 @@ TEST(ClpsTrain, ResumeKeepsTheCheckpointsScheduleUnlessAnOptionReplacesIt) {
 
 // The recipe of a model file's training data (its data_recipe), from its header.
 nlohmann::json dataRecipeOf(const fs::path& model) {
-  const std::string b = readFile(model);
-  uint64_t n = 0;
-  std::memcpy(&n, b.data(), 8);
-  return nlohmann::json::parse(nlohmann::json::parse(b.substr(8, n))["__metadata__"]["data_recipe"].get<std::string>());
+  return nlohmann::json::parse(readSafetensors(model).first["__metadata__"]["data_recipe"].get<std::string>());
 }
 
 // --recipe trains on another recipe, recorded in the model; its resume continues on it without
