@@ -114,6 +114,11 @@ int main(int argc, char** argv) {
   app.add_option("--snapshot-every", o.snapshotEverySteps,
                  "steps between snapshots of the weights, OUT/snapshots/step-<steps>.safetensors (0: none)")
       ->check(clps::cli::integerAtLeast(0));
+  auto* averageOpt = app.add_option("--weight-average", o.weightAverageDecay,
+                                    "keep a moving average of the weights with this decay per step, in [0, 1) (0: none; "
+                                    "e.g. 0.999: about the last 1,000 steps), validate it and write it as the model "
+                                    "(--resume: the checkpoint's)")
+                         ->check(clps::cli::numberIn(0, 0.999999));
   app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(clps::cli::positiveNumber());
   app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(clps::cli::integerAtLeast(1));
   bool overwrite = false;
@@ -251,6 +256,8 @@ int main(int argc, char** argv) {
             if (!lrFromOpt->count() && sch.contains("decay_from_samples"))
               o.schedule.decayFromSamples = static_cast<int64_t>(field(sch, "schedule.decay_from_samples", 0, kMaxSamples));
           }
+          if (!averageOpt->count())
+            o.weightAverageDecay = st.contains("weight_average") ? number(st["weight_average"], "weight_average.decay", true) : 0;
           if (m.trainingState.contains("seed")) {
             const auto s = field(st, "seed", 0, UINT64_MAX);
             if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");

@@ -14,9 +14,10 @@ std::vector<int64_t> shapeOf(const LayerSpec& l) { return {l.kernel, l.kernel, l
 }  // namespace
 
 void ModelFile::save(const std::filesystem::path& path) const {
-  if (weights.size() != config.parameterCount())
-    throw clps::Error("cannot save " + path.string() + ": " + std::to_string(weights.size()) +
-                      " weights for a model of " + std::to_string(config.parameterCount()));
+  for (const auto* v : {&weights, optimiserState ? &*optimiserState : nullptr, averageWeights ? &*averageWeights : nullptr})
+    if (v && v->size() != config.parameterCount())
+      throw clps::Error("cannot save " + path.string() + ": " + std::to_string(v->size()) +
+                        " values of a tensor set for a model of " + std::to_string(config.parameterCount()));
   SafetensorsWriter out;
   out.setMetadata("format", kFormat);
   out.setMetadata("version", std::to_string(kVersion));
@@ -31,6 +32,7 @@ void ModelFile::save(const std::filesystem::path& path) const {
   for (const auto& l : config.layers()) {
     out.add("weights/" + l.name, shapeOf(l), weights.data() + l.weightOffset, l.weightCount());
     if (optimiserState) out.add("optimizer/ms/" + l.name, shapeOf(l), optimiserState->data() + l.weightOffset, l.weightCount());
+    if (averageWeights) out.add("average/" + l.name, shapeOf(l), averageWeights->data() + l.weightOffset, l.weightCount());
   }
   out.write(path);
 }
@@ -65,6 +67,8 @@ ModelFile ModelFile::load(const std::filesystem::path& path, const ModelConfig* 
   m.weights.resize(m.config.parameterCount());
   const bool hasState = file.contains("optimizer/ms/" + m.config.layers().front().name);
   if (hasState) m.optimiserState.emplace(m.config.parameterCount());
+  const bool hasAverage = file.contains("average/" + m.config.layers().front().name);
+  if (hasAverage) m.averageWeights.emplace(m.config.parameterCount());
   // Weights that are not finite, or a layer that is all zero, give every pixel the same (corner)
   // normal without any error downstream: refused here, naming the tensor.
   for (const auto& l : m.config.layers()) {
@@ -82,6 +86,12 @@ ModelFile ModelFile::load(const std::filesystem::path& path, const ModelConfig* 
       if (!std::all_of(s.begin(), s.end(), [](float v) { return std::isfinite(v) && v >= 0; }))
         throw clps::Error(where + ": tensor \"optimizer/ms/" + l.name + "\" holds a negative or non-finite mean square");
       std::copy(s.begin(), s.end(), m.optimiserState->begin() + l.weightOffset);
+    }
+    if (hasAverage) {
+      const auto a = file.floats("average/" + l.name, shapeOf(l));
+      if (!std::all_of(a.begin(), a.end(), [](float v) { return std::isfinite(v); }))
+        throw clps::Error(where + ": tensor \"average/" + l.name + "\" holds a NaN or infinity");
+      std::copy(a.begin(), a.end(), m.averageWeights->begin() + l.weightOffset);
     }
   }
   return m;

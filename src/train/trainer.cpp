@@ -14,6 +14,7 @@
 
 #include "clps/nn/model_file.hpp"
 #include "clps/nn/training_step.hpp"
+#include "clps/nn/weight_average.hpp"
 #include "clps/runtime/error.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/atomic_file.hpp"
@@ -48,6 +49,7 @@ struct RunState {
   std::vector<std::pair<int64_t, double>> lossCurve;
   std::vector<ValidationPoint> validation;
   nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
+  int64_t averageUpdates = 0;      // of the weight average, when the run keeps one
 };
 
 // A checkpoint's state, after checking that it continues this run's data stream exactly.
@@ -76,6 +78,18 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
       throw clps::Error("cannot resume from " + from + ": it was trained on another data recipe (the file's: " +
                         m.dataRecipe.dump() + "; this run's: " + recipe.dump() +
                         "); start a new run from its weights with --init");
+    // The weight average is part of what the run writes: resuming keeps it, and its decay.
+    const double decay = st.contains("weight_average") ? st["weight_average"].at("decay").get<double>() : 0.0;
+    if (decay != o.weightAverageDecay)
+      throw clps::Error("cannot resume from " + from + ": it was trained " +
+                        (decay > 0 ? "with a weight average of decay " + std::to_string(decay) : std::string("without a weight average")) +
+                        ", this run asks for " +
+                        (o.weightAverageDecay > 0 ? "decay " + std::to_string(o.weightAverageDecay) : std::string("none")) +
+                        "; resume with the checkpoint's, or start a new run from its weights with --init");
+    if (decay > 0) {
+      if (!m.averageWeights) throw clps::Error("cannot resume from " + from + ": its weight average is missing (no average/ tensors)");
+      r.averageUpdates = st["weight_average"].at("updates").get<int64_t>();
+    }
     if (st.contains("initialised_from")) r.initialisedFrom = st["initialised_from"];
     r.steps = st.at("step").get<int64_t>();
     r.samples = st.at("samples_seen").get<int64_t>();
@@ -91,13 +105,15 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
 }
 
 // The run's starting point: a checkpoint (--resume), another model's weights (--init: a fresh
-// optimiser state and data stream), or Glorot-uniform weights; loaded into `step`.
-RunState startingState(const TrainerOptions& o, nn::TrainingStep& step) {
+// optimiser state and data stream), or Glorot-uniform weights; loaded into `step`, and into
+// `average` when the run keeps one (a new average starts at the starting weights).
+RunState startingState(const TrainerOptions& o, nn::TrainingStep& step, std::optional<nn::WeightAverage>& average) {
   if (!o.resumeFrom.empty()) {
     const auto m = nn::ModelFile::load(o.resumeFrom, &o.model);
     RunState r = resumedState(o, m);
     step.net().setWeights(m.weights);
     step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
+    if (average) average->restore(step.net().deviceFromDense(*m.averageWeights), r.averageUpdates);
     return r;
   }
   RunState r;
@@ -108,6 +124,7 @@ RunState startingState(const TrainerOptions& o, nn::TrainingStep& step) {
   } else {
     step.net().setWeights(nn::glorotUniformInit(o.model, o.seed));
   }
+  if (average) average->startFrom(step.net().deviceWeights());
   return r;
 }
 
@@ -139,14 +156,20 @@ std::ofstream openLog(const std::filesystem::path& csvPath, bool resuming, int64
   return csv;
 }
 
-// The model file of the run now: weights, and with `withState` the optimiser state and the
+// The model file of the run now: the weights (a model file of a run with a weight average holds
+// the average as its weights), and with `withState` the optimiser state, the average and the
 // training state a resume continues from.
-nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const RunState& r, int64_t nextBatch,
-                       double elapsed, bool withState) {
+nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, nn::WeightAverage* average, const RunState& r,
+                       int64_t nextBatch, double elapsed, bool withState) {
   nn::ModelFile m;
   m.config = o.model;
-  m.weights = step.net().weights();
-  if (withState) m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
+  std::optional<std::vector<float>> averaged;
+  if (average) averaged = step.net().denseFromDevice(average->average().readAll<float>());
+  m.weights = averaged && !withState ? *averaged : step.net().weights();
+  if (withState) {
+    m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
+    m.averageWeights = averaged;
+  }
   m.step = r.steps;
   m.samplesSeen = r.samples;
   m.dataRecipe = dataRecipe(o.data);
@@ -169,6 +192,7 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, const Ru
                      {"validation", val},
                      {"loss_curve", curve}};
   if (!r.initialisedFrom.is_null()) m.trainingState["initialised_from"] = r.initialisedFrom;
+  if (average) m.trainingState["weight_average"] = {{"decay", average->decay()}, {"updates", average->updates()}};
   return m;
 }
 
@@ -213,7 +237,10 @@ class TrainingRun {
         quiet_(o.quiet || !comm.root()),
         checkpointPath_(outputFolder(o, comm.root()) / "checkpoint.safetensors"),
         step_(ctx, o.model, o.data.sliceSize),
-        r_(startingState(o, step_)),
+        average_(o.weightAverageDecay > 0
+                     ? std::optional<nn::WeightAverage>(std::in_place, ctx, step_.net().deviceParameterCount(), o.weightAverageDecay)
+                     : std::nullopt),
+        r_(startingState(o, step_, average_)),
         pipeline_(o.data, r_.nextBatch),
         input_(ctx, step_.net().inputCount() * sizeof(float)),
         normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),
@@ -253,6 +280,7 @@ class TrainingRun {
       if (!std::isfinite(loss))
         throw StoppedTogether("training diverged: the loss is " + std::to_string(loss) + " at step " +
                               std::to_string(r_.steps + 1));
+      if (average_) average_->update(step_.net().deviceWeights());
       ++r_.steps;
       r_.samples += o_.batch;
       result.losses.push_back(loss);
@@ -291,17 +319,37 @@ class TrainingRun {
   }
 
   void save(const std::filesystem::path& path, bool withState) {
-    snapshot(o_, step_, r_, pipeline_.nextBatchIndex(), elapsed(), withState).save(path);
+    snapshot(o_, step_, average_ ? &*average_ : nullptr, r_, pipeline_.nextBatchIndex(), elapsed(), withState).save(path);
   }
 
   // best.safetensors: the weights of the lowest validation error so far (model selection on the
   // synthetic validation set; after a resume, "so far" includes the history before it).
   double validate() {
-    const double err = validation_->meanAngularError(ctx_, step_.net());
+    const double err = validationError();
     bool best = true;
     for (const auto& v : r_.validation) best &= err < v.meanAngularError;
     r_.validation.push_back({r_.steps, r_.samples, elapsed(), err});
     if (best && r_.steps > 0) save(o_.outDir / "best.safetensors", false);
+    return err;
+  }
+
+  // The validation error of the weights the run writes as its model: the average when it keeps
+  // one, swapped into the network for the pass (and the training weights back after it).
+  double validationError() {
+    if (!average_) return validation_->meanAngularError(ctx_, step_.net());
+    cl::Buffer& weights = step_.net().deviceWeights();
+    const size_t bytes = weights.bytes();
+    if (!trainingWeights_) trainingWeights_ = cl::Buffer(ctx_, bytes);
+    trainingWeights_.copyFrom(weights, bytes);
+    weights.copyFrom(average_->average(), bytes);
+    double err = 0;
+    try {
+      err = validation_->meanAngularError(ctx_, step_.net());
+    } catch (...) {
+      weights.copyFrom(trainingWeights_, bytes);
+      throw;
+    }
+    weights.copyFrom(trainingWeights_, bytes);
     return err;
   }
 
@@ -429,7 +477,9 @@ class TrainingRun {
   const bool root_, quiet_;
   const std::filesystem::path checkpointPath_;
   nn::TrainingStep step_;
+  std::optional<nn::WeightAverage> average_;
   RunState r_;
+  cl::Buffer trainingWeights_;  // the training weights, kept while the average is validated
   render::BatchPipeline pipeline_;
   std::optional<ValidationSet> validation_;  // rank 0's
   std::ofstream csv_;
@@ -459,6 +509,8 @@ Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
   if (o_.maxSteps <= 0 && o_.maxSamples <= 0 && o_.maxSeconds <= 0)
     throw clps::Error("training: no stop condition (set a maximum number of steps, samples or a time limit)");
   if (o_.outDir.empty()) throw clps::Error("training: no output folder");
+  if (!(o_.weightAverageDecay >= 0 && o_.weightAverageDecay < 1))
+    throw clps::Error("training: the weight average's decay must be in [0, 1), got " + std::to_string(o_.weightAverageDecay));
   o_.data.seed = o_.seed;
   o_.data.batchSize = o_.batch;
   o_.data.sliceSize = o_.batch / ranks;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -40,7 +41,7 @@ std::string errorOf(const std::function<void()>& f) {
 }
 }  // namespace
 
-TEST(ModelFile, RoundTripWithAndWithoutOptimiserState) {
+TEST(ModelFile, RoundTripWithAndWithoutOptimiserStateAndWeightAverage) {
   TempDir dir;
   ModelFile m = smallModel();
   m.save(dir.path / "a.safetensors");
@@ -59,6 +60,24 @@ TEST(ModelFile, RoundTripWithAndWithoutOptimiserState) {
   ASSERT_TRUE(b.optimiserState.has_value());
   EXPECT_EQ(*b.optimiserState, *m.optimiserState);
   EXPECT_EQ(b.trainingState["lr"], 0.001);
+  EXPECT_FALSE(b.averageWeights.has_value());
+
+  // A checkpoint of a run with a weight average: the average beside the weights; one that is not
+  // finite is refused, naming the tensor.
+  m.averageWeights = std::vector<float>(m.weights.size(), -0.5f);
+  m.save(dir.path / "c.safetensors");
+  ModelFile c = ModelFile::load(dir.path / "c.safetensors", &m.config);
+  ASSERT_TRUE(c.averageWeights.has_value());
+  EXPECT_EQ(*c.averageWeights, *m.averageWeights);
+  EXPECT_EQ(c.weights, m.weights);
+  (*m.averageWeights)[3] = std::nanf("");
+  m.save(dir.path / "d.safetensors");
+  const std::string msg = errorOf([&] { ModelFile::load(dir.path / "d.safetensors"); });
+  EXPECT_NE(msg.find("d.safetensors"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("\"average/"), std::string::npos) << msg;
+  m.averageWeights->pop_back();
+  EXPECT_NE(errorOf([&] { m.save(dir.path / "e.safetensors"); }).find("e.safetensors"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir.path / "e.safetensors"));
 }
 
 TEST(ModelFile, ReadableAsPlainSafetensors) {

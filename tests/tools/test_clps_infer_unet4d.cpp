@@ -383,6 +383,31 @@ nlohmann::json dataRecipeOf(const fs::path& model) {
   return nlohmann::json::parse(readSafetensors(model).first["__metadata__"]["data_recipe"].get<std::string>());
 }
 
+// --weight-average: a resume without the option continues the checkpoint's average (its decay and
+// update count in training_state); one that asks for another decay exits 2 naming both.
+TEST(ClpsTrain, AResumeContinuesTheCheckpointsWeightAverage) {
+  const fs::path tmp = clps::testing::freshTempDir("train-average");
+  const fs::path run = tmp / "run";
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 2";
+  const auto first = runTool("clps-train", "-o " + run.string() + small + " --steps 2 --weight-average 0.9");
+  ASSERT_EQ(first.exitCode, 0) << first.output;
+  const std::string resume = "-o " + run.string() + " --resume " + (run / "checkpoint.safetensors").string() +
+                             " --validation-samples 2";
+  const auto kept = runTool("clps-train", resume + " --steps 3");
+  ASSERT_EQ(kept.exitCode, 0) << kept.output;
+  const auto header = readSafetensors(run / "checkpoint.safetensors").first;
+  const auto state = nlohmann::json::parse(header["__metadata__"]["training_state"].get<std::string>());
+  EXPECT_EQ(state["weight_average"]["decay"], 0.9);
+  EXPECT_EQ(state["weight_average"]["updates"], 3);
+  EXPECT_TRUE(header.contains("average/conv1_obs") && header.contains("average/final_1x1"))
+      << "the checkpoint holds the average's tensors";
+  const auto other = runTool("clps-train", resume + " --steps 4 --weight-average 0.5");
+  EXPECT_EQ(other.exitCode, 2) << other.output;
+  EXPECT_NE(other.err.find("with a weight average of decay 0.900000, this run asks for decay 0.500000"), std::string::npos)
+      << other.output;
+  fs::remove_all(tmp);
+}
+
 // --recipe trains on another recipe, recorded in the model; its resume continues on it without
 // --recipe (before, a resume was refused unless the recipe was the renderer's defaults); a bad
 // recipe file exits 2 naming the file and the key, before anything is written.
@@ -440,6 +465,7 @@ TEST(ClpsTrain, NonsenseTrainingValuesExitTwoNamingTheOption) {
       {"--checkpoint-minutes 0", "--checkpoint-minutes: must be a positive number, got 0"},
       {"--data-threads 0", "--data-threads: must be an integer from 1 to 1024, got 0"},
       {"--hours -1", "--hours: must be a positive number, got -1"},
+      {"--weight-average 1", "--weight-average: must be a number in [0, 0.999999], got 1"},
   };
   for (const auto& [args, expect] : cases) {
     SCOPED_TRACE(args);

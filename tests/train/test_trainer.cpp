@@ -10,10 +10,12 @@
 #include <thread>
 
 #include "clps/nn/model_file.hpp"
+#include "clps/nn/weight_average.hpp"
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/paths.hpp"
 #include "support/harness.hpp"
+#include "support/ops.hpp"
 #include "support/training.hpp"
 
 using namespace clps;
@@ -227,6 +229,86 @@ TEST(Trainer, InitStartsANewRunFromAModelsWeights) {
   resumed.resumeFrom = b.path / "checkpoint.safetensors";
   train::Trainer(clps::testing::testContext(), resumed).run();
   EXPECT_EQ(nn::ModelFile::load(b.path / "checkpoint.safetensors", &tuned.model).trainingState.at("initialised_from"), from);
+}
+
+// --weight-average: training runs on RMSprop's weights, unchanged by the average (the checkpoint's
+// weights are those of a run without one, bit for bit); the model file holds the average, which
+// is the reference's TensorFlow-style update of those weights (rate min(decay, (1+n)/(10+n)));
+// the recorded validation error is the average's; a resume continues the average exactly, and
+// one that asks for another decay is refused.
+TEST(Trainer, AWeightAverageIsWhatTheRunValidatesAndWritesAndItResumesExactly) {
+  TempDir start("avg-start"), plain("avg-plain"), averaged("avg-avg"), whole("avg-whole");
+  auto& ctx = clps::testing::testContext();
+  auto options = [](const fs::path& out) {
+    auto o = smallOptions(out);
+    o.data = train::TrainerOptions{}.data;  // the default recipe, which validationErrorOfModel assumes
+    o.seed = 5;
+    o.validationSamples = 6;
+    return o;
+  };
+  auto first = options(start.path);
+  first.maxSteps = 1;
+  train::Trainer(ctx, first).run();
+  const fs::path w0File = start.path / "model.safetensors";
+
+  auto noAverage = options(plain.path);
+  noAverage.initFrom = w0File;
+  noAverage.maxSteps = 2;
+  noAverage.snapshotEverySteps = 1;
+  train::Trainer(ctx, noAverage).run();
+
+  auto withAverage = noAverage;
+  withAverage.outDir = averaged.path;
+  withAverage.snapshotEverySteps = 0;
+  withAverage.weightAverageDecay = 0.5;
+  const auto r = train::Trainer(ctx, withAverage).run();
+
+  const auto check = nn::ModelFile::load(averaged.path / "checkpoint.safetensors", &withAverage.model);
+  const auto w2 = nn::ModelFile::load(plain.path / "checkpoint.safetensors", &withAverage.model).weights;
+  EXPECT_EQ(check.weights, w2);
+  ASSERT_TRUE(check.averageWeights.has_value());
+  EXPECT_EQ(check.trainingState.at("weight_average").at("decay"), 0.5);
+  EXPECT_EQ(check.trainingState.at("weight_average").at("updates"), 2);
+  const auto model = nn::ModelFile::load(averaged.path / "model.safetensors", &withAverage.model);
+  EXPECT_FALSE(model.averageWeights.has_value());
+  EXPECT_EQ(model.weights, *check.averageWeights);
+
+  std::vector<double> expected = clps::testing::toDouble(nn::ModelFile::load(w0File, &withAverage.model).weights);
+  nn::ref::weightAverageStep(
+      expected, clps::testing::toDouble(nn::ModelFile::load(plain.path / "snapshots" / "step-1.safetensors").weights),
+      nn::WeightAverage::decayAt(0.5, 0));
+  nn::ref::weightAverageStep(expected, clps::testing::toDouble(w2), nn::WeightAverage::decayAt(0.5, 1));
+  EXPECT_DOUBLE_EQ(nn::WeightAverage::decayAt(0.5, 1), 2.0 / 11.0);
+  EXPECT_TRUE(clps::testing::compareNear("averaged weights", model.weights, expected, {1e-7, 1e-5}));
+  EXPECT_NE(model.weights, w2);
+
+  ASSERT_FALSE(r.validation.empty());
+  EXPECT_NEAR(train::validationErrorOfModel(ctx, averaged.path / "model.safetensors", withAverage.seed,
+                                            withAverage.validationSamples, 2, nn::HeatmapDecoding::CentreOfMass),
+              r.validation.back().meanAngularError, 1e-4);
+
+  auto otherDecay = withAverage;
+  otherDecay.maxSteps = 3;
+  otherDecay.initFrom.clear();
+  otherDecay.resumeFrom = averaged.path / "checkpoint.safetensors";
+  otherDecay.weightAverageDecay = 0.9;
+  try {
+    train::Trainer(ctx, otherDecay).run();
+    FAIL() << "no error";
+  } catch (const clps::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("weight average of decay 0.5"), std::string::npos) << e.what();
+  }
+  auto resumed = otherDecay;
+  resumed.weightAverageDecay = 0.5;
+  const auto tail = train::Trainer(ctx, resumed).run();
+  auto uninterrupted = withAverage;
+  uninterrupted.outDir = whole.path;
+  uninterrupted.maxSteps = 3;
+  const auto full = train::Trainer(ctx, uninterrupted).run();
+  ASSERT_EQ(tail.losses.size(), 1u);
+  EXPECT_EQ(tail.losses[0], full.losses[2]);
+  EXPECT_EQ(nn::ModelFile::load(averaged.path / "model.safetensors", &withAverage.model).weights,
+            nn::ModelFile::load(whole.path / "model.safetensors", &withAverage.model).weights);
 }
 
 namespace {

@@ -2,6 +2,8 @@
 // numpy and PyTorch read it directly.
 //   tensors   weights/<layer>        float32 [kh][kw][Cin][Cout], one per layer of ModelConfig::layers()
 //             optimizer/ms/<layer>   RMSprop's mean-square state, same shapes (checkpoints only)
+//             average/<layer>        the moving average of the weights, same shapes (checkpoints of
+//                                    a run that keeps one; its model files hold it as weights/)
 //   metadata  format = "clps-model", version = "1", config = ModelConfig JSON, step, samples_seen,
 //             data_recipe (JSON: how the training data was made), training_state (JSON: schedule
 //             and data-stream position, validation history; checkpoints), created_by
@@ -26,6 +28,7 @@ struct ModelFile {
   ModelConfig config;
   std::vector<float> weights;                       // dense, ModelConfig::layers() order
   std::optional<std::vector<float>> optimiserState;  // dense, same order (checkpoints)
+  std::optional<std::vector<float>> averageWeights;  // dense, same order (checkpoints with a weight average)
   long long step = 0;
   long long samplesSeen = 0;
   nlohmann::json dataRecipe = nlohmann::json::object();

@@ -7,6 +7,9 @@
 //   checkpoint.safetensors  weights + RMSprop state + training state, every few minutes, on stop
 //   model.safetensors       weights only, the latest (with every checkpoint; what clps-infer --model reads)
 //   best.safetensors        weights only, of the lowest validation error so far (model selection)
+// With a weight average (TrainerOptions::weightAverageDecay), the checkpoint holds it beside the
+// weights, and model, best and snapshots hold it as their weights: it is what is validated and
+// shipped, while the training itself runs on the weights as RMSprop leaves them.
 //   log.csv                 step, samples, elapsed_s, lr, loss, samples_per_s, val_error_deg
 //   curves.png              loss and validation error (on request)
 // With several ranks (TrainerOptions::communicator) only rank 0 writes the output folder, and a
@@ -44,6 +47,10 @@ struct TrainerOptions {
   // > 0: also keep the weights every this many steps, OUT/snapshots/step-<steps>.safetensors, for
   // choosing (or averaging) checkpoints on other data than the validation set afterwards.
   int64_t snapshotEverySteps = 0;
+  // In (0, 1): keep an exponential moving average of the weights with this decay per step
+  // (nn::WeightAverage; ~1 / (1 - decay) steps of memory), validate it and write it as the
+  // model; 0: none. A resume keeps its checkpoint's.
+  double weightAverageDecay = 0;
   // Stop conditions: the first reached ends the run (0 = not set; at least one must be set).
   int64_t maxSteps = 0, maxSamples = 0;
   double maxSeconds = 0;
