@@ -8,15 +8,16 @@
 
 namespace clps::nn {
 
-WeightAverage::WeightAverage(cl::Context& ctx, size_t count, double decay)
-    : ctx_(ctx), count_(count), decay_(decay), average_(ctx, count * sizeof(float)),
+WeightAverage::WeightAverage(cl::Context& ctx, size_t count, double decay, bool warmUp)
+    : ctx_(ctx), count_(count), decay_(decay), warmUp_(warmUp), average_(ctx, count * sizeof(float)),
       kernel_(ctx.kernel("weight_average", "weight_average_update")) {
   detail::checkedInt(count, "weight_average");
   if (!(decay > 0 && decay < 1)) throw clps::Error("weight average: the decay must be in (0, 1), got " + std::to_string(decay));
   average_.fillZero();
 }
 
-double WeightAverage::decayAt(double decay, int64_t n) {
+double WeightAverage::decayAt(double decay, int64_t n, bool warmUp) {
+  if (!warmUp) return decay;
   return std::min(decay, (1.0 + static_cast<double>(n)) / (10.0 + static_cast<double>(n)));
 }
 
@@ -36,7 +37,7 @@ void WeightAverage::restore(const std::vector<float>& average, int64_t updates) 
 
 void WeightAverage::update(const cl::Buffer& params) {
   detail::requireBytes(params, count_ * 4, "weight_average", "params");
-  kernel_.setArgs(average_, params, static_cast<float>(decayAt(decay_, updates_)), static_cast<int>(count_));
+  kernel_.setArgs(average_, params, static_cast<float>(decayAt(decay_, updates_, warmUp_)), static_cast<int>(count_));
   cl::launch(ctx_, kernel_, (count_ + 15) / 16, detail::elementwiseLocal(ctx_));
   ++updates_;
 }

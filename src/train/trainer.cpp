@@ -50,6 +50,7 @@ struct RunState {
   std::vector<ValidationPoint> validation;
   nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
   int64_t averageUpdates = 0;      // of the weight average, when the run keeps one
+  bool averageWarmsUp = true;
 };
 
 // A checkpoint's state, after checking that it continues this run's data stream exactly.
@@ -89,6 +90,7 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
     if (decay > 0) {
       if (!m.averageWeights) throw clps::Error("cannot resume from " + from + ": its weight average is missing (no average/ tensors)");
       r.averageUpdates = st["weight_average"].at("updates").get<int64_t>();
+      r.averageWarmsUp = st["weight_average"].at("warm_up").get<bool>();
     }
     if (st.contains("initialised_from")) r.initialisedFrom = st["initialised_from"];
     r.steps = st.at("step").get<int64_t>();
@@ -106,14 +108,20 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
 
 // The run's starting point: a checkpoint (--resume), another model's weights (--init: a fresh
 // optimiser state and data stream), or Glorot-uniform weights; loaded into `step`, and into
-// `average` when the run keeps one (a new average starts at the starting weights).
-RunState startingState(const TrainerOptions& o, nn::TrainingStep& step, std::optional<nn::WeightAverage>& average) {
+// `average` when the run keeps one. A new average starts at the starting weights, warming up
+// only from Glorot-uniform ones (a trained model's weights are worth keeping in it at once).
+RunState startingState(cl::Context& ctx, const TrainerOptions& o, nn::TrainingStep& step,
+                       std::optional<nn::WeightAverage>& average) {
+  const size_t count = step.net().deviceParameterCount();
   if (!o.resumeFrom.empty()) {
     const auto m = nn::ModelFile::load(o.resumeFrom, &o.model);
     RunState r = resumedState(o, m);
     step.net().setWeights(m.weights);
     step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
-    if (average) average->restore(step.net().deviceFromDense(*m.averageWeights), r.averageUpdates);
+    if (o.weightAverageDecay > 0) {
+      average.emplace(ctx, count, o.weightAverageDecay, r.averageWarmsUp);
+      average->restore(step.net().deviceFromDense(*m.averageWeights), r.averageUpdates);
+    }
     return r;
   }
   RunState r;
@@ -124,7 +132,10 @@ RunState startingState(const TrainerOptions& o, nn::TrainingStep& step, std::opt
   } else {
     step.net().setWeights(nn::glorotUniformInit(o.model, o.seed));
   }
-  if (average) average->startFrom(step.net().deviceWeights());
+  if (o.weightAverageDecay > 0) {
+    average.emplace(ctx, count, o.weightAverageDecay, o.initFrom.empty());
+    average->startFrom(step.net().deviceWeights());
+  }
   return r;
 }
 
@@ -192,7 +203,9 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, nn::Weig
                      {"validation", val},
                      {"loss_curve", curve}};
   if (!r.initialisedFrom.is_null()) m.trainingState["initialised_from"] = r.initialisedFrom;
-  if (average) m.trainingState["weight_average"] = {{"decay", average->decay()}, {"updates", average->updates()}};
+  if (average)
+    m.trainingState["weight_average"] = {
+        {"decay", average->decay()}, {"updates", average->updates()}, {"warm_up", average->warmsUp()}};
   return m;
 }
 
@@ -237,10 +250,7 @@ class TrainingRun {
         quiet_(o.quiet || !comm.root()),
         checkpointPath_(outputFolder(o, comm.root()) / "checkpoint.safetensors"),
         step_(ctx, o.model, o.data.sliceSize),
-        average_(o.weightAverageDecay > 0
-                     ? std::optional<nn::WeightAverage>(std::in_place, ctx, step_.net().deviceParameterCount(), o.weightAverageDecay)
-                     : std::nullopt),
-        r_(startingState(o, step_, average_)),
+        r_(startingState(ctx, o, step_, average_)),
         pipeline_(o.data, r_.nextBatch),
         input_(ctx, step_.net().inputCount() * sizeof(float)),
         normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),

@@ -399,6 +399,7 @@ TEST(ClpsTrain, AResumeContinuesTheCheckpointsWeightAverage) {
   const auto state = nlohmann::json::parse(header["__metadata__"]["training_state"].get<std::string>());
   EXPECT_EQ(state["weight_average"]["decay"], 0.9);
   EXPECT_EQ(state["weight_average"]["updates"], 3);
+  EXPECT_EQ(state["weight_average"]["warm_up"], true) << "an average of Glorot-uniform weights warms up";
   EXPECT_TRUE(header.contains("average/conv1_obs") && header.contains("average/final_1x1"))
       << "the checkpoint holds the average's tensors";
   const auto other = runTool("clps-train", resume + " --steps 4 --weight-average 0.5");

@@ -233,7 +233,8 @@ TEST(Trainer, InitStartsANewRunFromAModelsWeights) {
 
 // --weight-average: training runs on RMSprop's weights, unchanged by the average (the checkpoint's
 // weights are those of a run without one, bit for bit); the model file holds the average, which
-// is the reference's TensorFlow-style update of those weights (rate min(decay, (1+n)/(10+n)));
+// is the reference's update of those weights (at the decay from the first step: a run from
+// --init weights does not warm up);
 // the recorded validation error is the average's; a resume continues the average exactly, and
 // one that asks for another decay is refused.
 TEST(Trainer, AWeightAverageIsWhatTheRunValidatesAndWritesAndItResumesExactly) {
@@ -276,9 +277,9 @@ TEST(Trainer, AWeightAverageIsWhatTheRunValidatesAndWritesAndItResumesExactly) {
   std::vector<double> expected = clps::testing::toDouble(nn::ModelFile::load(w0File, &withAverage.model).weights);
   nn::ref::weightAverageStep(
       expected, clps::testing::toDouble(nn::ModelFile::load(plain.path / "snapshots" / "step-1.safetensors").weights),
-      nn::WeightAverage::decayAt(0.5, 0));
-  nn::ref::weightAverageStep(expected, clps::testing::toDouble(w2), nn::WeightAverage::decayAt(0.5, 1));
-  EXPECT_DOUBLE_EQ(nn::WeightAverage::decayAt(0.5, 1), 2.0 / 11.0);
+      0.5);
+  nn::ref::weightAverageStep(expected, clps::testing::toDouble(w2), 0.5);
+  EXPECT_EQ(check.trainingState.at("weight_average").at("warm_up"), false);
   EXPECT_TRUE(clps::testing::compareNear("averaged weights", model.weights, expected, {1e-7, 1e-5}));
   EXPECT_NE(model.weights, w2);
 
