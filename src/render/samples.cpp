@@ -23,14 +23,19 @@ std::vector<int> spreadLights(const std::vector<Vec3>& lights, const std::vector
   if (count >= static_cast<int>(candidates.size())) return candidates;
   std::vector<int> chosen;
   std::vector<float> nearest(candidates.size(), 3.0f);  // 1 - cos to the nearest chosen light (max 2)
+  // A chosen candidate is not a candidate any more: a rig with repeated directions gives each
+  // once (the repeats last) instead of the first one again.
+  std::vector<bool> taken(candidates.size(), false);
   size_t next = 0;
   while (static_cast<int>(chosen.size()) < count) {
     chosen.push_back(candidates[next]);
+    taken[next] = true;
     const Vec3& c = lights[candidates[next]];
-    size_t far = 0;
+    size_t far = candidates.size();
     for (size_t i = 0; i < candidates.size(); ++i) {
+      if (taken[i]) continue;
       nearest[i] = std::min(nearest[i], 1 - lights[candidates[i]].dot(c));
-      if (nearest[i] > nearest[far]) far = i;
+      if (far == candidates.size() || nearest[i] > nearest[far]) far = i;
     }
     next = far;
   }

@@ -198,6 +198,15 @@ TEST(Recipe, SpreadLightsAreFarthestPointSelections) {
   }
   EXPECT_EQ(beaten, 0);
   EXPECT_EQ(spreadLights(dirs, {3, 4}, 5), (std::vector<int>{3, 4}));
+  // A rig that repeats directions (two images per lamp position): each candidate once, the
+  // distinct directions first; before, the first candidate came back once the others ran out.
+  const std::vector<Vec3> twice = {dirs[0], dirs[1], dirs[2], dirs[0], dirs[1], dirs[2]};
+  const auto four = spreadLights(twice, {0, 1, 2, 3, 4, 5}, 4);
+  ASSERT_EQ(four.size(), 4u);
+  EXPECT_EQ(std::set<int>(four.begin(), four.end()).size(), 4u);
+  std::set<int> firstThreeDirections;
+  for (int i = 0; i < 3; ++i) firstThreeDirections.insert(four[i] % 3);
+  EXPECT_EQ(firstThreeDirections.size(), 3u);
 }
 
 TEST(Recipe, LightSetsCoverSparseOneSidedAndClusteredRigs) {

@@ -62,7 +62,8 @@ AugmentationDraw drawAugmentation(Rng& rng, const std::vector<Vec3>& lights, con
 
 // `count` of `candidates` (indices into `lights`) spread evenly over their directions: greedy
 // farthest-point selection starting from candidates[0] (each next light the one whose nearest
-// chosen light is farthest; ties to the earlier candidate). count >= candidates.size(): all.
+// chosen light is farthest; ties to the earlier candidate), each candidate at most once (repeated
+// directions come last). count >= candidates.size(): all.
 std::vector<int> spreadLights(const std::vector<Vec3>& lights, const std::vector<int>& candidates, int count);
 
 // How training scenes are drawn.
