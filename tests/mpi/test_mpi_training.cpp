@@ -92,26 +92,33 @@ TEST(MpiTraining, TwoRanksMatchOneProcessAtTheSameGlobalBatch) {
   EXPECT_EQ(nn::ModelFile::load(two.path / "checkpoint.safetensors", &o.model).trainingState.at("ranks"), 2);
 }
 
+// With a weight average: every rank keeps one, and the checkpoint's carries over to any rank
+// count (model.safetensors holds the average, compared below).
 TEST(MpiTraining, CheckpointsResumeFromTwoRanksWithOneAndFromOneWithTwo) {
   SharedDir ref("ref"), a("a"), b("b");
-  auto reference = smallOptions(ref.path, nullptr);
+  auto options = [](const fs::path& out, train::Communicator* comm) {
+    auto o = smallOptions(out, comm);
+    o.weightAverageDecay = 0.9;
+    return o;
+  };
+  auto reference = options(ref.path, nullptr);
   reference.maxSteps = 4;
   const auto full = alone(reference);
 
   // 2 ranks for 2 steps, then 1 process to step 4.
-  auto first = smallOptions(a.path, gWorld);
+  auto first = options(a.path, gWorld);
   first.maxSteps = 2;
   train2(first);
-  auto then1 = smallOptions(a.path, nullptr);
+  auto then1 = options(a.path, nullptr);
   then1.maxSteps = 4;
   then1.resumeFrom = a.path / "checkpoint.safetensors";
   const auto r21 = alone(then1);
 
   // 1 process for 2 steps, then 2 ranks to step 4.
-  auto firstAlone = smallOptions(b.path, nullptr);
+  auto firstAlone = options(b.path, nullptr);
   firstAlone.maxSteps = 2;
   alone(firstAlone);
-  auto then2 = smallOptions(b.path, gWorld);
+  auto then2 = options(b.path, gWorld);
   then2.maxSteps = 4;
   then2.resumeFrom = b.path / "checkpoint.safetensors";
   const auto r12 = train2(then2);
