@@ -7,7 +7,8 @@
 //   bear*     the first 20 images are dropped (they are corrupted; --bear-all keeps them);
 //   harvest*  Normal_gt.mat is used as stored (needs no flip); --harvest-flip negates its n_y.
 // --light-subset then picks the lights used among those left (bear: after its first 20 are
-// dropped), and --analysis adds each object's error analysis (tables on stdout; with -o,
+// dropped), --requantise simulates another export of every object's images (applied while
+// loading, before the subset), and --analysis adds each object's error analysis (tables on stdout; with -o,
 // OUT/<object>/analysis.json and analysis.md).
 #include <algorithm>
 #include <chrono>
@@ -21,7 +22,7 @@
 #include <sstream>
 
 #include "clps/cli/app.hpp"
-#include "clps/cli/light_subset_option.hpp"
+#include "clps/cli/protocol_options.hpp"
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
@@ -70,8 +71,8 @@ struct Report {
   std::vector<OutputFile> files;
   std::vector<std::pair<std::string, std::vector<OutputFile>>> objectFiles;  // (object, its files)
 };
-Report report(const std::string& root, const cli::MethodOptions& method, const std::string& subset, size_t variant,
-              const std::vector<Row>& rows) {
+Report report(const std::string& root, const cli::MethodOptions& method, const std::string& subset,
+              const ps::Requantisation& requantisation, size_t variant, const std::vector<Row>& rows) {
   Row mean{"mean", "", 0, {}, 0, {}, {}};
   for (const auto& r : rows) {
     mean.stats.mean += r.stats.mean / rows.size();
@@ -122,6 +123,7 @@ Report report(const std::string& root, const cli::MethodOptions& method, const s
     j["root"] = root;
     cli::describeMethod(method, j, variant);
     j["light_subset"] = subset;
+    cli::describeRequantisation(requantisation, j);
     j["objects"] = nlohmann::json::array();
     for (const auto& r : rows) {
       csv += cli::csvField(r.object) + "," + std::to_string(r.images) + "," + fixed(r.stats.mean, 4) + "," + fixed(r.stats.median, 4) +
@@ -151,7 +153,7 @@ int main(int argc, char** argv) {
   cli::MethodOptions method;
   bool bearAll = false, harvestFlip = false, analysis = false;
   int stride = 1;
-  std::string subsetSpec = "all";
+  std::string subsetSpec = "all", requantiseSpec = "none";
   app.add_option("root", root, "folder whose sub-folders are objects (DiLiGenT or generic layout, with Normal_gt.mat)")->required();
   app.add_option("-o,--output", output, "folder for eval.csv and eval.json, one sub-folder k_test_K per value when --k-test has several (default: none, table only)");
   cli::addMethodOptions(app, method);
@@ -161,6 +163,7 @@ int main(int argc, char** argv) {
   app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")
       ->capture_default_str()->check(cli::integerAtLeast(1));
   cli::addLightSubsetOption(app, subsetSpec);
+  cli::addRequantiseOption(app, requantiseSpec);
   app.add_flag("--analysis", analysis,
                "per object, the error analysis by brightest grey level, brightness decile, normal tilt and dark "
                "lights (stdout; with -o also OUT/<object>/analysis.json and analysis.md)");
@@ -168,6 +171,7 @@ int main(int argc, char** argv) {
   return cli::run(app, argc, argv, [&] {
     const cli::Method& m = cli::findMethod(method.method);
     const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
+    const ps::Requantisation requantisation = ps::parseRequantisation(requantiseSpec);
     method.unet4d.pixelStride = stride;
     // Before any work (an evaluation may take hours): an output path that cannot be a folder.
     if (!output.empty() && paths::exists(output) && !paths::isFolder(output))
@@ -192,9 +196,12 @@ int main(int argc, char** argv) {
         protocol += harvestFlip ? "; ground truth n_y negated" : "; ground truth as stored";
       }
       load.keepRawImages = analysis;
+      load.requantisation = requantisation;
       const ps::PhotometricData data = ps::applyLightSubset(ps::loadFolder(dir, load), subset);
+      if (requantisation.active()) protocol += "; re-quantised " + requantisation.spec;
       if (subset.kind != ps::LightSubset::Kind::All) protocol += "; lights " + subset.spec;
       for (const auto& w : data.warnings) std::cerr << w << "\n";
+      cli::reportRequantisation(requantisation, data);
       cli::reportLightSubset(subset, data);
       if (!data.hasNormals()) throw ps::InputError((dir / "Normal_gt.mat").string() + ": cannot read (missing): clps-eval needs ground truth");
       std::vector<uint8_t> scored = data.mask;
@@ -219,7 +226,7 @@ int main(int argc, char** argv) {
     progress.finish();
     std::vector<Report> reports;
     for (size_t v = 0; v < variants; ++v) {
-      reports.push_back(report(root, method, subset.spec, v, rows[v]));
+      reports.push_back(report(root, method, subset.spec, requantisation, v, rows[v]));
       std::cout << reports.back().table << std::flush;
     }
     if (!output.empty()) {

@@ -2,15 +2,16 @@
 // by the chosen method; writes the normal map as 8- and 16-bit PNG and float .npy, and with ground
 // truth the angular-error map and statistics (JSON and one line on stdout), and with --analysis the
 // error analysis (analysis.json, analysis.md, the tables on stdout). --light-subset picks the lights
-// used. Every output file is built in memory after the whole input has been read and checked, then
-// all are written in one step (writeOutputFiles).
+// used; --requantise simulates a darker or 8-bit export of the images. Every output file is built
+// in memory after the whole input has been read and checked, then all are written in one step
+// (writeOutputFiles).
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "clps/cli/app.hpp"
-#include "clps/cli/light_subset_option.hpp"
+#include "clps/cli/protocol_options.hpp"
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   bool noTruth = false, analysis = false, depth = false, mesh = false;
   cli::SurfaceOptions surface;
   double errorMax = 45.0;
-  std::string subsetSpec = "all";
+  std::string subsetSpec = "all", requantiseSpec = "none";
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
   app.add_option("-o,--output", output,
                  "output folder (created; this tool's earlier outputs in it are replaced or, when this run does not "
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   app.add_flag("--flip-gt-y", load.flipNormalsY, "negate the ground truth's y component (vertical axis)");
   app.add_flag("--no-gt", noTruth, "ignore Normal_gt.mat even when present");
   cli::addLightSubsetOption(app, subsetSpec);
+  cli::addRequantiseOption(app, requantiseSpec);
   app.add_flag("--analysis", analysis,
                "error analysis by brightest grey level, brightness decile, normal tilt and dark lights "
                "(analysis.json, analysis.md; needs ground truth)");
@@ -59,6 +61,7 @@ int main(int argc, char** argv) {
     if (cli::variantCount(method) != 1)
       throw clps::Error("clps-infer takes one --k-test value (clps-eval evaluates several in one pass)");
     const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
+    load.requantisation = ps::parseRequantisation(requantiseSpec);
     if (analysis && noTruth) throw clps::Error("--analysis needs the ground truth; it cannot go with --no-gt");
     cli::prepareMethod(method);  // the model and device, before the inputs
     load.loadNormals = !noTruth;
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
     if (analysis && !data.hasNormals())
       throw ps::InputError(input + ": --analysis needs the ground truth (Normal_gt.mat), which is missing");
     cli::reportLightSubset(subset, data);
+    cli::reportRequantisation(load.requantisation, data);
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
       j["dropped"] = load.dropImages;
       j["flip_gt_y"] = load.flipNormalsY;
       cli::describeLightSubset(subset, data, j);
+      cli::describeRequantisation(load.requantisation, j);
       j["stats"] = ps::toJson(stats);
       files.push_back({"error.png", ps::encodeErrorMapPng(errors, data.width, data.height, errorMax)});
       files.push_back({"stats.json", cli::dumpJson(j)});

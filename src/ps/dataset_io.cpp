@@ -419,7 +419,14 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
       throw InputError(path.string() + ": image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
                        ", " + files[0] + " is " + std::to_string(data.width) + " x " + std::to_string(data.height));
     if (img.bitDepth != first.bitDepth) mixedDepths = true;
-    divideByIntensity(img, &intensities[3 * j], data.images.data() + j * data.pixels(),
+    const FloatImage* source = &img;
+    FloatImage exported;
+    if (options.requantisation.active()) {  // per channel, before the grey mean, as a camera would
+      exported = img;
+      for (float& v : exported.data) v = options.requantisation.apply(v);
+      source = &exported;
+    }
+    divideByIntensity(*source, &intensities[3 * j], data.images.data() + j * data.pixels(),
                       data.rawImages.empty() ? nullptr : data.rawImages.data() + j * data.pixels(), path.string());
   };
   auto worker = [&] {
@@ -446,7 +453,7 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   if (progress) progress->finish();
   for (const auto& e : errors)
     if (!e.empty()) throw InputError(e);
-  data.bitDepth = mixedDepths ? 0 : first.bitDepth;
+  data.bitDepth = options.requantisation.active() ? options.requantisation.bits : mixedDepths ? 0 : first.bitDepth;
 }
 
 std::vector<bool> keptImages(size_t n, const LoadOptions& options, const std::string& where) {
@@ -474,6 +481,15 @@ void requireTruthInMask(const PhotometricData& data, const std::string& what) {
   for (size_t p = 0; p < data.pixels() && !any; ++p)
     any = data.mask[p] && (data.normals[3 * p] != 0 || data.normals[3 * p + 1] != 0 || data.normals[3 * p + 2] != 0);
   if (!any) throw InputError(what + " is zero at every pixel of the mask (no ground truth)");
+}
+
+// A simulated export so dark that it rounds every observation inside the mask to zero leaves
+// nothing to estimate from: said here, not as a method's degenerate result.
+void requireSignalInMask(const PhotometricData& data, const std::string& what) {
+  const size_t px = data.pixels();
+  for (size_t i = 0; i < data.images.size(); ++i)
+    if (data.mask[i % px] && data.images[i] != 0) return;
+  throw InputError(what + " rounds every image to black inside the mask (raise the exposure)");
 }
 }  // namespace
 
@@ -524,6 +540,7 @@ PhotometricData loadFolder(const fs::path& folder, const LoadOptions& options) {
     data.mask.assign(data.pixels(), 1);
   }
   if (data.maskedPixels() == 0) throw InputError(maskPath.string() + ": the mask is empty (no pixel inside)");
+  if (options.requantisation.active()) requireSignalInMask(data, folder.string() + ": --requantise " + options.requantisation.spec);
 
   const fs::path normalsPath = folder / "Normal_gt.mat";
   if (options.loadNormals && paths::exists(normalsPath)) {

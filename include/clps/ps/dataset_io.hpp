@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "clps/ps/observation_map.hpp"
+#include "clps/ps/requantisation.hpp"
 #include "clps/runtime/error.hpp"
 
 namespace cv {
@@ -95,6 +96,7 @@ struct LoadOptions {
   bool keepRawImages = false;     // also keep PhotometricData::rawImages (the error analysis's grey levels)
   bool progress = true;           // a progress line while decoding images
   int threads = 0;                // image decoding threads; 0: hardware concurrency
+  Requantisation requantisation;  // a simulated export of the images (requantisation.hpp); none by default
 };
 
 enum class Layout { Diligent, Generic };
