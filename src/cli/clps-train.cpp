@@ -236,28 +236,36 @@ int main(int argc, char** argv) {
                                 " to " + std::to_string(max) + " (" + v.dump() + ")");
             return v.get<uint64_t>();
           };
-          auto number = [&](const nlohmann::json& in, const std::string& name, bool upToOne) {
+          // A positive number, at most 1 (a rate's decay) or below 1 (the weight average's: 1
+          // would never move).
+          enum class Bound { None, UpToOne, BelowOne };
+          auto number = [&](const nlohmann::json& in, const std::string& name, Bound bound) {
             const std::string key = name.substr(name.rfind('.') + 1);
             const auto& v = in.contains(key) ? in[key] : nlohmann::json();
-            if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()) || (upToOne && v.get<double>() > 1))
+            const double x = v.is_number() ? v.get<double>() : 0;
+            if (!(x > 0) || !std::isfinite(x) || (bound == Bound::UpToOne && x > 1) || (bound == Bound::BelowOne && x >= 1))
               throw clps::Error(resume + ": training_state." + name + " is not " +
-                                (upToOne ? "a number in (0, 1]" : "a positive number") + " (" + v.dump() + ")");
-            return v.get<double>();
+                                (bound == Bound::UpToOne    ? "a number in (0, 1]"
+                                 : bound == Bound::BelowOne ? "a number in (0, 1)"
+                                                            : "a positive number") +
+                                " (" + v.dump() + ")");
+            return x;
           };
           const auto& st = m.trainingState;
           if (st.contains("batch")) keep(batchOpt, static_cast<int>(field(st, "batch", 0, 1 << 20)), o.batch, "batch");
           if (st.contains("schedule")) {
             const auto& sch = st["schedule"];
             constexpr uint64_t kMaxSamples = INT64_MAX;
-            if (!lrOpt->count()) o.schedule.base = number(sch, "schedule.base", false);
-            if (!lrDecayOpt->count()) o.schedule.decay = number(sch, "schedule.decay", true);
+            if (!lrOpt->count()) o.schedule.base = number(sch, "schedule.base", Bound::None);
+            if (!lrDecayOpt->count()) o.schedule.decay = number(sch, "schedule.decay", Bound::UpToOne);
             if (!lrEveryOpt->count())
               o.schedule.everySamples = static_cast<int64_t>(field(sch, "schedule.every_samples", 1, kMaxSamples));
             if (!lrFromOpt->count() && sch.contains("decay_from_samples"))
               o.schedule.decayFromSamples = static_cast<int64_t>(field(sch, "schedule.decay_from_samples", 0, kMaxSamples));
           }
           if (!averageOpt->count())
-            o.weightAverageDecay = st.contains("weight_average") ? number(st["weight_average"], "weight_average.decay", true) : 0;
+            o.weightAverageDecay =
+                st.contains("weight_average") ? number(st["weight_average"], "weight_average.decay", Bound::BelowOne) : 0;
           if (m.trainingState.contains("seed")) {
             const auto s = field(st, "seed", 0, UINT64_MAX);
             if (seedOpt->count() && s != o.seed) throw clps::Error("--seed differs from the checkpoint's (" + resume + ")");

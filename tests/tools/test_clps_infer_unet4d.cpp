@@ -406,6 +406,18 @@ TEST(ClpsTrain, AResumeContinuesTheCheckpointsWeightAverage) {
   EXPECT_EQ(other.exitCode, 2) << other.output;
   EXPECT_NE(other.err.find("with a weight average of decay 0.900000, this run asks for decay 0.500000"), std::string::npos)
       << other.output;
+  // A checkpoint whose average would never move (decay 1) is refused naming the file and field.
+  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
+    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
+    st["weight_average"]["decay"] = 1;
+    h["__metadata__"]["training_state"] = st.dump();
+  });
+  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
+                                             " --steps 4 --validation-samples 2");
+  EXPECT_EQ(bad.exitCode, 2) << bad.output;
+  EXPECT_NE(bad.err.find("bad.safetensors: training_state.weight_average.decay is not a number in (0, 1) (1)"), std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
   fs::remove_all(tmp);
 }
 
