@@ -250,6 +250,16 @@ void rewriteSafetensors(const fs::path& from, const fs::path& to,
   std::ofstream(to, std::ios::binary) << out << text << data;
 }
 
+// A copy of the checkpoint `from` at `to` with its training_state (JSON in the header's
+// metadata) changed by `edit`.
+void rewriteTrainingState(const fs::path& from, const fs::path& to, const std::function<void(nlohmann::json&)>& edit) {
+  rewriteSafetensors(from, to, [&](nlohmann::json& h, std::string&) {
+    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
+    edit(st);
+    h["__metadata__"]["training_state"] = st.dump();
+  });
+}
+
 // Sets every float of the tensors whose name starts with `prefix` to `value`.
 void fillTensors(nlohmann::json& header, std::string& data, const std::string& prefix, float value) {
   for (const auto& [name, t] : header.items()) {
@@ -319,11 +329,8 @@ TEST(ClpsTrain, RefusesAFolderHoldingARunAndCheckpointFieldsOfTheWrongType) {
   const auto fresh = runTool("clps-train", "-o " + (tmp / "run").string() + small + " --overwrite");
   EXPECT_EQ(fresh.exitCode, 0) << fresh.output;
 
-  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
-    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
-    st["batch"] = "four";
-    h["__metadata__"]["training_state"] = st.dump();
-  });
+  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
+                       [](nlohmann::json& st) { st["batch"] = "four"; });
   const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
                                              " --steps 3");
   EXPECT_EQ(bad.exitCode, 2) << bad.output;
@@ -361,11 +368,8 @@ TEST(ClpsTrain, ResumeKeepsTheCheckpointsScheduleUnlessAnOptionReplacesIt) {
   const std::vector<std::string> expected = {"2.0000e-04", "1.0000e-04", "5.0000e-05", "2.5000e-05", "2.0000e-04", "1.0000e-04"};
   EXPECT_EQ(rates, expected);
 
-  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
-    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
-    st["schedule"]["decay"] = 2;
-    h["__metadata__"]["training_state"] = st.dump();
-  });
+  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
+                       [](nlohmann::json& st) { st["schedule"]["decay"] = 2; });
   const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
                                              " --steps 8");
   EXPECT_EQ(bad.exitCode, 2) << bad.output;
@@ -407,11 +411,8 @@ TEST(ClpsTrain, AResumeContinuesTheCheckpointsWeightAverage) {
   EXPECT_NE(other.err.find("with a weight average of decay 0.900000, this run asks for decay 0.500000"), std::string::npos)
       << other.output;
   // A checkpoint whose average would never move (decay 1) is refused naming the file and field.
-  rewriteSafetensors(run / "checkpoint.safetensors", tmp / "bad.safetensors", [](nlohmann::json& h, std::string&) {
-    auto st = nlohmann::json::parse(h["__metadata__"]["training_state"].get<std::string>());
-    st["weight_average"]["decay"] = 1;
-    h["__metadata__"]["training_state"] = st.dump();
-  });
+  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
+                       [](nlohmann::json& st) { st["weight_average"]["decay"] = 1; });
   const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
                                              " --steps 4 --validation-samples 2");
   EXPECT_EQ(bad.exitCode, 2) << bad.output;
