@@ -70,8 +70,8 @@ int main(int argc, char** argv) {
     for (const auto& w : data.warnings) std::cerr << w << "\n";
     if (analysis && !data.hasNormals())
       throw ps::InputError(input + ": --analysis needs the ground truth (Normal_gt.mat), which is missing");
+    cli::reportRequantisation(load.requantisation, data);  // applied first, while loading
     cli::reportLightSubset(subset, data);
-    cli::reportRequantisation(load.requantisation, data);
     std::cerr << data.name << ": " << data.width << " x " << data.height << ", " << data.numLights() << " images, "
               << data.maskedPixels() << " pixels in the mask; method " << m.name << "\n";
     const std::vector<float> normals = m.solve(data, method).front();
