@@ -109,9 +109,9 @@ if(CLPS_FUZZ)
   # (libFuzzer's coverage, ASan, UBSan), so the fuzzer sees their branches and the sanitizers
   # their memory accesses; only these sources, so the clang build stays small.
   set(src_root ${PROJECT_SOURCE_DIR}/src)
-  add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/observation_map.cpp
-              ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp
-              ${src_root}/runtime/error.cpp)
+  add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/requantisation.cpp
+              ${src_root}/ps/observation_map.cpp ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp
+              ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp ${src_root}/runtime/error.cpp)
   target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
   target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)
   target_compile_options(clps_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
