@@ -62,15 +62,18 @@ def _warn(obj: Input) -> Input:
 
 
 def load(folder: Union[str, os.PathLike], *, drop_first: int = 0, drop: Sequence[int] = (),
-         flip_gt_y: bool = False, ground_truth: bool = True, light_subset: str = "all") -> Input:
+         flip_gt_y: bool = False, ground_truth: bool = True, light_subset: str = "all",
+         requantise: str = "none") -> Input:
     """Reads an object folder, DiLiGenT or generic layout (docs/inputs.md), as clps-infer does.
 
-    drop_first, drop (1-based image positions), flip_gt_y and light_subset ("even:N", "first:N",
-    "A,B,C", "all") are clps-infer's --drop-first, --drop, --flip-gt-y and --light-subset;
+    drop_first, drop (1-based image positions), flip_gt_y, light_subset ("even:N", "first:N",
+    "A,B,C", "all") and requantise ("BITS" or "BITS:EXPOSURE", e.g. "8:0.3"; "none") are
+    clps-infer's --drop-first, --drop, --flip-gt-y, --light-subset and --requantise;
     ground_truth=False is --no-gt. Raises InputError with the tools' message (naming the file and
     line) for anything the tools refuse.
     """
-    return _warn(_clps._load(os.fspath(folder), drop_first, list(drop), flip_gt_y, ground_truth, light_subset))
+    return _warn(_clps._load(os.fspath(folder), drop_first, list(drop), flip_gt_y, ground_truth, light_subset,
+                                requantise))
 
 
 def from_arrays(images: npt.ArrayLike, lights: npt.ArrayLike, intensities: Optional[npt.ArrayLike] = None,

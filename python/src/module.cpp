@@ -30,6 +30,7 @@
 #include "clps/ps/evaluation.hpp"
 #include "clps/ps/integration.hpp"
 #include "clps/ps/light_subset.hpp"
+#include "clps/ps/requantisation.hpp"
 #include "clps/ps/outputs.hpp"
 #include "clps/ps/surface_outputs.hpp"
 #include "clps/render/scene_io.hpp"
@@ -198,13 +199,14 @@ Input fromArrays(const py::handle& images, const py::handle& lights, const py::o
 }
 
 Input load(const std::string& folder, int dropFirst, const std::vector<int>& drop, bool flipGtY, bool groundTruth,
-           const std::string& lightSubset) {
+           const std::string& lightSubset, const std::string& requantise) {
   ps::LoadOptions o;
   o.dropFirst = dropFirst;
   o.dropImages = drop;
   o.flipNormalsY = flipGtY;
   o.loadNormals = groundTruth;
   o.progress = false;
+  o.requantisation = ps::parseRequantisation(requantise);
   const ps::LightSubset subset = ps::parseLightSubset(lightSubset);
   Input out;
   py::gil_scoped_release release;
@@ -392,7 +394,7 @@ PYBIND11_MODULE(_clps, m) {
       });
 
   m.def("_load", &load, py::arg("folder"), py::arg("drop_first"), py::arg("drop"), py::arg("flip_gt_y"),
-        py::arg("ground_truth"), py::arg("light_subset"));
+        py::arg("ground_truth"), py::arg("light_subset"), py::arg("requantise"));
   m.def("_from_arrays", &fromArrays, py::arg("images"), py::arg("lights"), py::arg("intensities"), py::arg("mask"),
         py::arg("normals"), py::arg("name"));
   m.def("_estimate", &estimate, py::arg("input"), py::arg("method"), py::arg("device"), py::arg("model"), py::arg("k_test"),

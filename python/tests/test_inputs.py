@@ -47,6 +47,25 @@ def test_arrays_of_a_files_pixels_give_the_files_input(sphere_folder, tmp_path):
     assert np.array_equal(from_arrays.mask, from_files.mask)
 
 
+def test_requantise_reads_as_the_export_it_simulates(tmp_path):
+    scene = clps.render_scene(seed=5, size=20, shape="sphere", lights=12, cap=50, colour=True)
+    scene.save(str(tmp_path / "s"))
+    lights = np.loadtxt(tmp_path / "s" / "light_directions.txt").astype(np.float32)
+    intensities = np.loadtxt(tmp_path / "s" / "light_intensities.txt").astype(np.float32)
+    # The 16-bit files as the loader reads them, then each channel exposed and stored at 8 bits
+    # (round half away from zero, as the library rounds).
+    read = quantised(scene).astype(np.float32) * np.float32(1 / 65535)
+    for spec, exposure in (("8", 1.0), ("8:0.3", 0.3)):
+        export = np.floor(np.clip(read.astype(np.float64) * exposure, 0, 1) * 255 + 0.5).astype(np.uint8)
+        expected = clps.from_arrays(export, lights, intensities, scene.mask)
+        assert np.array_equal(clps.load(tmp_path / "s", requantise=spec).images, expected.images), spec
+    assert not np.array_equal(clps.load(tmp_path / "s", requantise="8").images, clps.load(tmp_path / "s").images)
+    with pytest.raises(clps.InputError, match=r"--requantise '12'"):
+        clps.load(tmp_path / "s", requantise="12")
+    with pytest.raises(clps.InputError, match=r"s: --requantise 8:1e-9 rounds every image to black"):
+        clps.load(tmp_path / "s", requantise="8:1e-9")
+
+
 def test_array_forms_and_dtypes():
     rng = np.random.default_rng(1)
     grey = rng.random((4, 5, 6), dtype=np.float32)
