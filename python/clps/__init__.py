@@ -73,7 +73,7 @@ def load(folder: Union[str, os.PathLike], *, drop_first: int = 0, drop: Sequence
     line) for anything the tools refuse.
     """
     return _warn(_clps._load(os.fspath(folder), drop_first, list(drop), flip_gt_y, ground_truth, light_subset,
-                                requantise))
+                             requantise))
 
 
 def from_arrays(images: npt.ArrayLike, lights: npt.ArrayLike, intensities: Optional[npt.ArrayLike] = None,
