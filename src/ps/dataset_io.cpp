@@ -413,20 +413,15 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   std::mutex progressMutex;
   std::unique_ptr<Progress> progress;
   if (options.progress) progress = std::make_unique<Progress>("loading " + folder.filename().string(), n);
-  auto convert = [&](size_t j, const FloatImage& img) {
+  auto convert = [&](size_t j, FloatImage img) {  // by value: the decoded image, re-quantised in place
     const fs::path path = folder / files[j];
     if (img.width != data.width || img.height != data.height)
       throw InputError(path.string() + ": image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
                        ", " + files[0] + " is " + std::to_string(data.width) + " x " + std::to_string(data.height));
     if (img.bitDepth != first.bitDepth) mixedDepths = true;
-    const FloatImage* source = &img;
-    FloatImage exported;
-    if (options.requantisation.active()) {  // per channel, before the grey mean, as a camera would
-      exported = img;
-      for (float& v : exported.data) v = options.requantisation.apply(v);
-      source = &exported;
-    }
-    divideByIntensity(*source, &intensities[3 * j], data.images.data() + j * data.pixels(),
+    if (options.requantisation.active())  // per channel, before the grey mean, as a camera would
+      for (float& v : img.data) v = options.requantisation.apply(v);
+    divideByIntensity(img, &intensities[3 * j], data.images.data() + j * data.pixels(),
                       data.rawImages.empty() ? nullptr : data.rawImages.data() + j * data.pixels(), path.string());
   };
   auto worker = [&] {
