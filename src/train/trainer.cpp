@@ -108,17 +108,19 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
 
 // The run's starting point: a checkpoint (--resume), another model's weights (--init: a fresh
 // optimiser state and data stream), or Glorot-uniform weights; loaded into `step`, and into
-// `average` when the run keeps one. A new average starts at the starting weights, warming up
-// only from Glorot-uniform ones (a trained model's weights are worth keeping in it at once).
-RunState startingState(cl::Context& ctx, const TrainerOptions& o, nn::TrainingStep& step,
+// `average` when this rank keeps one (rank 0 of a run with a weight average: only it validates
+// and writes files). A new average starts at the starting weights, warming up only from
+// Glorot-uniform ones (a trained model's weights are worth keeping in it at once).
+RunState startingState(cl::Context& ctx, const TrainerOptions& o, bool root, nn::TrainingStep& step,
                        std::optional<nn::WeightAverage>& average) {
+  const bool keepsAverage = o.weightAverageDecay > 0 && root;
   const size_t count = step.net().deviceParameterCount();
   if (!o.resumeFrom.empty()) {
     const auto m = nn::ModelFile::load(o.resumeFrom, &o.model);
     RunState r = resumedState(o, m);
     step.net().setWeights(m.weights);
     step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
-    if (o.weightAverageDecay > 0) {
+    if (keepsAverage) {
       average.emplace(ctx, count, o.weightAverageDecay, r.averageWarmsUp);
       average->restore(step.net().deviceFromDense(*m.averageWeights), r.averageUpdates);
     }
@@ -132,7 +134,7 @@ RunState startingState(cl::Context& ctx, const TrainerOptions& o, nn::TrainingSt
   } else {
     step.net().setWeights(nn::glorotUniformInit(o.model, o.seed));
   }
-  if (o.weightAverageDecay > 0) {
+  if (keepsAverage) {
     average.emplace(ctx, count, o.weightAverageDecay, o.initFrom.empty());
     average->startFrom(step.net().deviceWeights());
   }
@@ -250,7 +252,7 @@ class TrainingRun {
         quiet_(o.quiet || !comm.root()),
         checkpointPath_(outputFolder(o, comm.root()) / "checkpoint.safetensors"),
         step_(ctx, o.model, o.data.sliceSize),
-        r_(startingState(ctx, o, step_, average_)),
+        r_(startingState(ctx, o, root_, step_, average_)),
         pipeline_(o.data, r_.nextBatch),
         input_(ctx, step_.net().inputCount() * sizeof(float)),
         normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),
@@ -487,7 +489,7 @@ class TrainingRun {
   const bool root_, quiet_;
   const std::filesystem::path checkpointPath_;
   nn::TrainingStep step_;
-  std::optional<nn::WeightAverage> average_;
+  std::optional<nn::WeightAverage> average_;  // rank 0's, when the run keeps one
   RunState r_;
   cl::Buffer trainingWeights_;  // the training weights, kept while the average is validated
   render::BatchPipeline pipeline_;

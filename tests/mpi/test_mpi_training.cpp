@@ -92,8 +92,8 @@ TEST(MpiTraining, TwoRanksMatchOneProcessAtTheSameGlobalBatch) {
   EXPECT_EQ(nn::ModelFile::load(two.path / "checkpoint.safetensors", &o.model).trainingState.at("ranks"), 2);
 }
 
-// With a weight average: every rank keeps one, and the checkpoint's carries over to any rank
-// count (model.safetensors holds the average, compared below).
+// With a weight average: rank 0 keeps it, and the checkpoint's carries over to any rank count
+// (model.safetensors holds the average, compared below).
 TEST(MpiTraining, CheckpointsResumeFromTwoRanksWithOneAndFromOneWithTwo) {
   SharedDir ref("ref"), a("a"), b("b");
   auto options = [](const fs::path& out, train::Communicator* comm) {
