@@ -169,20 +169,15 @@ std::ofstream openLog(const std::filesystem::path& csvPath, bool resuming, int64
   return csv;
 }
 
-// The model file of the run now: the weights (a model file of a run with a weight average holds
-// the average as its weights), and with `withState` the optimiser state, the average and the
-// training state a resume continues from.
-nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, nn::WeightAverage* average, const RunState& r,
-                       int64_t nextBatch, double elapsed, bool withState) {
+// The checkpoint of the run now: the training weights, the optimiser state, the weight average
+// (when the run keeps one) and the training state a resume continues from.
+nn::ModelFile checkpointOf(const TrainerOptions& o, nn::TrainingStep& step, nn::WeightAverage* average,
+                           const RunState& r, int64_t nextBatch, double elapsed) {
   nn::ModelFile m;
   m.config = o.model;
-  std::optional<std::vector<float>> averaged;
-  if (average) averaged = step.net().denseFromDevice(average->average().readAll<float>());
-  m.weights = averaged && !withState ? *averaged : step.net().weights();
-  if (withState) {
-    m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
-    m.averageWeights = averaged;
-  }
+  m.weights = step.net().weights();
+  m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
+  if (average) m.averageWeights = step.net().denseFromDevice(average->average().readAll<float>());
   m.step = r.steps;
   m.samplesSeen = r.samples;
   m.dataRecipe = dataRecipe(o.data);
@@ -209,6 +204,15 @@ nn::ModelFile snapshot(const TrainerOptions& o, nn::TrainingStep& step, nn::Weig
     m.trainingState["weight_average"] = {
         {"decay", average->decay()}, {"updates", average->updates()}, {"warm_up", average->warmsUp()}};
   return m;
+}
+
+// A checkpoint as the model file the run writes (model.safetensors, snapshots, best): its weights
+// are the average when the run keeps one, without the state only a resume needs.
+nn::ModelFile modelOf(nn::ModelFile checkpoint) {
+  if (checkpoint.averageWeights) checkpoint.weights = std::move(*checkpoint.averageWeights);
+  checkpoint.averageWeights.reset();
+  checkpoint.optimiserState.reset();
+  return checkpoint;
 }
 
 // The steps since the last log row.
@@ -330,9 +334,10 @@ class TrainingRun {
     return comm_.orAll(flags);
   }
 
-  void save(const std::filesystem::path& path, bool withState) {
-    snapshot(o_, step_, average_ ? &*average_ : nullptr, r_, pipeline_.nextBatchIndex(), elapsed(), withState).save(path);
+  nn::ModelFile checkpointNow() {
+    return checkpointOf(o_, step_, average_ ? &*average_ : nullptr, r_, pipeline_.nextBatchIndex(), elapsed());
   }
+  void saveModel(const std::filesystem::path& path) { modelOf(checkpointNow()).save(path); }
 
   // best.safetensors: the weights of the lowest validation error so far (model selection on the
   // synthetic validation set; after a resume, "so far" includes the history before it).
@@ -341,7 +346,7 @@ class TrainingRun {
     bool best = true;
     for (const auto& v : r_.validation) best &= err < v.meanAngularError;
     r_.validation.push_back({r_.steps, r_.samples, elapsed(), err});
-    if (best && r_.steps > 0) save(o_.outDir / "best.safetensors", false);
+    if (best && r_.steps > 0) saveModel(o_.outDir / "best.safetensors");
     return err;
   }
 
@@ -368,14 +373,15 @@ class TrainingRun {
   void saveSnapshot() {
     const auto folder = o_.outDir / "snapshots";
     paths::createFolders(folder);
-    save(folder / ("step-" + std::to_string(r_.steps) + ".safetensors"), false);
+    saveModel(folder / ("step-" + std::to_string(r_.steps) + ".safetensors"));
   }
 
   // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
   // and, on request, the curves.
   void saveAll() {
-    save(checkpointPath_, true);
-    save(o_.outDir / "model.safetensors", false);
+    nn::ModelFile checkpoint = checkpointNow();
+    checkpoint.save(checkpointPath_);
+    modelOf(std::move(checkpoint)).save(o_.outDir / "model.safetensors");
     if (o_.plot) plotCurves(o_.outDir / "curves.png", r_.lossCurve, r_.validation);
   }
 
