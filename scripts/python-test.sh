@@ -35,4 +35,4 @@ t2=$(date +%s)
 echo "python-test: virtual environment and build requirements $((t1 - t0)) s, pip install . $((t2 - t1)) s"
 # From the tests' folder, so that `import clps` is the installed package, not python/clps/.
 cd python/tests
-CLPS_BUILD_DIR="${CLPS_BUILD_DIR:-$root/build}" "$root/$venv/bin/python" -m pytest -q -p no:cacheprovider "$@"
+CLPS_BUILD_DIR="${CLPS_BUILD_DIR:-$root/build}" "$root/$venv/bin/python" -m pytest -q -rs -p no:cacheprovider "$@"  # -rs: each skip with its reason
