@@ -29,6 +29,8 @@ set(CLPS_OCLGRIND_SKIP_test_clps_infer_unet4d "*")
 set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
 #  - clps-train under mpirun: the mpirun runs are the tools' (whole training runs, as above);
 set(CLPS_OCLGRIND_SKIP_test_clps_train_mpi "*")
+#  - the analysis scripts run clps-infer and clps-eval with the shipped model, as new processes;
+set(CLPS_OCLGRIND_SKIP_test_analysis_scripts "*")
 #  - clps-bench peak times millions of FMAs per work-item; conv2d and conv4d run it too, then
 #    time the model's convolutions (their reference checks are the op tests' own, run there).
 set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates:ClpsBench.Conv*")
