@@ -34,6 +34,7 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_REL
 # Only what the host tests need: their executables and the tools they run (device tests are not
 # run under ASan, so building them there would only cost CI time).
 host_tests=$(grep -L CLPS_TEST_LABEL_DEVICE tests/*/test_*.cpp | xargs -n1 basename | sed 's/\.cpp$//')
+host_tests+=" $(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$/_replay/')"  # the fuzz targets' replays (host)
 cmake --build build-asan -j"$jobs" --target $host_tests clps-infer clps-eval clps-render clps-calibrate clps-integrate
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j"$jobs" -L host)
 

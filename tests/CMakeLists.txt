@@ -105,21 +105,25 @@ endif()
 
 # Fuzz targets (tests/fuzz/fuzz_*.cpp), built with clang's libFuzzer when CLPS_FUZZ is on (a
 # separate build dir configured with CXX=clang++); each runs for a bounded time as a CTest case.
+# Without CLPS_FUZZ each target is a replay test instead (tests/fuzz/replay_main.cpp: its seeds
+# in tests/fuzz/seeds/<target>/ and fixed mutations of them), so that every build compiles and
+# links the targets with the same source list and runs their checks.
 option(CLPS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The parsers under test and what they call, compiled on their own (with the fuzz targets'
+# instrumentation under CLPS_FUZZ: libFuzzer's coverage, ASan, UBSan), so the fuzzer sees their
+# branches and the sanitizers their memory accesses; only these sources, so the clang build stays
+# small. A source file the parsers start calling must be added here.
+set(src_root ${PROJECT_SOURCE_DIR}/src)
+add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/requantisation.cpp
+            ${src_root}/ps/observation_map.cpp ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp
+            ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp ${src_root}/runtime/error.cpp)
+target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
+target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(clps_fuzz_parsers PUBLIC OpenCL::OpenCL nlohmann_json::nlohmann_json Threads::Threads
+                      OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
+file(GLOB CLPS_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
 if(CLPS_FUZZ)
-  # The parsers under test and what they call, compiled with the fuzz targets' instrumentation
-  # (libFuzzer's coverage, ASan, UBSan), so the fuzzer sees their branches and the sanitizers
-  # their memory accesses; only these sources, so the clang build stays small.
-  set(src_root ${PROJECT_SOURCE_DIR}/src)
-  add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/requantisation.cpp
-              ${src_root}/ps/observation_map.cpp ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp
-              ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp ${src_root}/runtime/error.cpp)
-  target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
-  target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)
   target_compile_options(clps_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-  target_link_libraries(clps_fuzz_parsers PUBLIC OpenCL::OpenCL nlohmann_json::nlohmann_json Threads::Threads
-                        OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
-  file(GLOB CLPS_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
   foreach(src ${CLPS_FUZZERS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
@@ -128,5 +132,13 @@ if(CLPS_FUZZ)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     add_test(NAME ${name} COMMAND ${name} -max_total_time=30 -rss_limit_mb=2048)
     set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 120)
+  endforeach()
+else()
+  foreach(src ${CLPS_FUZZERS})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name}_replay ${src} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay_main.cpp)
+    target_link_libraries(${name}_replay PRIVATE clps_fuzz_parsers)
+    add_test(NAME ${name}:replay COMMAND ${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/seeds/${name})
+    set_tests_properties(${name}:replay PROPERTIES LABELS host TIMEOUT 120)
   endforeach()
 endif()
