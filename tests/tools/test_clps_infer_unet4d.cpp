@@ -260,6 +260,20 @@ void rewriteTrainingState(const fs::path& from, const fs::path& to, const std::f
   });
 }
 
+// Resuming from a copy of `checkpoint` whose training_state `edit` changed (tmp/bad.safetensors,
+// left for the caller) exits 2 with `message` and writes no model.
+void expectTamperedResumeRefused(const fs::path& checkpoint, const fs::path& tmp,
+                                 const std::function<void(nlohmann::json&)>& edit, const std::string& args,
+                                 const std::string& message) {
+  SCOPED_TRACE(message);
+  rewriteTrainingState(checkpoint, tmp / "bad.safetensors", edit);
+  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " +
+                                             (tmp / "bad.safetensors").string() + " " + args);
+  EXPECT_EQ(bad.exitCode, 2) << bad.output;
+  EXPECT_NE(bad.err.find(message), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+}
+
 // Sets every float of the tensors whose name starts with `prefix` to `value`.
 void fillTensors(nlohmann::json& header, std::string& data, const std::string& prefix, float value) {
   for (const auto& [name, t] : header.items()) {
@@ -329,13 +343,8 @@ TEST(ClpsTrain, RefusesAFolderHoldingARunAndCheckpointFieldsOfTheWrongType) {
   const auto fresh = runTool("clps-train", "-o " + (tmp / "run").string() + small + " --overwrite");
   EXPECT_EQ(fresh.exitCode, 0) << fresh.output;
 
-  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
-                       [](nlohmann::json& st) { st["batch"] = "four"; });
-  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
-                                             " --steps 3");
-  EXPECT_EQ(bad.exitCode, 2) << bad.output;
-  EXPECT_NE(bad.err.find("training_state.batch is not an integer"), std::string::npos) << bad.output;
-  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+  expectTamperedResumeRefused(run / "checkpoint.safetensors", tmp, [](nlohmann::json& st) { st["batch"] = "four"; },
+                              "--steps 3", "training_state.batch is not an integer");
   fs::remove_all(tmp);
 }
 
@@ -368,14 +377,9 @@ TEST(ClpsTrain, ResumeKeepsTheCheckpointsScheduleUnlessAnOptionReplacesIt) {
   const std::vector<std::string> expected = {"2.0000e-04", "1.0000e-04", "5.0000e-05", "2.5000e-05", "2.0000e-04", "1.0000e-04"};
   EXPECT_EQ(rates, expected);
 
-  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
-                       [](nlohmann::json& st) { st["schedule"]["decay"] = 2; });
-  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
-                                             " --steps 8");
-  EXPECT_EQ(bad.exitCode, 2) << bad.output;
-  EXPECT_NE(bad.err.find("bad.safetensors: training_state.schedule.decay is not a number in (0, 1] (2)"), std::string::npos)
-      << bad.output;
-  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+  expectTamperedResumeRefused(run / "checkpoint.safetensors", tmp,
+                              [](nlohmann::json& st) { st["schedule"]["decay"] = 2; }, "--steps 8",
+                              "bad.safetensors: training_state.schedule.decay is not a number in (0, 1] (2)");
   const auto given = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
                                                " --steps 7 --lr-decay 0.5 --validation-samples 2");
   EXPECT_EQ(given.exitCode, 0) << "the option replaces the bad field: " << given.output;
@@ -411,14 +415,10 @@ TEST(ClpsTrain, AResumeContinuesTheCheckpointsWeightAverage) {
   EXPECT_NE(other.err.find("with a weight average of decay 0.900000, this run asks for decay 0.500000"), std::string::npos)
       << other.output;
   // A checkpoint whose average would never move (decay 1) is refused naming the file and field.
-  rewriteTrainingState(run / "checkpoint.safetensors", tmp / "bad.safetensors",
-                       [](nlohmann::json& st) { st["weight_average"]["decay"] = 1; });
-  const auto bad = runTool("clps-train", "-o " + (tmp / "resumed").string() + " --resume " + (tmp / "bad.safetensors").string() +
-                                             " --steps 4 --validation-samples 2");
-  EXPECT_EQ(bad.exitCode, 2) << bad.output;
-  EXPECT_NE(bad.err.find("bad.safetensors: training_state.weight_average.decay is not a number in (0, 1) (1)"), std::string::npos)
-      << bad.output;
-  EXPECT_FALSE(fs::exists(tmp / "resumed" / "model.safetensors"));
+  expectTamperedResumeRefused(run / "checkpoint.safetensors", tmp,
+                              [](nlohmann::json& st) { st["weight_average"]["decay"] = 1; },
+                              "--steps 4 --validation-samples 2",
+                              "bad.safetensors: training_state.weight_average.decay is not a number in (0, 1) (1)");
   fs::remove_all(tmp);
 }
 
