@@ -402,9 +402,10 @@ void divideByIntensity(const FloatImage& img, const float* L, float* dst, float*
 void decodeImages(PhotometricData& data, const fs::path& folder, const std::vector<std::string>& files,
                   const std::vector<float>& intensities, const LoadOptions& options) {
   const size_t n = files.size();
-  const FloatImage first = readImage(folder / files[0]);
+  FloatImage first = readImage(folder / files[0]);  // moved into its conversion below
   data.width = first.width;
   data.height = first.height;
+  const int firstDepth = first.bitDepth;
   data.images.assign(n * data.pixels(), 0.0f);
   if (options.keepRawImages) data.rawImages.assign(n * data.pixels(), 0.0f);
   std::atomic<bool> mixedDepths{false};
@@ -418,7 +419,7 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
     if (img.width != data.width || img.height != data.height)
       throw InputError(path.string() + ": image is " + std::to_string(img.width) + " x " + std::to_string(img.height) +
                        ", " + files[0] + " is " + std::to_string(data.width) + " x " + std::to_string(data.height));
-    if (img.bitDepth != first.bitDepth) mixedDepths = true;
+    if (img.bitDepth != firstDepth) mixedDepths = true;
     if (options.requantisation.active())  // per channel, before the grey mean, as a camera would
       for (float& v : img.data) v = options.requantisation.apply(v);
     divideByIntensity(img, &intensities[3 * j], data.images.data() + j * data.pixels(),
@@ -427,7 +428,7 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   auto worker = [&] {
     for (size_t j; (j = next++) < n;) {
       try {
-        if (j == 0) convert(0, first);
+        if (j == 0) convert(0, std::move(first));
         else convert(j, readImage(folder / files[j]));
       } catch (const std::exception& e) {
         errors[j] = e.what();
@@ -448,7 +449,7 @@ void decodeImages(PhotometricData& data, const fs::path& folder, const std::vect
   if (progress) progress->finish();
   for (const auto& e : errors)
     if (!e.empty()) throw InputError(e);
-  data.bitDepth = options.requantisation.active() ? options.requantisation.bits : mixedDepths ? 0 : first.bitDepth;
+  data.bitDepth = options.requantisation.active() ? options.requantisation.bits : mixedDepths ? 0 : firstDepth;
 }
 
 std::vector<bool> keptImages(size_t n, const LoadOptions& options, const std::string& where) {
