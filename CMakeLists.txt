@@ -52,6 +52,9 @@ find_package(nlohmann_json 3.9 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# Mesh scenes (docs/renderer.md): assimp reads the mesh files, Embree traces their rays.
+find_package(assimp REQUIRED)
+find_package(embree 3.13 REQUIRED)
 include(FindOpenCVModules)   # Debian ships OpenCV without a CMake config for the split -dev packages
 
 # ---------------------------------------------------------------------------------------------
@@ -97,7 +100,7 @@ target_compile_definitions(clps_core PUBLIC CL_TARGET_OPENCL_VERSION=120
                            CLPS_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 clps_area(nn DIRS nn DEPS clps_core)
 clps_area(ps DIRS ps DEPS clps_core OpenCV::imgcodecs OpenCV::imgproc OpenCV::core PkgConfig::MATIO)
-clps_area(render DIRS render DEPS clps_ps clps_core)
+clps_area(render DIRS render DEPS clps_ps clps_core assimp::assimp embree)
 clps_area(train DIRS train DEPS clps_nn clps_render)
 clps_area(infer DIRS infer DEPS clps_nn clps_ps)
 add_library(clps INTERFACE)

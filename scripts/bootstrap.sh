@@ -19,7 +19,14 @@ packages=(
   libgtest-dev clang libclang-rt-14-dev
   # the Python package (docs/python.md): headers to build the module, venv for its test environment
   python3-dev python3-venv
+  # mesh scenes of the training data: mesh files (assimp), ray tracing (Embree 3)
+  libassimp-dev libembree-dev
 )
+# --test: also what only the tests use (scripts/test.sh): Blender's Cycles, the independent
+# renderer the mesh renderer is checked against (tests/render/test_cycles_agreement.cpp).
+if [ "${1:-}" = "--test" ]; then
+  packages+=(blender)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 start=$(date +%s)
 jobs=$(nproc)
 
-scripts/bootstrap.sh
+scripts/bootstrap.sh --test
 
 phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
 
