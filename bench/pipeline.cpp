@@ -2,6 +2,9 @@
 // (clps::render::BatchPipeline), for each requested number of worker threads, measured as the
 // consumer sees it (batches taken from the queue per second of wall time, after a warm-up batch),
 // and per second of process CPU time (samples_per_cpu_s: robust to other load on the machine).
+// With --meshes, each thread count is measured twice, side by side: today's height-field scenes
+// only ("scenes": "height-field") and with --mesh-share of the scenes path-traced from the
+// meshes ("mesh"), after a warm-up that renders the first pooled mesh scenes.
 
 #include <chrono>
 #include <iostream>
@@ -18,10 +21,16 @@ struct Options {
   double seconds = 10;
   int batch = 32, w = 48, b = 5;
   uint64_t seed = 1;
+  std::vector<std::string> meshes;
+  double meshShare = 0.5;
+  int meshSamplesPerScene = 1000;
 };
 
-nlohmann::json measure(const Options& o, int threads) {
+nlohmann::json measure(const Options& o, int threads, std::shared_ptr<const render::MeshLibrary> meshes) {
   render::PipelineConfig config;
+  config.meshes = meshes;
+  config.meshShare = meshes ? o.meshShare : 0;
+  config.meshSamplesPerScene = o.meshSamplesPerScene;
   config.seed = o.seed;
   config.threads = threads;
   config.batchSize = o.batch;
@@ -43,7 +52,9 @@ nlohmann::json measure(const Options& o, int threads) {
   const double cpu = processCpuSeconds() - cpu0;
   double load[3] = {0, 0, 0};
   getloadavg(load, 3);
-  return {{"threads", threads},
+  return {{"scenes", meshes ? "mesh" : "height-field"},
+          {"mesh_share", config.meshShare},
+          {"threads", threads},
           {"batches", batches},
           {"samples", samples},
           {"seconds", elapsed},
@@ -65,6 +76,9 @@ CLPS_BENCH_COMMAND(pipeline, "pipeline", "samples/s of the rendered training-dat
                      sub.add_option("--w", o->w, "observation map side (default 48)");
                      sub.add_option("--b", o->b, "spatial patch side (default 5)");
                      sub.add_option("--seed", o->seed, "stream seed (default 1)");
+                     sub.add_option("--meshes", o->meshes, "also measure with mesh scenes from these files or folders");
+                     sub.add_option("--mesh-share", o->meshShare, "share of mesh scenes in that run (default 0.5)");
+                     sub.add_option("--mesh-samples-per-scene", o->meshSamplesPerScene, "samples cut from each mesh scene (default 1000)");
                      return [o] {
                        nlohmann::json out;
                        out["benchmark"] = "pipeline";
@@ -72,7 +86,14 @@ CLPS_BENCH_COMMAND(pipeline, "pipeline", "samples/s of the rendered training-dat
                        out["b"] = o->b;
                        out["batch"] = o->batch;
                        out["hardware_threads"] = std::thread::hardware_concurrency();
-                       for (int t : o->threads) out["runs"].push_back(measure(*o, t));
+                       std::shared_ptr<const render::MeshLibrary> meshes;
+                       if (!o->meshes.empty())
+                         meshes = std::make_shared<const render::MeshLibrary>(
+                             render::MeshLibrary::load(std::vector<std::filesystem::path>(o->meshes.begin(), o->meshes.end())));
+                       for (int t : o->threads) {
+                         out["runs"].push_back(measure(*o, t, nullptr));
+                         if (meshes) out["runs"].push_back(measure(*o, t, meshes));
+                       }
                        std::cout << out.dump(2) << std::endl;
                        return 0;
                      };

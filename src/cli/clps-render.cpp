@@ -4,6 +4,7 @@
 //   clps-render from-cyclesps OBJECT SET OUT   a CyclesPS object rewritten in the DiLiGenT layout
 //   clps-render contact-sheet OUT.png           random training scenes tiled into one image
 //   clps-render capture OUT        an own capture: object, mirror and matte spheres, no light files (docs/capture.md)
+//   clps-render mesh-scene OUT --meshes DIR   a path-traced mesh scene of the training recipe, DiLiGenT layout
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -15,6 +16,8 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/render/capture.hpp"
+#include "clps/render/lights.hpp"
+#include "clps/render/mesh_samples.hpp"
 #include "clps/render/scene_io.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "clps/util/paths.hpp"
@@ -52,6 +55,49 @@ struct SuiteOptions {
   int size = 256, threads = 0;
   bool evaluate = false;
 };
+
+// A random mesh scene of the training recipe (MeshSceneSampling's defaults at the image's size)
+// rendered noise-free under `lights` (the scene options' light choices), for looking at and
+// evaluating on.
+struct MeshSceneCommand {
+  std::string out, lightFile;
+  std::vector<std::string> meshes;
+  uint64_t seed = 1;
+  int size = 256, lights = 96, paths = 16, bounces = 2, threads = 0;
+  double cap = 0;
+};
+
+int runMeshScene(const MeshSceneCommand& o) {
+  if (clps::paths::exists(o.out)) throw clps::Error(o.out + ": already exists");
+  const MeshLibrary library = MeshLibrary::load(std::vector<fs::path>(o.meshes.begin(), o.meshes.end()));
+  MeshSceneSampling sampling;
+  sampling.gridSize = o.size;
+  // The recipe's cell sizes are for 64-pixel scenes: scaled with the image, so that a larger
+  // rendering shows the same scene at a finer resolution.
+  sampling.minCellPixels *= o.size / 64.0, sampling.maxCellPixels *= o.size / 64.0;
+  Rng rng(hashSeed(o.seed, 0x3e5ce));
+  SceneRequest q;
+  q.width = q.height = o.size;
+  q.seed = o.seed;
+  q.threads = o.threads;
+  q.mesh = std::make_shared<const MeshScene>(sampleMeshScene(rng, library, sampling));
+  q.tracing.bounces = o.bounces, q.tracing.pathsPerPixel = o.paths;
+  if (!o.lightFile.empty()) {
+    q.lights = readLightDirections(o.lightFile);
+  } else if (o.cap > 0) {
+    q.lights = uniformCap(o.lights, o.cap, rng.uniform(0, 2 * M_PI));
+  } else {
+    Rng lightRng(hashSeed(o.seed, 0x11648));
+    q.lights = uniformHemisphere(o.lights, lightRng.uniform(0, 2 * M_PI), 0, lightRng);
+  }
+  const RenderedScene r = renderScene(q);
+  clps::ps::writeDiligentFolder(o.out, r.scene);
+  size_t pixels = 0;
+  for (auto m : r.scene.mask) pixels += m;
+  std::cout << "wrote " << o.out << ": " << q.mesh->surfaces.size() << " surfaces, " << q.lights.size() << " lights, "
+            << o.size << " x " << o.size << ", " << pixels << " object pixels, exposure " << r.exposure << "\n";
+  return 0;
+}
 
 int runSuite(const SuiteOptions& o) {
   if (clps::paths::exists(fs::path(o.out) / "suite.json")) throw clps::Error(o.out + ": a suite is already there (suite.json)");
@@ -264,6 +310,22 @@ int main(int argc, char** argv) {
   cap->add_option("--light-radius", co.lightRadius, "angular radius of each light seen in the mirror (degrees, default 2.5)");
   cap->add_option("--threads", co.scene.threads, "render threads (default: all cores)");
   cap->callback([&] { chosen = [&] { return runCapture(co); }; });
+
+  MeshSceneCommand mo;
+  CLI::App* mesh = app.add_subcommand("mesh-scene", "render a path-traced scene of meshes into a new folder (DiLiGenT layout)");
+  mesh->add_option("out", mo.out, "output folder (must not exist)")->required();
+  mesh->add_option("--meshes", mo.meshes, "mesh files or folders of them (OBJ, PLY, STL, OFF, ...)")->required();
+  mesh->add_option("--seed", mo.seed, "scene seed (meshes, placement, materials, lights)");
+  mesh->add_option("--size", mo.size, "image side in pixels, 16 to 4096 (default 256)")->check(clps::cli::integerIn(16, kMaxSize));
+  mesh->add_option("--lights", mo.lights, "number of lights, uniform over the hemisphere (default 96)")
+      ->check(clps::cli::integerIn(1, 100000));
+  mesh->add_option("--cap", mo.cap, "spread the lights uniformly within this angle of the view axis (degrees, (0, 90])")
+      ->check(clps::cli::numberIn(0, 90, true));
+  mesh->add_option("--light-file", mo.lightFile, "render under these directions (rows 'x y z', e.g. light_directions.txt)");
+  mesh->add_option("--paths", mo.paths, "paths per pixel for the inter-reflections (default 16)")->check(clps::cli::integerIn(0, 100000));
+  mesh->add_option("--bounces", mo.bounces, "indirect bounces per path (default 2)")->check(clps::cli::integerIn(0, 64));
+  mesh->add_option("--threads", mo.threads, "render threads (default: all cores)")->check(clps::cli::integerIn(0, 1024));
+  mesh->callback([&] { chosen = [&] { return runMeshScene(mo); }; });
 
   clps::removeTemporariesOnSignal();
   return clps::cli::run(app, argc, argv, [&] { return chosen ? chosen() : 0; });

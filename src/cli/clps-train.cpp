@@ -82,6 +82,14 @@ int main(int argc, char** argv) {
   app.add_option("--recipe", recipeFile,
                  "train on this data recipe: a JSON object of data_recipe's keys (docs/training.md) over the renderer's "
                  "defaults (--resume: the checkpoint's recipe)");
+  std::vector<std::string> meshPaths, validationMeshPaths;
+  double meshShare = 0.5;
+  app.add_option("--meshes", meshPaths,
+                 "also train on path-traced scenes of these meshes (files or folders; the recipe's \"meshes\")");
+  app.add_option("--validation-meshes", validationMeshPaths,
+                 "held-out meshes for the validation set's mesh scenes (never trained on; \"validation_meshes\")");
+  auto* meshShareOpt = app.add_option("--mesh-share", meshShare, "share of the scenes that are mesh scenes (default 0.5)")
+                           ->check(clps::cli::numberIn(0, 1));
   app.add_option("--data", dataPaths,
                  "train on these objects instead of rendered scenes: object folders (DiLiGenT or generic layout, "
                  "CyclesPS objects) or folders of them, with ground-truth normals (repeatable)");
@@ -202,6 +210,17 @@ int main(int argc, char** argv) {
           throw clps::Error(recipeFile + ": not JSON (" + e.what() + ")");
         }
         clps::train::applyRecipe(recipe, o.data, recipeFile, objectsOnDisk);
+      }
+      // --meshes, --validation-meshes and --mesh-share: the recipe's keys of the same names.
+      nlohmann::json meshRecipe = nlohmann::json::object();
+      if (!meshPaths.empty()) meshRecipe["meshes"] = meshPaths;
+      if (!validationMeshPaths.empty()) meshRecipe["validation_meshes"] = validationMeshPaths;
+      if (meshShareOpt->count()) meshRecipe["mesh_share"] = meshShare;
+      if (!meshRecipe.empty()) {
+        if (!resume.empty())
+          throw clps::Error("--meshes, --validation-meshes, --mesh-share: a resume continues on its checkpoint's recipe (" +
+                            resume + ")");
+        clps::train::applyRecipe(meshRecipe, o.data, "--meshes", objectsOnDisk);
       }
       if (objectsOnDisk) {
         std::vector<std::filesystem::path> paths(dataPaths.begin(), dataPaths.end());

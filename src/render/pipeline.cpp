@@ -11,6 +11,35 @@ uint64_t sceneSeed(uint64_t seed, Stream stream, int64_t index) {
   return hashSeed(seed, static_cast<uint64_t>(stream), static_cast<uint64_t>(index));
 }
 
+uint64_t meshSceneSeed(uint64_t seed, Stream stream, int64_t index) {
+  return hashSeed(seed, static_cast<uint64_t>(stream), 0x6d657368ull, static_cast<uint64_t>(index));
+}
+
+int PipelineConfig::meshSlotsPerBlock() const {
+  if (!meshes || captured) return 0;
+  return std::clamp(static_cast<int>(std::lround(meshShare * scenesPerBlock)), 0, scenesPerBlock);
+}
+
+std::unique_ptr<MeshScenePool> meshScenePoolFor(const PipelineConfig& config) {
+  if (config.meshSlotsPerBlock() == 0) return nullptr;
+  return std::make_unique<MeshScenePool>([config](int64_t scene) {
+    return std::make_shared<const PooledMeshScene>(renderPooledScene(*config.meshes, config.meshScenes, config.scenes.minLights,
+                                                                     config.scenes.maxLights, config.scenes.lightJitterDegrees,
+                                                                     meshSceneSeed(config.seed, config.stream, scene)));
+  });
+}
+
+PipelineConfig PipelineConfig::withMeshValidation(PipelineConfig validation, const PipelineConfig& training) {
+  if (!training.validationMeshes || training.meshShare <= 0) return validation;
+  validation.meshes = training.validationMeshes;
+  validation.meshSources = training.validationMeshSources;
+  validation.meshShare = training.meshShare;
+  validation.meshScenes = training.meshScenes;
+  validation.meshSamplesPerScene = 32;
+  validation.meshLanes = 8;
+  return validation;
+}
+
 PipelineConfig PipelineConfig::validation(uint64_t seed) {
   PipelineConfig c;
   c.seed = seed;
@@ -22,24 +51,48 @@ PipelineConfig PipelineConfig::validation(uint64_t seed) {
 namespace {
 
 // The samples of scene `scene` of a stream: sample `sub` has the seed hash(scene seed, sub) and
-// is cut from the rendered scene, or from the captured objects when the config has them.
+// is cut from the rendered scene, or from the captured objects when the config has them; in a
+// mesh slot, it is mesh sample (slot ordinal x samplesPerScene + sub) of the stream, cut from its
+// pooled mesh scene.
 class SceneSamples {
  public:
-  SceneSamples(const PipelineConfig& config, int64_t scene)
-      : config_(config), seed_(sceneSeed(config.seed, config.stream, scene)) {
-    if (!config.captured) rendered_ = std::make_unique<TrainingScene>(config.scenes, seed_);
+  SceneSamples(const PipelineConfig& config, int64_t scene, MeshScenePool* pool)
+      : config_(config), seed_(sceneSeed(config.seed, config.stream, scene)), pool_(pool) {
+    const int meshSlots = config.meshSlotsPerBlock();
+    const int64_t block = scene / config.scenesPerBlock, m = scene % config.scenesPerBlock;
+    if (m < meshSlots)
+      firstMeshSample_ = (block * meshSlots + m) * config.samplesPerScene;
+    else if (!config.captured)
+      rendered_ = std::make_unique<TrainingScene>(config.scenes, seed_);
   }
   void make(int sub, float* maps, float* normal) {
+    if (firstMeshSample_ >= 0) {
+      const MeshSampleSlot slot = meshSampleSlot(firstMeshSample_ + sub, config_.meshSamplesPerScene, config_.meshLanes);
+      const uint64_t seed = hashSeed(meshSceneSeed(config_.seed, config_.stream, slot.scene), 0x5a3b1e, static_cast<uint64_t>(slot.sample));
+      TrainingScene sample(config_.scenes, seed, pool_->get(slot.scene));
+      sample.makeSample(hashSeed(seed, 0x5a3b1f), config_.maps, config_.augmentation, maps, normal);
+      return;
+    }
     const uint64_t sampleSeed = hashSeed(seed_, 0x5a3b1e, static_cast<uint64_t>(sub));
     if (rendered_)
       rendered_->makeSample(sampleSeed, config_.maps, config_.augmentation, maps, normal);
     else
       config_.captured->makeSample(sampleSeed, config_.maps, config_.augmentation, maps, normal);
   }
+  bool meshSlot() const { return firstMeshSample_ >= 0; }
+  // Renders, ahead of need, the scenes the mesh slot `slotsAhead` slots after this one starts on.
+  void prefetch(int slotsAhead) const {
+    if (!meshSlot()) return;
+    const int64_t first = firstMeshSample_ + static_cast<int64_t>(slotsAhead) * config_.samplesPerScene;
+    for (int lane = 0; lane < config_.meshLanes; ++lane)
+      pool_->prefetch(meshSampleSlot(first + lane, config_.meshSamplesPerScene, config_.meshLanes).scene);
+  }
 
  private:
   const PipelineConfig& config_;
   uint64_t seed_;
+  MeshScenePool* pool_;
+  int64_t firstMeshSample_ = -1;
   std::unique_ptr<TrainingScene> rendered_;
 };
 
@@ -49,7 +102,8 @@ void BatchPipeline::sampleAt(const PipelineConfig& config, int64_t sampleIndex, 
   const int64_t perBlock = static_cast<int64_t>(config.scenesPerBlock) * config.samplesPerScene;
   const int64_t block = sampleIndex / perBlock, j = sampleIndex % perBlock;
   const int64_t scene = block * config.scenesPerBlock + j % config.scenesPerBlock, sub = j / config.scenesPerBlock;
-  SceneSamples(config, scene).make(static_cast<int>(sub), maps, normal);
+  const auto pool = meshScenePoolFor(config);
+  SceneSamples(config, scene, pool.get()).make(static_cast<int>(sub), maps, normal);
 }
 
 BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config_(std::move(config)), nextBatch_(startBatch) {
@@ -62,6 +116,9 @@ BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config
     throw clps::Error("pipeline: the scene grid must be at least " + std::to_string(SceneGenerator::kMinGridSize) +
                       " pixels a side (samples keep " + std::to_string(SceneGenerator::kMargin) +
                       " from its border), got " + std::to_string(config_.scenes.gridSize));
+  if (config_.meshSlotsPerBlock() > 0 && (config_.meshSamplesPerScene < 1 || config_.meshLanes < 1 ||
+                                          config_.meshSamplesPerScene % config_.meshLanes != 0))
+    throw clps::Error("pipeline: mesh samples per scene must be a positive multiple of the mesh lanes");
   if (config_.sliceBegin < 0 || config_.sliceSize < 0 || config_.sliceBegin + sliceSize() > config_.batchSize)
     throw clps::Error("pipeline: the slice [" + std::to_string(config_.sliceBegin) + ", " +
                       std::to_string(config_.sliceBegin + sliceSize()) + ") is not inside the batch of " +
@@ -69,6 +126,7 @@ BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config
   const int64_t firstSample = startBatch * config_.batchSize;
   consumedBlock_ = firstSample / samplesPerBlock();
   nextScene_ = consumedBlock_ * config_.scenesPerBlock;
+  meshPool_ = meshScenePoolFor(config_);
   for (int t = 0; t < config_.threads; ++t) workers_.emplace_back([this] { worker(); });
 }
 
@@ -114,7 +172,10 @@ void BatchPipeline::worker() {
       for (int sub = 0; sub < config_.samplesPerScene && !needed; ++sub)
         needed = inSlice(blockStart + static_cast<int64_t>(sampleIndex(sub)));
       std::unique_ptr<SceneSamples> samples;
-      if (needed) samples = std::make_unique<SceneSamples>(config_, scene);
+      if (needed) samples = std::make_unique<SceneSamples>(config_, scene, meshPool_.get());
+      // Mesh scenes take seconds to render: the ones a few blocks ahead are rendered now, so
+      // that the slots which need them do not wait.
+      if (needed) samples->prefetch(config_.meshSlotsPerBlock() * (config_.blocksAhead + 2));
       for (int sub = 0; sub < config_.samplesPerScene && needed; ++sub) {
         const size_t j = sampleIndex(sub);
         if (!inSlice(blockStart + static_cast<int64_t>(j))) continue;  // another rank's sample
@@ -151,6 +212,7 @@ void BatchPipeline::next(Batch& out) {
     std::lock_guard<std::mutex> lock(mutex_);
     const int64_t firstBlock = first / perBlock;
     for (auto it = blocks_.begin(); it != blocks_.end() && it->first < firstBlock;) it = blocks_.erase(it);
+    if (meshPool_) meshPool_->releaseBefore(firstMeshSampleOfBlock(std::min(firstBlock, consumedBlock_)), config_.meshSamplesPerScene, config_.meshLanes);
     if (firstBlock > consumedBlock_) {
       consumedBlock_ = firstBlock;
       space_.notify_all();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "clps/render/mesh_samples.hpp"
+
 namespace clps::render {
 namespace {
 
@@ -102,10 +104,41 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
     if (candidates_.size() >= 16 || attempt >= 20) break;
   }
   if (candidates_.empty()) candidates_.push_back({gen.gridSize / 2, gen.gridSize / 2});
+  width_ = grid_.width, height_ = grid_.height;
   Rng rng(hashSeed(sceneSeed, 0x11647));
   const int n = rng.uniformInt(gen.minLights, gen.maxLights);
   rendered_.directions = uniformHemisphere(n, rng.uniform(0, 2 * M_PI), gen.lightJitterDegrees, rng);
-  rendered_.intensities = logUniformIntensities(n, rng.logUniform(1, gen.maxIntensityRatio), gen.sampling.colour, rng);
+  const double ratio = rng.logUniform(1, gen.maxIntensityRatio);
+  renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
+  drawLightsAndSensor(rng, ratio);
+}
+
+TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t drawSeed, std::shared_ptr<const PooledMeshScene> pooled)
+    : gen_(gen), pooled_(std::move(pooled)) {
+  gen_.sampling.colour = false;
+  candidates_ = pooled_->candidates;
+  width_ = pooled_->render.width, height_ = pooled_->render.height;
+  rendered_.directions = pooled_->lights;
+  Rng rng(hashSeed(drawSeed, 0x11647));
+  drawLightsAndSensor(rng, rng.logUniform(1, gen.maxIntensityRatio));
+}
+
+int TrainingScene::channels() const { return renderer_ ? renderer_->channels() : 1; }
+
+bool TrainingScene::covered(int row, int col) const {
+  if (row < 0 || col < 0 || row >= height_ || col >= width_) return false;
+  return pooled_ ? pooled_->render.mask[pooled_->render.pixel(row, col)] != 0 : grid_.mask[grid_.index(row, col)] != 0;
+}
+
+Vec3 TrainingScene::normalAt(int row, int col) const {
+  return pooled_ ? pooled_->render.normals[pooled_->render.pixel(row, col)] : grid_.normal[grid_.index(row, col)];
+}
+
+void TrainingScene::drawLightsAndSensor(Rng& rng, double intensityRatio) {
+  const SceneGenerator& gen = gen_;
+  const int channels = this->channels();
+  const int n = static_cast<int>(rendered_.directions.size());
+  rendered_.intensities = logUniformIntensities(n, intensityRatio, gen.sampling.colour, rng);
   written_ = rendered_;
   const double dirSigma = rng.uniform(0, gen.calibrationDirectionDegrees);
   const double intSigma = rng.uniform(0, gen.calibrationIntensity);
@@ -119,7 +152,6 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
   for (const auto& in : rendered_.intensities) meanIntensity_ += (in[0] + in[1] + in[2]) / 3.0;
   meanIntensity_ /= n;
   ambient_ = static_cast<float>(rng.uniform(0, gen.maxAmbient));
-  renderer_ = std::make_unique<SceneRenderer>(grid_, rendered_.directions, gen.render, channels);
   // Exposure: the median of a few candidate pixels' brightest values (any channel, under every
   // light) lands at `level` of full scale, so that dark materials beside bright ones keep only a
   // few grey levels, as in real captures; highlights above full scale saturate.
@@ -147,6 +179,14 @@ TrainingScene::TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed) : ge
 }
 
 void TrainingScene::sceneValues(int row, int col, const int* lights, int count, float* values) {
+  if (pooled_) {
+    const MeshRender& r = pooled_->render;
+    const size_t p = r.pixel(row, col);
+    const float* v = r.values.data() + p * r.lights;
+    const float amb = ambient_ * static_cast<float>(meanIntensity_) * r.diffuseAlbedo[p][0];
+    for (int t = 0; t < count; ++t) values[t] = rendered_.intensities[lights[t]][0] * v[lights[t]] + amb;
+    return;
+  }
   const int channels = renderer_->channels();
   renderer_->shadePixel(row, col, lights, count, values);
   const auto amb = renderer_->ambientAlbedo(row, col);
@@ -159,7 +199,7 @@ void TrainingScene::sceneValues(int row, int col, const int* lights, int count, 
 
 void TrainingScene::readPixel(int row, int col, const int* lights, int count, Rng& rng, float* readings) {
   sceneValues(row, col, lights, count, readings);
-  for (int i = 0; i < count * renderer_->channels(); ++i) readings[i] = sensor_.apply(readings[i], rng);
+  for (int i = 0; i < count * channels(); ++i) readings[i] = sensor_.apply(readings[i], rng);
 }
 
 void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, const Augmentation& aug, float* maps,
@@ -175,7 +215,7 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
   const bool quarter = rot.c == std::round(rot.c) && rot.s == std::round(rot.s);
   const int radius = quarter ? g.b / 2 : static_cast<int>(std::ceil(g.b / 2 * std::sqrt(2.0))) + 2;
   const int side = 2 * radius + 1;
-  const int channels = renderer_->channels();
+  const int channels = this->channels();
   crop_.width = crop_.height = side;
   crop_.images.assign(static_cast<size_t>(count) * side * side, 0.0f);
   crop_.mask.assign(static_cast<size_t>(side) * side, 0);
@@ -204,7 +244,7 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
   for (int r = 0; r < side; ++r) {
     for (int c = 0; c < side; ++c) {
       const int gr = centre[0] - radius + r, gc = centre[1] - radius + c;
-      if (gr < 0 || gc < 0 || gr >= grid_.height || gc >= grid_.width || !grid_.mask[grid_.index(gr, gc)]) continue;
+      if (!covered(gr, gc)) continue;
       crop_.mask[static_cast<size_t>(r) * side + c] = 1;
       if (!needed[static_cast<size_t>(r) * side + c]) continue;
       readPixel(gr, gc, subset.data(), count, rng, readings.data());
@@ -218,7 +258,7 @@ void TrainingScene::makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, co
     }
   }
   ps::buildPatch(crop_, radius, radius, g, rot, maps);
-  const Vec3 n = grid_.normal[grid_.index(centre[0], centre[1])];
+  const Vec3 n = normalAt(centre[0], centre[1]);
   const float nn[3] = {n.x, n.y, n.z};
   const auto rn = ps::rotateAboutViewAxis(nn, rot);
   normal[0] = rn[0], normal[1] = rn[1], normal[2] = rn[2];

@@ -19,17 +19,55 @@
 namespace clps::render {
 namespace fs = std::filesystem;
 
+namespace {
+
+// A mesh scene's images as renderAll gives a height-field scene's: [L][H][W][channels], light
+// intensities applied, the ambient term added; `grid` gets its mask and normals.
+RenderedImages renderMeshImages(const MeshScene& scene, const LightSet& lights, PathTracing tracing, int channels,
+                                float ambient, int threads, uint64_t seed, SurfaceGrid& grid) {
+  tracing.channels = channels;
+  tracing.threads = threads;
+  const MeshRender m = MeshSceneRenderer(scene).render(lights.directions, tracing, seed);
+  grid.width = m.width, grid.height = m.height;
+  grid.mask = m.mask;
+  grid.normal = m.normals;
+  grid.depth = m.depth;
+  double meanIntensity = 0;
+  for (const auto& in : lights.intensities) meanIntensity += (in[0] + in[1] + in[2]) / 3.0;
+  meanIntensity /= std::max<size_t>(1, lights.size());
+  RenderedImages images;
+  images.width = m.width, images.height = m.height, images.channels = channels;
+  const size_t plane = static_cast<size_t>(m.width) * m.height, L = lights.size();
+  images.values.resize(L * plane * channels);
+  for (size_t p = 0; p < plane; ++p)
+    for (size_t j = 0; j < L; ++j)
+      for (int c = 0; c < channels; ++c)
+        images.values[(j * plane + p) * channels + c] =
+            lights.intensities[j][c] * m.values[(p * L + j) * channels + c] +
+            ambient * static_cast<float>(meanIntensity) * m.diffuseAlbedo[p][c];
+  return images;
+}
+
+}  // namespace
+
 RenderedScene renderScene(const SceneRequest& q) {
   if (q.lights.empty()) throw clps::Error("renderScene: no lights");
   if (q.width < 1 || q.height < 1) throw clps::Error("renderScene: empty image size");
   RenderedScene out;
-  out.grid = rasterise(q.geometry, q.width, q.height, 0, q.edgeSubSamples);
   Rng rng(hashSeed(q.seed, 0x11647));
   LightSet lights;
   lights.directions = q.lights;
-  lights.intensities = randomIntensities(q.lights.size(), q.minIntensity, q.maxIntensity, q.colour, rng);
   const int channels = q.colour ? 3 : 1;
-  RenderedImages images = renderAll(out.grid, lights, q.render, channels, q.ambient, q.threads);
+  RenderedImages images;
+  if (q.mesh) {
+    if (q.mesh->width != q.width || q.mesh->height != q.height) throw clps::Error("renderScene: the mesh scene's size is not the image's");
+    lights.intensities = randomIntensities(q.lights.size(), q.minIntensity, q.maxIntensity, q.colour, rng);
+    images = renderMeshImages(*q.mesh, lights, q.tracing, channels, q.ambient, q.threads, hashSeed(q.seed, 0x9a7b), out.grid);
+  } else {
+    out.grid = rasterise(q.geometry, q.width, q.height, 0, q.edgeSubSamples);
+    lights.intensities = randomIntensities(q.lights.size(), q.minIntensity, q.maxIntensity, q.colour, rng);
+    images = renderAll(out.grid, lights, q.render, channels, q.ambient, q.threads);
+  }
   SensorModel sensor = q.sensor;
   if (q.autoExposure) sensor.exposure = exposureForQuantile(images, out.grid.mask, q.exposureQuantile, q.exposureLevel);
   out.exposure = sensor.exposure;

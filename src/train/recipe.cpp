@@ -1,6 +1,8 @@
 #include "clps/train/recipe.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <set>
@@ -29,7 +31,7 @@ nlohmann::json dataRecipe(const render::PipelineConfig& d) {
             {"w", d.maps.w},
             {"b", d.maps.b},
             {"augmentation", augmentation}};
-  return {{"source", "clps renderer (src/render), rendered on the fly"},
+  nlohmann::json recipe = {{"source", "clps renderer (src/render), rendered on the fly"},
           {"seed", d.seed},
           {"w", d.maps.w},
           {"b", d.maps.b},
@@ -49,6 +51,34 @@ nlohmann::json dataRecipe(const render::PipelineConfig& d) {
           {"albedo_pattern_chance", s.sampling.patternChance},
           {"concave_chance", s.sampling.concaveChance},
           {"augmentation", augmentation}};
+  if (d.meshes) {
+    const auto& m = d.meshScenes;
+    recipe["meshes"] = d.meshSources;
+    recipe["mesh_names"] = d.meshes->names;
+    if (d.validationMeshes) {
+      recipe["validation_meshes"] = d.validationMeshSources;
+      recipe["validation_mesh_names"] = d.validationMeshes->names;
+    }
+    recipe["mesh_share"] = d.meshShare;
+    recipe["mesh_samples_per_scene"] = d.meshSamplesPerScene;
+    recipe["mesh_lanes"] = d.meshLanes;
+    recipe["mesh_scene"] = {{"objects", {m.minObjects, m.maxObjects}},
+                            {"radius", {m.minRadius, m.maxRadius}},
+                            {"backdrop_chance", m.backdropChance},
+                            {"floor_chance", m.floorChance},
+                            {"cell_pixels", {m.minCellPixels, m.maxCellPixels}},
+                            {"max_sites", m.maxSites},
+                            {"uniform_material_chance", m.uniformMaterialChance},
+                            {"material_family", render::familyName(m.family)},
+                            {"base_colour", {{"min", m.baseColour.min}, {"log_chance", m.baseColour.logChance}}},
+                            {"pattern_chance", m.patternChance},
+                            {"waves_chance", m.wavesChance},
+                            {"bumps_chance", m.bumpsChance},
+                            {"grooves_chance", m.groovesChance},
+                            {"bounces", m.tracing.bounces},
+                            {"paths_per_pixel", m.tracing.pathsPerPixel}};
+  }
+  return recipe;
 }
 
 namespace {
@@ -84,6 +114,27 @@ class RecipeReader {
       if (!v.is_boolean()) fail(key, "must be true or false, got " + v.dump());
       target = v.get<bool>();
     };
+  }
+  void strings(const std::string& key, std::vector<std::string>& target) {
+    setters_[key] = [this, key, &target](const nlohmann::json& v) {
+      if (!v.is_array()) fail(key, "must be a list of strings, got " + v.dump());
+      std::vector<std::string> out;
+      for (const auto& e : v) {
+        if (!e.is_string() || e.get<std::string>().empty()) fail(key, "must be a list of non-empty strings, got " + v.dump());
+        out.push_back(e.get<std::string>());
+      }
+      target = out;
+    };
+  }
+  void text(const std::string& key, std::function<void(const std::string&)> read) {
+    setters_[key] = [this, key, read](const nlohmann::json& v) {
+      if (!v.is_string()) fail(key, "must be a string, got " + v.dump());
+      read(v.get<std::string>());
+    };
+  }
+  // Written by dataRecipe for the record (derived from other keys), ignored when read back.
+  void recorded(const std::string& key) {
+    setters_[key] = [](const nlohmann::json&) {};
   }
   void object(const std::string& key, std::function<void(const nlohmann::json&)> read) {
     setters_[key] = [this, key, read](const nlohmann::json& v) {
@@ -189,11 +240,72 @@ void applyRecipe(const nlohmann::json& recipe, render::PipelineConfig& d, const 
   });
   r.value("albedo_pattern_chance", 0.0, 1.0, s.sampling.patternChance);
   r.value("concave_chance", 0.0, 1.0, s.sampling.concaveChance);
+  // Mesh scenes: which meshes (files or folders), their share and the scenes' recipe.
+  std::vector<std::string> meshSources = next.meshSources, validationSources = next.validationMeshSources;
+  r.strings("meshes", meshSources);
+  r.strings("validation_meshes", validationSources);
+  r.recorded("mesh_names");
+  r.recorded("validation_mesh_names");
+  r.value("mesh_share", 0.0, 1.0, next.meshShare);
+  r.value("mesh_samples_per_scene", 1, 1 << 24, next.meshSamplesPerScene);
+  r.value("mesh_lanes", 1, 1024, next.meshLanes);
+  auto& ms = next.meshScenes;
+  r.object("mesh_scene", [&](const nlohmann::json& v) {
+    RecipeReader c(origin, "mesh_scene.");
+    c.range("objects", 1, 16, ms.minObjects, ms.maxObjects);
+    c.range("radius", 0.01, 100.0, ms.minRadius, ms.maxRadius);
+    c.value("backdrop_chance", 0.0, 1.0, ms.backdropChance);
+    c.value("floor_chance", 0.0, 1.0, ms.floorChance);
+    c.range("cell_pixels", 0.1, 100000.0, ms.minCellPixels, ms.maxCellPixels);
+    c.value("max_sites", 2, 1 << 20, ms.maxSites);
+    c.value("uniform_material_chance", 0.0, 1.0, ms.uniformMaterialChance);
+    c.text("material_family", [&](const std::string& name) {
+      try {
+        ms.family = render::parseMaterialFamily(name);
+      } catch (const clps::Error& e) {
+        c.fail("material_family", e.what());
+      }
+    });
+    c.object("base_colour", [&](const nlohmann::json& b) {
+      RecipeReader bc(origin, "mesh_scene.base_colour.");
+      bc.value("min", 0.0001, 1.0, ms.baseColour.min);
+      bc.value("log_chance", 0.0, 1.0, ms.baseColour.logChance);
+      bc.read(b);
+    });
+    c.value("pattern_chance", 0.0, 1.0, ms.patternChance);
+    c.value("waves_chance", 0.0, 1.0, ms.wavesChance);
+    c.value("bumps_chance", 0.0, 1.0, ms.bumpsChance);
+    c.value("grooves_chance", 0.0, 1.0, ms.groovesChance);
+    c.value("bounces", 0, 64, ms.tracing.bounces);
+    c.value("paths_per_pixel", 0, 4096, ms.tracing.pathsPerPixel);
+    c.read(v);
+  });
   if (objectsOnDisk)  // objects on disk are not rendered: only the augmentation applies to them
     for (const auto& [key, unused] : recipe.items())
       if (r.knows(key) && !r.isRefused(key) && key != "augmentation")
         r.fail(key, "is a rendered scene's; training on objects on disk (--data) takes only \"augmentation\"");
   r.read(recipe);
+  ms.gridSize = s.gridSize;
+  if (next.meshSamplesPerScene % next.meshLanes != 0)
+    r.fail("mesh_samples_per_scene", "must be a multiple of mesh_lanes (" + std::to_string(next.meshLanes) + "), got " +
+                                         std::to_string(next.meshSamplesPerScene));
+  // The meshes are loaded here, so that a recipe naming a bad mesh is refused before training.
+  auto load = [&](const std::vector<std::string>& sources) {
+    return std::make_shared<const render::MeshLibrary>(
+        render::MeshLibrary::load(std::vector<std::filesystem::path>(sources.begin(), sources.end())));
+  };
+  if (meshSources != next.meshSources || (!next.meshes && !meshSources.empty())) {
+    next.meshSources = meshSources;
+    next.meshes = meshSources.empty() ? nullptr : load(meshSources);
+  }
+  if (validationSources != next.validationMeshSources || (!next.validationMeshes && !validationSources.empty())) {
+    next.validationMeshSources = validationSources;
+    next.validationMeshes = validationSources.empty() ? nullptr : load(validationSources);
+  }
+  if (next.meshes && next.validationMeshes)
+    for (const auto& name : next.validationMeshes->names)
+      if (std::find(next.meshes->names.begin(), next.meshes->names.end(), name) != next.meshes->names.end())
+        r.fail("validation_meshes", "must not hold a training mesh, but both hold " + name);
   d = next;
 }
 

@@ -262,7 +262,8 @@ class TrainingRun {
         normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),
         params_(step_.net().deviceParameterCount()) {
     if (root_) {
-      validation_.emplace(validationConfig(o.seed, o.data.maps, o.dataThreads), o.validationSamples);
+      validation_.emplace(render::PipelineConfig::withMeshValidation(validationConfig(o.seed, o.data.maps, o.dataThreads), o.data),
+                          o.validationSamples);
       csv_ = openLog(o.outDir / "log.csv", !o.resumeFrom.empty(), r_.steps);
     }
     firstStep_ = r_.steps;

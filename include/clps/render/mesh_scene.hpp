@@ -94,6 +94,7 @@ struct PathTracing {
   bool edgeSamples = true;  // 4 primary sub-samples at (+-1/4, +-1/4) px on edge pixels
   bool shadows = true;      // cast shadows (attached shadows always)
   int channels = 1;         // 1: grey (channel 0 of grey materials), 3: RGB
+  int threads = 1;          // rows shared among this many threads (0: all cores); the result does not depend on it
 };
 
 // What one render of a scene under a set of lights holds.

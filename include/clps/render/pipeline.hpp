@@ -33,6 +33,7 @@
 
 #include "clps/ps/observation_map.hpp"
 #include "clps/render/captured.hpp"
+#include "clps/render/mesh_samples.hpp"
 #include "clps/render/samples.hpp"
 
 namespace clps::render {
@@ -55,12 +56,31 @@ struct PipelineConfig {
   // When set, samples are cut from these objects on disk instead of rendered scenes (the
   // stream's numbering, seeds and determinism are the same; `scenes` is then unused).
   std::shared_ptr<const CapturedObjects> captured;
+  // Mesh scenes (mesh_samples.hpp), when `meshes` is set: the first round(meshShare x
+  // scenesPerBlock) scenes of every block are mesh slots, whose samples are cut from pooled mesh
+  // scenes (the m-th mesh slot's sample j is the stream's mesh sample m x samplesPerScene + j,
+  // placed by meshSampleSlot over meshLanes scenes of meshSamplesPerScene samples each); the
+  // others are height-field scenes as above.
+  std::shared_ptr<const MeshLibrary> meshes;
+  std::vector<std::string> meshSources;  // what `meshes` was loaded from (files or folders), as given
+  // Held-out meshes for the validation set's mesh scenes (never trained on); see
+  // withMeshValidation.
+  std::shared_ptr<const MeshLibrary> validationMeshes;
+  std::vector<std::string> validationMeshSources;
+  double meshShare = 0.5;
+  MeshSceneSampling meshScenes;
+  int meshSamplesPerScene = 1000;
+  int meshLanes = 8;
+  int meshSlotsPerBlock() const;
 
   // The validation set's configuration: the validation stream of `seed`, with the training
   // recipe's scenes and light sets (sparse, one-sided and clustered ones included), so that the
   // set ranks models on the inputs they meet. Augmentation::useAllLights() gives the paper's
   // setting (every light below 90 degrees).
   static PipelineConfig validation(uint64_t seed);
+  // `validation` with mesh scenes of `training`'s validation meshes at `training`'s share and
+  // scene recipe, 32 samples per scene (so that a few hundred samples see a dozen scenes).
+  static PipelineConfig withMeshValidation(PipelineConfig validation, const PipelineConfig& training);
 };
 
 struct Batch {
@@ -101,6 +121,9 @@ class BatchPipeline {
   }
   int64_t samplesPerBlock() const { return static_cast<int64_t>(config_.scenesPerBlock) * config_.samplesPerScene; }
   std::shared_ptr<Block> blockFor(int64_t block);  // under mutex_
+  int64_t firstMeshSampleOfBlock(int64_t block) const {
+    return block * config_.meshSlotsPerBlock() * config_.samplesPerScene;
+  }
 
   PipelineConfig config_;
   int64_t nextBatch_;
@@ -111,10 +134,14 @@ class BatchPipeline {
   int64_t consumedBlock_ = 0;  // lowest block still needed
   bool stop_ = false;
   std::exception_ptr error_;
+  std::unique_ptr<MeshScenePool> meshPool_;
   std::vector<std::thread> workers_;
 };
 
-// Seed of scene `index` of a stream.
+// Seed of scene `index` of a stream, and of mesh scene `index` (a domain of its own).
 uint64_t sceneSeed(uint64_t seed, Stream stream, int64_t index);
+uint64_t meshSceneSeed(uint64_t seed, Stream stream, int64_t index);
+// The pool of a pipeline's mesh scenes, rendering them with `config`'s recipe.
+std::unique_ptr<MeshScenePool> meshScenePoolFor(const PipelineConfig& config);
 
 }  // namespace clps::render

@@ -28,6 +28,10 @@
 #include "clps/render/renderer.hpp"
 
 namespace clps::render {
+struct PooledMeshScene;
+}
+
+namespace clps::render {
 
 // The defaults are the capture-like recipe; the paper's is sparseChance = 0 and the other
 // chances 0.
@@ -108,6 +112,11 @@ struct SceneGenerator {
 class TrainingScene {
  public:
   TrainingScene(const SceneGenerator& gen, uint64_t sceneSeed);
+  // A sample's own draw over a pooled mesh scene (mesh_samples.hpp): the scene's geometry,
+  // materials and light directions are the pooled render's; the light intensities, calibration
+  // error, ambient level, exposure and sensor are drawn from `drawSeed` with `gen`'s ranges.
+  // Grey: the pooled render holds one channel.
+  TrainingScene(const SceneGenerator& gen, uint64_t drawSeed, std::shared_ptr<const PooledMeshScene> pooled);
   // Fills maps ([b][b][w][w]) and normal ([3]) of one sample, a pure function of the scene and
   // `sampleSeed`.
   void makeSample(uint64_t sampleSeed, const ps::MapGeometry& g, const Augmentation& aug, float* maps, float* normal);
@@ -127,6 +136,12 @@ class TrainingScene {
  private:
   // The values before the sensor: light intensity applied, ambient added, [count][channels].
   void sceneValues(int row, int col, const int* lights, int count, float* values);
+  // The draws shared by both kinds of scene, after the light directions: intensities, written
+  // lights, ambient, exposure (from the candidates' values), sensor.
+  void drawLightsAndSensor(Rng& rng, double intensityRatio);
+  int channels() const;
+  bool covered(int row, int col) const;
+  Vec3 normalAt(int row, int col) const;
 
   SceneGenerator gen_;
   SurfaceGrid grid_;
@@ -135,7 +150,9 @@ class TrainingScene {
   float ambient_ = 0;
   double meanIntensity_ = 1, exposureLevel_ = 1;
   std::vector<std::array<int, 2>> candidates_;  // (row, col) of pixels a sample may be centred on
-  std::unique_ptr<SceneRenderer> renderer_;
+  std::unique_ptr<SceneRenderer> renderer_;       // a height-field scene
+  std::shared_ptr<const PooledMeshScene> pooled_;  // or a pooled mesh scene
+  int width_ = 0, height_ = 0;
   ps::PhotometricData crop_;
 };
 

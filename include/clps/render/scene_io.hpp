@@ -11,6 +11,7 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/observation_map.hpp"
 #include "clps/render/geometry.hpp"
+#include "clps/render/mesh_scene.hpp"
 #include "clps/render/renderer.hpp"
 
 namespace clps::render {
@@ -32,6 +33,10 @@ struct SceneRequest {
   double calibrationIntensity = 0;    // written intensities: relative Gaussian error
   uint64_t seed = 1;                  // noise, intensities and calibration errors
   int threads = 0;
+  // A mesh scene (mesh_scene.hpp) rendered by the path tracer instead of `geometry`; its
+  // width and height are the image's.
+  std::shared_ptr<const MeshScene> mesh;
+  PathTracing tracing;
 };
 
 // A scene as clps-render scene and the Python package's clps.render_scene describe it (the tool's
