@@ -151,14 +151,20 @@ int main(int argc, char** argv) {
                                       validationLightsText + "'");
         }
       }
+      // --validation-meshes: the set holds their mesh scenes at --mesh-share (1: only them).
+      clps::render::PipelineConfig meshes;
+      if (!validationMeshPaths.empty())
+        clps::train::applyRecipe({{"validation_meshes", validationMeshPaths}, {"mesh_share", meshShare}}, meshes,
+                                 "--validation-meshes", false);
       auto choice = clps::cl::selectDevice(device);
       clps::cl::Context ctx(choice.device);
       const double err =
           clps::train::validationErrorOfModel(ctx, evaluate, o.seed, o.validationSamples, o.dataThreads, decoding,
-                                              validationLights);
+                                              validationLights, meshes);
       std::cout << "validation mean angular error: " << err << " deg (" << evaluate << ", " << o.validationSamples
                 << " samples of seed " << o.seed << ", decoder " << clps::nn::decodingName(decoding)
                 << ", lights: " << (validationLights > 0 ? std::to_string(validationLights) + " each" : validationLightsText)
+                << (validationMeshPaths.empty() ? std::string() : ", mesh scenes at share " + std::to_string(meshShare))
                 << ")\n";
       return 0;
     }

@@ -98,12 +98,14 @@ class SceneSamples {
 
 }  // namespace
 
-void BatchPipeline::sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal) {
+void BatchPipeline::sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal,
+                             MeshScenePool* pool) {
   const int64_t perBlock = static_cast<int64_t>(config.scenesPerBlock) * config.samplesPerScene;
   const int64_t block = sampleIndex / perBlock, j = sampleIndex % perBlock;
   const int64_t scene = block * config.scenesPerBlock + j % config.scenesPerBlock, sub = j / config.scenesPerBlock;
-  const auto pool = meshScenePoolFor(config);
-  SceneSamples(config, scene, pool.get()).make(static_cast<int>(sub), maps, normal);
+  std::unique_ptr<MeshScenePool> own;
+  if (!pool) own = meshScenePoolFor(config), pool = own.get();
+  SceneSamples(config, scene, pool).make(static_cast<int>(sub), maps, normal);
 }
 
 BatchPipeline::BatchPipeline(PipelineConfig config, int64_t startBatch) : config_(std::move(config)), nextBatch_(startBatch) {

@@ -24,13 +24,22 @@ ValidationSet::ValidationSet(const render::PipelineConfig& config, int count)
   normals_.resize(static_cast<size_t>(count) * 3);
   // Each sample is a pure function of (config, index): split the indices over threads.
   const int threads = std::max(1, config.threads);
+  const auto meshScenes = render::meshScenePoolFor(config);  // each pooled mesh scene rendered once
   std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(threads));
   for (int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] {
-      for (int i = t; i < count; i += threads)
-        render::BatchPipeline::sampleAt(config, i, maps_.data() + i * patchFloats_, normals_.data() + 3 * i);
+      try {
+        for (int i = t; i < count; i += threads)
+          render::BatchPipeline::sampleAt(config, i, maps_.data() + i * patchFloats_, normals_.data() + 3 * i,
+                                          meshScenes.get());
+      } catch (...) {
+        errors[static_cast<size_t>(t)] = std::current_exception();
+      }
     });
   for (auto& th : pool) th.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 double ValidationSet::meanAngularError(cl::Context& ctx, nn::UNet4d& net, nn::HeatmapDecoding decoding) const {
@@ -63,9 +72,11 @@ render::PipelineConfig validationConfig(uint64_t seed, const ps::MapGeometry& ge
 }
 
 double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
-                              int threads, nn::HeatmapDecoding decoding, int lights) {
+                              int threads, nn::HeatmapDecoding decoding, int lights,
+                              const render::PipelineConfig& meshesFrom) {
   const auto file = nn::ModelFile::load(model);
-  auto config = validationConfig(seed, ps::MapGeometry{file.config.w, file.config.b}, threads);
+  auto config = render::PipelineConfig::withMeshValidation(
+      validationConfig(seed, ps::MapGeometry{file.config.w, file.config.b}, threads), meshesFrom);
   if (lights != 0) config.augmentation.useAllLights();
   if (lights > 0) config.augmentation.minLights = config.augmentation.maxLights = lights;
   const ValidationSet set(config, count);

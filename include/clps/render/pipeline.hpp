@@ -105,8 +105,11 @@ class BatchPipeline {
   int64_t nextBatchIndex() const { return nextBatch_; }
   const PipelineConfig& config() const { return config_; }
 
-  // One sample of the stream computed directly, without the threads (tests, tools).
-  static void sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal);
+  // One sample of the stream computed directly, without the threads (tests, tools). Mesh
+  // samples take their pooled scene from `pool` (meshScenePoolFor(config), shared by the calls
+  // of a set of samples: a pooled scene takes about a second), or render it for this call.
+  static void sampleAt(const PipelineConfig& config, int64_t sampleIndex, float* maps, float* normal,
+                       MeshScenePool* pool = nullptr);
 
  private:
   struct Block {

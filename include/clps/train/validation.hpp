@@ -38,8 +38,11 @@ class ValidationSet {
 // `count` samples on `threads` host threads, decoded with `decoding`. `lights` > 0: each sample
 // sees a random subset of that many of its scene's lights (below 90 degrees) instead of all of
 // them (the validation setting), e.g. to look at sparse captures such as 17 lights.
+// With `meshesFrom`'s validation meshes (and share), the set holds their mesh scenes as a
+// training run's does (PipelineConfig::withMeshValidation); share 1: mesh scenes only.
 double validationErrorOfModel(cl::Context& ctx, const std::filesystem::path& model, uint64_t seed, int count,
-                              int threads, nn::HeatmapDecoding decoding, int lights = 0);
+                              int threads, nn::HeatmapDecoding decoding, int lights = 0,
+                              const render::PipelineConfig& meshesFrom = {});
 
 // Angle in degrees between two 3-vectors (normalised here).
 double angularErrorDegrees(const float* a, const float* b);
