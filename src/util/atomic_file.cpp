@@ -103,6 +103,12 @@ void writeFileAtomically(const fs::path& path, const std::string& content) {
 
 void writeOutputFiles(const fs::path& folder, const std::vector<OutputFile>& files, const std::vector<std::string>& stale) {
   paths::createFolders(folder);
+  // A rename cannot replace a folder and a stale folder is not removed: checked before anything
+  // is written, so that no output is replaced while another one then fails.
+  for (const auto& f : files)
+    if (paths::isFolder(folder / f.name)) throw clps::Error((folder / f.name).string() + ": is a folder (not replaced by a file)");
+  for (const auto& name : stale)
+    if (paths::isFolder(folder / name)) throw clps::Error((folder / name).string() + ": is a folder (not removed)");
   std::vector<fs::path> temporaries;
   std::vector<std::unique_ptr<LiveTemporary>> live;
   try {

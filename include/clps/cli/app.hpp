@@ -60,7 +60,9 @@ inline CLI::Validator numberIn(double lo, double hi, bool lowOpen = false) {
     std::snprintf(buf, sizeof buf, "%g", v);
     return std::string(buf);
   };
-  const std::string want = hi == std::numeric_limits<double>::max()
+  const std::string want = lo == std::numeric_limits<double>::lowest() && hi == std::numeric_limits<double>::max()
+                               ? "a finite number"
+                           : hi == std::numeric_limits<double>::max()
                                ? (lo == 0 && lowOpen ? "a positive number" : std::string("a number ") + (lowOpen ? "> " : ">= ") + fmt(lo))
                                : std::string("a number in ") + (lowOpen ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + "]";
   return CLI::Validator(
@@ -75,6 +77,8 @@ inline CLI::Validator numberIn(double lo, double hi, bool lowOpen = false) {
 }
 inline CLI::Validator positiveNumber() { return numberIn(0, std::numeric_limits<double>::max(), true); }
 inline CLI::Validator nonNegativeNumber() { return numberIn(0, std::numeric_limits<double>::max()); }
+// Any number but NaN and the infinities (an angle, a principal point).
+inline CLI::Validator finiteNumber() { return numberIn(std::numeric_limits<double>::lowest(), std::numeric_limits<double>::max()); }
 
 // ---- output text --------------------------------------------------------------------------------
 
@@ -100,7 +104,10 @@ inline CLI::Option* addDeviceOption(CLI::App& app, std::string& selector) {
 }
 
 // Parses argv into `app` and runs `body`, mapping exceptions to the exit statuses above.
-inline int run(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
+// `onUsageError`, when given, is called with the message of a usage error after it is printed
+// (clps-train under mpirun: the other ranks must learn that this one will not start).
+inline int run(CLI::App& app, int argc, char** argv, const std::function<int()>& body,
+               const std::function<void(const std::string&)>& onUsageError = {}) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -112,6 +119,7 @@ inline int run(CLI::App& app, int argc, char** argv, const std::function<int()>&
   } catch (const CLI::ParseError& e) {
     app.exit(e);  // prints the message
     std::cerr << "\n" << app.help();
+    if (onUsageError) onUsageError(e.what());
     return kExitBadInput;  // CLI11's own codes (105 for a range error) say nothing to a script
   }
   try {

@@ -25,7 +25,8 @@ struct OutputFile {
 // A tool's outputs as one step: creates `folder` (clps::paths::createFolders), writes every file
 // to its temporary name, and only when all of them are written renames them into place; then
 // removes each of `stale` (names of outputs a previous run may have left that this run does not
-// produce). A failure before the renames leaves the folder as it was (temporaries removed).
+// produce). A failure before the renames leaves the folder as it was (temporaries removed); an
+// output or stale name that is a folder is such a failure, found before anything is written.
 void writeOutputFiles(const std::filesystem::path& folder, const std::vector<OutputFile>& files,
                       const std::vector<std::string>& stale = {});
 
