@@ -115,7 +115,8 @@ option(CLPS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # small. A source file the parsers start calling must be added here.
 set(src_root ${PROJECT_SOURCE_DIR}/src)
 add_library(clps_fuzz_parsers STATIC ${src_root}/ps/dataset_io.cpp ${src_root}/ps/requantisation.cpp
-            ${src_root}/ps/observation_map.cpp ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp
+            ${src_root}/ps/observation_map.cpp ${src_root}/ps/outputs.cpp ${src_root}/ps/light_calibration.cpp
+            ${src_root}/ps/camera.cpp ${src_root}/nn/safetensors.cpp ${src_root}/util/atomic_file.cpp
             ${src_root}/util/paths.cpp ${src_root}/util/progress.cpp ${src_root}/runtime/error.cpp)
 target_include_directories(clps_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${src_root})
 target_compile_definitions(clps_fuzz_parsers PUBLIC CL_TARGET_OPENCL_VERSION=120)

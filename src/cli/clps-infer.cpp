@@ -78,10 +78,10 @@ int main(int argc, char** argv) {
     ps::Surface surfaceOut;
     if (depth || mesh) surfaceOut = ps::integrateNormals(normals, data.mask, data.width, data.height, integration);
 
-    // Every output is built in memory first (a failure, e.g. in the JSON, writes nothing), then
-    // written in one step; outputs of an earlier run that this one does not produce (error.png and
-    // stats.json after --no-gt) are removed, so the folder never mixes two runs. The surface files
-    // (--depth, --mesh) follow, each written atomically, once the surface is integrated.
+    // Every output, the surface's (--depth, --mesh) too, is built in memory first (a failure, e.g.
+    // in the JSON, writes nothing), then written in one step; outputs of an earlier run that this
+    // one does not produce (error.png and stats.json after --no-gt) are removed, so the folder
+    // never mixes two runs.
     std::vector<OutputFile> files = {
         {"normal.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 8)},
         {"normal16.png", ps::encodeNormalPng(normals, data.mask, data.width, data.height, 16)},
@@ -122,10 +122,13 @@ int main(int argc, char** argv) {
       for (const char* name : {"error.png", "stats.json", "analysis.json", "analysis.md"}) stale.push_back(name);
       line = data.name + " (" + m.name + "): no ground truth; normals written to " + output;
     }
-    writeOutputFiles(output, files, stale);
     if (depth || mesh)
-      ps::writeSurfaceFiles(output, surfaceOut, integration, normals, mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{},
-                            mesh, surface.shadedYaw);
+      for (auto& f : ps::encodeSurfaceFiles(surfaceOut, integration, normals,
+                                            mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{}, mesh,
+                                            surface.shadedYaw)
+                         .files)
+        files.push_back(std::move(f));
+    writeOutputFiles(output, files, stale);
     std::cout << line << std::endl;
     if (!tables.empty()) std::cout << "\n" << tables << std::flush;
     return 0;

@@ -2,7 +2,10 @@
 // PNG, a shaded picture of it and a PLY mesh. The normal map is a .npy (float32 [H][W][3], what
 // clps-infer writes), a MAT file like DiLiGenT's Normal_gt.mat (with --mask), or a normal-map
 // picture (8- or 16-bit RGB = (n + 1) / 2, conventions.md).
-// Everything is read and integrated before the output folder is created; each file is atomic.
+// Everything is read and integrated before the output folder is created; the files are written in
+// one step (writeOutputFiles).
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -22,6 +25,7 @@ namespace {
 // normal-map picture; pixels of (near) zero length are unknown.
 std::vector<float> readNormals(const fs::path& path, const std::string& maskFile, int& width, int& height) {
   std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });  // .NPY too
   if (ext == ".mat") {
     if (maskFile.empty()) throw ps::InputError(path.string() + ": a MAT file needs --mask (its size)");
     const ps::FloatImage m = ps::readImage(maskFile);
@@ -31,7 +35,7 @@ std::vector<float> readNormals(const fs::path& path, const std::string& maskFile
   if (ext == ".npy") {
     std::vector<size_t> shape;
     std::vector<float> n = ps::readNpy(path, shape);
-    if (shape.size() != 3 || shape[2] != 3 || shape[0] == 0 || shape[1] == 0)
+    if (shape.size() != 3 || shape[2] != 3 || shape[0] == 0 || shape[1] == 0 || shape[0] > 1 << 20 || shape[1] > 1 << 20)
       throw ps::InputError(path.string() + ": expected a [height][width][3] array of normals");
     height = static_cast<int>(shape[0]), width = static_cast<int>(shape[1]);
     for (size_t i = 0; i < n.size(); ++i)
@@ -68,8 +72,6 @@ int main(int argc, char** argv) {
     if (!maskFile.empty()) mask = ps::readMask(maskFile, w, h);
     const ps::Surface s = ps::integrateNormals(normals, mask, w, h, options);
     const fs::path out(output);
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(output + ": exists and is not a folder");
-    fs::create_directories(out);
     const auto j = ps::writeSurfaceFiles(out, s, options, normals, {}, true, surface.shadedYaw);
     std::cout << input << ": " << j["pixels"] << " pixels in " << s.components << " component(s), " << j["method"].get<std::string>()
               << " integration in " << s.seconds << " s (" << s.iterations << " solves); mesh " << j["mesh"]["vertices"]

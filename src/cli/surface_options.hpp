@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "clps/cli/app.hpp"
 #include "clps/ps/integration.hpp"
 #include "clps/runtime/error.hpp"
 
@@ -24,13 +25,13 @@ inline void addSurfaceOptions(CLI::App& app, SurfaceOptions& o) {
   app.add_option("--integration", o.method, "normal integration: bilateral (keeps depth steps) or poisson")
       ->capture_default_str();
   app.add_option("--bilateral-k", o.k, "bilateral integration: sharpness of the edge weights")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(positiveNumber());
   app.add_option("--focal", o.focal, "perspective camera: focal length in pixels (default: orthographic)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   app.add_option("--principal", o.principal, "perspective camera: principal point column,row in pixels (default: the image centre)")
-      ->delimiter(',')->expected(2);
+      ->delimiter(',')->expected(2)->check(finiteNumber());
   app.add_option("--shaded-yaw", o.shadedYaw, "depth_shaded.png seen turned by this angle about the vertical axis (degrees)")
-      ->capture_default_str();
+      ->capture_default_str()->check(finiteNumber());
 }
 
 // Checked options (a bad method name is a clps::Error: exit 2 before any work).

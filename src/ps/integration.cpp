@@ -159,7 +159,6 @@ Surface integrateNormals(const std::vector<float>& normals, const std::vector<ui
     double* v = M.valuePtr();
     std::fill(v, v + M.nonZeros(), 0.0);
     rhs.setZero();
-    if (unknowns == 0) v[0] = 1;  // single-pixel components only: nothing to solve
     for (size_t k = 0; k < eqs.size(); ++k) {
       const auto& e = eqs[k];
       const double wc2 = w[k] * e.c * e.c, wct = w[k] * e.c * e.t;
@@ -183,8 +182,10 @@ Surface integrateNormals(const std::vector<float>& normals, const std::vector<ui
     ++s.iterations;
   };
   // BiNI's loop: solve, reweight from the new surface, stop when the energy settles.
+  // Components of one pixel each have no unknown (the pinned pixel is the whole component):
+  // nothing to solve, and the empty matrix has no values to fill.
   double e = energy();
-  for (int it = 0; it < std::max(1, options.maxIterations); ++it) {
+  for (int it = 0; unknowns > 0 && it < std::max(1, options.maxIterations); ++it) {
     solve();
     if (options.method != IntegrationMethod::Bilateral) break;
     for (size_t p = 0; p < plane; ++p)

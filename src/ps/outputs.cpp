@@ -12,6 +12,7 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/runtime/error.hpp"
 #include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 
 namespace clps::ps {
 namespace fs = std::filesystem;
@@ -61,30 +62,53 @@ void writeNpy(const fs::path& path, const std::vector<float>& data, const std::v
   writeFileAtomically(path, encodeNpy(data, shape));
 }
 
-std::vector<float> readNpy(const fs::path& path, std::vector<size_t>& shape) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  const std::string b = s.str();
-  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) throw Error(path.string() + ": not a .npy file");
-  const size_t len = static_cast<uint8_t>(b[8]) | (static_cast<size_t>(static_cast<uint8_t>(b[9])) << 8);
-  if (b.size() < 10 + len) throw Error(path.string() + ": truncated header");
-  const std::string header = b.substr(10, len);
-  if (header.find("'<f4'") == std::string::npos || header.find("'fortran_order': False") == std::string::npos)
-    throw Error(path.string() + ": only little-endian float32 C-order arrays are read");
-  const size_t open = header.find("'shape': ("), close = header.find(')', open);
-  if (open == std::string::npos || close == std::string::npos) throw Error(path.string() + ": no shape");
+std::vector<float> parseNpy(const std::string& b, const std::string& fileName, std::vector<size_t>& shape) {
+  auto bad = [&](const std::string& why) { return InputError(fileName + ": " + why); };
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) throw bad("not a .npy file");
+  const int major = static_cast<uint8_t>(b[6]);
+  if (major < 1 || major > 3) throw bad(".npy format version " + std::to_string(major) + " (1 to 3 are read)");
+  // Version 1: a 2-byte header length at 8; versions 2 and 3: 4 bytes (little-endian).
+  const size_t lenBytes = major == 1 ? 2 : 4, begin = 8 + lenBytes;
+  if (b.size() < begin) throw bad("truncated header");
+  size_t len = 0;
+  for (size_t i = 0; i < lenBytes; ++i) len |= static_cast<size_t>(static_cast<uint8_t>(b[8 + i])) << (8 * i);
+  if (b.size() - begin < len) throw bad("truncated header");
+  const std::string header = b.substr(begin, len);
+  if (header.find("'descr': '<f4'") == std::string::npos || header.find("'fortran_order': False") == std::string::npos)
+    throw bad("only little-endian float32 C-order arrays are read");
+  const size_t open = header.find("'shape': (");
+  const size_t close = open == std::string::npos ? std::string::npos : header.find(')', open);
+  if (close == std::string::npos) throw bad("no shape in the header");
+  // "(H, W, 3)", "(n,)" or "()": integers separated by commas, each at most 2^31 - 1, and a size
+  // (their product times 4 bytes) that does not overflow.
   shape.clear();
-  std::string dims = header.substr(open + 10, close - open - 10);
-  std::replace(dims.begin(), dims.end(), ',', ' ');
-  std::istringstream ds(dims);
-  size_t d, count = 1;
-  while (ds >> d) shape.push_back(d), count *= d;
-  if (b.size() != 10 + len + count * sizeof(float)) throw Error(path.string() + ": data size does not match the shape");
+  size_t count = 1;
+  const std::string dims = header.substr(open + 10, close - open - 10);
+  std::vector<std::string> pieces(1);
+  for (const char c : dims)
+    if (c == ',') pieces.emplace_back();
+    else if (c != ' ') pieces.back() += c;
+  if (pieces.size() > 1 && pieces.back().empty()) pieces.pop_back();  // "(n,)": the trailing comma
+  if (pieces.size() == 1 && pieces[0].empty()) pieces.clear();         // "()": a scalar
+  for (const std::string& token : pieces) {
+    if (token.empty() || token.size() > 10 || token.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoull(token) > 0x7fffffffULL)
+      throw bad("bad dimension '" + token + "' in the shape (" + dims + "): a non-negative integer below 2^31 is needed");
+    const size_t d = std::stoull(token);
+    if (d != 0 && count > SIZE_MAX / sizeof(float) / d) throw bad("the shape (" + dims + ") overflows");
+    count *= d, shape.push_back(d);
+  }
+  if (b.size() - begin - len != count * sizeof(float))
+    throw bad(std::to_string(b.size() - begin - len) + " bytes of data, but the shape needs " +
+              std::to_string(count * sizeof(float)));
   std::vector<float> out(count);
-  std::memcpy(out.data(), b.data() + 10 + len, count * sizeof(float));
+  if (count) std::memcpy(out.data(), b.data() + begin + len, count * sizeof(float));  // x86: little-endian
   return out;
+}
+
+std::vector<float> readNpy(const fs::path& path, std::vector<size_t>& shape) {
+  // A .npy of more than 4 GiB is not a normal map of any camera.
+  return parseNpy(paths::readRegularFile(path, size_t{4} << 30), path.string(), shape);
 }
 
 void errorColour(double t, float rgb[3]) {

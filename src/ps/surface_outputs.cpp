@@ -32,23 +32,21 @@ void append(std::string& out, T v) {
 
 }  // namespace
 
-void writeDepthNpy(const std::filesystem::path& path, const Surface& s) {
-  writeNpy(path, s.z, {static_cast<size_t>(s.height), static_cast<size_t>(s.width)});
+std::string encodeDepthNpy(const Surface& s) {
+  return encodeNpy(s.z, {static_cast<size_t>(s.height), static_cast<size_t>(s.width)});
 }
 
-DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& s) {
+std::string encodeDepthPng16(const Surface& s, DepthPngScale& k) {
   const auto [lo, hi] = zRange(s);
-  DepthPngScale k;
   k.scale = hi > lo ? (hi - lo) / 65534.0 : 1.0;
   k.offset = lo - k.scale;  // value 1 is the lowest point, 0 is reserved for "outside"
   std::vector<float> v(s.z.size(), 0.0f);
   for (size_t p = 0; p < v.size(); ++p)
     if (!std::isnan(s.z[p])) v[p] = static_cast<float>((s.z[p] - k.offset) / k.scale / 65535.0);
-  writePng16(path, v.data(), s.width, s.height, 1);
-  return k;
+  return encodePng(v.data(), s.width, s.height, 1, 16);
 }
 
-void writeShadedDepthPng(const std::filesystem::path& path, const Surface& s, double yawDegrees) {
+std::string encodeShadedDepthPng(const Surface& s, double yawDegrees) {
   // The mesh's triangles (two per 2 x 2 block of surface pixels) turned about the vertical axis
   // through the surface's centroid, drawn by the orthographic camera with a depth buffer, each
   // lit by its own normal: what the depth says about the shape, not what the normals said.
@@ -102,7 +100,7 @@ void writeShadedDepthPng(const std::filesystem::path& path, const Surface& s, do
         triangle(pt[at(s, r, c)], pt[at(s, r + 1, c)], pt[at(s, r + 1, c + 1)]);
         triangle(pt[at(s, r, c)], pt[at(s, r + 1, c + 1)], pt[at(s, r, c + 1)]);
       }
-  writePng8(path, grey.data(), s.width, s.height, 1);
+  return encodePng(grey.data(), s.width, s.height, 1, 8);
 }
 
 Mesh buildMesh(const Surface& s, const std::vector<float>& normals, const std::vector<float>& albedo) {
@@ -146,10 +144,10 @@ Mesh buildMesh(const Surface& s, const std::vector<float>& normals, const std::v
   return m;
 }
 
-MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, const std::vector<float>& normals,
-                        const std::vector<float>& albedo) {
+std::string encodePlyMesh(const Surface& s, const std::vector<float>& normals, const std::vector<float>& albedo,
+                          MeshCounts& k) {
   const Mesh m = buildMesh(s, normals, albedo);
-  MeshCounts k{m.pixel.size(), m.faces.size() / 3};
+  k = {m.pixel.size(), m.faces.size() / 3};
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment clps: integrated surface, camera coordinates "
                     "(x right, y up, z toward the camera)\nelement vertex " + std::to_string(k.vertices) +
                     "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
@@ -167,14 +165,13 @@ MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& s, con
     append(out, static_cast<uint8_t>(3));
     for (int i = 0; i < 3; ++i) append(out, m.faces[3 * f + i]);
   }
-  writeFileAtomically(path, out);
-  return k;
+  return out;
 }
 
-nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& s, const IntegrationOptions& o,
-                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh,
-                                 double shadedYawDegrees) {
-  nlohmann::json j;
+SurfaceFiles encodeSurfaceFiles(const Surface& s, const IntegrationOptions& o, const std::vector<float>& normals,
+                                const std::vector<float>& albedo, bool withMesh, double shadedYawDegrees) {
+  SurfaceFiles out;
+  nlohmann::json& j = out.record;
   j["method"] = integrationMethodName(o.method);
   if (o.method == IntegrationMethod::Bilateral) j["k"] = o.k;
   if (s.camera.perspective())
@@ -190,16 +187,26 @@ nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surf
   j["seconds"] = s.seconds;
   const auto [lo, hi] = zRange(s);
   j["z_range"] = {lo, hi};
-  writeDepthNpy(folder / "depth.npy", s);
-  const DepthPngScale k = writeDepthPng16(folder / "depth16.png", s);
+  out.files.push_back({"depth.npy", encodeDepthNpy(s)});
+  DepthPngScale k;
+  out.files.push_back({"depth16.png", encodeDepthPng16(s, k)});
   j["depth16_png"] = {{"scale", k.scale}, {"offset", k.offset}, {"formula", "z = offset + scale * value; value 0: outside"}};
-  writeShadedDepthPng(folder / "depth_shaded.png", s, shadedYawDegrees);
+  out.files.push_back({"depth_shaded.png", encodeShadedDepthPng(s, shadedYawDegrees)});
   if (withMesh) {
-    const MeshCounts m = writePlyMesh(folder / "mesh.ply", s, normals, albedo);
+    MeshCounts m;
+    out.files.push_back({"mesh.ply", encodePlyMesh(s, normals, albedo, m)});
     j["mesh"] = {{"file", "mesh.ply"}, {"vertices", m.vertices}, {"faces", m.faces}, {"colours", !albedo.empty()}};
   }
-  writeFileAtomically(folder / "depth.json", j.dump(2) + "\n");
-  return j;
+  out.files.push_back({"depth.json", j.dump(2) + "\n"});
+  return out;
+}
+
+nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& s, const IntegrationOptions& o,
+                                 const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh,
+                                 double shadedYawDegrees) {
+  SurfaceFiles f = encodeSurfaceFiles(s, o, normals, albedo, withMesh, shadedYawDegrees);
+  writeOutputFiles(folder, f.files);
+  return f.record;
 }
 
 }  // namespace clps::ps

@@ -1,10 +1,13 @@
 // clps-integrate on real files: a normal map (.npy written here) of two components, one with a
 // hole, on a non-square image, integrated into depth.npy / depth16.png / mesh.ply, the mesh read
-// back by an independent Python reader; and its bad inputs (exit 2, nothing written).
+// back by an independent Python reader; components of one pixel; and its bad inputs and options
+// (exit 2 naming them, nothing written or replaced).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -114,4 +117,96 @@ TEST(ClpsIntegrate, BadInputsAreExitTwoAndWriteNothing) {
   expect2((tmp / "normals.npy").string() + " --integration fft", "unknown integration method 'fft'");
   expect2((tmp / "normals.npy").string() + " --principal 3,4", "--principal needs --focal");
   expect2((tmp / "normals.npy").string() + " --mask " + (tmp / "missing.png").string(), "missing.png");
+}
+
+// A mask whose components are single pixels has no 4-connected neighbours, so no equation: each
+// pixel is its own component at height 0 (before, the empty system was filled and segfaulted).
+TEST(ClpsIntegrate, ComponentsOfOnePixelIntegrateToZeroHeight) {
+  const fs::path tmp = clps::testing::freshTempDir("integrate-one-pixel");
+  std::vector<float> one(3 * kW * kH, 0.0f), isolated(3 * kW * kH, 0.0f);
+  one[3 * (20 * kW + 30) + 2] = 1;
+  int pixels = 0;
+  for (int r = 1; r < kH; r += 2)
+    for (int c = 1; c < kW; c += 2) isolated[3 * (r * kW + c) + 2] = 1, ++pixels;  // no two 4-connected
+  clps::testing::writeNpyF32(tmp / "one.npy", {kH, kW, 3}, one);
+  clps::testing::writeNpyF32(tmp / "isolated.npy", {kH, kW, 3}, isolated);
+  for (const auto& [name, count] : {std::pair<std::string, int>{"one", 1}, {"isolated", pixels}}) {
+    for (const std::string method : {"poisson", "bilateral"}) {
+      SCOPED_TRACE(name + " " + method);
+      const fs::path out = tmp / (name + "-" + method);
+      const auto r = runTool("clps-integrate", (tmp / (name + ".npy")).string() + " -o " + out.string() + " --integration " + method);
+      ASSERT_EQ(r.exitCode, 0) << r.output;
+      const auto j = nlohmann::json::parse(clps::testing::readFile(out / "depth.json"));
+      EXPECT_EQ(j["components"], count);
+      EXPECT_EQ(j["mesh"]["vertices"], count);
+      EXPECT_EQ(j["mesh"]["faces"], 0);
+      std::vector<size_t> shape;
+      int finite = 0;
+      for (const float z : clps::testing::readNpyF32(out / "depth.npy", shape))
+        if (!std::isnan(z)) {
+          EXPECT_EQ(z, 0.0f);
+          ++finite;
+        }
+      EXPECT_EQ(finite, count);
+    }
+  }
+}
+
+// Hostile inputs and options: each exit 2 naming the file or option, quickly (a FIFO is not
+// opened), nothing written; upper-case extensions read as their lower-case selves.
+TEST(ClpsIntegrate, HostileFilesAndOptionsAreExitTwoNamingThem) {
+  const fs::path tmp = clps::testing::freshTempDir("integrate-hostile");
+  const Field f = makeField();
+  clps::testing::writeNpyF32(tmp / "normals.npy", {kH, kW, 3}, f.normals);
+  auto expect2 = [&](const std::string& args, const std::string& what) {
+    SCOPED_TRACE(args);
+    const auto r = runTool("clps-integrate", args, "timeout 60 ");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(tmp / "out"));
+  };
+  const std::string normals = (tmp / "normals.npy").string(), o = " -o " + (tmp / "out").string();
+  expect2(normals + " -o ''", "empty path");
+  ASSERT_EQ(mkfifo((tmp / "fifo.npy").c_str(), 0600), 0);
+  expect2((tmp / "fifo.npy").string() + o, "fifo.npy: cannot read (a FIFO)");
+  expect2(normals + o + " --focal 100 --principal inf,0", "--principal: must be a finite number, got inf");
+  expect2(normals + o + " --shaded-yaw nan", "--shaded-yaw: must be a finite number, got nan");
+  expect2(normals + o + " --focal nan", "--focal: must be a positive number, got nan");
+  expect2(normals + o + " --focal 0", "--focal: must be a positive number, got 0");
+  expect2(normals + o + " --bilateral-k -1", "--bilateral-k: must be a positive number, got -1");
+  // A header whose shape overflows the size (2^62 rows): refused from the header, naming the file.
+  {
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (4611686018427387904, 4, 3), }";
+    header.append(64 - (10 + header.size() + 1) % 64, ' ');
+    header += '\n';
+    std::ofstream(tmp / "huge.npy", std::ios::binary)
+        << std::string("\x93NUMPY\x01\x00", 8) << static_cast<char>(header.size() & 0xff) << static_cast<char>(header.size() >> 8)
+        << header << std::string(48, '\0');
+  }
+  expect2((tmp / "huge.npy").string() + o, "huge.npy: bad dimension '4611686018427387904'");
+  // Upper-case extensions: a .NPY is a .npy (it was decoded as a picture).
+  fs::copy_file(tmp / "normals.npy", tmp / "upper.NPY");
+  const auto r = runTool("clps-integrate", (tmp / "upper.NPY").string() + " -o " + (tmp / "upper").string());
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(tmp / "upper" / "mesh.ply"));
+}
+
+// The outputs are written in one step: when one cannot be (mesh.ply is a folder), the earlier
+// run's files are left as they were, not a mix of the two runs.
+TEST(ClpsIntegrate, AnOutputThatCannotBeWrittenLeavesTheFolderAsItWas) {
+  const fs::path tmp = clps::testing::freshTempDir("integrate-atomic");
+  const Field f = makeField();
+  clps::testing::writeNpyF32(tmp / "normals.npy", {kH, kW, 3}, f.normals);
+  const fs::path out = tmp / "out";
+  ASSERT_EQ(runTool("clps-integrate", (tmp / "normals.npy").string() + " -o " + out.string() + " --integration poisson").exitCode, 0);
+  fs::remove(out / "mesh.ply");
+  fs::create_directory(out / "mesh.ply");
+  const std::string depth = clps::testing::readFile(out / "depth.npy"), record = clps::testing::readFile(out / "depth.json");
+  const auto r = runTool("clps-integrate", (tmp / "normals.npy").string() + " -o " + out.string() + " --integration bilateral");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.err.find("mesh.ply: is a folder"), std::string::npos) << r.err;
+  EXPECT_EQ(clps::testing::readFile(out / "depth.npy"), depth);
+  EXPECT_EQ(clps::testing::readFile(out / "depth.json"), record);
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().filename().string().rfind(".tmp-", 0), 0u) << e.path();
 }

@@ -25,7 +25,12 @@ void writeNormalPng(const std::filesystem::path& path, const std::vector<float>&
 // NumPy .npy, little-endian float32, C order, the given shape (e.g. {height, width, 3}).
 std::string encodeNpy(const std::vector<float>& data, const std::vector<size_t>& shape);
 void writeNpy(const std::filesystem::path& path, const std::vector<float>& data, const std::vector<size_t>& shape);
-// Reads what writeNpy writes (tests, tools); throws clps::Error for anything else.
+// The array of a .npy file's bytes: format version 1, 2 or 3, little-endian float32 ('<f4'), C
+// order, any number of dimensions; the data must be exactly what the shape says. Anything else (a
+// bad header, a shape whose size overflows, a short or long payload) throws InputError naming
+// `fileName`. From memory, so that it can be fuzzed (tests/fuzz/fuzz_npy.cpp).
+std::vector<float> parseNpy(const std::string& bytes, const std::string& fileName, std::vector<size_t>& shape);
+// parseNpy of a regular file (a FIFO or a folder is refused before it is read, as every input).
 std::vector<float> readNpy(const std::filesystem::path& path, std::vector<size_t>& shape);
 
 // Angular-error picture: errors in degrees ([height][width], negative = not evaluated, drawn dark

@@ -1,4 +1,5 @@
-// Files of an integrated surface (docs/integration.md, "Outputs"), each written atomically:
+// Files of an integrated surface (docs/integration.md, "Outputs"), built in memory and written in
+// one step with a tool's other outputs (writeOutputFiles):
 //   depth.npy          float32 [H][W], camera z (toward the camera), NaN outside the surface
 //   depth16.png        16-bit grey: 0 outside, value v in [1, 65535] inside with z = offset + scale v
 //   depth_shaded.png   8-bit grey: the mesh drawn with a depth buffer, lit from the upper left by its
@@ -13,22 +14,25 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "clps/ps/integration.hpp"
+#include "clps/util/atomic_file.hpp"
 
 namespace clps::ps {
 
-void writeDepthNpy(const std::filesystem::path& path, const Surface& surface);
+// The bytes of each file.
+std::string encodeDepthNpy(const Surface& surface);
 
 struct DepthPngScale {
   double scale = 1, offset = 0;  // z = offset + scale * value
 };
-DepthPngScale writeDepthPng16(const std::filesystem::path& path, const Surface& surface);
+std::string encodeDepthPng16(const Surface& surface, DepthPngScale& scale);
 
 // yawDegrees: the view turned about the vertical axis (0: the camera's own view; 60: from the
 // right of the object).
-void writeShadedDepthPng(const std::filesystem::path& path, const Surface& surface, double yawDegrees = 0);
+std::string encodeShadedDepthPng(const Surface& surface, double yawDegrees = 0);
 
 // The mesh of a surface: a vertex per surface pixel (row-major), two triangles per 2 x 2 block of
 // surface pixels, counter-clockwise as the camera sees them (what mesh.ply holds).
@@ -47,12 +51,19 @@ struct MeshCounts {
 };
 // normals [H][W][3] (the vertex normals); albedo [H][W] grey (vertex colours: 255 at the 99th
 // percentile of the surface's albedo) or empty (no colours).
-MeshCounts writePlyMesh(const std::filesystem::path& path, const Surface& surface, const std::vector<float>& normals,
-                        const std::vector<float>& albedo = {});
+std::string encodePlyMesh(const Surface& surface, const std::vector<float>& normals, const std::vector<float>& albedo,
+                          MeshCounts& counts);
 
-// The tools' outputs of a surface in `folder` (which exists): depth.npy, depth16.png,
-// depth_shaded.png, mesh.ply when `withMesh`, and depth.json (method, camera, components,
-// iterations, time, the PNG's scale and offset, the mesh's counts), which is also returned.
+// The tools' outputs of a surface: depth.npy, depth16.png, depth_shaded.png, mesh.ply when
+// `withMesh`, and depth.json (method, camera, components, iterations, time, the PNG's scale and
+// offset, the mesh's counts), whose content is also `record`.
+struct SurfaceFiles {
+  std::vector<OutputFile> files;
+  nlohmann::json record;
+};
+SurfaceFiles encodeSurfaceFiles(const Surface& surface, const IntegrationOptions& options, const std::vector<float>& normals,
+                                const std::vector<float>& albedo, bool withMesh, double shadedYawDegrees = 0);
+// encodeSurfaceFiles written into `folder` in one step (writeOutputFiles); returns the record.
 nlohmann::json writeSurfaceFiles(const std::filesystem::path& folder, const Surface& surface, const IntegrationOptions& options,
                                  const std::vector<float>& normals, const std::vector<float>& albedo, bool withMesh,
                                  double shadedYawDegrees = 0);
