@@ -367,8 +367,13 @@ bool isObjectFolder(const fs::path& folder) { return hasDiligentLists(folder) ||
 
 Layout detectLayout(const fs::path& folder) {
   if (!paths::isFolder(folder)) throw InputError(folder.string() + ": not a folder");
+  const bool generic = hasGenericList(folder);
+  if (generic && paths::exists(folder / "light_directions.txt"))
+    throw InputError(folder.string() + ": holds both lights.txt (the generic layout) and light_directions.txt (DiLiGenT's), "
+                     "so which lights belong to the images is unclear; remove one of them");
+  // A filenames.txt beside lights.txt only gives clps-calibrate the images' order.
+  if (generic) return Layout::Generic;
   if (hasDiligentLists(folder)) return Layout::Diligent;
-  if (hasGenericList(folder)) return Layout::Generic;
   throw InputError(folder.string() +
                    ": neither a DiLiGenT folder (filenames.txt, light_directions.txt, light_intensities.txt) nor the "
                    "generic layout (lights.txt); see docs/inputs.md");

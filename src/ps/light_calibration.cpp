@@ -1,17 +1,18 @@
 #include "clps/ps/light_calibration.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
-#include "clps/util/atomic_file.hpp"
+#include "clps/util/paths.hpp"
 
 namespace clps::ps {
 namespace fs = std::filesystem;
 
 namespace {
+
+constexpr double kMinMatteIntensity = 0.5 / 255;
 
 using V3 = std::array<double, 3>;
 double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -120,7 +121,7 @@ CalibrationSphere sphereOf(const fs::path& folder, const fs::path& maskFile, con
                            const Camera& camera, std::string& maskSource) {
   const int w = images.front().width, h = images.front().height;
   fs::path m = maskFile;
-  if (m.empty() && fs::exists(folder / "mask.png")) m = folder / "mask.png";
+  if (m.empty() && paths::exists(folder / "mask.png")) m = folder / "mask.png";
   if (!m.empty()) {
     maskSource = m.string();
     return fitCalibrationSphere(readMask(m, w, h), w, h, camera, maskSource);
@@ -132,23 +133,18 @@ CalibrationSphere sphereOf(const fs::path& folder, const fs::path& maskFile, con
 }  // namespace
 
 std::vector<std::string> listImageFolder(const fs::path& folder) {
-  if (!fs::is_directory(folder)) throw InputError(folder.string() + ": not a folder");
-  if (fs::exists(folder / "filenames.txt")) {
-    std::ifstream in(folder / "filenames.txt");
-    std::ostringstream s;
-    s << in.rdbuf();
-    return parseFileList(s.str(), (folder / "filenames.txt").string());
-  }
+  if (!paths::isFolder(folder)) throw InputError(folder.string() + ": not a folder");
+  if (paths::exists(folder / "filenames.txt"))
+    return parseFileList(readTextFile(folder / "filenames.txt"), (folder / "filenames.txt").string());
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (!e.is_regular_file()) continue;
-    std::string ext = e.path().extension().string(), name = e.path().filename().string();
+  for (const fs::path& p : paths::listFolder(folder)) {
+    if (!paths::readProblem(p).empty()) continue;  // folders, FIFOs, devices: not images
+    std::string ext = p.extension().string(), name = p.filename().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
     static const char* kImages[] = {".png", ".tif", ".tiff", ".exr", ".pgm", ".ppm", ".jpg", ".jpeg"};
     if (std::find(std::begin(kImages), std::end(kImages), ext) == std::end(kImages) || name.rfind("mask", 0) == 0) continue;
     names.push_back(name);
   }
-  std::sort(names.begin(), names.end());
   if (names.empty()) throw InputError(folder.string() + ": no images (.png, .tif, .exr, .pgm, .jpg; mask* excluded)");
   return names;
 }
@@ -376,6 +372,12 @@ LightCalibration calibrateLights(const CalibrationInput& in) {
     throw InputError(in.matteFolder.string() + ": " + std::to_string(matteNames.size()) + " images, but " +
                      in.chromeFolder.string() + " has " + std::to_string(chromeNames.size()) + " (one per light in both)");
   const auto matte = readImages(in.matteFolder, matteNames);
+  // Both spheres are seen by the same camera: another size is another camera, or a crop.
+  if (matte.front().width != chrome.front().width || matte.front().height != chrome.front().height)
+    throw InputError((in.matteFolder / matteNames.front()).string() + ": " + std::to_string(matte.front().width) + " x " +
+                     std::to_string(matte.front().height) + ", but the chrome image " +
+                     (in.chromeFolder / chromeNames.front()).string() + " is " + std::to_string(chrome.front().width) +
+                     " x " + std::to_string(chrome.front().height) + " (both spheres must be taken by the same camera)");
   std::string matteMask;
   cal.matte = sphereOf(in.matteFolder, in.matteMask, matte, in.camera, matteMask);
   const int w = matte.front().width, h = matte.front().height;
@@ -405,6 +407,13 @@ LightCalibration calibrateLights(const CalibrationInput& in) {
         throw InputError((in.matteFolder / matteNames[j]).string() + ": only " + std::to_string(used[ch]) +
                          " lit, unsaturated pixels on the matte sphere (20 needed): underexposed sphere or the light behind it?");
       L.intensity[ch] = num[ch] / den[ch];
+      // A black channel would make lights.txt's intensity 0 (or, all black, NaN after scaling):
+      // every image divided by it. Half an 8-bit level on the lit side is the least estimated.
+      if (!(L.intensity[ch] >= kMinMatteIntensity))
+        throw InputError((in.matteFolder / matteNames[j]).string() + ": the matte sphere is black in the " +
+                         (im.channels == 3 ? std::string("RGB").substr(ch, 1) + " channel" : std::string("image")) +
+                         " (intensity " + fmt(L.intensity[ch], 5) + " of full scale, at least " + fmt(kMinMatteIntensity, 5) +
+                         " needed): the light is off or the image underexposed, so its intensity cannot be estimated");
       for (const auto& [p, n] : px) {
         const double cosine = dot(n, L.direction), value = im.data[p * im.channels + src];
         if (cosine < 0.1 || value >= 0.998) continue;
@@ -424,19 +433,27 @@ LightCalibration calibrateLights(const CalibrationInput& in) {
   return cal;
 }
 
-void writeGenericLights(const fs::path& path, const LightCalibration& cal, const std::vector<std::string>& names) {
+std::string genericLightsText(const LightCalibration& cal, const std::vector<std::string>& names, const std::string& fileName) {
   if (names.size() != cal.lights.size())
-    throw InputError(path.string() + ": " + std::to_string(names.size()) + " image names for " + std::to_string(cal.lights.size()) + " lights");
+    throw InputError(fileName + ": " + std::to_string(names.size()) + " image names for " + std::to_string(cal.lights.size()) + " lights");
+  // lights.txt separates its fields by white space and skips lines starting with '#': a name
+  // that holds either would not read back as written.
+  for (const auto& n : names)
+    if (n.empty() || n[0] == '#' ||
+        std::any_of(n.begin(), n.end(), [](unsigned char c) { return std::isspace(c) || c < 0x20 || c == 0x7f; }))
+      throw InputError(fileName + ": the image name '" + n +
+                       "' holds white space, a control character or a leading '#', which the lights file cannot hold; "
+                       "rename the image");
   std::string out = "# clps-calibrate: <image> <lx> <ly> <lz> <r> <g> <b> (docs/inputs.md; directions from the mirror sphere";
   out += cal.hasMatte ? ", intensities from the matte sphere, mean 1)\n" : ", intensities 1: no matte sphere given)\n";
-  char line[512];
+  char line[256];
   for (size_t j = 0; j < names.size(); ++j) {
     const auto& L = cal.lights[j];
-    std::snprintf(line, sizeof line, "%s %.6f %.6f %.6f %.6f %.6f %.6f\n", names[j].c_str(), L.direction[0], L.direction[1],
-                  L.direction[2], L.intensity[0], L.intensity[1], L.intensity[2]);
-    out += line;
+    std::snprintf(line, sizeof line, " %.6f %.6f %.6f %.6f %.6f %.6f\n", L.direction[0], L.direction[1], L.direction[2],
+                  L.intensity[0], L.intensity[1], L.intensity[2]);
+    out += names[j] + line;  // a name of any length (a fixed buffer would cut it)
   }
-  writeFileAtomically(path, out);
+  return out;
 }
 
 nlohmann::json calibrationJson(const LightCalibration& cal) {

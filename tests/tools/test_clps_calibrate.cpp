@@ -1,12 +1,16 @@
 // clps-calibrate on real files: a capture rendered by clps-render (mirror and matte spheres under
 // known lights, orthographic and through a pinhole) recovered within 0.5 degrees and 2 %, and the
-// bad images of issue 19 (no highlight, several, on the outline, too large, counts that differ):
-// exit 2, the image named, nothing written.
+// bad images (no highlight, several, on the outline, too large, counts that differ, a black or
+// other-sized matte image), bad paths and options: exit 2, the image, path or option named,
+// nothing written.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "support/files.hpp"
@@ -177,4 +181,123 @@ TEST(ClpsCalibrate, BadImagesAreErrorsNamingTheImageAndNothingIsWritten) {
   }
   // Usage: neither --object nor -o.
   EXPECT_EQ(runTool("clps-calibrate", (tmp / "good").string()).exitCode, 2);
+}
+
+namespace {
+
+// The good pair of mirror-sphere images (two lights) with their mask, in `dir`.
+fs::path writeGoodChrome(const fs::path& dir, const std::string& first = "a.pgm", const std::string& second = "b.pgm") {
+  fs::create_directories(dir);
+  writeSphere(dir / first, {{36, 28, 2.5, 1.0}});
+  writeSphere(dir / second, {{30.5, 35, 2.5, 1.0}});
+  writeDiscMask(dir / "mask.pgm", 25.5);
+  return dir;
+}
+std::string chromeArgs(const fs::path& dir) { return dir.string() + " --chrome-mask " + (dir / "mask.pgm").string(); }
+
+void expectBadInput(const clps::testing::ToolResult& r, const std::string& what) {
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.err.find(what), std::string::npos) << "expected \"" << what << "\" in:\n" << r.err;
+  EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("not in range"), std::string::npos) << "CLI11's wording, not the tool's: " << r.err;
+}
+
+}  // namespace
+
+// Paths and options a user can get wrong: each exit 2 naming the path or option, quickly (a FIFO
+// is not opened), nothing written, an existing output folder left as it was.
+TEST(ClpsCalibrate, HostilePathsAndOptionsAreExitTwoAndWriteNothing) {
+  const fs::path tmp = clps::testing::freshTempDir("calibrate-hostile");
+  const fs::path chrome = writeGoodChrome(tmp / "chrome");
+  const std::string args = chromeArgs(chrome), o = " -o " + (tmp / "out").string();
+  auto calibrate = [](const std::string& a) { return runTool("clps-calibrate", a, "timeout 60 "); };
+  std::ofstream(tmp / "file") << "x";
+  expectBadInput(calibrate(args + " -o " + (tmp / "file" / "sub").string()), "file/sub");
+  fs::create_symlink(tmp / "loop", tmp / "loop");
+  expectBadInput(calibrate((tmp / "loop").string() + o), "loop");
+  expectBadInput(calibrate(args + o + " --focal nan"), "--focal: must be a positive number, got nan");
+  expectBadInput(calibrate(args + o + " --focal 0"), "--focal: must be a positive number, got 0");
+  expectBadInput(calibrate(args + o + " --focal 100 --principal inf,0"), "--principal: must be a finite number, got inf");
+  {
+    const fs::path fifo = writeGoodChrome(tmp / "fifo");
+    ASSERT_EQ(mkfifo((fifo / "filenames.txt").c_str(), 0600), 0);
+    expectBadInput(calibrate(chromeArgs(fifo) + o), "filenames.txt: cannot read (a FIFO)");
+  }
+  EXPECT_FALSE(fs::exists(tmp / "out"));
+
+  // calibration.json cannot be written (a folder of that name): lights.txt is not written either.
+  fs::create_directories(tmp / "blocked" / "calibration.json");
+  expectBadInput(calibrate(args + " -o " + (tmp / "blocked").string()), "calibration.json: is a folder");
+  EXPECT_FALSE(fs::exists(tmp / "blocked" / "lights.txt"));
+
+  // An object folder in DiLiGenT's layout: a lights.txt beside its light_directions.txt would leave
+  // clps-infer two sets of lights.
+  const fs::path diligent = tmp / "diligent";
+  fs::create_directories(diligent);
+  std::ofstream(diligent / "light_directions.txt") << "0 0 1\n0 0 1\n";
+  writeSphere(diligent / "x.pgm", {});
+  writeSphere(diligent / "y.pgm", {});
+  expectBadInput(calibrate(args + " --object " + diligent.string()), "light_directions.txt: the folder holds DiLiGenT's light files");
+  EXPECT_FALSE(fs::exists(diligent / "lights.txt"));
+}
+
+// Image names are bytes: names that are not UTF-8 are written to lights.txt as they are (and
+// calibration.json, JSON, gets U+FFFD for the bad bytes); names lights.txt cannot hold (white
+// space) are refused before anything is written.
+TEST(ClpsCalibrate, NamesThatAreNotUtf8AreWrittenAndNamesWithSpacesRefused) {
+  const fs::path tmp = clps::testing::freshTempDir("calibrate-names");
+  const fs::path chrome = writeGoodChrome(tmp / "chrome", "a\xff.pgm", "b.pgm");
+  const auto r = runTool("clps-calibrate", "'" + chrome.string() + "' --chrome-mask " + (chrome / "mask.pgm").string() + " -o " +
+                                               (tmp / "out").string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto lights = readLightsFile(tmp / "out" / "lights.txt");
+  ASSERT_EQ(lights.names.size(), 2u);
+  EXPECT_EQ(lights.names[0], "../chrome/a\xff.pgm");
+  const auto j = nlohmann::json::parse(clps::testing::readFile(tmp / "out" / "calibration.json"));
+  EXPECT_EQ(j["lights"][0]["chrome_image"], "a\xEF\xBF\xBD.pgm");
+
+  const fs::path spaced = writeGoodChrome(tmp / "spaced", "a b.pgm", "c.pgm");
+  const auto s = runTool("clps-calibrate", "'" + spaced.string() + "' --chrome-mask " + (spaced / "mask.pgm").string() + " -o " +
+                                               (tmp / "out2").string());
+  expectBadInput(s, "the image name '../spaced/a b.pgm' holds white space");
+  EXPECT_FALSE(fs::exists(tmp / "out2"));
+}
+
+// A light whose intensity the matte sphere cannot give (its image black: the light off) is an
+// error naming the image (it was written as intensity 0, or NaN for all), and matte images of
+// another size than the chrome ones are refused, as docs/capture.md says.
+TEST(ClpsCalibrate, ABlackOrOtherSizedMatteImageIsAnErrorNamingIt) {
+  const fs::path tmp = clps::testing::freshTempDir("calibrate-matte");
+  const fs::path chrome = writeGoodChrome(tmp / "chrome");
+  auto lit = [](const fs::path& p, double value) {
+    std::vector<double> v(64 * 64, 0.0);
+    for (int r = 0; r < 64; ++r)
+      for (int c = 0; c < 64; ++c)
+        if (std::hypot(c - 32, r - 32) <= 25) v[r * 64 + c] = value;
+    clps::testing::writePgm16(p, 64, 64, v);
+  };
+  for (const auto& [name, first, second] :
+       {std::tuple<std::string, double, double>{"one-black", 0.5, 0.0}, {"all-black", 0.0, 0.0}, {"lit", 0.5, 0.4}}) {
+    SCOPED_TRACE(name);
+    const fs::path matte = tmp / name;
+    fs::create_directories(matte);
+    lit(matte / "a.pgm", first);
+    lit(matte / "b.pgm", second);
+    const fs::path out = tmp / ("out-" + name);
+    const auto r = runTool("clps-calibrate", chromeArgs(chrome) + " --matte " + matte.string() + " --matte-mask " +
+                                                 (chrome / "mask.pgm").string() + " -o " + out.string());
+    if (name == "lit") {
+      EXPECT_EQ(r.exitCode, 0) << r.output;
+      continue;
+    }
+    const std::string named = (matte / (name == "one-black" ? "b.pgm" : "a.pgm")).string();
+    expectBadInput(r, named + ": the matte sphere is black");
+    EXPECT_FALSE(fs::exists(out));
+  }
+  const fs::path small = tmp / "small";
+  fs::create_directories(small);
+  for (const char* f : {"a.pgm", "b.pgm"}) clps::testing::writePgm16(small / f, 48, 48, std::vector<double>(48 * 48, 0.5));
+  expectBadInput(runTool("clps-calibrate", chromeArgs(chrome) + " --matte " + small.string() + " -o " + (tmp / "o").string()),
+                 (small / "a.pgm").string() + ": 48 x 48, but the chrome image " + (chrome / "a.pgm").string() + " is 64 x 64");
+  EXPECT_FALSE(fs::exists(tmp / "o"));
 }

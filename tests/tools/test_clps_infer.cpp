@@ -173,3 +173,59 @@ TEST(ClpsInfer, NonUnitLightIsNormalisedWithAWarning) {
   EXPECT_NE(r.err.find("lights.txt:1: warning"), std::string::npos) << r.output;
   fs::remove_all(tmp);
 }
+
+// Integration of a mask of one pixel (no 4-connected neighbour, no equation): a depth of 0 and a
+// mesh of one vertex (it segfaulted).
+TEST(ClpsInfer, DepthAndMeshOfAOnePixelMask) {
+  const fs::path tmp = tempDir("one-pixel");
+  const fs::path in = writeSphere(tmp / "sphere");
+  std::vector<double> mask(kW * kH, 0.0);
+  mask[(kH / 2) * kW + kW / 2] = 1;
+  writePgm16(tmp / "mask.pgm", kW, kH, mask);
+  fs::remove(in / "mask.png");
+  fs::copy_file(tmp / "mask.pgm", in / "mask.png");  // OpenCV reads the PGM by its content
+  const auto r = runTool("clps-infer", in.string() + " -o " + (tmp / "out").string() + " --depth --mesh");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto j = nlohmann::json::parse(readFile(tmp / "out" / "depth.json"));
+  EXPECT_EQ(j["pixels"], 1);
+  EXPECT_EQ(j["mesh"]["vertices"], 1);
+  EXPECT_EQ(j["mesh"]["faces"], 0);
+  fs::remove_all(tmp);
+}
+
+// A generic-layout object with a filenames.txt (the order clps-calibrate --object gives its
+// lights.txt) is read with lights.txt's lights; it was read as a DiLiGenT folder, which it is
+// not. A folder with both layouts' light files is refused, naming both.
+TEST(ClpsInfer, AGenericObjectWithFilenamesTxtIsReadWithItsLightsFile) {
+  const fs::path tmp = tempDir("calibrated");
+  const fs::path in = writeSphere(tmp / "sphere");
+  std::string names;
+  for (const auto& n : clps::testing::readLightsFile(in / "lights.txt").names) names += n + "\n";
+  std::ofstream(in / "filenames.txt") << names;
+  const auto r = runTool("clps-infer", in.string() + " -o " + (tmp / "out").string());
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(tmp / "out" / "normal.npy"));
+  std::ofstream(in / "light_directions.txt") << "0 0 1\n";
+  const auto both = runTool("clps-infer", in.string() + " -o " + (tmp / "out2").string());
+  EXPECT_EQ(both.exitCode, 2) << both.output;
+  EXPECT_NE(both.err.find("holds both lights.txt (the generic layout) and light_directions.txt"), std::string::npos) << both.err;
+  EXPECT_FALSE(fs::exists(tmp / "out2"));
+  fs::remove_all(tmp);
+}
+
+// --depth --mesh: every output is written in one step with the normals. When one cannot be
+// (mesh.ply is a folder), the earlier run's normals and depth stay as they were.
+TEST(ClpsInfer, AnOutputThatCannotBeWrittenLeavesTheEarlierRunsFiles) {
+  const fs::path tmp = tempDir("atomic");
+  const fs::path in = writeSphere(tmp / "sphere"), out = tmp / "out";
+  ASSERT_EQ(runTool("clps-infer", in.string() + " -o " + out.string() + " --depth --mesh").exitCode, 0);
+  const std::string normals = readFile(out / "normal.npy"), depth = readFile(out / "depth.npy");
+  fs::remove(out / "mesh.ply");
+  fs::create_directory(out / "mesh.ply");
+  const auto r = runTool("clps-infer", in.string() + " -o " + out.string() + " --depth --mesh -m robust --integration poisson");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.err.find("mesh.ply: is a folder"), std::string::npos) << r.err;
+  EXPECT_EQ(readFile(out / "normal.npy"), normals);
+  EXPECT_EQ(readFile(out / "depth.npy"), depth);
+  fs::remove_all(tmp);
+}

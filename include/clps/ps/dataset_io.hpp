@@ -100,8 +100,9 @@ struct LoadOptions {
 };
 
 enum class Layout { Diligent, Generic };
-// Diligent when the folder has filenames.txt or light_directions.txt, Generic when it has
-// lights.txt; otherwise InputError listing what was looked for.
+// Generic when the folder has lights.txt (a filenames.txt beside it only orders the images for
+// clps-calibrate), else Diligent when it has filenames.txt or light_directions.txt; InputError
+// when it has both lights.txt and light_directions.txt, or neither layout's files.
 Layout detectLayout(const std::filesystem::path& folder);
 // Whether `folder` holds an object in either layout (detectLayout would succeed).
 bool isObjectFolder(const std::filesystem::path& folder);

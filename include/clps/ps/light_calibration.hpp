@@ -19,7 +19,9 @@
 // light's disc is its centre; the image centroid would be biased by the sphere's curvature.)
 // Intensities: matte pixels with n . v >= 0.3 and n . l_j >= 0.1 that are not saturated, per
 // channel: e_jc = sum I n.l / sum (n.l)^2 (Lambertian with a uniform grey albedo), then scaled so
-// that the mean over the lights and channels is 1.
+// that the mean over the lights and channels is 1. An e_jc below half an 8-bit level (a black
+// matte image or channel) is an error naming the image: its light's intensity cannot be estimated.
+// The matte images must have the chrome images' size (the same camera).
 #pragma once
 
 #include <array>
@@ -34,8 +36,9 @@
 namespace clps::ps {
 
 // The images of a calibration (or object) folder in light order: the names in filenames.txt when
-// present, else every .png/.tif/.tiff/.exr/.pgm/.ppm/.jpg file sorted by name, except names starting
-// with "mask". Throws InputError when there is none.
+// present (a regular file, as every input), else every regular .png/.tif/.tiff/.exr/.pgm/.ppm/.jpg
+// file (extensions in any case) sorted by name, except names starting with "mask". Throws
+// clps::Error naming the folder or file when there is none or it cannot be read.
 std::vector<std::string> listImageFolder(const std::filesystem::path& folder);
 
 // The sphere of a calibration target in the image.
@@ -93,10 +96,12 @@ struct CalibrationInput {
 };
 LightCalibration calibrateLights(const CalibrationInput& input);
 
-// The generic layout's lights file (docs/inputs.md): one "<name> lx ly lz r g b" line per light,
-// `names` in light order (relative to the file's folder). Written atomically.
-void writeGenericLights(const std::filesystem::path& path, const LightCalibration& calibration,
-                        const std::vector<std::string>& names);
+// The text of the generic layout's lights file (docs/inputs.md): one "<name> lx ly lz r g b" line
+// per light, `names` in light order (relative to the file's folder). Throws InputError naming
+// `fileName` for another number of names or a name the file cannot hold (white space, a control
+// character, a leading '#').
+std::string genericLightsText(const LightCalibration& calibration, const std::vector<std::string>& names,
+                              const std::string& fileName);
 nlohmann::json calibrationJson(const LightCalibration& calibration);
 
 }  // namespace clps::ps
