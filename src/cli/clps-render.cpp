@@ -251,18 +251,23 @@ int main(int argc, char** argv) {
   CLI::App* cap = app.add_subcommand("capture", "render an own capture: object/, chrome/, matte/ images without light files, truth/");
   cap->add_option("out", co.scene.out, "output folder (must not exist)")->required();
   cap->add_option("--seed", co.scene.seed, "seed (materials, lights, intensities)");
-  cap->add_option("--size", co.scene.size, "image side in pixels (default 256)");
+  cap->add_option("--size", co.scene.size, "image side in pixels (default 256)")->check(clps::cli::integerIn(8, kMaxSize));
   cap->add_option("--shape", co.scene.shape, "sphere | turtle | bowl | random (default turtle)");
   cap->add_option("--material", co.scene.material, "the object's material family (default diffuse)");
   cap->add_option("--lights", co.scene.lights, "number of lights (default 24)");
-  cap->add_option("--cap", co.scene.cap, "lights spread uniformly within this angle of the view axis (degrees, default 50)");
-  cap->add_option("--min-intensity", co.scene.minIntensity, "per-light intensities drawn in [min, max] (default 0.5..1.5)");
-  cap->add_option("--max-intensity", co.scene.maxIntensity, "");
+  cap->add_option("--cap", co.scene.cap, "lights spread uniformly within this angle of the view axis (degrees, default 50)")
+      ->check(clps::cli::numberIn(0, 90, true));
+  cap->add_option("--min-intensity", co.scene.minIntensity, "per-light intensities drawn in [min, max] (default 0.5..1.5)")
+      ->check(clps::cli::positiveNumber());
+  cap->add_option("--max-intensity", co.scene.maxIntensity, "")->check(clps::cli::positiveNumber());
   cap->add_flag("--colour", co.scene.colour, "RGB materials and light colours");
-  cap->add_option("--focal", co.focal, "render the spheres through a pinhole of this focal length (pixels; the object stays orthographic)");
-  cap->add_option("--sphere-radius", co.sphereRadius, "the spheres' radius in pixels (default 0.4 x size)");
-  cap->add_option("--light-radius", co.lightRadius, "angular radius of each light seen in the mirror (degrees, default 2.5)");
-  cap->add_option("--threads", co.scene.threads, "render threads (default: all cores)");
+  cap->add_option("--focal", co.focal, "render the spheres through a pinhole of this focal length (pixels; the object stays orthographic)")
+      ->check(clps::cli::positiveNumber());
+  cap->add_option("--sphere-radius", co.sphereRadius, "the spheres' radius in pixels (default 0.4 x size)")
+      ->check(clps::cli::positiveNumber());
+  cap->add_option("--light-radius", co.lightRadius, "angular radius of each light seen in the mirror (degrees, (0, 20], default 2.5)")
+      ->check(clps::cli::numberIn(0, 20, true));
+  cap->add_option("--threads", co.scene.threads, "render threads (default: all cores)")->check(clps::cli::integerIn(0, 1024));
   cap->callback([&] { chosen = [&] { return runCapture(co); }; });
 
   clps::removeTemporariesOnSignal();

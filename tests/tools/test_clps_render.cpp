@@ -97,3 +97,22 @@ TEST(ClpsRender, BadInputExitsWithStatusTwo) {
   EXPECT_NE(missing.output.find("light.txt"), std::string::npos) << missing.output;
   fs::remove_all(out);
 }
+
+// The capture's options are checked as the scene's are: a NaN light radius (it rendered spheres
+// without a highlight) or focal length is exit 2 naming the option, before anything is written.
+TEST(ClpsRender, CaptureOptionsOutOfRangeExitTwoNamingTheOption) {
+  const fs::path out = tempDir("capture-options");
+  fs::remove_all(out);
+  for (const auto& [args, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"--light-radius nan", "--light-radius: must be a number in (0, 20], got nan"},
+           {"--light-radius 0", "--light-radius: must be a number in (0, 20], got 0"},
+           {"--focal nan", "--focal: must be a positive number, got nan"},
+           {"--sphere-radius -3", "--sphere-radius: must be a positive number, got -3"},
+           {"--size 0", "--size: must be an integer from 8 to 4096, got 0"}}) {
+    SCOPED_TRACE(args);
+    const auto r = runTool("clps-render", "capture " + out.string() + " --size 64 --lights 3 " + args);
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
