@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -27,6 +28,25 @@ namespace {
 std::atomic<bool> gStop{false};
 extern "C" void onSignal(int) {
   gStop.store(true);
+}
+
+// What a run writes into --out (docs/training.md, "Output folder"): the names that say a folder
+// holds a run, and that --overwrite removes before the new run writes its own.
+const char* const kRunFiles[] = {"checkpoint.safetensors", "model.safetensors", "best.safetensors", "log.csv", "curves.png",
+                                 "snapshots"};
+
+// The first of the run's files in `folder`, or "" when it holds none.
+std::string runFileIn(const std::filesystem::path& folder) {
+  for (const char* f : kRunFiles)
+    if (clps::paths::exists(folder / f)) return f;
+  return "";
+}
+
+// Whether `out` is the folder the checkpoint `checkpoint` is in (resuming in place).
+bool isFolderOf(const std::filesystem::path& out, const std::filesystem::path& checkpoint) {
+  std::error_code ec;
+  const std::filesystem::path parent = checkpoint.parent_path().empty() ? "." : checkpoint.parent_path();
+  return std::filesystem::equivalent(out, parent, ec) && !ec;
 }
 }  // namespace
 
@@ -70,7 +90,8 @@ int main(int argc, char** argv) {
   app.add_option("--validation-lights", validationLightsText,
                  "--evaluate: the validation samples' lights: recipe (the training recipe's light sets), all "
                  "(every light below 90 degrees: the paper's setting) or N (a random N of those)");
-  app.add_option("--resume", resume, "continue from this checkpoint (its configuration, batch and seed are used)")
+  app.add_option("--resume", resume,
+                 "continue from this checkpoint (its configuration, batch, seed, schedule and validation settings are used)")
       ->check(CLI::ExistingFile);
   std::string init;
   app.add_option("--init", init,
@@ -105,28 +126,43 @@ int main(int argc, char** argv) {
   auto* lrFromOpt = app.add_option("--lr-decay-from", o.schedule.decayFromSamples,
                                    "samples seen before the first decay (the rate is --lr until then; e.g. a final anneal)")
                         ->check(clps::cli::integerAtLeast(0));
-  auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights");
+  auto* seedOpt = app.add_option("--seed", o.seed, "seed of the data stream and the initial weights (0 to 2^63 - 1)")
+                      ->check(clps::cli::integerAtLeast(0));
   app.add_option("--data-threads", o.dataThreads, "renderer threads")->check(clps::cli::integerIn(1, 1024));
-  app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set")
-      ->check(clps::cli::integerIn(1, 1 << 24));
-  app.add_option("--validate-every", o.validateEverySteps, "steps between validations (0: only at the end)")
-      ->check(clps::cli::integerAtLeast(0));
-  app.add_option("--snapshot-every", o.snapshotEverySteps,
-                 "steps between snapshots of the weights, OUT/snapshots/step-<steps>.safetensors (0: none)")
-      ->check(clps::cli::integerAtLeast(0));
+  auto* validationSamplesOpt =
+      app.add_option("--validation-samples", o.validationSamples, "size of the held-out validation set (--resume: the checkpoint's)")
+          ->check(clps::cli::integerIn(1, 1 << 24));
+  auto* validateEveryOpt =
+      app.add_option("--validate-every", o.validateEverySteps,
+                     "steps between validations (0: only at the end; --resume: the checkpoint's unless given)")
+          ->check(clps::cli::integerAtLeast(0));
+  auto* snapshotEveryOpt =
+      app.add_option("--snapshot-every", o.snapshotEverySteps,
+                     "steps between snapshots of the weights, OUT/snapshots/step-<steps>.safetensors (0: none; --resume: "
+                     "the checkpoint's unless given)")
+          ->check(clps::cli::integerAtLeast(0));
   auto* averageOpt = app.add_option("--weight-average", o.weightAverageDecay,
                                     "keep a moving average of the weights with this decay per step, in [0, 1) (0: none; "
                                     "e.g. 0.999: about the last 1,000 steps), validate it and write it as the model "
                                     "(--resume: the checkpoint's)")
                          ->check(clps::cli::numberIn(0, 0.999999));
   app.add_option("--checkpoint-minutes", checkpointMinutes, "minutes between checkpoints")->check(clps::cli::positiveNumber());
-  app.add_option("--log-every", o.logEverySteps, "steps between log lines")->check(clps::cli::integerAtLeast(1));
+  auto* logEveryOpt = app.add_option("--log-every", o.logEverySteps, "steps between log lines (--resume: the checkpoint's unless given)")
+                         ->check(clps::cli::integerAtLeast(1));
   bool overwrite = false;
-  app.add_flag("--overwrite", overwrite, "start afresh in an --out folder that holds a run (its files are replaced)");
-  app.add_flag("--plot", o.plot, "write curves.png");
+  app.add_flag("--overwrite", overwrite,
+               "start afresh (or resume another run's checkpoint) in an --out folder that holds a run: its files are "
+               "removed first");
+  app.add_flag("--plot", o.plot, "write curves.png (--resume: also when the checkpoint's run did)");
   clps::cli::addDeviceOption(app, device);
   for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
 
+  // Under mpirun a rank whose options do not parse ends every rank: the others would wait for it
+  // for ever in their first collective.
+  std::function<void(const std::string&)> onUsageError;
+#ifdef CLPS_HAVE_MPI
+  if (world && world->size() > 1) onUsageError = [&](const std::string& message) { world->abortAll(message, clps::cli::kExitBadInput); };
+#endif
   return clps::cli::run(app, argc, argv, [&] {
     if (!evaluate.empty()) {
       // 0: the recipe's light sets, -1: all lights, N > 0: a random N of them.
@@ -162,15 +198,21 @@ int main(int argc, char** argv) {
     std::unique_ptr<clps::train::Trainer> trainer;
     std::exception_ptr setupError;
     int64_t resumedSamples = 0;  // where the schedule stands at the start
+    bool clearOut = false;       // --overwrite: remove the earlier run's files before training
     try {
       if (out.empty()) throw clps::Error("--out is required (unless --evaluate)");
-      // A folder that holds a run is not silently replaced: continue it, or say so.
-      if (resume.empty() && !overwrite)
-        for (const char* f : {"checkpoint.safetensors", "model.safetensors", "log.csv"})
-          if (clps::paths::exists(std::filesystem::path(out) / f))
-            throw clps::Error(out + " already holds a training run (" + f + "): continue it with --resume " +
-                              (std::filesystem::path(out) / "checkpoint.safetensors").string() +
-                              ", start afresh with --overwrite, or choose another --out");
+      // A folder that holds a run is not silently replaced: continue it, or say so. A checkpoint
+      // resumed into another run's folder would replace that run's files and mix the two logs.
+      const bool inPlace = !resume.empty() && isFolderOf(out, resume);
+      if (!inPlace && !overwrite)
+        if (const std::string f = runFileIn(out); !f.empty())
+          throw clps::Error(out + " already holds a training run (" + f + ")" +
+                            (resume.empty() ? ": continue it with --resume " +
+                                                  (std::filesystem::path(out) / "checkpoint.safetensors").string() +
+                                                  ", start afresh with --overwrite, or choose another --out"
+                                            : ", not the run of " + resume +
+                                                  ": resume into an empty or new folder, or give --overwrite to replace it"));
+      clearOut = overwrite && !inPlace;
       o.outDir = out;
       o.maxSeconds = hours * 3600;
       o.checkpointEverySeconds = checkpointMinutes * 60;
@@ -263,6 +305,18 @@ int main(int argc, char** argv) {
             if (!lrFromOpt->count() && sch.contains("decay_from_samples"))
               o.schedule.decayFromSamples = static_cast<int64_t>(field(sch, "schedule.decay_from_samples", 0, kMaxSamples));
           }
+          // The settings that decide what the run computes besides the step itself: a resume
+          // validates on the same set, at the same steps, and logs and snapshots as before.
+          if (st.contains("validation_samples"))
+            keep(validationSamplesOpt, static_cast<int>(field(st, "validation_samples", 1, 1 << 24)), o.validationSamples,
+                 "validation-samples");
+          if (!validateEveryOpt->count() && st.contains("validate_every_steps"))
+            o.validateEverySteps = static_cast<int64_t>(field(st, "validate_every_steps", 0, INT64_MAX));
+          if (!snapshotEveryOpt->count() && st.contains("snapshot_every_steps"))
+            o.snapshotEverySteps = static_cast<int64_t>(field(st, "snapshot_every_steps", 0, INT64_MAX));
+          if (!logEveryOpt->count() && st.contains("log_every_steps"))
+            o.logEverySteps = static_cast<int64_t>(field(st, "log_every_steps", 1, INT64_MAX));
+          if (st.contains("plot") && st["plot"].is_boolean()) o.plot = o.plot || st["plot"].get<bool>();
           if (!averageOpt->count())
             o.weightAverageDecay =
                 st.contains("weight_average") ? number(st["weight_average"], "weight_average.decay", Bound::BelowOne) : 0;
@@ -304,6 +358,14 @@ int main(int argc, char** argv) {
     std::signal(SIGUSR1, onSignal);  // what mpirun forwards to every rank (it ends them on SIGINT/SIGTERM)
     clps::train::TrainerResult r;
     try {
+      // --overwrite: the earlier run's files go once every rank has started, so that a run that
+      // cannot start leaves them; none of them (curves.png, snapshots/) stays beside the new run's.
+      if (clearOut && comm.root())
+        for (const char* f : kRunFiles) {
+          std::error_code ec;
+          std::filesystem::remove_all(std::filesystem::path(out) / f, ec);
+          if (ec) throw clps::Error("cannot remove " + (std::filesystem::path(out) / f).string() + ": " + ec.message());
+        }
       r = trainer->run(&gStop);
     } catch (const clps::train::StoppedTogether&) {
       throw;
@@ -320,5 +382,5 @@ int main(int argc, char** argv) {
                 << r.validation.front().step << " -> " << r.validation.back().meanAngularError << " deg at step "
                 << r.validation.back().step << "\n";
     return 0;
-  });
+  }, onUsageError);
 }

@@ -196,6 +196,11 @@ nn::ModelFile checkpointOf(const TrainerOptions& o, nn::TrainingStep& step, nn::
                        {"decay", o.schedule.decay},
                        {"every_samples", o.schedule.everySamples},
                        {"decay_from_samples", o.schedule.decayFromSamples}}},
+                     {"validation_samples", o.validationSamples},
+                     {"validate_every_steps", o.validateEverySteps},
+                     {"snapshot_every_steps", o.snapshotEverySteps},
+                     {"log_every_steps", o.logEverySteps},
+                     {"plot", o.plot},
                      {"elapsed_seconds", elapsed},
                      {"validation", val},
                      {"loss_curve", curve}};

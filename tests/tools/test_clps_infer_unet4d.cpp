@@ -480,6 +480,7 @@ TEST(ClpsTrain, NonsenseTrainingValuesExitTwoNamingTheOption) {
       {"--data-threads 0", "--data-threads: must be an integer from 1 to 1024, got 0"},
       {"--hours -1", "--hours: must be a positive number, got -1"},
       {"--weight-average 1", "--weight-average: must be a number in [0, 0.999999], got 1"},
+      {"--seed -1", "--seed: must be an integer >= 0, got -1"},  // it wrapped to 2^64 - 1
   };
   for (const auto& [args, expect] : cases) {
     SCOPED_TRACE(args);
@@ -488,4 +489,91 @@ TEST(ClpsTrain, NonsenseTrainingValuesExitTwoNamingTheOption) {
     EXPECT_NE(r.err.find(expect), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(out));
   }
+}
+
+namespace {
+
+// log.csv's rows without the columns of time (elapsed_s, samples_per_s): step, samples, lr, loss,
+// val_error_deg, what a run computes.
+std::vector<std::string> computedLogRows(const fs::path& log) {
+  std::vector<std::string> rows;
+  std::istringstream lines(readFile(log));
+  std::string line;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    std::string f, row;
+    for (int i = 0; std::getline(fields, f, ','); ++i)
+      if (i != 2 && i != 5) row += f + ",";
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+// A checkpoint resumed into another run's folder would replace that run's checkpoint and mix the
+// two logs: refused unless the folder is empty or new, or --overwrite is given, which removes the
+// other run's files (curves.png and snapshots/ too) before the resumed run writes its own.
+TEST(ClpsTrain, AResumeIntoAnotherRunsFolderIsRefusedUnlessOverwritten) {
+  const fs::path tmp = clps::testing::freshTempDir("train-other-folder");
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 2 --log-every 1";
+  const fs::path a = tmp / "a", b = tmp / "b";
+  ASSERT_EQ(runTool("clps-train", "-o " + a.string() + small + " --steps 1").exitCode, 0);
+  ASSERT_EQ(runTool("clps-train", "-o " + b.string() + small + " --steps 1 --seed 9 --plot --snapshot-every 1").exitCode, 0);
+  ASSERT_TRUE(fs::exists(b / "curves.png") && fs::exists(b / "snapshots"));
+  const std::string log = readFile(b / "log.csv"), checkpoint = readFile(b / "checkpoint.safetensors");
+  const std::string resumeA = " --resume " + (a / "checkpoint.safetensors").string() + " --steps 2";
+  const auto refused = runTool("clps-train", "-o " + b.string() + resumeA);
+  EXPECT_EQ(refused.exitCode, 2) << refused.output;
+  EXPECT_NE(refused.err.find(b.string() + " already holds a training run"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("--overwrite"), std::string::npos) << refused.err;
+  EXPECT_EQ(readFile(b / "log.csv"), log);
+  EXPECT_EQ(readFile(b / "checkpoint.safetensors"), checkpoint);
+  // Into a new folder: fine, with a log of its own steps.
+  const auto fresh = runTool("clps-train", "-o " + (tmp / "c").string() + resumeA);
+  ASSERT_EQ(fresh.exitCode, 0) << fresh.output;
+  // --overwrite: b holds the resumed run alone.
+  const auto replaced = runTool("clps-train", "-o " + b.string() + resumeA + " --overwrite");
+  ASSERT_EQ(replaced.exitCode, 0) << replaced.output;
+  EXPECT_FALSE(fs::exists(b / "curves.png"));
+  EXPECT_FALSE(fs::exists(b / "snapshots"));
+  EXPECT_EQ(computedLogRows(b / "log.csv"), computedLogRows(tmp / "c" / "log.csv"));
+  fs::remove_all(tmp);
+}
+
+// --overwrite starts afresh: the earlier run's curves.png and snapshots/ do not stay beside the
+// new run's files.
+TEST(ClpsTrain, OverwriteRemovesTheEarlierRunsFiles) {
+  const fs::path tmp = clps::testing::freshTempDir("train-overwrite");
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 2 --steps 1 -o " + (tmp / "run").string();
+  ASSERT_EQ(runTool("clps-train", small + " --plot --snapshot-every 1").exitCode, 0);
+  ASSERT_TRUE(fs::exists(tmp / "run" / "curves.png") && fs::exists(tmp / "run" / "snapshots"));
+  std::ofstream(tmp / "run" / "notes.txt") << "the user's";
+  const auto r = runTool("clps-train", small + " --overwrite");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_FALSE(fs::exists(tmp / "run" / "curves.png"));
+  EXPECT_FALSE(fs::exists(tmp / "run" / "snapshots"));
+  EXPECT_TRUE(fs::exists(tmp / "run" / "model.safetensors"));
+  EXPECT_EQ(readFile(tmp / "run" / "notes.txt"), "the user's");  // only the run's own names are removed
+  fs::remove_all(tmp);
+}
+
+// A resume as the tool prints it (--resume and the folder, no other options) computes what the
+// uninterrupted run computes: the same validation set, validations at the same steps, the same
+// log rows (it validated on the default 512 samples instead of the run's own).
+TEST(ClpsTrain, AResumeRestoresTheRunsValidationAndLogSettings) {
+  const fs::path tmp = clps::testing::freshTempDir("train-resume-settings");
+  const std::string small = " --w 8 --b 3 --f 4 --levels 2 --batch 2 --validation-samples 3 --validate-every 1 --log-every 1";
+  ASSERT_EQ(runTool("clps-train", "-o " + (tmp / "whole").string() + small + " --steps 3").exitCode, 0);
+  ASSERT_EQ(runTool("clps-train", "-o " + (tmp / "part").string() + small + " --steps 1").exitCode, 0);
+  const std::string resume = "-o " + (tmp / "part").string() + " --resume " + (tmp / "part" / "checkpoint.safetensors").string();
+  const auto r = runTool("clps-train", resume + " --steps 3");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_EQ(computedLogRows(tmp / "part" / "log.csv"), computedLogRows(tmp / "whole" / "log.csv"));
+  // Another validation set would make the curve a mix of two: refused, naming both sizes.
+  const auto other = runTool("clps-train", resume + " --steps 4 --validation-samples 5");
+  EXPECT_EQ(other.exitCode, 2) << other.output;
+  EXPECT_NE(other.err.find("--validation-samples 5 differs from the checkpoint's 3"), std::string::npos) << other.err;
+  fs::remove_all(tmp);
 }

@@ -1,6 +1,7 @@
 // clps-train under mpirun as a user runs it (a build with MPI; skipped otherwise): two ranks, one
 // core each, train and write one output folder; a one-process clps-train resumes their
-// checkpoint; a batch the ranks do not divide is exit 2 before anything is written.
+// checkpoint; a batch the ranks do not divide, or one rank's options that do not parse, is exit 2
+// before anything is written.
 // CLPS_TEST_LABEL_DEVICE
 #include <gtest/gtest.h>
 
@@ -61,5 +62,24 @@ TEST(ClpsTrainMpi, ABatchTheRanksDoNotDivideIsExitTwoAndWritesNothing) {
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("--batch 3 is not divisible by the 2 ranks"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+#endif
+}
+
+// One rank whose options do not parse (its --init names a missing file; mpirun's MPMD form gives
+// each rank its own) ends the whole job quickly, exit 2 with that rank's message: the other rank
+// waited for it for ever in its first collective. `timeout`: the hang it was.
+TEST(ClpsTrainMpi, ARankWhoseOptionsDoNotParseEndsEveryRank) {
+#ifndef CLPS_MPIEXEC
+  GTEST_SKIP() << "built without MPI";
+#else
+  const fs::path out = clps::testing::freshTempDir("train-mpi-parse", false);
+  fs::remove_all(out);
+  const std::string tool = toolPath("clps-train"), args = " -o " + out.string() + " --steps 2" + kSmall;
+  const auto r = runCommand("timeout 120 " + std::string(CLPS_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 1 " + tool +
+                            args + " : -np 1 " + tool + args + " --init " + (out.parent_path() / "no-such-model").string());
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("--init"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no-such-model"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "checkpoint.safetensors"));
 #endif
 }
