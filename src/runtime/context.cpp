@@ -1,11 +1,105 @@
 #include "clps/runtime/context.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <regex>
 
 #include "clps/runtime/kernel_sources.hpp"
 
 namespace clps::cl {
+
+namespace {
+
+std::mutex buildsMutex;
+std::vector<ProgramBuild>& builds() {
+  static std::vector<ProgramBuild> all;
+  return all;
+}
+
+std::string buildLog(cl_program prog, cl_device_id device) {
+  size_t n = 0;
+  clGetProgramBuildInfo(prog, device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
+  std::string log(n, '\0');
+  if (n) clGetProgramBuildInfo(prog, device, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
+  return log;
+}
+
+// What the OpenCL implementation writes to stderr while it builds: PoCL's clang prints "1 warning
+// generated." there (the diagnostics themselves are in the build log). Held back from the
+// terminal and added to the build's log, so that the log holds everything the compiler said. One
+// build at a time (the redirection is process-wide); a line another thread writes meanwhile goes
+// into that log too, which only happens in builds that fail the clean-log check anyway.
+class StderrCapture {
+ public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    saved_ = file_ ? dup(STDERR_FILENO) : -1;
+    if (saved_ >= 0 && dup2(fileno(file_), STDERR_FILENO) < 0) {
+      close(saved_);
+      saved_ = -1;
+    }
+  }
+  // Restores stderr and returns what was written meanwhile.
+  std::string release() {
+    std::string text;
+    if (saved_ < 0) return text;
+    std::fflush(stderr);
+    dup2(saved_, STDERR_FILENO);
+    close(saved_);
+    saved_ = -1;
+    std::rewind(file_);
+    char buf[4096];
+    for (size_t n; (n = std::fread(buf, 1, sizeof buf, file_)) > 0;) text.append(buf, n);
+    return text;
+  }
+  ~StderrCapture() {
+    release();
+    if (file_) std::fclose(file_);
+  }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+
+ private:
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\0' || std::isspace(static_cast<unsigned char>(s.back())))) s.pop_back();
+  return s;
+}
+
+// The compiler numbers the lines of the one source it was given (common.clh, then the family;
+// "input.cl:62:12: warning: ..."; #line directives are not honoured everywhere: Oclgrind 21.10
+// ignores them). Each diagnostic's "<name>:<line>:<column>:" becomes the file and line it is in.
+std::string withSourceLines(const std::string& log, int commonLines, const std::string& file) {
+  static const std::regex location(R"((^|\n)[^\s:]+:(\d+):(\d+):)");
+  std::string out;
+  size_t last = 0;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), location); it != std::sregex_iterator(); ++it) {
+    const std::smatch& m = *it;
+    const int line = std::stoi(m[2].str());
+    out += log.substr(last, static_cast<size_t>(m.position(0)) - last) + m[1].str();
+    out += line <= commonLines ? "kernels/common.clh:" + std::to_string(line)
+                               : file + ":" + std::to_string(line - commonLines);
+    out += ":" + m[3].str() + ":";
+    last = static_cast<size_t>(m.position(0) + m.length(0));
+  }
+  return out + log.substr(last);
+}
+
+}  // namespace
+
+std::vector<ProgramBuild> programBuilds() {
+  std::lock_guard<std::mutex> lock(buildsMutex);
+  return builds();
+}
 
 Context::Context(const DeviceInfo& device)
     : device_(applyForcedClass(device, std::getenv("CLPS_DEVICE_CLASS"))),
@@ -36,8 +130,12 @@ std::string Context::buildOptions(const std::string& extraOptions) const {
 
 cl_program Context::program(const std::string& family, const std::string& extraOptions) {
   const std::string fileName = family + ".cl";
-  // Common header first, then the family: one translation unit, no #include path needed.
-  const std::string source = kernelSource("common.clh") + "\n#line 1\n" + kernelSource(fileName);
+  // Common header first, then the family: one translation unit, no #include path needed (the log's
+  // line numbers are mapped back to the two files, withSourceLines).
+  const std::string file = "kernels/" + fileName;
+  const std::string common = kernelSource("common.clh") + "\n";
+  const std::string source = common + kernelSource(fileName);
+  const int commonLines = static_cast<int>(std::count(common.begin(), common.end(), '\n'));
   const std::string options = buildOptions(extraOptions);
   const std::string key = family + "\n" + std::to_string(std::hash<std::string>{}(source)) + "\n" + options;
 
@@ -49,14 +147,21 @@ cl_program Context::program(const std::string& family, const std::string& extraO
   cl_int err = CL_SUCCESS;
   ProgramHandle prog(clCreateProgramWithSource(context_.get(), 1, &text, &length, &err));
   CLPS_CHECK_ERR(err, ("clCreateProgramWithSource(" + fileName + ")").c_str());
-  const cl_int status = clBuildProgram(prog.get(), 1, &device_.id, options.c_str(), nullptr, nullptr);
-  if (status != CL_SUCCESS) {
-    size_t n = 0;
-    clGetProgramBuildInfo(prog.get(), device_.id, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
-    std::string log(n, '\0');
-    clGetProgramBuildInfo(prog.get(), device_.id, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
-    while (!log.empty() && log.back() == '\0') log.pop_back();
-    throw BuildError(status, "kernels/" + fileName, options, log);
+  cl_int status = CL_SUCCESS;
+  std::string printed;
+  {
+    std::lock_guard<std::mutex> buildsLock(buildsMutex);
+    StderrCapture capture;
+    status = clBuildProgram(prog.get(), 1, &device_.id, options.c_str(), nullptr, nullptr);
+    printed = trimmed(capture.release());
+  }
+  std::string log = trimmed(buildLog(prog.get(), device_.id));
+  if (!printed.empty()) log += (log.empty() ? "" : "\n") + printed;
+  log = withSourceLines(log, commonLines, file);
+  if (status != CL_SUCCESS) throw BuildError(status, file, options, log);
+  {
+    std::lock_guard<std::mutex> buildsLock(buildsMutex);
+    builds().push_back({family, file, extraOptions, std::move(log)});
   }
   programs_.emplace(key, prog);
   return prog.get();

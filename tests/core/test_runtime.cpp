@@ -48,6 +48,33 @@ TEST(Runtime, BuildFailureCarriesTheLogAndTheKernelFile) {
   fs::remove_all(dir);
 }
 
+// A warning stays in the program's log, which names the kernel file and line; nothing reaches the
+// terminal. (The harness's tear-down checks the embedded families' logs only, so this probe's
+// warning does not fail the process.)
+TEST(Runtime, CompilerWarningsGoToTheLogNamingFileAndLineNotToTheTerminal) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("clps-warning-kernels-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "common.clh") << cl::kernelSource("common.clh");
+  std::ofstream(dir / "warning_probe.cl") << "__kernel void probe(__global int* x) {\n"
+                                             "  if (x[0] = 2) x[1] = 1;  /* clang: -Wparentheses, on by default */\n"
+                                             "}\n";
+  auto& ctx = testContext();
+  setenv("CLPS_KERNEL_DIR", dir.c_str(), 1);
+  ::testing::internal::CaptureStderr();
+  EXPECT_NO_THROW(ctx.program("warning_probe"));
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  unsetenv("CLPS_KERNEL_DIR");
+  fs::remove_all(dir);
+  EXPECT_EQ(printed, "");
+  const auto builds = cl::programBuilds();
+  ASSERT_FALSE(builds.empty());
+  const cl::ProgramBuild& b = builds.back();
+  EXPECT_EQ(b.file, "kernels/warning_probe.cl");
+  EXPECT_NE(b.log.find("kernels/warning_probe.cl:2:"), std::string::npos) << b.log;
+  EXPECT_NE(b.log.find("warning"), std::string::npos) << b.log;
+}
+
 TEST(Runtime, MissingKernelNameIsATypedError) {
   try {
     testContext().kernel("peak", "no_such_kernel");

@@ -1,5 +1,8 @@
 #include "support/harness.hpp"
 
+#include "clps/runtime/kernel_sources.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -53,10 +56,18 @@ std::unique_ptr<cl::Context>& contextSlot() {
 
 // Releases the shared context when the tests are done, before main returns: OpenCL objects
 // released from a static destructor (an exit handler) run after the implementation's own static
-// state is gone, and Oclgrind (LLVM) and vendors' drivers then crash at exit.
+// state is gone, and Oclgrind (LLVM) and vendors' drivers then crash at exit. Before that, every
+// program this test process built must have compiled with an empty log: a compiler warning fails
+// the test, with the log (its lines name the kernel file and line).
 class ReleaseTestContext : public ::testing::Environment {
  public:
-  void TearDown() override { contextSlot().reset(); }
+  void TearDown() override {
+    const auto families = cl::kernelFamilies();  // the project's own kernels, not a test's probe
+    for (const auto& b : cl::programBuilds())
+      if (!b.log.empty() && std::find(families.begin(), families.end(), b.family) != families.end())
+        ADD_FAILURE() << b.file << " compiled with a non-empty log (options: " << b.extraOptions << "):\n" << b.log;
+    contextSlot().reset();
+  }
 };
 [[maybe_unused]] ::testing::Environment* const kReleaseTestContext =
     ::testing::AddGlobalTestEnvironment(new ReleaseTestContext);

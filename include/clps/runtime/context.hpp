@@ -8,12 +8,27 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "clps/runtime/device.hpp"
 #include "clps/runtime/kernel_params.hpp"
 #include "clps/runtime/opencl.hpp"
 
 namespace clps::cl {
+
+// One program build and the compiler's log for it. The log is kept, never printed: a clean kernel
+// compiles with an empty log (the tests check every build's), and a failed build's log is in its
+// BuildError, with the kernel file.
+struct ProgramBuild {
+  std::string family;        // "conv2d"
+  std::string file;          // "kernels/conv2d.cl"
+  std::string extraOptions;  // as passed to Context::program (the full string: buildOptions(extraOptions))
+  std::string log;           // the build log and what the compiler printed meanwhile, trimmed
+};
+
+// Every program built by any Context of this process so far, in build order (a cached program
+// is listed once).
+std::vector<ProgramBuild> programBuilds();
 
 class Context {
  public:
@@ -35,7 +50,8 @@ class Context {
   // The program of kernel family `family` ("conv2d" for kernels/conv2d.cl), built with the
   // device-class defines plus `extraOptions` (e.g. "-DCLPS_TILE=8"). Cached per (source, options):
   // building is expensive (about 1 s on PoCL without its disk cache). Throws BuildError with the
-  // build log and the kernel file's name.
+  // build log and the kernel file's name. Every log's diagnostics name kernels/common.clh or
+  // kernels/<family>.cl and the line there (ProgramBuild).
   cl_program program(const std::string& family, const std::string& extraOptions = {});
   Kernel kernel(const std::string& family, const std::string& kernelName, const std::string& extraOptions = {});
 
