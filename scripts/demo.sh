@@ -10,7 +10,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/bootstrap.sh
-scripts/build.sh
+# Only what this script runs (the library and three tools); the tests, benchmarks and fuzz targets
+# are scripts/test.sh's.
+scripts/build.sh clps-info clps-render clps-infer
 out=demo
 echo "== clps-info =="
 build/clps-info
