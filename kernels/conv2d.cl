@@ -195,7 +195,8 @@ __kernel void conv2d_forward(__global const float* restrict in, __global const f
 
 #pragma unroll
   for (int b = 0; b < CONV_NB; ++b) {
-    if (nBlock * CONV_NB + b >= N) break;
+    // continue, not break: a loop with an early exit cannot be unrolled (clang warns)
+    if (nBlock * CONV_NB + b >= N) continue;
     __global float* dst = out + ((size_t)(image[b] * H + y) * W + x0) * Cout + co0;
 #pragma unroll
     for (int m = 0; m < CONV_PX; ++m) {

@@ -164,7 +164,8 @@ __kernel void tconv2d_forward(__global const float* restrict in, __global const 
     }
 #pragma unroll
     for (int m = 0; m < TCONV_NB; ++m) {
-      if (nBlock * TCONV_NB + m >= N) break;
+      // continue, not break: a loop with an early exit cannot be unrolled (clang warns)
+      if (nBlock * TCONV_NB + m >= N) continue;
       __global float* dst = out + ((size_t)(2 * row[m] + outParity) * Wo + 2 * b0) * Cout + co0;
 #pragma unroll
       for (int p = 0; p < TCONV_PX; ++p) {
@@ -283,7 +284,8 @@ __kernel void tconv2d_backward_data(__global const float* restrict dOut, __globa
 
 #pragma unroll
   for (int b = 0; b < TCONV_NB; ++b) {
-    if (nBlock * TCONV_NB + b >= N) break;
+    // continue, not break: a loop with an early exit cannot be unrolled (clang warns)
+    if (nBlock * TCONV_NB + b >= N) continue;
     __global float* dst = dIn + ((size_t)(image[b] * H + i) * W + j0) * Cin + ci0;
 #pragma unroll
     for (int m = 0; m < TCONV_PX; ++m) {

@@ -14,7 +14,9 @@
 # fatal error ("Unsupported instruction: freeze") on code its own compiler emits at the default
 # optimisation level, for kernels as simple as heatmap_target.
 #
-# Environment: OCLGRIND_ICD overrides the library's path; OCLGRIND_NUM_THREADS as in Oclgrind.
+# Environment: OCLGRIND_ICD overrides the library's path; OCLGRIND_NUM_THREADS as in Oclgrind;
+# OCLGRIND_BESIDE_SYSTEM_ICDS=1 registers the system's ICDs (/etc/OpenCL/vendors) too and leaves
+# CLPS_DEVICE as it is (a test that runs on PoCL and checks Oclgrind beside it).
 set -uo pipefail
 
 if [[ $# -lt 1 ]]; then
@@ -39,8 +41,13 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/clps-oclgrind.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 echo "$icd" > "$tmp/oclgrind.icd"
 log="$tmp/oclgrind.log"
+device=Oclgrind
+if [[ "${OCLGRIND_BESIDE_SYSTEM_ICDS:-}" == 1 ]]; then
+  cp /etc/OpenCL/vendors/*.icd "$tmp/" 2>/dev/null || true
+  device=${CLPS_DEVICE:-Oclgrind}
+fi
 
-OCL_ICD_VENDORS="$tmp" OCL_ICD_FILENAMES="" CLPS_DEVICE=Oclgrind \
+OCL_ICD_VENDORS="$tmp" OCL_ICD_FILENAMES="" CLPS_DEVICE="$device" \
   OCLGRIND_DATA_RACES=1 OCLGRIND_UNIFORM_WRITES=1 OCLGRIND_CHECK_API=1 OCLGRIND_LOG="$log" \
   "$@"
 status=$?

@@ -31,6 +31,9 @@ set(CLPS_OCLGRIND_SKIP_test_layer_shapes "*")
 set(CLPS_OCLGRIND_SKIP_test_clps_train_mpi "*")
 #  - the analysis scripts run clps-infer and clps-eval with the shipped model, as new processes;
 set(CLPS_OCLGRIND_SKIP_test_analysis_scripts "*")
+#  - the kernel-build-log test runs the shipped model through the estimator (as above); on the
+#    label, oclgrind:kernel-build-logs (below) runs it on PoCL and rebuilds its programs on Oclgrind;
+set(CLPS_OCLGRIND_SKIP_test_kernel_build_logs "*")
 #  - clps-bench peak times millions of FMAs per work-item; conv2d and conv4d run it too, then
 #    time the model's convolutions (their reference checks are the op tests' own, run there).
 set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRates:ClpsBench.Conv*")
@@ -89,6 +92,20 @@ foreach(area core nn ps render train infer tools)
                            ENVIRONMENT CLPS_DEVICE_CLASS=gpu)
     endif()
   endforeach()
+endforeach()
+
+# Every program the tools build, compiled on PoCL (both rows of the device table) and rebuilt with
+# the same options on Oclgrind, each with an empty compiler log (tests/infer/test_kernel_build_logs.cpp):
+# Oclgrind's ICD beside the system's, the workload on PoCL (CLPS_DEVICE), the rebuild on Oclgrind.
+foreach(row cpu gpu)
+  add_test(NAME oclgrind:kernel-build-logs-${row} COMMAND ${PROJECT_SOURCE_DIR}/scripts/oclgrind-run.sh
+           $<TARGET_FILE:test_kernel_build_logs>)
+  set(class "")
+  if(row STREQUAL "gpu")
+    set(class ";CLPS_DEVICE_CLASS=gpu")
+  endif()
+  set_tests_properties(oclgrind:kernel-build-logs-${row} PROPERTIES LABELS oclgrind TIMEOUT 900
+                       ENVIRONMENT "OCLGRIND_BESIDE_SYSTEM_ICDS=1;CLPS_DEVICE=Portable;CLPS_REBUILD_DEVICE=Oclgrind${class}")
 endforeach()
 
 # Data-parallel training over MPI (tests/mpi): one executable with its own main (MPI_Init), run

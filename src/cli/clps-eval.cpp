@@ -1,5 +1,7 @@
 // clps-eval: every object folder under a DiLiGenT-style root, evaluated by one method against its
-// ground truth: one row per object plus the mean, as a table on stdout and as CSV and JSON files.
+// ground truth: one row per object plus the mean, as a table on stdout and as CSV and JSON files;
+// several --method names are each evaluated, side by side (one table and one output folder each);
+// --report DIR writes the HTML report of them all (src/ps/report.cpp, docs/report.md).
 // unet4d with several --k-test values evaluates them in one pass and writes one table and one
 // output folder per value (OUT/k_test_K). --eval-stride S scores only the pixels whose row and
 // column are multiples of S (and unet4d estimates only those), for quick runs on large scenes.
@@ -26,6 +28,7 @@
 #include "clps/ps/dataset_io.hpp"
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
+#include "clps/ps/report.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "clps/util/paths.hpp"
 #include "clps/util/progress.hpp"
@@ -148,15 +151,19 @@ Report report(const std::string& root, const cli::MethodOptions& method, const s
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Evaluate a method on every object folder under a DiLiGenT-style root"};
-  std::string root, output;
+  CLI::App app{"Evaluate methods on every object folder under a DiLiGenT-style root"};
+  std::string root, output, reportDir, referenceCsv;
   cli::MethodOptions method;
+  std::vector<std::string> methodNames{"lstsq"};
   bool bearAll = false, harvestFlip = false, analysis = false;
   int stride = 1;
+  double errorMax = 45.0;
   std::string subsetSpec = "all", requantiseSpec = "none";
   app.add_option("root", root, "folder whose sub-folders are objects (DiLiGenT or generic layout, with Normal_gt.mat)")->required();
-  app.add_option("-o,--output", output, "folder for eval.csv and eval.json, one sub-folder k_test_K per value when --k-test has several (default: none, table only)");
-  cli::addMethodOptions(app, method);
+  app.add_option("-o,--output", output,
+                 "folder for eval.csv and eval.json, one sub-folder k_test_K per value when --k-test has several, one "
+                 "sub-folder per method when --method has several (default: none, table only)");
+  cli::addMethodOptions(app, method, &methodNames);
   cli::addDeviceOption(app, method.device);
   app.add_flag("--bear-all", bearAll, "bear*: keep all images (default: drop the first 20)");
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
@@ -167,26 +174,50 @@ int main(int argc, char** argv) {
   app.add_flag("--analysis", analysis,
                "per object, the error analysis by brightest grey level, brightness decile, normal tilt and dark "
                "lights (stdout; with -o also OUT/<object>/analysis.json and analysis.md)");
+  app.add_option("--report", reportDir, "folder for the HTML report: index.html and its PNG files (docs/report.md)");
+  app.add_option("--reference", referenceCsv, "--report: reference figures for its summary table, a CSV file (docs/report.md)");
+  app.add_option("--error-max", errorMax, "--report: degrees at the top of the error maps' colour scale")
+      ->capture_default_str()->check(cli::positiveNumber());
   removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
-    const cli::Method& m = cli::findMethod(method.method);
+    // Every method named, checked before any work (an evaluation may take hours).
+    std::vector<cli::MethodOptions> methods;
+    for (const auto& name : methodNames) {
+      cli::findMethod(name);
+      for (const auto& m : methods)
+        if (m.method == name) throw Error("--method names " + name + " twice");
+      methods.push_back(method);
+      methods.back().method = name;
+      methods.back().unet4d.pixelStride = stride;
+    }
     const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
     const ps::Requantisation requantisation = ps::parseRequantisation(requantiseSpec);
-    method.unet4d.pixelStride = stride;
-    // Before any work (an evaluation may take hours): an output path that cannot be a folder.
-    if (!output.empty() && paths::exists(output) && !paths::isFolder(output))
-      throw Error(output + ": exists and is not a folder");
-    cli::prepareMethod(method);  // the model and device, before the inputs
+    if (!referenceCsv.empty() && reportDir.empty()) throw Error("--reference " + referenceCsv + ": goes with --report DIR");
+    for (const auto& dir : {output, reportDir})
+      if (!dir.empty() && paths::exists(dir) && !paths::isFolder(dir)) throw Error(dir + ": exists and is not a folder");
+    ps::ReportOptions reportOptions;
+    if (!referenceCsv.empty()) {
+      reportOptions.reference = ps::readReferenceCsv(referenceCsv);
+      reportOptions.referenceSource = fs::path(referenceCsv).filename().string();
+    }
+    for (auto& m : methods) cli::prepareMethod(m);  // the model and device, before the inputs
     if (!paths::isFolder(root)) throw ps::InputError(root + ": not a folder");
     std::vector<fs::path> objects;
     for (const auto& e : paths::listFolder(root))
       if (paths::isFolder(e) && ps::isObjectFolder(e)) objects.push_back(e);
     if (objects.empty()) throw ps::InputError(root + ": no object folders (sub-folders with filenames.txt or lights.txt)");
 
-    const size_t variants = cli::variantCount(method);
-    std::vector<std::vector<Row>> rows(variants);
-    Progress progress("evaluating " + std::to_string(objects.size()) + " objects", objects.size());
+    reportOptions.title = "clps-eval: " + fs::path(root).filename().string();
+    reportOptions.description = "root " + root + "; lights " + subset.spec + (stride > 1 ? "; every " + ordinal(stride) + " row and column scored" : "");
+    reportOptions.errorMax = errorMax;
+    ps::EvaluationReport html(reportOptions);
+    std::vector<std::vector<std::vector<Row>>> rows;  // [method][variant][object]
+    for (const auto& m : methods) rows.emplace_back(cli::variantCount(m));
+    // On a terminal a progress line (rate, time left); elsewhere one line per object (not with --quiet).
+    Progress progress("evaluating " + std::to_string(objects.size()) + " objects", objects.size(), !method.quiet);
+    size_t done = 0;
     for (const auto& dir : objects) {
+      const auto objectStart = std::chrono::steady_clock::now();
       const std::string name = dir.filename().string();
       ps::LoadOptions load;
       std::string protocol = "all images";
@@ -211,35 +242,57 @@ int main(int argc, char** argv) {
           for (int c = 0; c < data.width; ++c)
             if (!infer::onPixelGrid(r, c, stride)) scored[static_cast<size_t>(r) * data.width + c] = 0;
       }
-      const auto start = std::chrono::steady_clock::now();
-      const cli::Estimates estimates = m.solve(data, method);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       nlohmann::json lights;
       cli::describeLightSubset(subset, data, lights);
-      for (size_t v = 0; v < variants; ++v) {
-        const auto errors = ps::angularErrorMap(estimates[v], data.normals, scored);
-        rows[v].push_back({name, protocol, data.numLights(), ps::errorStats(errors), seconds, lights, std::nullopt});
-        if (analysis) rows[v].back().analysis = ps::analyseErrors(data, errors);
+      std::vector<ps::MethodResult> results;
+      std::string line;
+      for (size_t mi = 0; mi < methods.size(); ++mi) {
+        const auto start = std::chrono::steady_clock::now();
+        const cli::Estimates estimates = cli::findMethod(methods[mi].method).solve(data, methods[mi]);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        for (size_t v = 0; v < estimates.size(); ++v) {
+          auto errors = ps::angularErrorMap(estimates[v], data.normals, scored);
+          const ps::ErrorStats stats = ps::errorStats(errors);
+          rows[mi][v].push_back({name, protocol, data.numLights(), stats, seconds, lights, std::nullopt});
+          if (analysis) rows[mi][v].back().analysis = ps::analyseErrors(data, errors);
+          const std::string label = cli::methodLabel(methods[mi], v);
+          line += (line.empty() ? "" : "; ") + label + " mean " + fixed(stats.mean, 2) + " deg";
+          if (!reportDir.empty()) results.push_back({label, estimates[v], std::move(errors), stats});
+        }
       }
+      if (!reportDir.empty()) html.addObject(data, results);
       progress.advance();
+      ++done;
+      if (!method.quiet && !progress.drawing())
+        std::cerr << "[" << done << "/" << objects.size() << "] " << name << ": " << line << " ("
+                  << fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - objectStart).count(), 1) << " s)\n";
     }
     progress.finish();
-    std::vector<Report> reports;
-    for (size_t v = 0; v < variants; ++v) {
-      reports.push_back(report(root, method, subset.spec, requantisation, v, rows[v]));
-      std::cout << reports.back().table << std::flush;
-    }
-    if (!output.empty()) {
-      // One variant: OUT/eval.*; several: OUT/k_test_K/eval.* each, and an OUT/eval.* of an
-      // earlier one-variant run is removed (it would read as this run's result).
-      for (size_t v = 0; v < variants; ++v) {
-        const fs::path folder = variants == 1 ? fs::path(output) : fs::path(output) / cli::variantName(method, v);
-        for (const auto& [object, files] : reports[v].objectFiles) writeOutputFiles(folder / object, files);
-        writeOutputFiles(folder, reports[v].files);
+    std::vector<std::vector<Report>> reports(methods.size());
+    for (size_t mi = 0; mi < methods.size(); ++mi)
+      for (size_t v = 0; v < rows[mi].size(); ++v) {
+        reports[mi].push_back(report(root, methods[mi], subset.spec, requantisation, v, rows[mi][v]));
+        std::cout << reports[mi].back().table << std::flush;
       }
-      if (variants > 1) writeOutputFiles(output, {}, {"eval.csv", "eval.json"});
+    if (!output.empty()) {
+      // One method: OUT; several: OUT/<method> each. In it, one variant: eval.*; several:
+      // k_test_K/eval.* each. An eval.* above them from an earlier run of another shape is
+      // removed (it would read as this run's result).
+      for (size_t mi = 0; mi < methods.size(); ++mi) {
+        const fs::path base = methods.size() == 1 ? fs::path(output) : fs::path(output) / methods[mi].method;
+        for (size_t v = 0; v < reports[mi].size(); ++v) {
+          const fs::path folder = reports[mi].size() == 1 ? base : base / cli::variantName(methods[mi], v);
+          for (const auto& [object, files] : reports[mi][v].objectFiles) writeOutputFiles(folder / object, files);
+          writeOutputFiles(folder, reports[mi][v].files);
+        }
+        if (reports[mi].size() > 1) writeOutputFiles(base, {}, {"eval.csv", "eval.json"});
+      }
+      if (methods.size() > 1) writeOutputFiles(output, {}, {"eval.csv", "eval.json"});
+    }
+    if (!reportDir.empty()) {
+      html.write(reportDir);
+      std::cerr << "report: " << (fs::path(reportDir) / "index.html").string() << "\n";
     }
     return 0;
   });
 }
-

@@ -16,6 +16,7 @@
 #include "clps/ps/error_analysis.hpp"
 #include "clps/ps/evaluation.hpp"
 #include "clps/ps/outputs.hpp"
+#include "clps/ps/report.hpp"
 #include "clps/ps/surface_outputs.hpp"
 #include "clps/util/atomic_file.hpp"
 #include "ps_methods.hpp"
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
   bool noTruth = false, analysis = false, depth = false, mesh = false;
   cli::SurfaceOptions surface;
   double errorMax = 45.0;
-  std::string subsetSpec = "all", requantiseSpec = "none";
+  std::string subsetSpec = "all", requantiseSpec = "none", reportDir, referenceCsv;
   app.add_option("input", input, "object folder (DiLiGenT layout or generic layout, docs/inputs.md)")->required();
   app.add_option("-o,--output", output,
                  "output folder (created; this tool's earlier outputs in it are replaced or, when this run does not "
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
   app.add_flag("--depth", depth, "integrate the normals: depth.npy, depth16.png, depth_shaded.png, depth.json (docs/integration.md)");
   app.add_flag("--mesh", mesh, "also the mesh: mesh.ply with vertex normals and albedo colours (implies --depth)");
   cli::addSurfaceOptions(app, surface);
+  app.add_option("--report", reportDir, "folder for the HTML report of this object: index.html and its PNG files (docs/report.md)");
+  app.add_option("--reference", referenceCsv, "--report: reference figures for its summary table, a CSV file (docs/report.md)");
   removeTemporariesOnSignal();
   return cli::run(app, argc, argv, [&] {
     const ps::IntegrationOptions integration = cli::integrationOptions(surface);
@@ -63,6 +66,15 @@ int main(int argc, char** argv) {
     const ps::LightSubset subset = ps::parseLightSubset(subsetSpec);
     load.requantisation = ps::parseRequantisation(requantiseSpec);
     if (analysis && noTruth) throw clps::Error("--analysis needs the ground truth; it cannot go with --no-gt");
+    if (!referenceCsv.empty() && reportDir.empty()) throw clps::Error("--reference " + referenceCsv + ": goes with --report DIR");
+    if (!reportDir.empty() && paths::exists(reportDir) && !paths::isFolder(reportDir))
+      throw clps::Error(reportDir + ": exists and is not a folder");
+    ps::ReportOptions reportOptions;
+    reportOptions.errorMax = errorMax;
+    if (!referenceCsv.empty()) {
+      reportOptions.reference = ps::readReferenceCsv(referenceCsv);
+      reportOptions.referenceSource = fs::path(referenceCsv).filename().string();
+    }
     cli::prepareMethod(method);  // the model and device, before the inputs
     load.loadNormals = !noTruth;
     load.keepRawImages = analysis;
@@ -90,9 +102,11 @@ int main(int argc, char** argv) {
     if (!depth && !mesh) stale = {"depth.npy", "depth16.png", "depth_shaded.png", "depth.json"};
     if (!mesh) stale.push_back("mesh.ply");
     std::string line, tables;
+    std::vector<ps::MethodResult> results;
     if (data.hasNormals()) {
       const auto errors = ps::angularErrorMap(normals, data.normals, data.mask);
       const ps::ErrorStats stats = ps::errorStats(errors);
+      if (!reportDir.empty()) results.push_back({cli::methodLabel(method), normals, errors, stats});
       nlohmann::json j;
       j["object"] = data.name;
       j["input"] = input;
@@ -121,11 +135,20 @@ int main(int argc, char** argv) {
     } else {
       for (const char* name : {"error.png", "stats.json", "analysis.json", "analysis.md"}) stale.push_back(name);
       line = data.name + " (" + m.name + "): no ground truth; normals written to " + output;
+      if (!reportDir.empty()) results.push_back({cli::methodLabel(method), normals, {}, {}});
     }
     writeOutputFiles(output, files, stale);
     if (depth || mesh)
       ps::writeSurfaceFiles(output, surfaceOut, integration, normals, mesh ? ps::albedoFromNormals(data, normals) : std::vector<float>{},
                             mesh, surface.shadedYaw);
+    if (!reportDir.empty()) {
+      reportOptions.title = "clps-infer: " + data.name;
+      reportOptions.description = "input " + input + "; " + std::to_string(data.numLights()) + " images";
+      ps::EvaluationReport html(reportOptions);
+      html.addObject(data, results);
+      html.write(reportDir);
+      std::cerr << "report: " << (fs::path(reportDir) / "index.html").string() << "\n";
+    }
     std::cout << line << std::endl;
     if (!tables.empty()) std::cout << "\n" << tables << std::flush;
     return 0;

@@ -33,6 +33,7 @@ struct MethodOptions {
   std::string model;   // unet4d: weights file (empty: infer::defaultModelPath())
   infer::UNet4dOptions unet4d;
   std::vector<int> kTests{12};  // unet4d: one ensemble per value, computed in one pass (clps-eval)
+  bool quiet = false;           // --quiet: no progress line, no per-object timing line
 
   // unet4d: the model, loaded once (before any input is read: a bad file fails fast), and the
   // device context; shared by every object a tool processes.
@@ -98,12 +99,13 @@ inline Estimates solveUNet4d(const ps::PhotometricData& d, const MethodOptions& 
                      .estimateEnsembles(
                          d, o.kTests,
                          [&](size_t done, size_t total) {
-                           if (!bar) bar = std::make_unique<Progress>(d.name + " unet4d", total);
+                           if (!bar) bar = std::make_unique<Progress>(d.name + " unet4d tiles", total, !o.quiet);
                            bar->set(done);
                          },
                          &timing);
   bar.reset();
-  std::cerr << d.name << ": unet4d K_test=" << kTestList(o) << (o.unet4d.perPatch ? " per-patch" : "") << " in "
+  if (!o.quiet)
+    std::cerr << d.name << ": unet4d K_test=" << kTestList(o) << (o.unet4d.perPatch ? " per-patch" : "") << " in "
             << timing.seconds << " s (" << timing.networkPixels / timing.seconds << " network evaluations/s)\n";
   return normals;
 }
@@ -133,10 +135,14 @@ inline const Method& findMethod(const std::string& name) {
   throw clps::Error("unknown method '" + name + "' (available: " + names + ")");
 }
 
-inline void addMethodOptions(CLI::App& app, MethodOptions& o) {
-  std::string help = "normal estimation method:";
+// `several`: --method takes one or more names (clps-eval: each method evaluated, side by side)
+// into it; otherwise one, into o.method.
+inline void addMethodOptions(CLI::App& app, MethodOptions& o, std::vector<std::string>* several = nullptr) {
+  std::string help = several ? "normal estimation methods, one or more, each evaluated:" : "normal estimation method:";
   for (const auto& m : methodTable()) help += " " + m.name + " (" + m.description + ");";
-  app.add_option("-m,--method", o.method, help)->capture_default_str();
+  if (several) app.add_option("-m,--method", *several, help)->capture_default_str();
+  else app.add_option("-m,--method", o.method, help)->capture_default_str();
+  app.add_flag("-q,--quiet", o.quiet, "no progress lines on stderr (they are drawn only on a terminal; elsewhere one line per object)");
   app.add_option("--robust-dark", o.robust.dropDarkest, "robust: fraction of each pixel's darkest observations dropped")
       ->capture_default_str()->check(numberIn(0.0, 0.95));
   app.add_option("--robust-bright", o.robust.dropBrightest, "robust: fraction of each pixel's brightest observations dropped")

@@ -6,8 +6,8 @@
 
 namespace clps {
 
-Progress::Progress(std::string what, size_t total)
-    : what_(std::move(what)), total_(total), tty_(isatty(STDERR_FILENO) != 0),
+Progress::Progress(std::string what, size_t total, bool show)
+    : what_(std::move(what)), total_(total), tty_(show && isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()), lastDraw_(start_) {}
 
 Progress::~Progress() { finish(); }
@@ -16,9 +16,9 @@ void Progress::advance(size_t n) { set(done_ + n); }
 
 void Progress::set(size_t done) {
   done_ = done;
+  if (!tty_) return;
   const auto now = std::chrono::steady_clock::now();
-  const auto interval = tty_ ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000);
-  if (now - lastDraw_ >= interval) {
+  if (now - lastDraw_ >= std::chrono::milliseconds(200)) {
     lastDraw_ = now;
     draw(false);
   }
@@ -36,11 +36,14 @@ void Progress::draw(bool final) {
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double frac = total_ ? static_cast<double>(done_) / static_cast<double>(total_) : 1.0;
   const double left = frac > 0 ? elapsed * (1 - frac) / frac : 0;
+  const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0;
   if (final)
-    std::fprintf(stderr, "%s%s: %zu/%zu done in %.1f s\n", tty_ ? "\r\033[K" : "", what_.c_str(), done_, total_, elapsed);
+    std::fprintf(stderr, "\r\033[K%s: %zu/%zu done in %.1f s (%.2f/s)\n", what_.c_str(), done_, total_, elapsed, rate);
+  else if (done_ == 0)
+    std::fprintf(stderr, "\r\033[K%s: 0/%zu, %.1f s elapsed", what_.c_str(), total_, elapsed);
   else
-    std::fprintf(stderr, "%s%s: %zu/%zu (%.0f%%), %.1f s elapsed, ~%.0f s left%s", tty_ ? "\r\033[K" : "",
-                 what_.c_str(), done_, total_, 100 * frac, elapsed, left, tty_ ? "" : "\n");
+    std::fprintf(stderr, "\r\033[K%s: %zu/%zu (%.0f%%), %.2f/s, %.1f s elapsed, ETA %.0f s", what_.c_str(), done_,
+                 total_, 100 * frac, rate, elapsed, left);
   std::fflush(stderr);
 }
 

@@ -1,5 +1,7 @@
-// A progress line on stderr for anything that takes more than a second or two. It redraws in
-// place on a terminal and prints at most one line every few seconds otherwise (logs, CI).
+// A progress line on stderr for anything that takes more than a second or two: done / total, the
+// rate and the time left. It redraws in place on a terminal, at most five times a second, and
+// prints nothing when stderr is not a terminal (logs, CI: the tools print one line per finished
+// item there instead) or when `show` is false (a tool's --quiet).
 #pragma once
 
 #include <chrono>
@@ -10,7 +12,9 @@ namespace clps {
 
 class Progress {
  public:
-  Progress(std::string what, size_t total);
+  Progress(std::string what, size_t total, bool show = true);
+  // Whether a progress line is drawn at all (stderr a terminal, `show` set).
+  bool drawing() const { return tty_; }
   ~Progress();
   void advance(size_t n = 1);
   void set(size_t done);
