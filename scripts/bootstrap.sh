@@ -23,9 +23,10 @@ packages=(
   libassimp-dev libembree-dev
 )
 # --test: also what only the tests use (scripts/test.sh): Blender's Cycles, the independent
-# renderer the mesh renderer is checked against (tests/render/test_cycles_agreement.cpp).
+# renderer the mesh renderer is checked against (tests/render/test_cycles_agreement.cpp); Chromium,
+# the headless browser the HTML report is opened in (tests/tools/test_report_browser.cpp).
 if [ "${1:-}" = "--test" ]; then
-  packages+=(blender)
+  packages+=(blender chromium)
 fi
 
 missing=()

@@ -94,6 +94,9 @@ foreach(area core nn ps render train infer tools)
   endforeach()
 endforeach()
 
+# The report's browser test decodes its screenshot with OpenCV (clps_ps's).
+target_link_libraries(test_report_browser PRIVATE clps_ps)
+
 # Every program the tools build, compiled on PoCL (both rows of the device table) and rebuilt with
 # the same options on Oclgrind, each with an empty compiler log (tests/infer/test_kernel_build_logs.cpp):
 # Oclgrind's ICD beside the system's, the workload on PoCL (CLPS_DEVICE), the rebuild on Oclgrind.

@@ -395,7 +395,8 @@ void EvaluationReport::write(const fs::path& folder) const {
     try {
       std::set<std::string> now;
       for (const auto& f : out) now.insert(f.name);
-      for (const auto& name : nlohmann::json::parse(readTextFile(folder / "report.json")).at("files"))
+      const nlohmann::json earlier = nlohmann::json::parse(readTextFile(folder / "report.json"));
+      for (const auto& name : earlier.at("files"))
         if (name.is_string() && !now.count(name.get<std::string>()) && name.get<std::string>().find('/') == std::string::npos)
           stale.push_back(name.get<std::string>());
     } catch (const nlohmann::json::exception&) {
