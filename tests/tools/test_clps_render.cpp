@@ -116,3 +116,35 @@ TEST(ClpsRender, CaptureOptionsOutOfRangeExitTwoNamingTheOption) {
     EXPECT_FALSE(fs::exists(out));
   }
 }
+
+TEST(ClpsRender, MeshSceneWritesAnObjectAndRefusesBadMeshesNamingThem) {
+  const fs::path dir = tempDir("mesh-scene");
+  fs::create_directories(dir / "meshes");
+  std::ofstream(dir / "meshes" / "octahedron.obj") << "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
+                                                      "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+  std::ofstream(dir / "meshes" / "README.md") << "not a mesh\n";  // ignored: not a mesh file's extension
+  const fs::path out = dir / "object";
+  auto r = runTool("clps-render", "mesh-scene " + out.string() + " --meshes " + (dir / "meshes").string() +
+                                      " --size 32 --lights 6 --paths 2 --seed 4");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  for (const char* f : {"filenames.txt", "001.png", "006.png", "light_directions.txt", "mask.png", "Normal_gt.mat"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // Every clps tool reads it: least squares on it runs and scores against its ground truth.
+  auto solve = runTool("clps-infer", out.string() + " -o " + (dir / "solved").string() + " --method lstsq");
+  EXPECT_EQ(solve.exitCode, 0) << solve.output;
+  EXPECT_NE(solve.output.find("mean"), std::string::npos) << solve.output;
+
+  std::ofstream(dir / "empty.obj") << "";
+  std::ofstream(dir / "nan.obj") << "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(dir / "degenerate.obj") << "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n";
+  for (const char* bad : {"missing.obj", "empty.obj", "nan.obj", "degenerate.obj"}) {
+    const fs::path target = dir / (std::string("out-") + bad);
+    auto b = runTool("clps-render", "mesh-scene " + target.string() + " --meshes " + (dir / bad).string() + " --size 32");
+    EXPECT_EQ(b.exitCode, 2) << bad << ": " << b.output;
+    EXPECT_NE(b.err.find((dir / bad).string()), std::string::npos) << bad << ": " << b.output;
+    EXPECT_FALSE(fs::exists(target)) << bad << ": nothing is written";
+  }
+  auto none = runTool("clps-render", "mesh-scene " + (dir / "x").string() + " --meshes " + dir.string() + "/solved --size 32");
+  EXPECT_EQ(none.exitCode, 2) << none.output;
+  fs::remove_all(dir);
+}

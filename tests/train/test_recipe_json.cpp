@@ -2,6 +2,10 @@
 // what it leaves, and how a bad one is refused.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "clps/runtime/error.hpp"
@@ -121,4 +125,66 @@ TEST(RecipeJson, ObjectsOnDiskTakeOnlyTheAugmentation) {
             std::string::npos)
       << message;
   EXPECT_EQ(d.scenes.eightBitChance, render::SceneGenerator{}.eightBitChance);
+}
+
+namespace {
+
+// A closed tetrahedron as an OBJ file in `folder`.
+std::string writeTetrahedron(const std::filesystem::path& folder, const std::string& name) {
+  std::filesystem::create_directories(folder);
+  const auto file = folder / name;
+  std::ofstream(file) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  return file.string();
+}
+
+}  // namespace
+
+TEST(RecipeJson, MeshScenesRoundTripThroughTheModelFilesRecipe) {
+  const auto folder = std::filesystem::temp_directory_path() / ("clps-recipe-meshes-" + std::to_string(getpid()));
+  const std::string train = writeTetrahedron(folder, "a.obj"), held = writeTetrahedron(folder, "b.obj");
+  render::PipelineConfig d;
+  ASSERT_EQ(refusal(json{{"meshes", {train}}, {"validation_meshes", {held}}, {"mesh_share", 0.25},
+                         {"mesh_scene", {{"objects", {2, 2}}, {"bounces", 1}, {"material_family", "metallic"}}}},
+                    d),
+            "");
+  ASSERT_TRUE(d.meshes);
+  EXPECT_EQ(d.meshes->names, std::vector<std::string>{"a.obj"});
+  EXPECT_EQ(d.validationMeshes->names, std::vector<std::string>{"b.obj"});
+  EXPECT_EQ(d.meshScenes.minObjects, 2);
+  EXPECT_EQ(d.meshScenes.tracing.bounces, 1);
+  EXPECT_EQ(d.meshScenes.family, render::MaterialFamily::Metallic);
+  EXPECT_EQ(d.meshSlotsPerBlock(), 2);  // 0.25 of 8 scenes
+  // What a model file stores reads back to the same configuration (what a resume relies on).
+  const json stored = train::dataRecipe(d);
+  EXPECT_EQ(stored["mesh_names"], json({"a.obj"}));
+  render::PipelineConfig again;
+  ASSERT_EQ(refusal(train::recipeOfModelFile(stored), again), "");
+  EXPECT_EQ(train::dataRecipe(again), stored);
+  std::filesystem::remove_all(folder);
+}
+
+TEST(RecipeJson, BadMeshesAreRefusedNamingTheFile) {
+  const auto folder = std::filesystem::temp_directory_path() / ("clps-recipe-bad-meshes-" + std::to_string(getpid()));
+  const std::string good = writeTetrahedron(folder, "good.obj");
+  std::ofstream(folder / "empty.obj") << "";
+  std::ofstream(folder / "nan.obj") << "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(folder / "flat.obj") << "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n";
+  const std::pair<json, std::string> cases[] = {
+      {json{{"meshes", {(folder / "missing.obj").string()}}}, (folder / "missing.obj").string()},
+      {json{{"meshes", {(folder / "empty.obj").string()}}}, (folder / "empty.obj").string()},
+      {json{{"meshes", {(folder / "nan.obj").string()}}}, "non-finite"},
+      {json{{"meshes", {(folder / "flat.obj").string()}}}, "degenerate"},
+      {json{{"meshes", {good}}, {"validation_meshes", {good}}}, "must not hold a training mesh, but both hold good.obj"},
+      {json{{"meshes", "good.obj"}}, "recipe key 'meshes' must be a list of strings"},
+      {json{{"meshes", {good}}, {"mesh_samples_per_scene", 100}, {"mesh_lanes", 8}}, "must be a multiple of mesh_lanes"},
+      {json{{"mesh_scene", {{"bounces", -1}}}}, "recipe key 'mesh_scene.bounces' must be an integer from 0 to 64"},
+  };
+  const json before = train::dataRecipe(render::PipelineConfig{});
+  for (const auto& [recipe, expected] : cases) {
+    render::PipelineConfig d;
+    const std::string message = refusal(recipe, d);
+    EXPECT_NE(message.find(expected), std::string::npos) << recipe.dump() << ": " << message;
+    EXPECT_EQ(train::dataRecipe(d), before) << recipe.dump() << " changed the configuration before it was refused";
+  }
+  std::filesystem::remove_all(folder);
 }

@@ -369,3 +369,35 @@ TEST(Trainer, SameSeedGivesTheSameBitsWithTheMachineLoaded) {
   ASSERT_EQ(wa.size(), wb.size());
   EXPECT_EQ(std::memcmp(wa.data(), wb.data(), wa.size() * sizeof(float)), 0) << "weights differ";
 }
+
+TEST(Trainer, MeshScenesTrainAndResumeExactly) {
+  TempDir a("mesh-a"), c("mesh-c"), meshes("mesh-files");
+  fs::create_directories(meshes.path);
+  // An octahedron: the smallest closed mesh with a few distinct normals.
+  std::ofstream(meshes.path / "octahedron.obj") << "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
+                                                   "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+  auto withMeshes = [&](const fs::path& out, int steps) {
+    auto o = smallOptions(out);
+    o.maxSteps = steps;
+    o.data.meshes = std::make_shared<const render::MeshLibrary>(render::MeshLibrary::load({meshes.path}));
+    o.data.meshSources = {meshes.path.string()};
+    o.data.meshShare = 0.5;
+    o.data.meshScenes.gridSize = o.data.scenes.gridSize;
+    o.data.meshScenes.tracing.pathsPerPixel = 1;
+    o.data.meshSamplesPerScene = 8;
+    o.data.meshLanes = 2;
+    return o;
+  };
+  train::Trainer(clps::testing::testContext(), withMeshes(a.path, 2)).run();
+  auto resumed = withMeshes(a.path, 4);
+  resumed.resumeFrom = a.path / "checkpoint.safetensors";
+  const auto tail = train::Trainer(clps::testing::testContext(), resumed).run();
+  const auto full = train::Trainer(clps::testing::testContext(), withMeshes(c.path, 4)).run();
+  ASSERT_EQ(tail.losses.size(), 2u);
+  ASSERT_EQ(full.losses.size(), 4u);
+  EXPECT_EQ(tail.losses[0], full.losses[2]);  // bit-identical: the pooled scenes are rendered again alike
+  EXPECT_EQ(tail.losses[1], full.losses[3]);
+  const auto model = nn::ModelFile::load(c.path / "model.safetensors");
+  EXPECT_EQ(model.dataRecipe.at("mesh_names"), nlohmann::json({"octahedron.obj"}));
+  EXPECT_EQ(model.dataRecipe.at("mesh_share"), 0.5);
+}
