@@ -1,8 +1,11 @@
 // clps-bench mesh-scenes: the cost of path-traced mesh scenes (clps::render::renderPooledScene):
 // each scene drawn from the meshes given and rendered under all of its lights, as the training
 // pipeline pools them; scenes/s and rays/s on one thread, per wall and per CPU second.
+// --noise N: also the noise of the indirect light, per scene: the recipe's paths, with and
+// without the indirect filter, against a reference of N paths per pixel under 3 lights.
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 
 #include "clps/render/mesh_samples.hpp"
@@ -16,7 +19,39 @@ struct Options {
   std::vector<std::string> meshes;
   int scenes = 4, grid = 64, minLights = 1000, maxLights = 1300, bounces = 2, paths = 2;
   uint64_t seed = 1;
+  int noisePaths = 0, filterRadius = 2;
 };
+
+// How far the indirect light of `paths` paths per pixel (filter radius `radius`) is from a
+// reference of `referencePaths`, relative to the indirect light and to the whole value.
+nlohmann::json indirectNoise(const render::MeshScene& scene, const render::PathTracing& tracing, int referencePaths,
+                             int radius) {
+  const std::vector<render::Vec3> lights = {render::Vec3{0.3f, 0.2f, 0.93f}.normalized(),
+                                            render::Vec3{-0.6f, 0.4f, 0.7f}.normalized(),
+                                            render::Vec3{0.1f, -0.8f, 0.6f}.normalized()};
+  const render::MeshSceneRenderer renderer(scene);
+  render::PathTracing direct = tracing, reference = tracing;
+  direct.bounces = 0;
+  reference.pathsPerPixel = referencePaths;
+  reference.indirectFilterRadius = 0;
+  const auto d = renderer.render(lights, direct, 1), ref = renderer.render(lights, reference, 2);
+  nlohmann::json out;
+  for (int r : {0, radius}) {
+    render::PathTracing t = tracing;
+    t.indirectFilterRadius = r;
+    const auto a = renderer.render(lights, t, 3);
+    double indirect = 0, error = 0, value = 0;
+    for (size_t i = 0; i < a.values.size(); ++i) {
+      indirect += std::fabs(ref.values[i] - d.values[i]);
+      error += std::fabs(a.values[i] - ref.values[i]);
+      value += ref.values[i];
+    }
+    out["indirect_share_of_value"] = indirect / value;
+    out[r == 0 ? "unfiltered" : "filtered"] = {{"radius", r}, {"error_over_indirect", error / indirect},
+                                               {"error_over_value", error / value}};
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -31,6 +66,8 @@ CLPS_BENCH_COMMAND(mesh_scenes, "mesh-scenes", "scenes/s and rays/s of path-trac
                      sub.add_option("--bounces", o->bounces, "indirect vertices per path (default 2)");
                      sub.add_option("--paths", o->paths, "paths per pixel (default 2)");
                      sub.add_option("--seed", o->seed, "first scene's seed (default 1)");
+                     sub.add_option("--noise", o->noisePaths, "also the indirect light's noise against this many paths (0: no)");
+                     sub.add_option("--filter-radius", o->filterRadius, "the indirect filter's radius --noise compares (default 2)");
                      return [o] {
                        std::vector<std::filesystem::path> sources(o->meshes.begin(), o->meshes.end());
                        const auto library = render::MeshLibrary::load(sources);
@@ -49,9 +86,15 @@ CLPS_BENCH_COMMAND(mesh_scenes, "mesh-scenes", "scenes/s and rays/s of path-trac
                          const double c = processCpuSeconds() - cpu0;
                          size_t covered = 0;
                          for (auto m : pooled.render.mask) covered += m;
-                         scenes.push_back({{"seconds", pooled.seconds}, {"cpu_seconds", c}, {"rays", pooled.render.rays},
-                                           {"lights", pooled.lights.size()}, {"covered_pixels", covered},
-                                           {"candidates", pooled.candidates.size()}});
+                         nlohmann::json scene{{"seconds", pooled.seconds}, {"cpu_seconds", c}, {"rays", pooled.render.rays},
+                                              {"lights", pooled.lights.size()}, {"covered_pixels", covered},
+                                              {"candidates", pooled.candidates.size()}};
+                         if (o->noisePaths > 0) {
+                           render::Rng rng(render::hashSeed(o->seed + static_cast<uint64_t>(i), 0x6e01));
+                           scene["indirect_noise"] = indirectNoise(render::sampleMeshScene(rng, library, sampling),
+                                                                   sampling.tracing, o->noisePaths, o->filterRadius);
+                         }
+                         scenes.push_back(scene);
                          seconds += pooled.seconds, cpu += c, rays += static_cast<double>(pooled.render.rays);
                          lights += static_cast<double>(pooled.lights.size());
                        }

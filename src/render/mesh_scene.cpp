@@ -458,6 +458,11 @@ MeshRender MeshSceneRenderer::render(const std::vector<Vec3>& lights, const Path
     return false;
   };
 
+  // With a filter radius the indirect light goes to its own buffer, filtered after pass 2.
+  const bool filtering = opt.indirectFilterRadius > 0 && opt.bounces > 0 && opt.pathsPerPixel > 0;
+  std::vector<float> indirect(filtering ? out.values.size() : 0, 0.0f);
+  std::vector<uint8_t> rendered(pixels, 0);
+
   // Pass 2: every pixel's samples, their direct light and their paths, for all lights at once.
   onRows([&](int r, int64_t& rayCount) {
     std::vector<float> acc(static_cast<size_t>(L) * C);
@@ -466,6 +471,7 @@ MeshRender MeshSceneRenderer::render(const std::vector<Vec3>& lights, const Path
       Rng rng(hashSeed(seed, 0x9a7b5, p));
       const bool edge = opt.edgeSamples && isEdge(r, c);
       if (!edge && !out.mask[p]) continue;
+      rendered[p] = 1;
       struct Sample { bool hit; SurfacePoint sp; };
       std::vector<Sample> samples;
       const float offs[4][2] = {{-0.25f, -0.25f}, {-0.25f, 0.25f}, {0.25f, -0.25f}, {0.25f, 0.25f}};
@@ -484,18 +490,52 @@ MeshRender MeshSceneRenderer::render(const std::vector<Vec3>& lights, const Path
         s.gather(smp.sp, kView, {perSample, perSample, perSample}, lights, opt, acc.data(), rayCount);
         for (int ch = 0; ch < 3; ++ch) albedo[ch] += perSample * smp.sp.diffuseAlbedo[ch];
       }
+      std::copy(acc.begin(), acc.end(), out.values.begin() + static_cast<std::ptrdiff_t>(p * L * C));
       // The paths start at a sub-sample drawn at random (uncovered ones carry nothing), so the
       // indirect light is the mean over the pixel's area like the direct.
+      float* ind = filtering ? indirect.data() + p * L * C : out.values.data() + p * L * C;
       for (int k = 0; k < opt.pathsPerPixel && opt.bounces > 0; ++k) {
         const Sample& smp = samples[std::min(samples.size() - 1, static_cast<size_t>(rng.uniform() * samples.size()))];
         if (!smp.hit) continue;
-        s.tracePath(smp.sp, kView, 1.0f / static_cast<float>(opt.pathsPerPixel), rng, lights, opt, acc.data(), rayCount);
+        s.tracePath(smp.sp, kView, 1.0f / static_cast<float>(opt.pathsPerPixel), rng, lights, opt, ind, rayCount);
       }
-      std::copy(acc.begin(), acc.end(), out.values.begin() + static_cast<std::ptrdiff_t>(p * L * C));
       out.diffuseAlbedo[p] = albedo;
     }
   });
   for (int64_t n : rays) out.rays += n;
+  if (filtering) {
+    // The indirect light varies slowly over a surface: averaged over the pixels of the window
+    // that lie on the same surface with a similar normal, near its tangent plane (an edge-aware box filter),
+    // its per-pixel noise falls by about the number of such pixels, while contacts, creases and
+    // depth jumps keep their own values.
+    const int radius = opt.indirectFilterRadius;
+    onRows([&](int r, int64_t&) {
+      std::vector<double> sum(static_cast<size_t>(L) * C);
+      for (int c = 0; c < W; ++c) {
+        const size_t p = out.pixel(r, c);
+        if (!rendered[p]) continue;
+        std::fill(sum.begin(), sum.end(), 0.0);
+        int count = 0;
+        for (int rr = std::max(0, r - radius); rr <= std::min(H - 1, r + radius); ++rr)
+          for (int cc = std::max(0, c - radius); cc <= std::min(W - 1, c + radius); ++cc) {
+            const size_t q = out.pixel(rr, cc);
+            if (!rendered[q]) continue;
+            if (q != p) {
+              if (!out.mask[p] || !out.mask[q] || centreGeom[p] != centreGeom[q]) continue;
+              if (out.normals[p].dot(out.normals[q]) < 0.95f) continue;
+              // q's distance from p's tangent plane: a depth jump, not the slope of the surface
+              const Vec3 d{static_cast<float>(cc - c), static_cast<float>(r - rr), out.depth[q] - out.depth[p]};
+              if (std::fabs(d.dot(out.normals[p])) > 0.75f) continue;
+            }
+            const float* iq = indirect.data() + q * L * C;
+            for (size_t k = 0; k < sum.size(); ++k) sum[k] += iq[k];
+            ++count;
+          }
+        float* v = out.values.data() + p * L * C;
+        for (size_t k = 0; k < sum.size(); ++k) v[k] += static_cast<float>(sum[k] / count);
+      }
+    });
+  }
   return out;
 }
 

@@ -77,6 +77,8 @@ nlohmann::json dataRecipe(const render::PipelineConfig& d) {
                             {"grooves_chance", m.groovesChance},
                             {"bounces", m.tracing.bounces},
                             {"paths_per_pixel", m.tracing.pathsPerPixel}};
+    // Written only when set, so that the recipes of runs from before the filter still compare equal.
+    if (m.tracing.indirectFilterRadius > 0) recipe["mesh_scene"]["indirect_filter_radius"] = m.tracing.indirectFilterRadius;
   }
   return recipe;
 }
@@ -278,6 +280,7 @@ void applyRecipe(const nlohmann::json& recipe, render::PipelineConfig& d, const 
     c.value("grooves_chance", 0.0, 1.0, ms.groovesChance);
     c.value("bounces", 0, 64, ms.tracing.bounces);
     c.value("paths_per_pixel", 0, 4096, ms.tracing.pathsPerPixel);
+    c.value("indirect_filter_radius", 0, 16, ms.tracing.indirectFilterRadius);
     c.read(v);
   });
   if (objectsOnDisk)  // objects on disk are not rendered: only the augmentation applies to them

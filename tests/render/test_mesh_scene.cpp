@@ -228,6 +228,22 @@ TEST(MeshScene, VGrooveInterReflectionsMatchItsIntegralEquation) {
   // The renderer's Monte-Carlo noise at 2,048 paths is about 1 % here; 4 % leaves room for it
   // and for the pixel's width against the quadrature's points.
   EXPECT_LT(relative, 0.04);
+
+  // With the indirect filter (each wall is one plane: the 5 x 5 window's pixels on it are
+  // averaged), 128 paths come as close as 2,048 without it.
+  PathTracing filtered{2, 128, false};
+  filtered.indirectFilterRadius = 2;
+  const MeshRender f = renderer.render({l}, filtered, 7);
+  double filteredAbs = 0;
+  for (int row = 3; row <= 4; ++row)
+    for (int col = 0; col < scene.width; ++col) {
+      const double x = col - (scene.width - 1) / 2.0, u = std::fabs(x) / std::sin(a);
+      if (u < 2 || u > w - 2) continue;
+      const int wall = x < 0 ? 0 : 1, i = std::clamp(static_cast<int>(u / du), 0, N - 1);
+      filteredAbs += std::fabs(f.value(row, col, 0) - direct.value(row, col, 0) - (L1[wall * N + i] + L2[wall * N + i]));
+    }
+  std::cout << "V-groove, 128 paths and the 5 x 5 filter: " << 100 * filteredAbs / sumRef << " %\n";
+  EXPECT_LT(filteredAbs / sumRef, 0.04);
 }
 
 TEST(MeshScene, RenderingIsTheSameWhateverTheThreadCount) {

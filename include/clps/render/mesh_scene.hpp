@@ -95,6 +95,9 @@ struct PathTracing {
   bool shadows = true;      // cast shadows (attached shadows always)
   int channels = 1;         // 1: grey (channel 0 of grey materials), 3: RGB
   int threads = 1;          // rows shared among this many threads (0: all cores); the result does not depend on it
+  // The indirect light averaged over the (2 r + 1)^2 window's pixels of the same surface with a
+  // similar normal (within ~18 degrees) within 0.75 px of its tangent plane: r = 0 none. Cuts the noise of few paths.
+  int indirectFilterRadius = 0;
 };
 
 // What one render of a scene under a set of lights holds.
