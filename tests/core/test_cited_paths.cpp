@@ -4,7 +4,7 @@
 // (nn/ops_common.hpp: under src/ or include/clps/). Templates are not paths: a token followed or
 // preceded by '<', '{' or '*' (kernels/<family>.cl, tests/nn/test_{a,b}.cpp, fuzz_*.cpp) and one
 // with an upper-case placeholder segment (OBJECT, SUBSET) are skipped. Recorded outputs
-// (docs/results-raw, docs/analysis-raw) and binary fixtures are not scanned. A CMakeLists.txt names
+// (docs/results-raw, docs/analysis-raw), dated measurement pages and binary fixtures are not scanned. A CMakeLists.txt names
 // its sources relative to its own folder, so there a path may also be found beside the file.
 #include <gtest/gtest.h>
 
@@ -23,7 +23,9 @@ const fs::path kRoot = CLPS_SOURCE_DIR;
 const std::vector<std::string> kTopFolders = {"docs",    "src",    "include", "kernels", "tests", "bench",
                                               "tools",   "scripts", "models",  "cmake",   "python"};
 const std::vector<std::string> kAreas = {"nn", "ps", "runtime", "render", "train", "infer", "util", "cli"};
-const std::vector<std::string> kNotScanned = {"docs/results-raw", "docs/analysis-raw", "tests/fixtures"};
+// Dated measurement pages are records of their day: what they cite existed then (finished runs'
+// folders leave the tree), so they are not scanned either.
+const std::vector<std::string> kNotScanned = {"docs/results-raw", "docs/analysis-raw", "tests/fixtures", "docs/measurements"};
 const std::vector<std::string> kScannedExtensions = {".md", ".cpp", ".hpp", ".cl",    ".clh",
                                                      ".py", ".sh",  ".txt", ".cmake", ".toml"};
 // Cited on purpose though they do not exist in the tree, each for a reason:
