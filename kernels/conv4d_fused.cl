@@ -52,11 +52,9 @@
 #define FU_RELU 1
 #endif
 
-#define FU_CAT_(a, b) a##b
-#define FU_CAT(a, b) FU_CAT_(a, b)
-#define floatV FU_CAT(float, FU_VEC)
-#define vloadV FU_CAT(vload, FU_VEC)
-#define vstoreV FU_CAT(vstore, FU_VEC)
+#define floatV CLPS_CAT(float, FU_VEC)
+#define vloadV CLPS_CAT(vload, FU_VEC)
+#define vstoreV CLPS_CAT(vstore, FU_VEC)
 
 #define FU_OH (FU_BH - 2)
 #define FU_OW (FU_BW - 2)
@@ -110,6 +108,8 @@ inline void fu_photometric(floatV acc[FU_R], __global const float* restrict xmap
   }
 }
 
+CLPS_DEFINE_CHANNEL_IO(fu, FU_VEC, 0)
+
 // Stores the FU_R output cells u0.. of channel block cb at yp (cell u0, block cb): [relu], cells
 // past the row's end and channels past FU_COUT skipped.
 inline void fu_store_outputs(floatV acc[FU_R], __global float* restrict yp, const int u0, const int cb) {
@@ -119,13 +119,7 @@ inline void fu_store_outputs(floatV acc[FU_R], __global float* restrict yp, cons
     if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
     floatV out = acc[r];
     if (FU_RELU) out = fmax(out, (floatV)(0.0f));
-    if (valid >= FU_VEC) {
-      vstoreV(out, 0, yp + r * FU_COUT);
-    } else {
-      float t[FU_VEC];
-      vstoreV(out, 0, t);
-      for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
-    }
+    fu_store_lanes(out, yp + r * FU_COUT, valid);
   }
 }
 
