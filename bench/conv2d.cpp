@@ -124,7 +124,7 @@ int run(const Options& o) {
       }
     }
   }
-  // Summary: the weakest 3x3 convolution pass, the target of issue 3 being >= 0.5.
+  // Summary: the weakest 3x3 convolution pass (the tuning target is >= 0.5 of peak).
   double worst3x3 = 1e9, worstCpuTime = 1e9;
   for (const auto& r : records)
     if (r["name"].get<std::string>().rfind("conv2d_3x3", 0) == 0) {

@@ -2,7 +2,7 @@
 // convolutions, forward and both backward passes, the fused forms of each pair and the combined
 // form of the pair at one output position) at the model's
 // shapes (clps/nn/layer_shapes.hpp; default w = 48, b = 5, f = 16) for each batch asked, and the
-// forward passes of the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) of issue 6.
+// forward passes of the fully-convolutional tile shape (N = 1, 34 x 34 spatial, w = 48) that inference runs.
 // Each pass is first checked against its op's reference (the record's "reference_check"): at
 // batch 1 for the batched records; for the tile, the forward at the tile shape on its first output
 // row (the reference on the input's first rows, whose output is a prefix of the full one). JSON on

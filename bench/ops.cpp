@@ -1,4 +1,4 @@
-// clps-bench ops: the network's memory-bound ops (max-pool, concatenation, ReLU, axpy, heat-map
+// clps-bench ops: the network's memory-bound ops (max-pool, concatenation, ReLU's backward, heat-map
 // loss and decoding, RMSprop) at the default model's shapes (w = 48, f = 16; docs/kernels.md) for
 // each batch size given, with GB/s (compulsory traffic: every input read once, every output
 // written once) against the device triad bandwidth measured in the same run.
@@ -62,16 +62,13 @@ struct OpsBench {
       run("concat_forward", shape, 0, 4 * part, [&] { cat.forward(da, db, y); });
       run("concat_backward_accumulate_skip", shape, 0, 5 * part, [&] { cat.backward(y, da, db, true); });
     }
-    // ReLU and axpy at the largest U-Net activation [N][48][48][16].
+    // ReLU's backward at the largest U-Net activation [N][48][48][16].
     const size_t count = static_cast<size_t>(n) * w * w * f;
     const nlohmann::json shape = {{"n", n}, {"h", w}, {"w", w}, {"c", f}};
     {
       nn::Relu relu(ctx, count);
-      nn::Axpy axpy(ctx, count);
       cl::Buffer x = zeros(count), y = zeros(count), dx = zeros(count);
-      run("relu_forward", shape, count, 2 * count * kF, [&] { relu.forward(x, y); });
       run("relu_backward", shape, count, 3 * count * kF, [&] { relu.backward(y, x, dx); });
-      run("axpy", shape, 2.0 * count, 3 * count * kF, [&] { axpy.run(dx, x, 1.0f); });
     }
     // Heat-map loss (target built on the device) and decoding, [N][48][48].
     {
@@ -100,7 +97,7 @@ struct OpsBench {
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(ops, "ops", "memory-bound network ops (pool, concat, ReLU, axpy, heat-map loss/decode, RMSprop), GB/s",
+CLPS_BENCH_COMMAND(ops, "ops", "memory-bound network ops (pool, concat, ReLU backward, heat-map loss/decode, RMSprop), GB/s",
                    [](CLI::App& sub) -> std::function<int()> {
                      auto device = std::make_shared<std::string>();
                      auto seconds = std::make_shared<double>(0.5);

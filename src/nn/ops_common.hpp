@@ -1,6 +1,6 @@
 // Shared by the ops of src/nn (the convention of include/clps/nn/op.hpp): the batch of a call,
 // buffer and index checks, the element-wise and data-movement ops' local size (pool, concat,
-// activation, axpy, heat-map, rmsprop), and the 4D convolutions' channel vectors (photometric,
+// activation, heat-map, rmsprop), and the 4D convolutions' channel vectors (photometric,
 // spatial, fused).
 #pragma once
 

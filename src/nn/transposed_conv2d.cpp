@@ -50,9 +50,6 @@ int forwardColumns(int w) {
   if (w % 4 == 0) return 4;
   return std::min(w, 4);
 }
-// Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
-// (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
-
 }  // namespace
 
 TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
@@ -62,6 +59,8 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = detail::divUp(shape.cout, fv.width);
+  // Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
+  // (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
   forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (2 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1); conv2d.transposed_backward_vectors

@@ -120,7 +120,7 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for
 }
 
-// Issue 17 (training not bit-reproducible): tiles that run past the image width are shifted back
+// Training must be bit-reproducible: tiles that run past the image width are shifted back
 // and overlap, so two work-groups compute and store the same output pixel. Both must store the
 // same bits, whatever the pixel's place in its tile; else the value kept depends on which
 // work-group writes last, which PoCL's thread timing decides. Every pixel is checked against the

@@ -51,7 +51,7 @@ TEST(SpatialConv, ModelShapesMatchReference) {
   checkAgainstReference({1, 3, 3, modelMapWidth(), 16, 16, true}, 1);
 }
 
-// Non-square spatial extents (the fully-convolutional tiles of issue 6) and odd channel counts.
+// Non-square spatial extents (inference's fully-convolutional tiles) and odd channel counts.
 TEST(SpatialConv, NonSquareAndOddChannelsMatchReference) {
   checkAgainstReference({1, 4, 6, 7, 3, 5, false}, 1);
   checkAgainstReference({2, 6, 4, 9, 5, 3, true}, 2);

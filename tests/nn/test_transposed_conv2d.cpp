@@ -156,7 +156,7 @@ TEST(TransposedConv2dDevice, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(conv.backwardData(small, w, x), Error);
 }
 
-// Issue 17: as Conv2dDevice.EveryPixelGetsTheSameBitsWhateverItsTile, for backwardData, whose
+// As Conv2dDevice.EveryPixelGetsTheSameBitsWhateverItsTile, for backwardData, whose
 // column tiles overlap likewise: every pixel's sum in the kernel's own order (per row ky, per
 // output channel, taps kx = 0, 1, 2; the tap past the right edge reads column 2j with a zero
 // weight), replayed with std::fma, bitwise.

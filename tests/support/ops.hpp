@@ -33,7 +33,7 @@ inline cl::Buffer upload(cl::Context& ctx, const std::vector<float>& v) {
 }
 
 // Outputs that must equal, bit for bit, a reference replaying the kernel's own accumulation order
-// (issue 17: overlapping tiles must store the same bits): ADD_FAILUREs for the first few elements
+// (overlapping tiles must store the same bits): ADD_FAILUREs for the first few elements
 // i where got[i] != want(i), and the number of them.
 inline size_t bitMismatches(const std::vector<float>& got, const std::function<float(size_t)>& want) {
   size_t mismatches = 0;

@@ -42,7 +42,7 @@ TEST(ClpsInfo, NoPlatformSaysHowToInstallPocl) {
   EXPECT_NE(r.output.find("pocl-opencl-icd"), std::string::npos) << r.output;
 }
 
-// Issue 17, item 15: an unwritable POCL_CACHE_DIR made PoCL fail to start, reported as "no OpenCL
+// An unwritable POCL_CACHE_DIR made PoCL fail to start, reported as "no OpenCL
 // platform found ... install PoCL" although PoCL is installed.
 TEST(ClpsInfo, UnwritablePoclCacheDirIsNamed) {
   auto r = runTool("clps-info", "", "POCL_CACHE_DIR=/proc/clps-no-such-cache ");

@@ -314,7 +314,7 @@ TEST(Trainer, AWeightAverageIsWhatTheRunValidatesAndWritesAndItResumesExactly) {
 
 namespace {
 
-// Busy threads beside the training for as long as this lives (the load that exposed issue 17's race).
+// Busy threads beside the training for as long as this lives (the load that exposed a race between overlapping tiles).
 class Load {
  public:
   explicit Load(int threads) {
@@ -337,7 +337,7 @@ class Load {
 }  // namespace
 
 // The same seed gives the same training bits (docs/training.md), also with the machine loaded:
-// issue 17 found runs of w 16, f 4, levels 2, batch 8 parting after a few hundred steps under
+// runs of w 16, f 4, levels 2, batch 8 once parted after a few hundred steps under
 // load. The cause was in the U-Net's convolutions (kernels/conv2d.cl, transposed_conv2d.cl):
 // overlapping tiles stored the same pixel from two work-groups with different accumulation
 // orders, and PoCL's thread timing chose the survivor (tests/nn's *WhateverItsTile tests check

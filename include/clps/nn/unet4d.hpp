@@ -144,7 +144,6 @@ class UNet4d {
   // (for a Front4d built on these weights).
   LayerParams params(const std::string& layerName) const;
   LayerParamsOf layerParams() const;
-  cl::Buffer layerWeights(const std::string& layerName) const { return params(layerName).weights; }
 
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging;
   // throws for conv{k}_obs of the pairs that run as one op (with side = b: every pair's but the
