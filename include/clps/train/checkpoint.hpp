@@ -32,11 +32,11 @@ struct WeightAverageState {
 struct ResumeOverrides {
   bool lrBase = false, lrDecay = false, lrEvery = false, lrDecayFrom = false;
   bool validateEvery = false, snapshotEvery = false, logEvery = false;
-  // Settings the caller fixes, which must then equal the checkpoint's: the weight average (its
-  // decay), the validation set (another would mix two curves), and the data stream's batch and
-  // seed (a library caller states the stream it continues; clps-train leaves them to the
-  // checkpoint unless given).
-  bool weightAverage = false, validationSamples = false, batch = true, seed = true;
+  // Settings the caller fixes, which must then equal the checkpoint's: the validation set
+  // (another would mix two curves), and what defines the run's stream and outputs: its batch,
+  // seed and weight average (its decay). A library caller states those three by default;
+  // clps-train leaves each to the checkpoint unless its option is given.
+  bool validationSamples = false, batch = true, seed = true, weightAverage = true;
 };
 
 struct TrainingState {
