@@ -32,6 +32,12 @@ std::string options(const cl::Context& ctx, int w, const ConvProgram& c) {
 
 }  // namespace
 
+std::string PhotometricConvShape::describe() const {
+  return "n=" + std::to_string(n) + " b=" + std::to_string(bh) + "x" + std::to_string(bw) + " w=" + std::to_string(w) +
+         " cin=" + std::to_string(cin) + " cout=" + std::to_string(cout) + " planes=" + std::to_string(planes) +
+         (relu ? " relu" : "");
+}
+
 void PhotometricConvShape::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw clps::Error("PhotometricConvShape: " + what);

@@ -41,6 +41,11 @@ std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int 
 
 }  // namespace
 
+std::string SpatialConvShape::describe() const {
+  return "n=" + std::to_string(n) + " b=" + std::to_string(bh) + "x" + std::to_string(bw) + " w=" + std::to_string(w) +
+         " cin=" + std::to_string(cin) + " cout=" + std::to_string(cout) + (relu ? " relu" : "");
+}
+
 void SpatialConvShape::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw clps::Error("SpatialConvShape: " + what);
