@@ -56,15 +56,11 @@ TEST(Conv2dReference, ZeroPaddingAndReluOnAKnownCase) {
 
 namespace {
 
-// Runs the three passes on the device for shape `s` (batch `callN` <= s.n) and compares them with
-// the reference, with a canary after each output.
+// The three passes on the device for shape `built` at batch `callN` <= built.n against the
+// references (Glorot-scale weights, canaries: clps::testing::expectMatchesReferences).
 void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
   SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(built.kernel * built.kernel * built.cin));
-  clps::testing::checkPassesAgainstReferences<Conv2d>(built, callN, ref::conv2dForward, ref::conv2dBackwardData,
-                                                  ref::conv2dBackwardWeights, scale, &rng);
+  clps::testing::expectMatchesReferences(conv2dCase(built), callN, &rng);
 }
 
 }  // namespace

@@ -23,20 +23,12 @@ using clps::testing::TestRng;
 
 namespace {
 
-std::string describe(const PhotometricConvShape& s) {
-  return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
-         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
-         " planes=" + std::to_string(s.planes) + (s.relu ? " relu" : "");
-}
-
 // The three passes at batch `n` of a PhotometricConv built for `built` against the references,
-// with canaries (clps::testing::checkPassesAgainstReferences). Stacked planes sum 9 x planes x
-// cin products: weights of a trained layer's scale keep float's rounding within the tolerances.
+// with canaries (clps::testing::expectMatchesReferences; Glorot-scale weights keep the sums of
+// 9 x planes x cin products within the tolerances).
 void checkAgainstReference(const PhotometricConvShape& built, int n) {
-  SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  clps::testing::checkPassesAgainstReferences<PhotometricConv>(
-      built, n, nn::ref::photometricConvForward, nn::ref::photometricConvBackwardData,
-      nn::ref::photometricConvBackwardWeights, built.planes > 1 ? 0.25f : 1.f);
+  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(n));
+  clps::testing::expectMatchesReferences(nn::photometricConvCase(built), n);
 }
 
 }  // namespace

@@ -24,17 +24,11 @@ using clps::testing::TestRng;
 
 namespace {
 
-std::string describe(const SpatialConvShape& s) {
-  return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
-         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
-         (s.relu ? " relu" : "");
-}
-
 void checkAgainstReference(const SpatialConvShape& built, int n) {
-  SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  const auto yRef = clps::testing::checkPassesAgainstReferences<SpatialConv>(
-      built, n, nn::ref::spatialConvForward, nn::ref::spatialConvBackwardData, nn::ref::spatialConvBackwardWeights);
+  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(n));
+  const auto check = clps::testing::expectMatchesReferences(nn::spatialConvCase(built), n);
   if (built.relu) {  // the reference really clamps (else the forward check proves nothing about ReLU)
+    const auto& yRef = check.output("forward").reference;
     size_t zeros = 0;
     for (double v : yRef) zeros += v == 0.0;
     EXPECT_GT(zeros, yRef.size() / 4);

@@ -107,12 +107,7 @@ namespace {
 
 void checkDevice(const TransposedConv2dShape& built, int callN, TestRng& rng) {
   SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(9 * built.cin));
-  clps::testing::checkPassesAgainstReferences<TransposedConv2d>(
-      built, callN, ref::transposedConv2dForward, ref::transposedConv2dBackwardData,
-      ref::transposedConv2dBackwardWeights, scale, &rng);
+  clps::testing::expectMatchesReferences(transposedConv2dCase(built), callN, &rng);
 }
 
 }  // namespace
