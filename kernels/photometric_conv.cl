@@ -97,20 +97,7 @@ CLPS_DEFINE_CHANNEL_IO(pc, PC_VEC, 0)
 // ---------------------------------------------------------------------------------------------
 // Weight packing.
 
-__kernel void photometric_pack_forward(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * PC_CIN * PC_COUTP) return;
-  const int co = i % PC_COUTP, k = i / PC_COUTP;  // k = (kv * 3 + ku) * CIN + ci
-  wp[i] = co < PC_COUT ? w[k * PC_COUT + co] : 0.0f;
-}
-
-// wp[kv][ku][ci][co] = w[2-kv][2-ku][co][ci] where w is the layer's [3][3][COUT][CIN].
-__kernel void photometric_pack_transposed(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * PC_CIN * PC_COUTP) return;
-  const int co = i % PC_COUTP, ci = (i / PC_COUTP) % PC_CIN, tap = i / (PC_COUTP * PC_CIN);
-  wp[i] = co < PC_COUT ? w[((8 - tap) * PC_COUT + co) * PC_CIN + ci] : 0.0f;
-}
+CLPS_DEFINE_WEIGHT_PACKING(photometric_pack_forward, photometric_pack_transposed, PC_CIN, PC_COUT, PC_COUTP)
 
 // ---------------------------------------------------------------------------------------------
 // Forward ('same' 3x3 over v, u).

@@ -97,20 +97,7 @@ CLPS_DEFINE_CHANNEL_IO(sc, SC_VEC, 0)
 // ---------------------------------------------------------------------------------------------
 // Weight packing.
 
-__kernel void spatial_pack_forward(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * SC_CIN * SC_COUTP) return;
-  const int co = i % SC_COUTP, k = i / SC_COUTP;
-  wp[i] = co < SC_COUT ? w[k * SC_COUT + co] : 0.0f;
-}
-
-// wp[ki][kj][ci][co] = w[2-ki][2-kj][co][ci] where w is the layer's [3][3][COUT][CIN].
-__kernel void spatial_pack_transposed(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * SC_CIN * SC_COUTP) return;
-  const int co = i % SC_COUTP, ci = (i / SC_COUTP) % SC_CIN, tap = i / (SC_COUTP * SC_CIN);
-  wp[i] = co < SC_COUT ? w[((8 - tap) * SC_COUT + co) * SC_CIN + ci] : 0.0f;
-}
+CLPS_DEFINE_WEIGHT_PACKING(spatial_pack_forward, spatial_pack_transposed, SC_CIN, SC_COUT, SC_COUTP)
 
 // ---------------------------------------------------------------------------------------------
 // Forward (and backwardData with SC_PAD = 2).
