@@ -13,11 +13,7 @@
 #include "support/ops.hpp"
 
 using namespace clps;
-using clps::testing::CanaryBuffer;
-using clps::testing::expectMatchesReferences;
-using clps::testing::modelMapWidth;
-using clps::testing::testContext;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 // The fused photometric + spatial forward against the two references in sequence, both paths
 // (cin = 1: one 4D convolution with combined weights; else the ring of z rows): the model's first
@@ -32,7 +28,6 @@ TEST(FusedConv4d, MatchesReference) {
       {{1, 5, 5, modelMapWidth(), 1, 16, 16, true}, 1}, {{3, 5, 5, 9, 1, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
-    SCOPED_TRACE(s.describe() + " called with n=" + std::to_string(n));
     expectMatchesReferences(nn::fusedConv4dCase(s, false), n);
   }
   // More than the batch it was built for, with buffers that would hold it.
@@ -57,7 +52,6 @@ TEST(FirstConv4dBackward, MatchesReference) {
       {{1, 3, 3, 1, 1, 3, 5, false}, 1},   {{1, 5, 5, modelMapWidth(), 1, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
-    SCOPED_TRACE(s.describe() + " called with n=" + std::to_string(n));
     expectMatchesReferences(nn::fusedConv4dCase(s, true), n);
   }
   EXPECT_THROW(nn::FirstConv4dBackward(testContext(), nn::FusedConv4dShape{1, 5, 5, 7, 3, 16, 16, true}), clps::Error);
@@ -76,7 +70,6 @@ TEST(CombinedConv4d, MatchesTheTwoOpsReferences) {
       {{1, 3, 3, modelMapWidth(), 16, 16, 16, true}, 1},
   };
   for (const auto& [s, n] : cases) {
-    SCOPED_TRACE(s.describe() + " called with n=" + std::to_string(n));
     expectMatchesReferences(nn::combinedConv4dCase(s, true), n);
   }
   auto& ctx = testContext();

@@ -12,21 +12,12 @@
 using namespace clps;
 using clps::nn::SpatialConv;
 using clps::nn::SpatialConvShape;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::finiteDifferenceGradient;
-using clps::testing::toDouble;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::modelMapWidth;
-using clps::testing::testContext;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 namespace {
 
 void checkAgainstReference(const SpatialConvShape& built, int n) {
-  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(n));
-  const auto check = clps::testing::expectMatchesReferences(nn::spatialConvCase(built), n);
+  const auto check = expectMatchesReferences(nn::spatialConvCase(built), n);
   if (built.relu) {  // the reference really clamps (else the forward check proves nothing about ReLU)
     const auto& yRef = check.output("forward").reference;
     size_t zeros = 0;

@@ -100,6 +100,7 @@ inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64
 // test failure. Draws from `rng` when given, else from a TestRng of the test's name. Returns the
 // check, whose outputs hold the references, for checks particular to the op.
 inline nn::OpCheck expectMatchesReferences(const nn::OpCase& op, int n, TestRng* rng = nullptr) {
+  SCOPED_TRACE(op.family + " " + op.describe + " called with n=" + std::to_string(n));
   TestRng ownRng;
   TestRng& random = rng ? *rng : ownRng;
   const nn::OpCheck check = nn::checkOpCase(testContext(), op, n, random.engine()());
