@@ -366,16 +366,22 @@ void toUnitNormals(std::vector<float>& v) {
     for (int k = 0; k < 3; ++k) v[i + k] /= norm;
   }
 }
-}  // namespace
 
-OpCase heatmapLossCase(int n, int w) {
-  const size_t cells = static_cast<size_t>(n) * w * w;
+// The heat-map head's cases: [n][w][w] maps at the built batch only.
+OpCase heatmapHead(int n, int w) {
   OpCase c;
   c.family = "heatmap";
   c.describe = "n=" + std::to_string(n) + " w=" + std::to_string(w);
   c.shape = {{"n", n}, {"w", w}};
   c.n = n;
   c.callBatch = false;
+  return c;
+}
+}  // namespace
+
+OpCase heatmapLossCase(int n, int w) {
+  const size_t cells = static_cast<size_t>(n) * w * w;
+  OpCase c = heatmapHead(n, w);
   OpTensor normals = batched("normals", 3 * static_cast<size_t>(n));
   normals.shape = toUnitNormals;
   c.inputs = {batched("pred", cells), normals};
@@ -398,12 +404,7 @@ OpCase heatmapLossCase(int n, int w) {
 
 OpCase heatmapDecodeCase(int n, int w) {
   const size_t cells = static_cast<size_t>(n) * w * w;
-  OpCase c;
-  c.family = "heatmap";
-  c.describe = "n=" + std::to_string(n) + " w=" + std::to_string(w);
-  c.shape = {{"n", n}, {"w", w}};
-  c.n = n;
-  c.callBatch = false;
+  OpCase c = heatmapHead(n, w);
   c.inputs = {batched("maps", cells)};
   c.passes = {{"decode", {"maps"}, {batched("normals", 3 * static_cast<size_t>(n))}, {}, kBackwardTol, 0,
                4.0 * cells, [n, w](const In& t, int) {

@@ -78,6 +78,22 @@ void requirePassBuffers(ConvPass pass, const Shape& s, const cl::Buffer& first, 
       requireFloats(*buffers[i], floats[i], std::string(op) + " " + convPassName(pass), names[i]);
 }
 
+// The prelude of a convolution's pass: its shape at the call's batch (callBatch, `batchName`
+// naming the op in that error), its three buffers checked (requirePassBuffers, `op`).
+template <class Shape, class OpName>
+Shape passShape(const Shape& built, int n, ConvPass pass, const cl::Buffer& first, const cl::Buffer& second,
+                const cl::Buffer& out, const char* op, const OpName& batchName) {
+  Shape s = built;
+  s.n = callBatch(n, built.n, batchName);
+  requirePassBuffers(pass, s, first, second, out, op);
+  return s;
+}
+template <class Shape>
+Shape passShape(const Shape& built, int n, ConvPass pass, const cl::Buffer& first, const cl::Buffer& second,
+                const cl::Buffer& out, const char* op) {
+  return passShape(built, n, pass, first, second, out, op, op);
+}
+
 // A 4D convolution's vector over c channels: the narrowest of 4, 8, 16 lanes that holds them, at
 // most `widest` (the op's max_vector entry of the device table); c is padded to whole vectors.
 inline int conv4dVectorWidth(int widest, int c) {
