@@ -9,6 +9,10 @@
 namespace clps::cl {
 namespace {
 
+// The Winograd output tile of --conv winograd (docs/winograd.md: F(4x4, 3x3) took less time
+// than F(2x2, 3x3) on every U-Net layer of the CPU row).
+constexpr int kWinogradTile = 4;
+
 // PoCL's CPU device runs a work-group's items as a loop on one core and pays a scheduling cost
 // per group (groups as large as possible while leaving 64 to balance the cores); its vectors are
 // the SIMD registers (the native width: 16 lanes with AVX-512, 8 with AVX2, where 16-lane vectors
@@ -140,6 +144,14 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("fused.max_columns_per_item", p.fused.maxColumnsPerItem);
   f("fused.rows_per_group", p.fused.rowsPerGroup);
   f("fused.first_rows_per_group", p.fused.firstRowsPerGroup);
+  f("winograd.forward_tile", p.winograd.forwardTile);
+  f("winograd.backward_data_tile", p.winograd.backwardDataTile);
+  f("winograd.min_channels", p.winograd.minChannels);
+  f("winograd.tiles_per_group", p.winograd.tilesPerGroup);
+  f("winograd.gemm_tiles", p.winograd.gemmTiles);
+  f("winograd.gemm_vectors", p.winograd.gemmVectors);
+  f("winograd.local", p.winograd.local);
+  f("winograd.local_bytes", p.winograd.localBytes);
   f("observation_map.local", p.observationMap.local);
   f("elementwise.local", p.elementwise.local);
   f("elementwise.loss_reduce_group", p.elementwise.lossReduceGroup);
@@ -181,6 +193,12 @@ void checkEntry(const std::string& name, long long v) {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (sizedByNativeWidth(name)) {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
+  } else if (name == "winograd.forward_tile" || name == "winograd.backward_data_tile") {
+    if (!(v == 0 || v == 2 || v == 4)) fail("must be 0 (the direct kernel), 2 or 4");
+  } else if (name == "winograd.gemm_vectors") {
+    if (v != 1 && v != 2) fail("must be 1 or 2");
+  } else if (name == "winograd.local_bytes") {
+    if (v < 0 || v > (1ll << 30)) fail("must be 0 (the device's) to 2^30 bytes");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
   } else if (name == "conv2d.grad_chunk_bytes" || name == "conv2d.grad_partials_bytes") {
@@ -228,6 +246,16 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
     if (field == 0) field = native >= 16 ? wide : narrow;
   });
   return p;
+}
+
+std::string convAlgorithmOverrides(const std::string& algorithm) {
+  if (algorithm == "auto") return {};
+  if (algorithm == "direct") return "winograd.forward_tile=0 winograd.backward_data_tile=0";
+  if (algorithm == "winograd") {
+    const std::string tile = std::to_string(kWinogradTile);
+    return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile + " winograd.min_channels=1";
+  }
+  throw clps::Error("--conv " + algorithm + ": one of direct, winograd, auto");
 }
 
 std::vector<std::pair<std::string, long long>> describeParams(const KernelParams& params) {

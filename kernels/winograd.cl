@@ -1,0 +1,226 @@
+// Winograd minimal filtering F(m x m, 3 x 3) (Lavin & Gray 2016) for the 3x3 'same' convolutions
+// of conv2d.cl: the forward pass and, on flipped channel-swapped weights, the gradient w.r.t. the
+// input. Host side: src/nn/winograd.cpp. Docs: docs/winograd.md.
+//
+// Layouts as conv2d.cl: x [N][H][W][Cin] (optionally two tensors, WG_C1 then WG_C2 channels),
+// y [N][H][W][Cout], weights [3][3][Cin][Cout]. With a = m + 2 and P = a * a:
+//   U = G g G^T per (ci, co)                 winograd_filter_transform, [P][Cin][COUTP], once per call
+//   V = B^T d B per (tile, ci)               d: the a x a input patch of a tile, zero outside
+//   M[p][t][co] = sum_ci V[p][t][ci] U[p][ci][co]    P independent GEMMs
+//   y tile = A^T M A, then ReLU
+// A work-group takes WG_TB consecutive tiles (of the flattened n, tile row, tile column) and runs
+// the three stages over them with V and M in local memory (cache-resident on a CPU, where a
+// separate pass through global memory would cost more than the multiplications saved); each stage
+// is a loop of its units over the group's items, so any work-group size is correct.
+//
+// Macros (host: src/nn/winograd.cpp):
+//   WG_M      output tile side, 2 or 4
+//   WG_C1     channels of the first input; WG_C2 of the second (0: one input)
+//   WG_COUT   output channels; WG_COUTP: padded to a multiple of WG_VEC * WG_NCV (U's row)
+//   WG_IVEC   vector width of the input transform over channels (divides WG_C1 and WG_C2)
+//   WG_OVEC   vector width of the output transform (divides WG_COUT)
+//   WG_VEC    vector width of the GEMM over output channels; WG_NCV vectors per unit (1 or 2)
+//   WG_TB     tiles per work-group; WG_TG tiles per GEMM unit (divides WG_TB): WG_TG x WG_NCV
+//             vector accumulators
+//   WG_RELU   1: y = max(., 0)
+
+#define WG_A (WG_M + 2)
+#define WG_P (WG_A * WG_A)
+#define WG_CIN (WG_C1 + WG_C2)
+// Width 1 (channel counts with no even divisor) is the scalar type.
+#define WG_SCALAR_LOAD(o, p) (*(p))
+#define WG_SCALAR_STORE(v, o, p) (*(p) = (v))
+#if WG_IVEC == 1
+#define IVT float
+#define IVLOAD WG_SCALAR_LOAD
+#define IVSTORE WG_SCALAR_STORE
+#else
+#define IVT CLPS_CAT(float, WG_IVEC)
+#define IVLOAD CLPS_CAT(vload, WG_IVEC)
+#define IVSTORE CLPS_CAT(vstore, WG_IVEC)
+#endif
+#if WG_OVEC == 1
+#define OVT float
+#define OVLOAD WG_SCALAR_LOAD
+#define OVSTORE WG_SCALAR_STORE
+#else
+#define OVT CLPS_CAT(float, WG_OVEC)
+#define OVLOAD CLPS_CAT(vload, WG_OVEC)
+#define OVSTORE CLPS_CAT(vstore, WG_OVEC)
+#endif
+#define GVT CLPS_CAT(float, WG_VEC)
+#define GVLOAD CLPS_CAT(vload, WG_VEC)
+#define GVSTORE CLPS_CAT(vstore, WG_VEC)
+
+#if WG_M == 2
+// B^T (4 x 4) applied to a column of 4: the input transform along one axis.
+#define WG_IN_1D(T, d)          \
+  {                             \
+    const T d0 = d[0], d1 = d[1], d2 = d[2], d3 = d[3]; \
+    d[0] = d0 - d2;             \
+    d[1] = d1 + d2;             \
+    d[2] = d2 - d1;             \
+    d[3] = d1 - d3;             \
+  }
+// A^T (2 x 4): 4 transformed values to 2 outputs.
+#define WG_OUT_1D(T, s, o) \
+  {                        \
+    o[0] = s[0] + s[1] + s[2]; \
+    o[1] = s[1] - s[2] - s[3]; \
+  }
+__constant float kWinogradG[4][3] = {{1, 0, 0}, {0.5f, 0.5f, 0.5f}, {0.5f, -0.5f, 0.5f}, {0, 0, 1}};
+#elif WG_M == 4
+// B^T (6 x 6), the factorisation of Lavin & Gray: 12 operations per column.
+#define WG_IN_1D(T, d)                                          \
+  {                                                             \
+    const T d0 = d[0], d1 = d[1], d2 = d[2], d3 = d[3], d4 = d[4], d5 = d[5]; \
+    const T a = d4 - 4.0f * d2, b = d3 - 4.0f * d1;             \
+    const T c = d4 - d2, e = 2.0f * (d3 - d1);                  \
+    d[0] = 4.0f * d0 - 5.0f * d2 + d4;                          \
+    d[1] = a + b;                                               \
+    d[2] = a - b;                                               \
+    d[3] = c + e;                                               \
+    d[4] = c - e;                                               \
+    d[5] = 4.0f * d1 - 5.0f * d3 + d5;                          \
+  }
+// A^T (4 x 6).
+#define WG_OUT_1D(T, s, o)                              \
+  {                                                     \
+    const T p12 = s[1] + s[2], m12 = s[1] - s[2];       \
+    const T p34 = s[3] + s[4], m34 = s[3] - s[4];       \
+    o[0] = s[0] + p12 + p34;                            \
+    o[1] = m12 + 2.0f * m34;                            \
+    o[2] = p12 + 4.0f * p34;                            \
+    o[3] = m12 + 8.0f * m34 + s[5];                     \
+  }
+__constant float kWinogradG[6][3] = {{0.25f, 0, 0},
+                                     {-1.0f / 6, -1.0f / 6, -1.0f / 6},
+                                     {-1.0f / 6, 1.0f / 6, -1.0f / 6},
+                                     {1.0f / 24, 1.0f / 12, 1.0f / 6},
+                                     {1.0f / 24, -1.0f / 12, 1.0f / 6},
+                                     {0, 0, 1}};
+#else
+#error "WG_M must be 2 or 4"
+#endif
+
+// U[p][a][b] = (G g G^T)[p] for the 3x3 filter g of target channels (a, b): with flip = 0 the
+// forward filter w[ky][kx][a][b]; with flip = 1 the backward-data filter w[2-ky][2-kx][b][a] (a an
+// output channel of the forward convolution). b in cols..COUTP-1 (padding) is zero. One
+// work-item per (a, b).
+__kernel void winograd_filter_transform(__global const float* w, __global float* U, const int rows,
+                                        const int cols, const int flip) {
+  const int id = get_global_id(0);
+  if (id >= rows * WG_COUTP) return;
+  const int a = id / WG_COUTP, b = id % WG_COUTP;
+  float g[3][3];
+  for (int ky = 0; ky < 3; ++ky)
+    for (int kx = 0; kx < 3; ++kx)
+      g[ky][kx] = b >= cols ? 0.0f
+                 : flip ? w[(((2 - ky) * 3 + (2 - kx)) * cols + b) * rows + a]
+                        : w[((ky * 3 + kx) * rows + a) * cols + b];
+  float t[WG_A][3];  // G g
+  for (int i = 0; i < WG_A; ++i)
+    for (int kx = 0; kx < 3; ++kx)
+      t[i][kx] = kWinogradG[i][0] * g[0][kx] + kWinogradG[i][1] * g[1][kx] + kWinogradG[i][2] * g[2][kx];
+  for (int i = 0; i < WG_A; ++i)
+    for (int j = 0; j < WG_A; ++j)
+      U[((i * WG_A + j) * rows + a) * WG_COUTP + b] =
+          t[i][0] * kWinogradG[j][0] + t[i][1] * kWinogradG[j][1] + t[i][2] * kWinogradG[j][2];
+}
+
+__kernel void winograd_conv3x3(__global const float* x1, __global const float* x2, __global const float* U,
+                               __global float* y, const int n, const int h, const int w) {
+  __local float V[WG_P * WG_TB * WG_CIN];    // [p][t][ci]
+  __local float M[WG_P * WG_TB * WG_COUTP];  // [p][t][co]
+  const int lid = get_local_id(0), lsz = get_local_size(0);
+  const int tilesW = CLPS_DIV_UP(w, WG_M), tilesH = CLPS_DIV_UP(h, WG_M);
+  const int tileCount = n * tilesH * tilesW;
+  const int firstTile = get_group_id(0) * WG_TB;
+
+  // 1. Input transform, vectors over input channels; tiles past the last are zeros.
+  const int civ = WG_CIN / WG_IVEC;
+  for (int u = lid; u < WG_TB * civ; u += lsz) {
+    const int t = u / civ, ci = (u % civ) * WG_IVEC;
+    const int tile = firstTile + t;
+    const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
+    const int y0 = (r / tilesW) * WG_M - 1, xs = (r % tilesW) * WG_M - 1;
+    __global const float* src = ci < WG_C1 ? x1 + ci : x2 + (ci - WG_C1);
+    const int stride = ci < WG_C1 ? WG_C1 : WG_C2;
+    __local float* dst = V + t * WG_CIN + ci;
+    // Columns first (B^T along y), into V; then rows (along x), in place.
+    for (int j = 0; j < WG_A; ++j) {
+      IVT d[WG_A];
+      const int xx = xs + j;
+      for (int i = 0; i < WG_A; ++i) {
+        const int yy = y0 + i;
+        const bool inside = tile < tileCount && yy >= 0 && yy < h && xx >= 0 && xx < w;
+        d[i] = inside ? IVLOAD(0, src + ((size_t)(img * h + yy) * w + xx) * stride) : (IVT)(0.0f);
+      }
+      WG_IN_1D(IVT, d)
+      for (int i = 0; i < WG_A; ++i) IVSTORE(d[i], 0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+    }
+    for (int i = 0; i < WG_A; ++i) {
+      IVT d[WG_A];
+      for (int j = 0; j < WG_A; ++j) d[j] = IVLOAD(0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+      WG_IN_1D(IVT, d)
+      for (int j = 0; j < WG_A; ++j) IVSTORE(d[j], 0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+    }
+  }
+  barrier(CLK_LOCAL_MEM_FENCE);
+
+  // 2. The P GEMMs: a unit is (p, WG_TG tiles, WG_NCV output-channel vectors), V broadcast.
+  const int cob = WG_COUTP / (WG_VEC * WG_NCV), tgs = WG_TB / WG_TG;
+  for (int u = lid; u < WG_P * tgs * cob; u += lsz) {
+    const int co = (u % cob) * (WG_VEC * WG_NCV), tg = (u / cob) % tgs, p = u / (cob * tgs);
+    GVT acc[WG_TG][WG_NCV];
+    for (int t = 0; t < WG_TG; ++t)
+      for (int k = 0; k < WG_NCV; ++k) acc[t][k] = (GVT)(0.0f);
+    __local const float* v = V + (p * WG_TB + tg * WG_TG) * WG_CIN;
+    __global const float* uw = U + (size_t)p * WG_CIN * WG_COUTP + co;
+    for (int ci = 0; ci < WG_CIN; ++ci) {
+      GVT wv[WG_NCV];
+      for (int k = 0; k < WG_NCV; ++k) wv[k] = GVLOAD(0, uw + ci * WG_COUTP + k * WG_VEC);
+      for (int t = 0; t < WG_TG; ++t) {
+        const float a = v[t * WG_CIN + ci];
+        for (int k = 0; k < WG_NCV; ++k) acc[t][k] = fma((GVT)(a), wv[k], acc[t][k]);
+      }
+    }
+    __local float* m = M + (p * WG_TB + tg * WG_TG) * WG_COUTP + co;
+    for (int t = 0; t < WG_TG; ++t)
+      for (int k = 0; k < WG_NCV; ++k) GVSTORE(acc[t][k], 0, m + t * WG_COUTP + k * WG_VEC);
+  }
+  barrier(CLK_LOCAL_MEM_FENCE);
+
+  // 3. Output transform, vectors over output channels, ReLU, store inside the image.
+  const int cov = WG_COUT / WG_OVEC;
+  for (int u = lid; u < WG_TB * cov; u += lsz) {
+    const int t = u / cov, co = (u % cov) * WG_OVEC;
+    const int tile = firstTile + t;
+    if (tile >= tileCount) continue;
+    const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
+    const int oy = (r / tilesW) * WG_M, ox = (r % tilesW) * WG_M;
+    __local float* src = M + t * WG_COUTP + co;
+    // Rows first (A^T along x): row i's a values give m values, kept in place.
+    for (int i = 0; i < WG_A; ++i) {
+      OVT s[WG_A], o[WG_M];
+      for (int j = 0; j < WG_A; ++j) s[j] = OVLOAD(0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+      WG_OUT_1D(OVT, s, o)
+      for (int j = 0; j < WG_M; ++j) OVSTORE(o[j], 0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+    }
+    for (int j = 0; j < WG_M; ++j) {
+      OVT s[WG_A], o[WG_M];
+      for (int i = 0; i < WG_A; ++i) s[i] = OVLOAD(0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+      WG_OUT_1D(OVT, s, o)
+      const int xx = ox + j;
+      for (int i = 0; i < WG_M; ++i) {
+        const int yy = oy + i;
+        if (yy < h && xx < w) {
+#if WG_RELU
+          o[i] = fmax(o[i], (OVT)(0.0f));
+#endif
+          OVSTORE(o[i], 0, y + ((size_t)(img * h + yy) * w + xx) * WG_COUT + co);
+        }
+      }
+    }
+  }
+}
