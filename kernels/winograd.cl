@@ -27,30 +27,28 @@
 #define WG_A (WG_M + 2)
 #define WG_P (WG_A * WG_A)
 #define WG_CIN (WG_C1 + WG_C2)
-// Width 1 (channel counts with no even divisor) is the scalar type.
-#define WG_SCALAR_LOAD(o, p) (*(p))
-#define WG_SCALAR_STORE(v, o, p) (*(p) = (v))
+// Local strides between transform positions, padded by 16 floats: at WG_TB * C floats (a power
+// of two times 64 bytes) the a x a positions of one tile would share a few L1 sets and evict
+// each other in the transforms.
+#define WG_VS (WG_TB * WG_CIN + 16)
+#define WG_MS (WG_TB * WG_COUTP + 16)
+// Vector types of the three stages; width 1 (channel counts with no even divisor) is float.
 #if WG_IVEC == 1
 #define IVT float
-#define IVLOAD WG_SCALAR_LOAD
-#define IVSTORE WG_SCALAR_STORE
 #else
 #define IVT CLPS_CAT(float, WG_IVEC)
-#define IVLOAD CLPS_CAT(vload, WG_IVEC)
-#define IVSTORE CLPS_CAT(vstore, WG_IVEC)
 #endif
 #if WG_OVEC == 1
 #define OVT float
-#define OVLOAD WG_SCALAR_LOAD
-#define OVSTORE WG_SCALAR_STORE
 #else
 #define OVT CLPS_CAT(float, WG_OVEC)
-#define OVLOAD CLPS_CAT(vload, WG_OVEC)
-#define OVSTORE CLPS_CAT(vstore, WG_OVEC)
 #endif
 #define GVT CLPS_CAT(float, WG_VEC)
-#define GVLOAD CLPS_CAT(vload, WG_VEC)
-#define GVSTORE CLPS_CAT(vstore, WG_VEC)
+// Vector loads and stores through vector pointers: every offset is a multiple of its vector's
+// width (channel counts, WG_COUTP and the padded strides are) and buffers are aligned to at
+// least 128 bytes, so they are aligned; PoCL splits a vstore16 into three stores.
+#define WG_LD(T, space, p) (*(space const T*)(p))
+#define WG_ST(T, space, p, v) (*(space T*)(p) = (v))
 
 #if WG_M == 2
 // B^T (4 x 4) applied to a column of 4: the input transform along one axis.
@@ -113,16 +111,22 @@ __kernel void winograd_filter_transform(__global const float* w, __global float*
   if (id >= rows * WG_COUTP) return;
   const int a = id / WG_COUTP, b = id % WG_COUTP;
   float g[3][3];
+  #pragma unroll
   for (int ky = 0; ky < 3; ++ky)
+    #pragma unroll
     for (int kx = 0; kx < 3; ++kx)
       g[ky][kx] = b >= cols ? 0.0f
                  : flip ? w[(((2 - ky) * 3 + (2 - kx)) * cols + b) * rows + a]
                         : w[((ky * 3 + kx) * rows + a) * cols + b];
   float t[WG_A][3];  // G g
+  #pragma unroll
   for (int i = 0; i < WG_A; ++i)
+    #pragma unroll
     for (int kx = 0; kx < 3; ++kx)
       t[i][kx] = kWinogradG[i][0] * g[0][kx] + kWinogradG[i][1] * g[1][kx] + kWinogradG[i][2] * g[2][kx];
+  #pragma unroll
   for (int i = 0; i < WG_A; ++i)
+    #pragma unroll
     for (int j = 0; j < WG_A; ++j)
       U[((i * WG_A + j) * rows + a) * WG_COUTP + b] =
           t[i][0] * kWinogradG[j][0] + t[i][1] * kWinogradG[j][1] + t[i][2] * kWinogradG[j][2];
@@ -130,8 +134,8 @@ __kernel void winograd_filter_transform(__global const float* w, __global float*
 
 __kernel void winograd_conv3x3(__global const float* x1, __global const float* x2, __global const float* U,
                                __global float* y, const int n, const int h, const int w) {
-  __local float V[WG_P * WG_TB * WG_CIN];    // [p][t][ci]
-  __local float M[WG_P * WG_TB * WG_COUTP];  // [p][t][co]
+  __local float V[WG_P * WG_VS] __attribute__((aligned(64)));  // [p][t][ci], positions WG_VS apart
+  __local float M[WG_P * WG_MS] __attribute__((aligned(64)));  // [p][t][co], positions WG_MS apart
   const int lid = get_local_id(0), lsz = get_local_size(0);
   const int tilesW = CLPS_DIV_UP(w, WG_M), tilesH = CLPS_DIV_UP(h, WG_M);
   const int tileCount = n * tilesH * tilesW;
@@ -148,22 +152,28 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
     const int stride = ci < WG_C1 ? WG_C1 : WG_C2;
     __local float* dst = V + t * WG_CIN + ci;
     // Columns first (B^T along y), into V; then rows (along x), in place.
+    #pragma unroll
     for (int j = 0; j < WG_A; ++j) {
       IVT d[WG_A];
       const int xx = xs + j;
+      #pragma unroll
       for (int i = 0; i < WG_A; ++i) {
         const int yy = y0 + i;
         const bool inside = tile < tileCount && yy >= 0 && yy < h && xx >= 0 && xx < w;
-        d[i] = inside ? IVLOAD(0, src + ((size_t)(img * h + yy) * w + xx) * stride) : (IVT)(0.0f);
+        d[i] = inside ? WG_LD(IVT, __global, src + ((size_t)(img * h + yy) * w + xx) * stride) : (IVT)(0.0f);
       }
       WG_IN_1D(IVT, d)
-      for (int i = 0; i < WG_A; ++i) IVSTORE(d[i], 0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+      #pragma unroll
+      for (int i = 0; i < WG_A; ++i) WG_ST(IVT, __local, dst + (i * WG_A + j) * WG_VS, d[i]);
     }
+    #pragma unroll
     for (int i = 0; i < WG_A; ++i) {
       IVT d[WG_A];
-      for (int j = 0; j < WG_A; ++j) d[j] = IVLOAD(0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+      #pragma unroll
+      for (int j = 0; j < WG_A; ++j) d[j] = WG_LD(IVT, __local, dst + (i * WG_A + j) * WG_VS);
       WG_IN_1D(IVT, d)
-      for (int j = 0; j < WG_A; ++j) IVSTORE(d[j], 0, dst + (i * WG_A + j) * (WG_TB * WG_CIN));
+      #pragma unroll
+      for (int j = 0; j < WG_A; ++j) WG_ST(IVT, __local, dst + (i * WG_A + j) * WG_VS, d[j]);
     }
   }
   barrier(CLK_LOCAL_MEM_FENCE);
@@ -173,21 +183,28 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
   for (int u = lid; u < WG_P * tgs * cob; u += lsz) {
     const int co = (u % cob) * (WG_VEC * WG_NCV), tg = (u / cob) % tgs, p = u / (cob * tgs);
     GVT acc[WG_TG][WG_NCV];
+    #pragma unroll
     for (int t = 0; t < WG_TG; ++t)
+      #pragma unroll
       for (int k = 0; k < WG_NCV; ++k) acc[t][k] = (GVT)(0.0f);
-    __local const float* v = V + (p * WG_TB + tg * WG_TG) * WG_CIN;
+    __local const float* v = V + p * WG_VS + tg * WG_TG * WG_CIN;
     __global const float* uw = U + (size_t)p * WG_CIN * WG_COUTP + co;
     for (int ci = 0; ci < WG_CIN; ++ci) {
       GVT wv[WG_NCV];
-      for (int k = 0; k < WG_NCV; ++k) wv[k] = GVLOAD(0, uw + ci * WG_COUTP + k * WG_VEC);
+      #pragma unroll
+      for (int k = 0; k < WG_NCV; ++k) wv[k] = WG_LD(GVT, __global, uw + ci * WG_COUTP + k * WG_VEC);
+      #pragma unroll
       for (int t = 0; t < WG_TG; ++t) {
         const float a = v[t * WG_CIN + ci];
+        #pragma unroll
         for (int k = 0; k < WG_NCV; ++k) acc[t][k] = fma((GVT)(a), wv[k], acc[t][k]);
       }
     }
-    __local float* m = M + (p * WG_TB + tg * WG_TG) * WG_COUTP + co;
+    __local float* m = M + p * WG_MS + tg * WG_TG * WG_COUTP + co;
+    #pragma unroll
     for (int t = 0; t < WG_TG; ++t)
-      for (int k = 0; k < WG_NCV; ++k) GVSTORE(acc[t][k], 0, m + t * WG_COUTP + k * WG_VEC);
+      #pragma unroll
+      for (int k = 0; k < WG_NCV; ++k) WG_ST(GVT, __local, m + t * WG_COUTP + k * WG_VEC, acc[t][k]);
   }
   barrier(CLK_LOCAL_MEM_FENCE);
 
@@ -201,24 +218,30 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
     const int oy = (r / tilesW) * WG_M, ox = (r % tilesW) * WG_M;
     __local float* src = M + t * WG_COUTP + co;
     // Rows first (A^T along x): row i's a values give m values, kept in place.
+    #pragma unroll
     for (int i = 0; i < WG_A; ++i) {
       OVT s[WG_A], o[WG_M];
-      for (int j = 0; j < WG_A; ++j) s[j] = OVLOAD(0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+      #pragma unroll
+      for (int j = 0; j < WG_A; ++j) s[j] = WG_LD(OVT, __local, src + (i * WG_A + j) * WG_MS);
       WG_OUT_1D(OVT, s, o)
-      for (int j = 0; j < WG_M; ++j) OVSTORE(o[j], 0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+      #pragma unroll
+      for (int j = 0; j < WG_M; ++j) WG_ST(OVT, __local, src + (i * WG_A + j) * WG_MS, o[j]);
     }
+    #pragma unroll
     for (int j = 0; j < WG_M; ++j) {
       OVT s[WG_A], o[WG_M];
-      for (int i = 0; i < WG_A; ++i) s[i] = OVLOAD(0, src + (i * WG_A + j) * (WG_TB * WG_COUTP));
+      #pragma unroll
+      for (int i = 0; i < WG_A; ++i) s[i] = WG_LD(OVT, __local, src + (i * WG_A + j) * WG_MS);
       WG_OUT_1D(OVT, s, o)
       const int xx = ox + j;
+      #pragma unroll
       for (int i = 0; i < WG_M; ++i) {
         const int yy = oy + i;
         if (yy < h && xx < w) {
 #if WG_RELU
           o[i] = fmax(o[i], (OVT)(0.0f));
 #endif
-          OVSTORE(o[i], 0, y + ((size_t)(img * h + yy) * w + xx) * WG_COUT + co);
+          WG_ST(OVT, __global, y + ((size_t)(img * h + yy) * w + xx) * WG_COUT + co, o[i]);
         }
       }
     }

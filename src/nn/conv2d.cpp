@@ -247,12 +247,12 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
   if (shape.kernel == 3) {
     detail::WinogradShape ws{shape.n, shape.h, shape.w, shape.cin, 0, shape.cout, 0, shape.relu, false};
-    if ((ws.tile = detail::winogradTileFor(ctx, false, shape.cin, shape.cout)) > 0) {
+    if ((ws.tile = detail::winogradTileFor(ctx, false, shape.cin, shape.cout, shape.h, shape.w)) > 0) {
       if (shape.firstInputChannels > 0) ws.cinSecond = shape.cin - shape.firstInputChannels;
       winogradForward_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
       forwardOptions_ = winogradForward_->options();
     }
-    if (shape.firstInputChannels == 0 && (ws.tile = detail::winogradTileFor(ctx, true, shape.cout, shape.cin)) > 0) {
+    if (shape.firstInputChannels == 0 && (ws.tile = detail::winogradTileFor(ctx, true, shape.cout, shape.cin, shape.h, shape.w)) > 0) {
       ws.cin = shape.cout, ws.cout = shape.cin, ws.relu = false, ws.flipped = true;
       winogradBackwardData_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
       backwardDataOptions_ = winogradBackwardData_->options();

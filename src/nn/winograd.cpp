@@ -24,10 +24,11 @@ Tolerance winogradTolerance(Tolerance direct, int tile) {
   return {direct.atol * growth, direct.rtol * growth};
 }
 
-int winogradTileFor(const cl::Context& ctx, bool backwardData, int cin, int cout) {
+int winogradTileFor(const cl::Context& ctx, bool backwardData, int cin, int cout, int h, int w) {
   const auto& p = ctx.params().winograd;
-  const int tile = backwardData ? p.backwardDataTile : p.forwardTile;
-  return std::min(cin, cout) >= p.minChannels ? tile : 0;
+  const int tile = backwardData ? p.backwardDataTile : p.forwardTile, side = std::min(h, w);
+  if (tile == 0 || std::min(cin, cout) < p.minChannels || side < p.minSide) return 0;
+  return side >= p.f4MinSide ? tile : 2;
 }
 
 WinogradConv3x3::WinogradConv3x3(cl::Context& ctx, const WinogradShape& s) : ctx_(ctx), shape_(s) {
@@ -40,20 +41,24 @@ WinogradConv3x3::WinogradConv3x3(cl::Context& ctx, const WinogradShape& s) : ctx
   // Tiles per group: winograd.tiles_per_group, fewer where V and M would not fit the local
   // memory (winograd.local_bytes, or the device's), a multiple of the GEMM units' tiles.
   const size_t perTile = size_t(positions) * (s.cin + coutPadded_) * sizeof(float);
+  const size_t padding = size_t(positions) * 2 * 16 * sizeof(float);  // the positions' padding (winograd.cl)
   const size_t budget = p.localBytes > 0 ? std::min<size_t>(p.localBytes, ctx.device().localMemBytes)
                                          : size_t(ctx.device().localMemBytes);
   const size_t tilesW = divUp(s.w, s.tile), tiles = size_t(s.maxBatch) * divUp(s.h, s.tile) * tilesW;
-  size_t tb = std::min<size_t>({size_t(p.tilesPerGroup), budget / perTile, tiles});
+  size_t tb = std::min<size_t>({size_t(p.tilesPerGroup), budget > padding ? (budget - padding) / perTile : 0, tiles});
   if (tb < 1) throw Error("winograd: one tile's transforms do not fit the local memory");
   const size_t tg = std::min<size_t>(size_t(p.gemmTiles), tb);
   tilesPerGroup_ = tb / tg * tg;
   local_ = std::min<size_t>(p.local, ctx.device().maxWorkGroupSize);
-  const int c1 = s.cin - s.cinSecond;
+  if (s.cin % s.inputPlanes != 0 || s.cout % s.outputPlanes != 0 || (s.inputPlanes > 1 && s.cinSecond > 0))
+    throw Error("winograd: planes must divide their channels, and stacked planes take one input");
+  const int c1 = (s.cin - s.cinSecond) / s.inputPlanes, coutPlane = s.cout / s.outputPlanes;
   std::ostringstream o;
   o << "-DWG_M=" << s.tile << " -DWG_C1=" << c1 << " -DWG_C2=" << s.cinSecond << " -DWG_COUT=" << s.cout
     << " -DWG_COUTP=" << coutPadded_ << " -DWG_IVEC=" << dividingWidth(v.width, c1, s.cinSecond)
-    << " -DWG_OVEC=" << dividingWidth(v.width, s.cout) << " -DWG_VEC=" << v.width << " -DWG_NCV=" << ncv
-    << " -DWG_TB=" << tilesPerGroup_ << " -DWG_TG=" << tg << " -DWG_RELU=" << (s.relu ? 1 : 0);
+    << " -DWG_OVEC=" << dividingWidth(v.width, coutPlane) << " -DWG_VEC=" << v.width << " -DWG_NCV=" << ncv
+    << " -DWG_TB=" << tilesPerGroup_ << " -DWG_TG=" << tg << " -DWG_RELU=" << (s.relu ? 1 : 0)
+    << " -DWG_XPLANES=" << s.inputPlanes << " -DWG_YPLANES=" << s.outputPlanes;
   options_ = o.str();
   filter_ = ctx.kernel("winograd", "winograd_filter_transform", options_);
   conv_ = ctx.kernel("winograd", "winograd_conv3x3", options_);

@@ -9,8 +9,8 @@
 namespace clps::cl {
 namespace {
 
-// The Winograd output tile of --conv winograd (docs/winograd.md: F(4x4, 3x3) took less time
-// than F(2x2, 3x3) on every U-Net layer of the CPU row).
+// The largest Winograd output tile of --conv winograd: F(4x4, 3x3), F(2x2, 3x3) on the maps
+// narrower than the row's winograd.f4_min_side.
 constexpr int kWinogradTile = 4;
 
 // PoCL's CPU device runs a work-group's items as a loop on one core and pays a scheduling cost
@@ -49,6 +49,19 @@ KernelParams cpuParams() {
   // (clps-bench conv4d --tile 24, w = 32). AVX-512 keeps 6 x 2.
   p.spatial.columnsPerItem = 0;
   p.spatial.wideRowAccumulators = 0;
+  // Winograd (clps-bench winograd --w 32 --batch 128, AVX-512 Zen 4 PoCL, by CPU time; the
+  // 2026-12-25 measurements page): F(4x4) 1.1-1.4x the direct kernel on the 16- and 32-wide maps
+  // of 32 and more channels, F(2x2) 1.0-1.7x on the 8-wide ones; on the 4-wide bottleneck both
+  // lost (F(4x4) 0.3-0.4x: its transformed filter, 2.4 MB, streams from L3 for every work-group)
+  // and so did the 32-wide 16 -> 16 forward. Work-groups of 16 items, 24 tiles, 12 per GEMM unit.
+  p.winograd.forwardTile = 4;
+  p.winograd.backwardDataTile = 4;
+  p.winograd.minChannels = 16;
+  p.winograd.minSide = 8;
+  p.winograd.f4MinSide = 16;
+  p.winograd.tilesPerGroup = 24;
+  p.winograd.gemmTiles = 12;
+  p.winograd.local = 16;
   p.observationMap.local = 16;
   return p;
 }
@@ -147,6 +160,8 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("winograd.forward_tile", p.winograd.forwardTile);
   f("winograd.backward_data_tile", p.winograd.backwardDataTile);
   f("winograd.min_channels", p.winograd.minChannels);
+  f("winograd.min_side", p.winograd.minSide);
+  f("winograd.f4_min_side", p.winograd.f4MinSide);
   f("winograd.tiles_per_group", p.winograd.tilesPerGroup);
   f("winograd.gemm_tiles", p.winograd.gemmTiles);
   f("winograd.gemm_vectors", p.winograd.gemmVectors);
@@ -253,7 +268,8 @@ std::string convAlgorithmOverrides(const std::string& algorithm) {
   if (algorithm == "direct") return "winograd.forward_tile=0 winograd.backward_data_tile=0";
   if (algorithm == "winograd") {
     const std::string tile = std::to_string(kWinogradTile);
-    return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile + " winograd.min_channels=1";
+    return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile +
+           " winograd.min_channels=1 winograd.min_side=1";
   }
   throw clps::Error("--conv " + algorithm + ": one of direct, winograd, auto");
 }

@@ -28,7 +28,7 @@ Tolerance scaled(Tolerance t, int tile) { return detail::winogradTolerance(t, ti
 
 std::string forcing(int tile) {
   return "winograd.forward_tile=" + std::to_string(tile) + " winograd.backward_data_tile=" + std::to_string(tile) +
-         " winograd.min_channels=1";
+         " winograd.min_channels=1 winograd.min_side=1 winograd.f4_min_side=1";
 }
 
 double maxAbsError(const std::vector<float>& got, const std::vector<double>& ref) {
@@ -117,12 +117,17 @@ TEST(WinogradDevice, TwoInputsGiveTheConvolutionOfTheirConcatenation) {
   }
 }
 
-TEST(WinogradDevice, TheDeviceTableChoosesByChannels) {
-  // min_channels sends the thin convolutions to the direct kernel; tile 0 sends every one.
-  cl::Context ctx(testContext().device(), forcing(4) + " winograd.min_channels=16");
-  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 8, 8, 16, 32, 3, true}).winogradTile(ConvPass::Forward), 4);
-  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 8, 8, 8, 32, 3, true}).winogradTile(ConvPass::Forward), 0);
-  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 8, 8, 16, 32, 1, true}).winogradTile(ConvPass::Forward), 0);
+TEST(WinogradDevice, TheDeviceTableChoosesByChannelsAndMapSize) {
+  // min_channels and min_side send thin convolutions and small maps to the direct kernel,
+  // f4_min_side the narrower maps to F(2x2); tile 0 sends every one to the direct kernel.
+  cl::Context ctx(testContext().device(),
+                  forcing(4) + " winograd.min_channels=16 winograd.min_side=6 winograd.f4_min_side=12");
+  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 12, 16, 16, 32, 3, true}).winogradTile(ConvPass::Forward), 4);
+  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 8, 16, 16, 32, 3, true}).winogradTile(ConvPass::BackwardData), 2);
+  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 5, 16, 16, 32, 3, true}).winogradTile(ConvPass::Forward), 0);
+  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 12, 12, 8, 32, 3, true}).winogradTile(ConvPass::Forward), 0);
+  EXPECT_EQ(Conv2d(ctx, Conv2dShape{1, 12, 12, 16, 32, 1, true}).winogradTile(ConvPass::Forward), 0);
   cl::Context direct(testContext().device(), "winograd.forward_tile=0 winograd.backward_data_tile=0");
   EXPECT_EQ(Conv2d(direct, Conv2dShape{1, 8, 8, 16, 32, 3, true}).winogradTile(ConvPass::BackwardData), 0);
 }
+

@@ -21,6 +21,9 @@ struct WinogradShape {
   // The weights given are [3][3][cout][cin] of the convolution whose backwardData this is:
   // flipped taps, channels swapped (conv2d.cl's backwardData transform).
   bool flipped = false;
+  // > 1: each image's input is inputPlanes stacked maps [P][h][w][cin / P] read as cin channels
+  // (PhotometricConv's planes), or its output outputPlanes maps [P][h][w][cout / P].
+  int inputPlanes = 1, outputPlanes = 1;
 };
 
 class WinogradConv3x3 {
@@ -51,7 +54,7 @@ class WinogradConv3x3 {
 Tolerance winogradTolerance(Tolerance direct, int tile);
 
 // The output tile (0: the direct kernel) that the device table gives a 3x3 'same' convolution
-// pass of these channel counts.
-int winogradTileFor(const cl::Context& ctx, bool backwardData, int cin, int cout);
+// pass of these channel counts on h x w maps (winograd.* entries).
+int winogradTileFor(const cl::Context& ctx, bool backwardData, int cin, int cout, int h, int w);
 
 }  // namespace clps::nn::detail

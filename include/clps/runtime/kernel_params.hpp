@@ -91,9 +91,11 @@ struct FusedParams {
 // which algorithm each pass runs, then the kernel's tiles. `clps-* --conv direct|winograd|auto`
 // overrides the first three (cli/app.hpp).
 struct WinogradParams {
-  int forwardTile = 0;       // Conv2d forward: 0 = the direct kernel (conv2d.cl), else m = 2 or 4
+  int forwardTile = 0;       // Conv2d forward: 0 = the direct kernel (conv2d.cl), else the largest m, 2 or 4
   int backwardDataTile = 0;  // Conv2d backwardData, the same
   int minChannels = 1;       // convolutions with min(cin, cout) below this run the direct kernel
+  int minSide = 1;           // ... and those on maps narrower than this (min(h, w))
+  int f4MinSide = 1;         // F(4x4, 3x3) on maps at least this wide, F(2x2, 3x3) on narrower ones
   int tilesPerGroup = 16;    // WG_TB at most (fewer where its V and M exceed the local memory)
   int gemmTiles = 8;         // WG_TG: tiles per GEMM unit (x gemm_vectors vector accumulators)
   int gemmVectors = 1;       // WG_NCV: output-channel vectors per GEMM unit (1 or 2)
