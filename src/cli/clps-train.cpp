@@ -163,6 +163,7 @@ int main(int argc, char** argv) {
                "removed first");
   app.add_flag("--plot", o.plot, "write curves.png (--resume: also when the checkpoint's run did)");
   clps::cli::addDeviceOption(app, device);
+  clps::cli::addConvOption(app);
   for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
 
   // Under mpirun a rank whose options do not parse ends every rank: the others would wait for it
