@@ -23,10 +23,20 @@
 //   WG_TB     tiles per work-group; WG_TG tiles per GEMM unit (divides WG_TB): WG_TG x WG_NCV
 //             vector accumulators
 //   WG_RELU   1: y = max(., 0)
+//   WG_XPLANES  > 1: the input of image n is WG_XPLANES stacked maps [P][H][W][WG_C1] read as
+//             P x WG_C1 channels (channel p x WG_C1 + c; photometric_conv.cl's planes); WG_C2 = 0
+//   WG_YPLANES  > 1: the output is written as WG_YPLANES maps of WG_COUT / WG_YPLANES channels
 
+#ifndef WG_XPLANES
+#define WG_XPLANES 1
+#endif
+#ifndef WG_YPLANES
+#define WG_YPLANES 1
+#endif
+#define WG_COUT_PLANE (WG_COUT / WG_YPLANES)
 #define WG_A (WG_M + 2)
 #define WG_P (WG_A * WG_A)
-#define WG_CIN (WG_C1 + WG_C2)
+#define WG_CIN (WG_C1 * WG_XPLANES + WG_C2)
 // Local strides between transform positions, padded by 16 floats: at WG_TB * C floats (a power
 // of two times 64 bytes) the a x a positions of one tile would share a few L1 sets and evict
 // each other in the transforms.
@@ -148,8 +158,13 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
     const int tile = firstTile + t;
     const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
     const int y0 = (r / tilesW) * WG_M - 1, xs = (r % tilesW) * WG_M - 1;
-    __global const float* src = ci < WG_C1 ? x1 + ci : x2 + (ci - WG_C1);
+#if WG_XPLANES > 1
+    const int plane = ci / WG_C1, stride = WG_C1;
+    __global const float* src = x1 + (size_t)(img * WG_XPLANES + plane) * h * w * WG_C1 + (ci - plane * WG_C1);
+#else
     const int stride = ci < WG_C1 ? WG_C1 : WG_C2;
+    __global const float* src = (ci < WG_C1 ? x1 + ci : x2 + (ci - WG_C1)) + (size_t)img * h * w * stride;
+#endif
     __local float* dst = V + t * WG_CIN + ci;
     // Columns first (B^T along y), into V; then rows (along x), in place.
     #pragma unroll
@@ -160,7 +175,7 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
       for (int i = 0; i < WG_A; ++i) {
         const int yy = y0 + i;
         const bool inside = tile < tileCount && yy >= 0 && yy < h && xx >= 0 && xx < w;
-        d[i] = inside ? WG_LD(IVT, __global, src + ((size_t)(img * h + yy) * w + xx) * stride) : (IVT)(0.0f);
+        d[i] = inside ? WG_LD(IVT, __global, src + (size_t)(yy * w + xx) * stride) : (IVT)(0.0f);
       }
       WG_IN_1D(IVT, d)
       #pragma unroll
@@ -217,6 +232,8 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
     const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
     const int oy = (r / tilesW) * WG_M, ox = (r % tilesW) * WG_M;
     __local float* src = M + t * WG_COUTP + co;
+    const int plane = co / WG_COUT_PLANE;
+    __global float* dst = y + (size_t)(img * WG_YPLANES + plane) * h * w * WG_COUT_PLANE + (co - plane * WG_COUT_PLANE);
     // Rows first (A^T along x): row i's a values give m values, kept in place.
     #pragma unroll
     for (int i = 0; i < WG_A; ++i) {
@@ -241,7 +258,7 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
 #if WG_RELU
           o[i] = fmax(o[i], (OVT)(0.0f));
 #endif
-          WG_ST(OVT, __global, y + ((size_t)(img * h + yy) * w + xx) * WG_COUT + co, o[i]);
+          WG_ST(OVT, __global, dst + (size_t)(yy * w + xx) * WG_COUT_PLANE, o[i]);
         }
       }
     }

@@ -1,6 +1,7 @@
-// Winograd F(m x m, 3 x 3) convolutions (kernels/winograd.cl via Conv2d with the winograd.*
-// entries forced): forward, two-input forward and backwardData on the device against the double
-// references, on sizes that are not multiples of any tile, with canaries after every output.
+// Winograd F(m x m, 3 x 3) convolutions (kernels/winograd.cl via Conv2d and PhotometricConv with
+// the winograd.* entries forced): forward, two-input forward, stacked planes and backwardData on
+// the device against the double references, on sizes that are not multiples of any tile, with
+// canaries after every output.
 //
 // Tolerance: detail::winogradTolerance, the direct kernels' scaled by the transforms' error
 // growth (9 for m = 2, 190 for m = 4; clps/nn/winograd.hpp). The test prints the measured errors.
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "clps/nn/conv2d.hpp"
+#include "clps/nn/photometric_conv.hpp"
 #include "support/ops.hpp"
 #include "support/harness.hpp"
 
@@ -131,3 +133,35 @@ TEST(WinogradDevice, TheDeviceTableChoosesByChannelsAndMapSize) {
   EXPECT_EQ(Conv2d(direct, Conv2dShape{1, 8, 8, 16, 32, 3, true}).winogradTile(ConvPass::BackwardData), 0);
 }
 
+TEST(WinogradDevice, PhotometricConvolutionWithStackedPlanes) {
+  // The combined second pair's form (9 planes) and a single plane, forward (ReLU) and
+  // backwardData (dx written as planes).
+  TestRng rng;
+  const std::vector<PhotometricConvShape> shapes =
+      onSimulator() ? std::vector<PhotometricConvShape>{{1, 1, 1, 6, 4, 8, 3, true}}
+                    : std::vector<PhotometricConvShape>{{2, 1, 1, 13, 16, 16, 9, false}, {1, 2, 1, 10, 5, 12, 3, true},
+                                                        {3, 1, 1, 9, 16, 16, 1, true}};
+  for (int tile : {2, 4}) {
+    cl::Context ctx(testContext().device(), forcing(tile));
+    for (const auto& s : shapes) {
+      SCOPED_TRACE("maps " + std::to_string(s.maps()) + " w " + std::to_string(s.w) + " " + std::to_string(s.planes) +
+                   "x" + std::to_string(s.cin) + "->" + std::to_string(s.cout) + " m=" + std::to_string(tile));
+      PhotometricConv op(ctx, s);
+      ASSERT_EQ(op.winogradTile(ConvPass::Forward), tile);
+      ASSERT_EQ(op.winogradTile(ConvPass::BackwardData), tile);
+      const float scale = 1.f / std::sqrt(float(9 * s.stackedCin()));
+      const auto x = rng.uniformVector(s.inputCount()), dy = rng.uniformVector(s.outputCount());
+      const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
+      CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount());
+      op.forward(upload(ctx, x), upload(ctx, w), by.buffer());
+      op.backwardData(upload(ctx, dy), upload(ctx, w), bdx.buffer());
+      EXPECT_TRUE(compareNear("forward", by.read(), ref::photometricConvForward(s, toDouble(x), toDouble(w)),
+                              scaled(kForwardTol, tile)));
+      EXPECT_TRUE(compareNear("backwardData", bdx.read(),
+                              ref::photometricConvBackwardData(s, toDouble(dy), toDouble(w)),
+                              scaled(kBackwardTol, tile)));
+      EXPECT_TRUE(by.canaryIntact("forward y"));
+      EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
+    }
+  }
+}
