@@ -45,7 +45,7 @@ set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRate
 # they start the tools as new processes and run the same ops.
 set(CLPS_GPU_CLASS_AREAS core nn ps render train infer)
 set(CLPS_GPU_CLASS_ON_OCLGRIND test_conv2d test_transposed_conv2d test_photometric_conv test_spatial_conv
-    test_conv4d_fused test_observation_map_device test_kernel_params)
+    test_conv4d_fused test_observation_map_device test_kernel_params test_winograd)
 
 # Tests of the direct convolution kernels (their tolerances and accumulation orders): run with
 # the Winograd passes off; tests/nn/test_winograd.cpp covers those (docs/winograd.md).
