@@ -47,7 +47,7 @@ WinogradConv3x3::WinogradConv3x3(cl::Context& ctx, const WinogradShape& s) : ctx
   const size_t tilesW = divUp(s.w, s.tile), tiles = size_t(s.maxBatch) * divUp(s.h, s.tile) * tilesW;
   size_t tb = std::min<size_t>({size_t(p.tilesPerGroup), budget > padding ? (budget - padding) / perTile : 0, tiles});
   if (tb < 1) throw Error("winograd: one tile's transforms do not fit the local memory");
-  const size_t tg = std::min<size_t>(size_t(p.gemmTiles), tb);
+  const size_t tg = std::min<size_t>(size_t(std::max(1, p.gemmTiles / ncv)), tb);  // gemm_tiles accumulators
   tilesPerGroup_ = tb / tg * tg;
   local_ = std::min<size_t>(p.local, ctx.device().maxWorkGroupSize);
   if (s.cin % s.inputPlanes != 0 || s.cout % s.outputPlanes != 0 || (s.inputPlanes > 1 && s.cinSecond > 0))

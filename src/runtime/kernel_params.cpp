@@ -53,7 +53,9 @@ KernelParams cpuParams() {
   // 2026-12-25 measurements page): F(4x4) 1.1-1.4x the direct kernel on the 16- and 32-wide maps
   // of 32 and more channels, F(2x2) 1.0-1.7x on the 8-wide ones; on the 4-wide bottleneck both
   // lost (F(4x4) 0.3-0.4x: its transformed filter, 2.4 MB, streams from L3 for every work-group)
-  // and so did the 32-wide 16 -> 16 forward. Work-groups of 16 items, 24 tiles, 12 per GEMM unit.
+  // and so did the 32-wide 16 -> 16 forward. Work-groups of 16 items, 24 tiles, 12 accumulators
+  // per GEMM unit, over two output-channel vectors where Cout holds two (6 tiles x 2: 1.37-1.47x
+  // against 12 x 1's 1.07-1.22x on enc1_conv2's forward, two rounds).
   p.winograd.forwardTile = 4;
   p.winograd.backwardDataTile = 4;
   p.winograd.minChannels = 16;
@@ -61,6 +63,7 @@ KernelParams cpuParams() {
   p.winograd.f4MinSide = 16;
   p.winograd.tilesPerGroup = 24;
   p.winograd.gemmTiles = 12;
+  p.winograd.gemmVectors = 2;
   p.winograd.local = 16;
   p.observationMap.local = 16;
   return p;
