@@ -97,8 +97,8 @@ struct WinogradParams {
   int minSide = 1;           // ... and those on maps narrower than this (min(h, w))
   int f4MinSide = 1;         // F(4x4, 3x3) on maps at least this wide, F(2x2, 3x3) on narrower ones
   int tilesPerGroup = 16;    // WG_TB at most (fewer where its V and M exceed the local memory)
-  int gemmTiles = 8;         // WG_TG: tiles per GEMM unit (x gemm_vectors vector accumulators)
-  int gemmVectors = 1;       // WG_NCV: output-channel vectors per GEMM unit (1 or 2)
+  int gemmTiles = 8;         // vector accumulators per GEMM unit: WG_TG = gemm_tiles / WG_NCV tiles
+  int gemmVectors = 1;       // WG_NCV: output-channel vectors per GEMM unit (1 or 2, 1 where Cout holds one)
   size_t local = 16;         // work-group size
   size_t localBytes = 0;     // local memory per group at most; 0: the device's
 };
