@@ -30,6 +30,7 @@
 #include "clps/render/mesh.hpp"
 #include "clps/render/mesh_scene.hpp"
 #include "support/files.hpp"
+#include "support/meshes.hpp"
 #include "support/run_tool.hpp"
 
 using namespace clps::render;
@@ -63,46 +64,12 @@ std::vector<Vec3> testLights() {
   return {fromAngles(75, 20), fromAngles(55, 110), fromAngles(40, 200), fromAngles(30, 290), fromAngles(25, 45)};
 }
 
-Rotation3 rotationAbout(const Vec3& axis, double radians) {  // Rodrigues, written out here
-  const Vec3 a = axis.normalized();
-  const double c = std::cos(radians), s = std::sin(radians), t = 1 - c;
-  Rotation3 r;
-  r.m = {float(t * a.x * a.x + c),       float(t * a.x * a.y - s * a.z), float(t * a.x * a.z + s * a.y),
-         float(t * a.x * a.y + s * a.z), float(t * a.y * a.y + c),       float(t * a.y * a.z - s * a.x),
-         float(t * a.x * a.z - s * a.y), float(t * a.y * a.z + s * a.x), float(t * a.z * a.z + c)};
-  return r;
-}
-
 // A unit icosphere (subdivided `levels` times) with six Gaussian dents of depth 0.28 and angular
 // width 0.28 rad: pits with walls of about 45 degrees, where light inter-reflects and casts
 // shadows inside the object.
 TriangleMesh dentedSphere(int levels) {
-  TriangleMesh m;
+  TriangleMesh m = clps::testing::icosphere(levels);
   m.name = "dented-sphere";
-  const float t = (1 + std::sqrt(5.0f)) / 2;
-  m.positions = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  for (Vec3& p : m.positions) p = p.normalized();
-  m.triangles = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-  for (int level = 0; level < levels; ++level) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> middle;
-    auto mid = [&](uint32_t a, uint32_t b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = middle.find(key);
-      if (it != middle.end()) return it->second;
-      m.positions.push_back((m.positions[a] + m.positions[b]).normalized());
-      return middle[key] = static_cast<uint32_t>(m.positions.size() - 1);
-    };
-    std::vector<std::array<uint32_t, 3>> next;
-    for (const auto& f : m.triangles) {
-      const uint32_t ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
-      next.push_back({f[0], ab, ca}), next.push_back({f[1], bc, ab}), next.push_back({f[2], ca, bc}),
-          next.push_back({ab, bc, ca});
-    }
-    m.triangles = std::move(next);
-  }
   const std::vector<Vec3> dents = {Vec3{0.3f, 0.2f, 0.93f}.normalized(), Vec3{-0.7f, 0.4f, 0.6f}.normalized(),
                                    Vec3{0.8f, -0.3f, 0.5f}.normalized(), Vec3{-0.2f, -0.8f, 0.55f}.normalized(),
                                    Vec3{0.1f, 0.9f, 0.4f}.normalized(),  Vec3{-0.9f, -0.3f, -0.2f}.normalized()};
@@ -160,13 +127,13 @@ MeshScene testScene(const Material& sphere, const Material& ring, const Material
   s.width = 96, s.height = 80;
   MeshScene::Surface a;
   a.mesh = std::make_shared<TriangleMesh>(dentedSphere(5));
-  a.placement.rotation = rotationAbout({0.3f, 1, 0.2f}, 0.35);
+  a.placement.rotation = Rotation3::aboutAxis({0.3f, 1, 0.2f}, 0.35);
   a.placement.scale = 24;
   a.placement.offset = {-20, 6, 8};
   a.materials = SurfaceMaterials::uniform(sphere);
   MeshScene::Surface b;
   b.mesh = std::make_shared<TriangleMesh>(torus(96, 32));
-  b.placement.rotation = rotationAbout({1, 0.2f, 0}, 0.3);
+  b.placement.rotation = Rotation3::aboutAxis({1, 0.2f, 0}, 0.3);
   b.placement.scale = 14;
   b.placement.offset = {27, -12, 2};
   b.materials = SurfaceMaterials::uniform(ring);

@@ -12,6 +12,7 @@
 #include "clps/render/mesh_samples.hpp"
 #include "clps/render/mesh_scene.hpp"
 #include "clps/render/pipeline.hpp"
+#include "support/meshes.hpp"
 
 using namespace clps::render;
 
@@ -19,40 +20,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A sphere of unit radius: an icosahedron subdivided `levels` times, vertices on the sphere.
-std::shared_ptr<TriangleMesh> icosphere(int levels) {
-  auto m = std::make_shared<TriangleMesh>();
-  const float t = (1 + std::sqrt(5.0f)) / 2;
-  m->positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                  {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  m->triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                  {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                  {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  for (auto& p : m->positions) p = p.normalized();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      m->positions.push_back((m->positions[a] + m->positions[b]).normalized());
-      return mid[key] = static_cast<uint32_t>(m->positions.size() - 1);
-    };
-    std::vector<std::array<uint32_t, 3>> next;
-    for (const auto& tr : m->triangles) {
-      const uint32_t a = midpoint(tr[0], tr[1]), b = midpoint(tr[1], tr[2]), c = midpoint(tr[2], tr[0]);
-      next.push_back({tr[0], a, c});
-      next.push_back({tr[1], b, a});
-      next.push_back({tr[2], c, b});
-      next.push_back({a, b, c});
-    }
-    m->triangles = next;
-  }
-  // Smooth normals: on a sphere, the position itself.
-  for (const auto& tr : m->triangles)
-    for (uint32_t v : tr) m->cornerNormals.push_back(m->positions[v]);
-  return m;
-}
+// A unit sphere whose corner normals are the sphere's.
+std::shared_ptr<TriangleMesh> icosphere(int levels) { return std::make_shared<TriangleMesh>(clps::testing::icosphere(levels)); }
 
 // A rectangle [x0, x1] x [y0, y1] at height z, facing +z, as two triangles.
 std::shared_ptr<TriangleMesh> quad(float x0, float x1, float y0, float y1, float z) {

@@ -10,6 +10,7 @@
 
 #include "support/run_tool.hpp"
 #include "support/files.hpp"
+#include "support/meshes.hpp"
 
 using clps::testing::runTool;
 namespace fs = std::filesystem;
@@ -120,8 +121,7 @@ TEST(ClpsRender, CaptureOptionsOutOfRangeExitTwoNamingTheOption) {
 TEST(ClpsRender, MeshSceneWritesAnObjectAndRefusesBadMeshesNamingThem) {
   const fs::path dir = tempDir("mesh-scene");
   fs::create_directories(dir / "meshes");
-  std::ofstream(dir / "meshes" / "octahedron.obj") << "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
-                                                      "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+  std::ofstream(dir / "meshes" / "octahedron.obj") << clps::testing::octahedronObj();
   std::ofstream(dir / "meshes" / "README.md") << "not a mesh\n";  // ignored: not a mesh file's extension
   const fs::path out = dir / "object";
   auto r = runTool("clps-render", "mesh-scene " + out.string() + " --meshes " + (dir / "meshes").string() +

@@ -15,6 +15,7 @@
 #include "clps/train/validation.hpp"
 #include "clps/util/paths.hpp"
 #include "support/harness.hpp"
+#include "support/meshes.hpp"
 #include "support/ops.hpp"
 #include "support/training.hpp"
 
@@ -373,9 +374,7 @@ TEST(Trainer, SameSeedGivesTheSameBitsWithTheMachineLoaded) {
 TEST(Trainer, MeshScenesTrainAndResumeExactly) {
   TempDir a("mesh-a"), c("mesh-c"), meshes("mesh-files");
   fs::create_directories(meshes.path);
-  // An octahedron: the smallest closed mesh with a few distinct normals.
-  std::ofstream(meshes.path / "octahedron.obj") << "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
-                                                   "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+  std::ofstream(meshes.path / "octahedron.obj") << clps::testing::octahedronObj();
   auto withMeshes = [&](const fs::path& out, int steps) {
     auto o = smallOptions(out);
     o.maxSteps = steps;
