@@ -4,6 +4,8 @@
 #include <cmath>
 #include <ctime>
 #include <numeric>
+#include <iostream>
+#include <map>
 #include <sstream>
 
 #include "clps/runtime/error.hpp"
@@ -107,37 +109,67 @@ nlohmann::json deviceJson(const cl::DeviceInfo& d) {
           {"driver", d.driverVersion},  {"compute_units", d.computeUnits}};
 }
 
-nlohmann::json checkAgainstReference(const std::string& what, const std::vector<float>& got,
-                                     const std::vector<double>& ref, nn::Tolerance tol) {
-  if (got.size() != ref.size())
-    throw clps::Error(what + ": reference check: " + std::to_string(got.size()) + " outputs against " +
-                      std::to_string(ref.size()) + " reference values");
-  size_t bad = 0;
-  double maxAbs = 0;
-  std::ostringstream first;
-  for (size_t i = 0; i < ref.size(); ++i) {
-    const double d = std::abs(static_cast<double>(got[i]) - ref[i]);
-    if (!(d <= tol.atol + tol.rtol * std::abs(ref[i]))) {  // also catches NaN
-      if (bad < 5) first << "; [" << i << "] " << got[i] << " against " << ref[i];
-      ++bad;
-    }
-    if (!(d <= maxAbs)) maxAbs = d;
-  }
-  if (bad > 0) {
-    std::ostringstream msg;
-    msg << what << ": reference check failed: " << bad << " of " << ref.size()
-        << " elements outside |d| <= " << tol.atol << " + " << tol.rtol << " |ref|" << first.str();
-    throw clps::Error(msg.str());
-  }
-  return {
-      {"passed", true}, {"elements", ref.size()}, {"max_abs_error", maxAbs}, {"atol", tol.atol}, {"rtol", tol.rtol}};
+OpBench::OpBench(cl::Context& ctx, const Peak& peak, double seconds, bool cpuTime, int minReps)
+    : ctx_(ctx), peak_(peak), seconds_(seconds), minReps_(minReps) {
+  // The CPU-time fraction divides by the same probe measurePeak timed.
+  if (cpuTime) peakPerCpuSecond_ = fmaPeakPerCpuSecond(ctx, 0.6);
 }
 
-std::vector<float> randomFloats(size_t count, std::mt19937& rng, float scale) {
-  std::uniform_real_distribution<float> u(-scale, scale);
-  std::vector<float> v(count);
-  for (auto& x : v) x = u(rng);
-  return v;
+void OpBench::run(const nn::OpCase& c, const std::string& prefix, const nlohmann::json& extraShape) {
+  const std::vector<nn::PassRunner> runners = c.build(ctx_);
+  const nn::OpCheck check = nn::checkOpCase(ctx_, c, runners, c.callBatch ? 1 : c.n, 97);
+  if (!check.passed()) throw clps::Error("reference check failed:\n" + check.failures());
+  const nlohmann::json checks = check.toJson();
+  // Small non-zero inputs (no denormals, no NaN), each tensor once; a pass's outputs while it is timed.
+  std::map<std::string, cl::Buffer> inputs;
+  for (const auto& t : c.inputs) {
+    std::vector<float> host(t.count);
+    for (size_t i = 0; i < host.size(); ++i) host[i] = t.scale * static_cast<float>(1 + (i * 7919) % 13) / 13.0f;
+    if (t.shape) t.shape(host);
+    inputs.emplace(t.name, cl::Buffer(ctx_, std::max<size_t>(host.size(), 1) * sizeof(float)));
+    inputs.at(t.name).write(host);
+  }
+  nlohmann::json shape = c.shape;
+  shape.update(extraShape);
+  for (size_t k = 0; k < c.passes.size(); ++k) {
+    const nn::OpPass& p = c.passes[k];
+    std::vector<const cl::Buffer*> in;
+    for (const auto& name : p.reads) in.push_back(&inputs.at(name));
+    std::vector<cl::Buffer> outs;
+    for (size_t i = 0; i < p.writes.size(); ++i) {
+      outs.emplace_back(ctx_, std::max<size_t>(p.writes[i].count, 1) * sizeof(float));
+      const std::string from = i < p.startsFrom.size() ? p.startsFrom[i] : "";
+      if (!from.empty()) outs.back().copyFrom(inputs.at(from), p.writes[i].count * sizeof(float));
+    }
+    std::vector<cl::Buffer*> out;
+    for (auto& b : outs) out.push_back(&b);
+    const auto call = [&] {
+      runners[k].run(in, out, c.n);
+      ctx_.finish();
+    };
+    KernelRecord r{prefix + p.name, shape, p.flop, p.bytes, timeIt(call, minReps_, seconds_)};
+    nlohmann::json j = r.toJson(peak_);
+    j["options"] = runners[k].options;
+    j["reference_check"] = checks.at(p.name);
+    j["fraction_of_triad_bandwidth"] = peak_.deviceTriadGBs > 0 ? j["gbs"].get<double>() / peak_.deviceTriadGBs : 0.0;
+    if (peakPerCpuSecond_ > 0 && p.flop > 0)
+      j["cpu_time_fraction_of_fma_peak"] = flopPerCpuSecond(call, p.flop, 3, seconds_ / 3) / peakPerCpuSecond_;
+    std::cerr << r.name << " " << c.describe << ": " << j["time_ms_median"].get<double>() << " ms, "
+              << j["gflops"].get<double>() << " GFLOP/s, " << j["gbs"].get<double>() << " GB/s";
+    if (j.contains("cpu_time_fraction_of_fma_peak"))
+      std::cerr << ", by CPU time " << j["cpu_time_fraction_of_fma_peak"].get<double>() << " of peak";
+    std::cerr << "\n";
+    records_.push_back(std::move(j));
+  }
+}
+
+nlohmann::json kernelBenchJson(const std::string& benchmark, const cl::DeviceInfo& device, const OpBench& bench,
+                               const Peak& peak, const nlohmann::json& extra) {
+  nlohmann::json j = {{"benchmark", benchmark}, {"device", deviceJson(device)}, {"peak", peak.toJson()}};
+  if (bench.peakPerCpuSecond() > 0) j["peak"]["device_fma_gflop_per_cpu_second"] = bench.peakPerCpuSecond() * 1e-9;
+  j.update(extra);
+  j["records"] = bench.records();
+  return j;
 }
 
 }  // namespace clps::bench

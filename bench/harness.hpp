@@ -8,11 +8,10 @@
 #include <chrono>
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <string>
 #include <vector>
 
-#include "clps/nn/op.hpp"
+#include "clps/nn/op_case.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::bench {
@@ -86,56 +85,33 @@ struct KernelRecord {
 
 nlohmann::json deviceJson(const cl::DeviceInfo& d);
 
-// The checks that run before a kernel benchmark times its passes: each pass's output against the
-// op's double reference (clps/nn/op.hpp: src/nn/<op>_ref.cpp), within the op tests' tolerances.
-// A record's "reference_check" is the returned JSON (passed, elements, max_abs_error, the batch and
-// the tolerance); any element outside tolerance or not finite throws clps::Error naming `what`,
-// the count and the first mismatches, so clps-bench exits non-zero before timing anything.
-nlohmann::json checkAgainstReference(const std::string& what, const std::vector<float>& got,
-                                     const std::vector<double>& ref, nn::Tolerance tol);
-// Uniform random values in [-scale, scale]: the checks' inputs.
-std::vector<float> randomFloats(size_t count, std::mt19937& rng, float scale = 1.f);
+// The kernel benchmarks' one way of checking and timing an op (conv2d, conv4d, ops): every pass
+// of an op case (clps/nn/op_cases.hpp) is first checked against its reference by the op tests'
+// checker (nn::checkOpCase, canaries included) at batch 1 (at the built batch for an op without
+// a call batch); a failure throws clps::Error naming the pass and the first mismatches, so
+// clps-bench exits non-zero before timing anything. Then each pass is timed on fixed inputs and
+// gives one record: KernelRecord's fields, the pass's kernel options, its "reference_check",
+// "fraction_of_triad_bandwidth" and, when the flop count is not zero and cpuTime is set,
+// "cpu_time_fraction_of_fma_peak" (flopPerCpuSecond over fmaPeakPerCpuSecond).
+class OpBench {
+ public:
+  OpBench(cl::Context& ctx, const Peak& peak, double seconds, bool cpuTime, int minReps = 3);
+  // Records named `prefix` + the pass's name, their shape the case's with `extraShape` added.
+  void run(const nn::OpCase& c, const std::string& prefix, const nlohmann::json& extraShape = nlohmann::json::object());
+  const nlohmann::json& records() const { return records_; }
+  double peakPerCpuSecond() const { return peakPerCpuSecond_; }
 
-// The references of an op with the three passes of clps/nn/op.hpp: forward(s, x, w),
-// backwardData(s, dy, w), backwardWeights(s, x, dy), all in double.
-template <class Shape>
-struct PassReferences {
-  using Fn = std::vector<double> (*)(const Shape&, const std::vector<double>&, const std::vector<double>&);
-  Fn forward, backwardData, backwardWeights;
+ private:
+  cl::Context& ctx_;
+  const Peak& peak_;
+  double seconds_;
+  int minReps_;
+  double peakPerCpuSecond_ = 0;  // 0: no CPU-time fraction
+  nlohmann::json records_ = nlohmann::json::array();
 };
 
-// `op`'s three passes at batch `n` (at most the batch it was built for) on random inputs against
-// `refs` at that batch: {"forward": check, "backward_data": check, "backward_weights": check}.
-template <class Op>
-nlohmann::json checkPasses(cl::Context& ctx, Op& op, const PassReferences<typename Op::Shape>& refs,
-                           const std::string& name, int n = 1) {
-  auto s = op.shape();
-  s.n = n;
-  std::mt19937 rng(97);
-  const auto x = randomFloats(s.inputCount(), rng), w = randomFloats(s.weightCount(), rng, 0.5f);
-  const auto dy = randomFloats(s.outputCount(), rng);
-  auto upload = [&](const std::vector<float>& v) {
-    cl::Buffer b(ctx, v.size() * sizeof(float));
-    b.write(v);
-    return b;
-  };
-  const cl::Buffer bx = upload(x), bw = upload(w), bdy = upload(dy);
-  cl::Buffer y(ctx, s.outputCount() * sizeof(float)), dx(ctx, s.inputCount() * sizeof(float));
-  cl::Buffer dw(ctx, s.weightCount() * sizeof(float));
-  op.forward(bx, bw, y, n);
-  op.backwardData(bdy, bw, dx, n);
-  op.backwardWeights(bx, bdy, dw, n);
-  ctx.finish();
-  const std::vector<double> xd(x.begin(), x.end()), wd(w.begin(), w.end()), dyd(dy.begin(), dy.end());
-  nlohmann::json checks;
-  checks[nn::convPassName(nn::ConvPass::Forward)] =
-      checkAgainstReference(name + " forward", y.readAll<float>(), refs.forward(s, xd, wd), nn::kForwardTol);
-  checks[nn::convPassName(nn::ConvPass::BackwardData)] = checkAgainstReference(
-      name + " backward_data", dx.readAll<float>(), refs.backwardData(s, dyd, wd), nn::kBackwardTol);
-  checks[nn::convPassName(nn::ConvPass::BackwardWeights)] = checkAgainstReference(
-      name + " backward_weights", dw.readAll<float>(), refs.backwardWeights(s, xd, dyd), nn::kBackwardTol);
-  for (auto& [pass, check] : checks.items()) check["n"] = n;
-  return checks;
-}
+// The JSON every kernel benchmark prints: {"benchmark", "device", "peak", "records"} and `extra`.
+nlohmann::json kernelBenchJson(const std::string& benchmark, const cl::DeviceInfo& device, const OpBench& bench,
+                               const Peak& peak, const nlohmann::json& extra = nlohmann::json::object());
 
 }  // namespace clps::bench

@@ -87,7 +87,7 @@ int runPs(const Options& o) {
     const Timing t = timeIt([&] { dev.patches(centres, r, out).wait(); }, 3, o.seconds);
     record(deg == 0 ? "obs_patches" : "obs_patches_rotated_30deg", batch * g.b * g.b, t, deg == 0 ? 0.0 : 32.0 * L);
   }
-  // Dense tile over the mask's neighbourhood (issue 6's fully-convolutional input).
+  // Dense tile over the mask's neighbourhood (the fully-convolutional input of inference).
   {
     dev.setLights({});
     const int th = std::min(o.tile, data.height), tw = std::min(o.tile, data.width);

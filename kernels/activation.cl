@@ -1,21 +1,10 @@
-// ReLU over a flat float buffer of `count` elements (any layout: the op is element-wise).
-//   forward:  y = max(x, 0)                      (y may be x: in place)
+// ReLU's backward over a flat float buffer of `count` elements (any layout: the op is
+// element-wise; the forward ReLU is fused into the convolutions).
 //   backward: dx = dy * (y > 0), from the forward OUTPUT y (dx may be dy: in place). At the kink
 //             (y == 0) the gradient is 0, as in TensorFlow and PyTorch.
 // Launch geometry: 1-D, one work-item per 16 consecutive elements (global ceil(count/16) rounded
 // up to the local size, guarded); the last work-item handles a partial tail with scalar code.
 // Macros: none.
-
-__kernel void relu_forward(__global const float* x, __global float* y, const int count) {
-  const int i = (int)get_global_id(0);
-  const int base = i * 16;
-  if (base >= count) return;
-  if (base + 16 <= count) {
-    vstore16(fmax(vload16(i, x), (float16)(0.0f)), i, y);
-  } else {
-    for (int j = base; j < count; ++j) y[j] = fmax(x[j], 0.0f);
-  }
-}
 
 __kernel void relu_backward(__global const float* y, __global const float* dy, __global float* dx, const int count) {
   const int i = (int)get_global_id(0);

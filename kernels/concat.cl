@@ -12,16 +12,14 @@
 #define CONCAT_VW 1
 #endif
 
-#define CONCAT_CAT_(a, b) a##b
-#define CONCAT_CAT(a, b) CONCAT_CAT_(a, b)
 #if CONCAT_VW == 1
 typedef float vfloat;
 #define VLOAD(i, p) ((p)[i])
 #define VSTORE(v, i, p) ((p)[i] = (v))
 #else
-typedef CONCAT_CAT(float, CONCAT_VW) vfloat;
-#define VLOAD(i, p) CONCAT_CAT(vload, CONCAT_VW)(i, p)
-#define VSTORE(v, i, p) CONCAT_CAT(vstore, CONCAT_VW)(v, i, p)
+typedef CLPS_CAT(float, CONCAT_VW) vfloat;
+#define VLOAD(i, p) CLPS_CAT(vload, CONCAT_VW)(i, p)
+#define VSTORE(v, i, p) CLPS_CAT(vstore, CONCAT_VW)(v, i, p)
 #endif
 
 __kernel void concat_channels_forward(__global const float* a, __global const float* b, __global float* y,

@@ -73,11 +73,9 @@
 #define CONV_GRAD_COV 1
 #endif
 
-#define CONV_CAT_(a, b) a##b
-#define CONV_CAT(a, b) CONV_CAT_(a, b)
-#define vec_t CONV_CAT(float, CONV_VEC)
-#define VLOAD CONV_CAT(vload, CONV_VEC)
-#define VSTORE CONV_CAT(vstore, CONV_VEC)
+#define vec_t CLPS_CAT(float, CONV_VEC)
+#define VLOAD CLPS_CAT(vload, CONV_VEC)
+#define VSTORE CLPS_CAT(vstore, CONV_VEC)
 
 // CONV_VEC consecutive channels, lanes past CONV_CO_PARTIAL masked (common.clh).
 CLPS_DEFINE_CHANNEL_IO(conv, CONV_VEC, CONV_CO_PARTIAL)

@@ -52,11 +52,9 @@
 #define FU_RELU 1
 #endif
 
-#define FU_CAT_(a, b) a##b
-#define FU_CAT(a, b) FU_CAT_(a, b)
-#define floatV FU_CAT(float, FU_VEC)
-#define vloadV FU_CAT(vload, FU_VEC)
-#define vstoreV FU_CAT(vstore, FU_VEC)
+#define floatV CLPS_CAT(float, FU_VEC)
+#define vloadV CLPS_CAT(vload, FU_VEC)
+#define vstoreV CLPS_CAT(vstore, FU_VEC)
 
 #define FU_OH (FU_BH - 2)
 #define FU_OW (FU_BW - 2)
@@ -68,6 +66,27 @@
 #define FU_JBLOCKS CLPS_DIV_UP(FU_OW, FU_J)
 #define FU_ZCOLS (FU_J + 2)
 #define FU_CELLS (FU_W * FU_W)
+
+// acc[r] += x[u0 - 1 + r + k] * wk over the three taps k of one input row, xs[t] holding the
+// (clamped) input at cell u0 - 1 + t; the cells that are zero padding are zeroed here: t = 0
+// (lo) and t = FU_R + 1 (hi) of a whole block, any past the map's edge of a partial one.
+inline void fu_row_taps(floatV acc[FU_R], float xs[FU_R + 2], const floatV w0, const floatV w1, const floatV w2,
+                        const int u0, const int lo, const int hi, const int partial) {
+#pragma unroll
+  for (int t = 0; t < FU_R + 2; ++t) {
+    if (!partial) {
+      if ((t == 0 && lo) || (t == FU_R + 1 && hi)) xs[t] = 0.0f;
+    } else if (u0 - 1 + t < 0 || u0 - 1 + t >= FU_W) {
+      xs[t] = 0.0f;
+    }
+  }
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
+#pragma unroll
+  for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+}
 
 // z of FU_R cells at one map row, channel block fb, from one input map `xmap` ([W][W][CIN]).
 // Same scheme as photometric_conv.cl (pointers per input cell, clamped, so LLVM's SLP vectoriser
@@ -94,21 +113,13 @@ inline void fu_photometric(floatV acc[FU_R], __global const float* restrict xmap
 #pragma unroll
       for (int t = 0; t < FU_R + 2; ++t) {
         xs[t] = xp[t][ci];
-        if (!partial) {
-          if ((t == 0 && lo) || (t == FU_R + 1 && hi)) xs[t] = 0.0f;
-        } else if (u0 - 1 + t < 0 || u0 - 1 + t >= FU_W) {
-          xs[t] = 0.0f;
-        }
       }
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+      fu_row_taps(acc, xs, w0, w1, w2, u0, lo, hi, partial);
     }
   }
 }
+
+CLPS_DEFINE_CHANNEL_IO(fu, FU_VEC, 0)
 
 // Stores the FU_R output cells u0.. of channel block cb at yp (cell u0, block cb): [relu], cells
 // past the row's end and channels past FU_COUT skipped.
@@ -119,13 +130,7 @@ inline void fu_store_outputs(floatV acc[FU_R], __global float* restrict yp, cons
     if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;
     floatV out = acc[r];
     if (FU_RELU) out = fmax(out, (floatV)(0.0f));
-    if (valid >= FU_VEC) {
-      vstoreV(out, 0, yp + r * FU_COUT);
-    } else {
-      float t[FU_VEC];
-      vstoreV(out, 0, t);
-      for (int l = 0; l < valid; ++l) yp[r * FU_COUT + l] = t[l];
-    }
+    fu_store_lanes(out, yp + r * FU_COUT, valid);
   }
 }
 
@@ -244,18 +249,8 @@ __kernel void conv4d_first_forward(__global const float* restrict x, __global co
 #pragma unroll
       for (int t = 0; t < FU_R + 2; ++t) {
         xs[t] = xrow[off[t]];
-        if (!partial) {
-          if ((t == 0 && lo) || (t == FU_R + 1 && hi)) xs[t] = 0.0f;
-        } else if (u0 - 1 + t < 0 || u0 - 1 + t >= FU_W) {
-          xs[t] = 0.0f;
-        }
       }
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r]), w0, acc[r]);
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 1]), w1, acc[r]);
-#pragma unroll
-      for (int r = 0; r < FU_R; ++r) acc[r] = fma((floatV)(xs[r + 2]), w2, acc[r]);
+      fu_row_taps(acc, xs, w0, w1, w2, u0, lo, hi, partial);
     }
   }
   __global float* yp = y + ((size_t)row * FU_W + u0) * FU_COUT + cb * FU_VEC;

@@ -11,9 +11,7 @@
 #ifndef PEAK_VEC
 #define PEAK_VEC 16
 #endif
-#define PEAK_CAT_(a, b) a##b
-#define PEAK_CAT(a, b) PEAK_CAT_(a, b)
-#define peakV PEAK_CAT(float, PEAK_VEC)
+#define peakV CLPS_CAT(float, PEAK_VEC)
 __kernel void fma_peak(__global float* out, const int iters, const float mul, const float add) {
   const size_t gid = get_global_id(0);
   const peakV m = (peakV)(mul);

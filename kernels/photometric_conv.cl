@@ -73,11 +73,9 @@
 #define PC_RELU 0
 #endif
 
-#define PC_CAT_(a, b) a##b
-#define PC_CAT(a, b) PC_CAT_(a, b)
-#define floatV PC_CAT(float, PC_VEC)
-#define vloadV PC_CAT(vload, PC_VEC)
-#define vstoreV PC_CAT(vstore, PC_VEC)
+#define floatV CLPS_CAT(float, PC_VEC)
+#define vloadV CLPS_CAT(vload, PC_VEC)
+#define vstoreV CLPS_CAT(vstore, PC_VEC)
 
 #define PC_COUTP (CLPS_DIV_UP(PC_COUT, PC_VEC) * PC_VEC)
 #define PC_NCB (PC_COUTP / PC_VEC)                   // output-channel blocks
@@ -92,41 +90,14 @@
 #error "photometric_conv: the planes must divide the channels"
 #endif
 
-// PC_VEC channels starting at p, of which only `valid` exist (the rest read as zero).
-inline floatV pc_load_channels(__global const float* p, const int valid) {
-  if (valid >= PC_VEC) return vloadV(0, p);
-  float t[PC_VEC];
-  for (int l = 0; l < PC_VEC; ++l) t[l] = l < valid ? p[l] : 0.0f;
-  return vloadV(0, t);
-}
-
-inline void pc_store_channels(floatV v, __global float* p, const int valid) {
-  if (valid >= PC_VEC) {
-    vstoreV(v, 0, p);
-    return;
-  }
-  float t[PC_VEC];
-  vstoreV(v, 0, t);
-  for (int l = 0; l < valid; ++l) p[l] = t[l];
-}
+// PC_VEC channels starting at p, of which only `valid` exist (the rest read as zero):
+// pc_load_lanes, pc_store_lanes.
+CLPS_DEFINE_CHANNEL_IO(pc, PC_VEC, 0)
 
 // ---------------------------------------------------------------------------------------------
 // Weight packing.
 
-__kernel void photometric_pack_forward(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * PC_CIN * PC_COUTP) return;
-  const int co = i % PC_COUTP, k = i / PC_COUTP;  // k = (kv * 3 + ku) * CIN + ci
-  wp[i] = co < PC_COUT ? w[k * PC_COUT + co] : 0.0f;
-}
-
-// wp[kv][ku][ci][co] = w[2-kv][2-ku][co][ci] where w is the layer's [3][3][COUT][CIN].
-__kernel void photometric_pack_transposed(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * PC_CIN * PC_COUTP) return;
-  const int co = i % PC_COUTP, ci = (i / PC_COUTP) % PC_CIN, tap = i / (PC_COUTP * PC_CIN);
-  wp[i] = co < PC_COUT ? w[((8 - tap) * PC_COUT + co) * PC_CIN + ci] : 0.0f;
-}
+CLPS_DEFINE_WEIGHT_PACKING(photometric_pack_forward, photometric_pack_transposed, PC_CIN, PC_COUT, PC_COUTP)
 
 // ---------------------------------------------------------------------------------------------
 // Forward ('same' 3x3 over v, u).
@@ -199,7 +170,7 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
         y + (mapCell * PC_YPLANES + (size_t)(c0 / PC_YCP) * PC_W * PC_W + (size_t)v * PC_W + u0) * PC_YCP + c0 % PC_YCP;
 #pragma unroll
     for (int r = 0; r < PC_R; ++r)
-      if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_channels(acc[r], yrow + r * PC_YCP, valid);
+      if (PC_W % PC_R == 0 || u0 + r < PC_W) pc_store_lanes(acc[r], yrow + r * PC_YCP, valid);
   }
 #else  // lanes in two planes: one store each
   {
@@ -228,9 +199,9 @@ inline void pc_grad_row(floatV acc[9 * PC_CG], __global const float* restrict xr
                         __global const float* restrict dyrow, const int chan[PC_CG], const int ci0, const int valid,
                         const int kvlo, const int kvhi) {
   floatV dPrev = (floatV)(0.0f);
-  floatV dCur = pc_load_channels(dyrow, valid);
+  floatV dCur = pc_load_lanes(dyrow, valid);
   for (int u = 0; u < PC_W; ++u) {
-    const floatV dNext = u + 1 < PC_W ? pc_load_channels(dyrow + (u + 1) * PC_COUT, valid) : (floatV)(0.0f);
+    const floatV dNext = u + 1 < PC_W ? pc_load_lanes(dyrow + (u + 1) * PC_COUT, valid) : (floatV)(0.0f);
 #pragma unroll
     for (int kv = 0; kv < 3; ++kv) {
       if (kv < kvlo || kv >= kvhi) continue;

@@ -18,18 +18,16 @@
 #define POOL_VW 1
 #endif
 
-#define POOL_CAT_(a, b) a##b
-#define POOL_CAT(a, b) POOL_CAT_(a, b)
 #if POOL_VW == 1
 typedef float vfloat;
 typedef int vint;
 #define VLOAD(i, p) ((p)[i])
 #define VSTORE(v, i, p) ((p)[i] = (v))
 #else
-typedef POOL_CAT(float, POOL_VW) vfloat;
-typedef POOL_CAT(int, POOL_VW) vint;
-#define VLOAD(i, p) POOL_CAT(vload, POOL_VW)(i, p)
-#define VSTORE(v, i, p) POOL_CAT(vstore, POOL_VW)(v, i, p)
+typedef CLPS_CAT(float, POOL_VW) vfloat;
+typedef CLPS_CAT(int, POOL_VW) vint;
+#define VLOAD(i, p) CLPS_CAT(vload, POOL_VW)(i, p)
+#define VSTORE(v, i, p) CLPS_CAT(vstore, POOL_VW)(v, i, p)
 #endif
 
 // y[n][oy][ox][c] = max over the window at (2oy, 2ox).

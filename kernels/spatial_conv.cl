@@ -80,11 +80,9 @@
 #define SC_CB 16
 #endif
 
-#define SC_CAT_(a, b) a##b
-#define SC_CAT(a, b) SC_CAT_(a, b)
-#define floatV SC_CAT(float, SC_VEC)
-#define vloadV SC_CAT(vload, SC_VEC)
-#define vstoreV SC_CAT(vstore, SC_VEC)
+#define floatV CLPS_CAT(float, SC_VEC)
+#define vloadV CLPS_CAT(vload, SC_VEC)
+#define vstoreV CLPS_CAT(vstore, SC_VEC)
 
 #define SC_CELLS (SC_W * SC_W)
 #define SC_COUTP (CLPS_DIV_UP(SC_COUT, SC_VEC) * SC_VEC)
@@ -93,40 +91,13 @@
 #define SC_NJB CLPS_DIV_UP(SC_OW, SC_PJ)
 #define SC_TAIL (SC_COUT - (SC_NCB - 1) * SC_VEC)
 
-inline floatV sc_load_channels(__global const float* p, const int valid) {
-  if (valid >= SC_VEC) return vloadV(0, p);
-  float t[SC_VEC];
-  for (int l = 0; l < SC_VEC; ++l) t[l] = l < valid ? p[l] : 0.0f;
-  return vloadV(0, t);
-}
-
-inline void sc_store_channels(floatV v, __global float* p, const int valid) {
-  if (valid >= SC_VEC) {
-    vstoreV(v, 0, p);
-    return;
-  }
-  float t[SC_VEC];
-  vstoreV(v, 0, t);
-  for (int l = 0; l < valid; ++l) p[l] = t[l];
-}
+// SC_VEC output channels at p, of which only `valid` exist: sc_load_lanes, sc_store_lanes.
+CLPS_DEFINE_CHANNEL_IO(sc, SC_VEC, 0)
 
 // ---------------------------------------------------------------------------------------------
 // Weight packing.
 
-__kernel void spatial_pack_forward(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * SC_CIN * SC_COUTP) return;
-  const int co = i % SC_COUTP, k = i / SC_COUTP;
-  wp[i] = co < SC_COUT ? w[k * SC_COUT + co] : 0.0f;
-}
-
-// wp[ki][kj][ci][co] = w[2-ki][2-kj][co][ci] where w is the layer's [3][3][COUT][CIN].
-__kernel void spatial_pack_transposed(__global const float* restrict w, __global float* restrict wp) {
-  const int i = get_global_id(0);
-  if (i >= 9 * SC_CIN * SC_COUTP) return;
-  const int co = i % SC_COUTP, ci = (i / SC_COUTP) % SC_CIN, tap = i / (SC_COUTP * SC_CIN);
-  wp[i] = co < SC_COUT ? w[((8 - tap) * SC_COUT + co) * SC_CIN + ci] : 0.0f;
-}
+CLPS_DEFINE_WEIGHT_PACKING(spatial_pack_forward, spatial_pack_transposed, SC_CIN, SC_COUT, SC_COUTP)
 
 // ---------------------------------------------------------------------------------------------
 // Forward (and backwardData with SC_PAD = 2).
@@ -196,7 +167,7 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
       if (c0 + r < cOwned) continue;
       floatV out = acc[jr][r];
       if (SC_RELU) out = fmax(out, (floatV)(0.0f));
-      sc_store_channels(out, yp + r * SC_COUT, valid);
+      sc_store_lanes(out, yp + r * SC_COUT, valid);
     }
   }
 }
@@ -213,16 +184,12 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
 #define SC_CINP (CLPS_DIV_UP(SC_CIN, SC_GV) * SC_GV)
 #define SC_NGI (SC_CINP / SC_GV)
 #define SC_NGO CLPS_DIV_UP(SC_COUT, SC_GO)
-#define floatG SC_CAT(float, SC_GV)
-#define vloadG SC_CAT(vload, SC_GV)
-#define vstoreG SC_CAT(vstore, SC_GV)
+#define floatG CLPS_CAT(float, SC_GV)
+#define vloadG CLPS_CAT(vload, SC_GV)
+#define vstoreG CLPS_CAT(vstore, SC_GV)
 
-inline floatG sc_load_inputs(__global const float* p, const int valid) {
-  if (valid >= SC_GV) return vloadG(0, p);
-  float t[SC_GV];
-  for (int l = 0; l < SC_GV; ++l) t[l] = l < valid ? p[l] : 0.0f;
-  return vloadG(0, t);
-}
+// SC_GV input channels at p, of which only `valid` exist: sc_in_load_lanes.
+CLPS_DEFINE_CHANNEL_IO(sc_in, SC_GV, 0)
 
 // global (slabs, SC_NGI); work-item = one slab of (n, block of SC_CB cells) units and one block of
 // SC_GV input channels; for each unit, tap row ki and group of SC_GO output channels it sums over
@@ -263,7 +230,7 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
             for (int cell = cellBegin; cell < cellEnd; ++cell) {
               floatG xv[3];
 #pragma unroll
-              for (int kj = 0; kj < 3; ++kj) xv[kj] = sc_load_inputs(xt[kj] + cell * SC_CIN, valid);
+              for (int kj = 0; kj < 3; ++kj) xv[kj] = sc_in_load_lanes(xt[kj] + cell * SC_CIN, valid);
 #pragma unroll
               for (int c = 0; c < SC_GO; ++c) {
                 const floatG d = (floatG)(dyp[cell * SC_COUT + chan[c]]);

@@ -65,11 +65,9 @@
 #define TCONV_BV 1
 #endif
 
-#define TCONV_CAT_(a, b) a##b
-#define TCONV_CAT(a, b) TCONV_CAT_(a, b)
-#define vec_t TCONV_CAT(float, TCONV_VEC)
-#define VLOAD TCONV_CAT(vload, TCONV_VEC)
-#define VSTORE TCONV_CAT(vstore, TCONV_VEC)
+#define vec_t CLPS_CAT(float, TCONV_VEC)
+#define VLOAD CLPS_CAT(vload, TCONV_VEC)
+#define VSTORE CLPS_CAT(vstore, TCONV_VEC)
 
 // TCONV_VEC consecutive channels, lanes past TCONV_CO_PARTIAL masked (common.clh).
 CLPS_DEFINE_CHANNEL_IO(tconv, TCONV_VEC, TCONV_CO_PARTIAL)

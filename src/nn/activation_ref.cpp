@@ -1,4 +1,4 @@
-// Scalar references (double) of ReLU (and axpy): plain loops, the definitions the device kernels
+// Scalar references (double) of ReLU: plain loops, the definitions the device kernels
 // are tested against (declared in include/clps/nn/activation.hpp).
 #include "clps/nn/activation.hpp"
 

@@ -34,6 +34,11 @@ FusedConv4dShape withBatch(FusedConv4dShape s, int n, const char* op) {
 
 }  // namespace
 
+std::string FusedConv4dShape::describe() const {
+  return "n=" + std::to_string(n) + " b=" + std::to_string(bh) + "x" + std::to_string(bw) + " w=" + std::to_string(w) + " " +
+         std::to_string(cin) + "->" + std::to_string(f) + "->" + std::to_string(cout) + (relu ? " relu" : "");
+}
+
 void FusedConv4dShape::validate() const {
   photometric().validate();
   spatial().validate();

@@ -1,6 +1,6 @@
 // Shared by the ops of src/nn (the convention of include/clps/nn/op.hpp): the batch of a call,
 // buffer and index checks, the element-wise and data-movement ops' local size (pool, concat,
-// activation, axpy, heat-map, rmsprop), and the 4D convolutions' channel vectors (photometric,
+// activation, heat-map, rmsprop), and the 4D convolutions' channel vectors (photometric,
 // spatial, fused).
 #pragma once
 
@@ -76,6 +76,22 @@ void requirePassBuffers(ConvPass pass, const Shape& s, const cl::Buffer& first, 
   for (int i = 0; i < 3; ++i)
     if (!*buffers[i] || buffers[i]->bytes() < floats[i] * sizeof(float))
       requireFloats(*buffers[i], floats[i], std::string(op) + " " + convPassName(pass), names[i]);
+}
+
+// The prelude of a convolution's pass: its shape at the call's batch (callBatch, `batchName`
+// naming the op in that error), its three buffers checked (requirePassBuffers, `op`).
+template <class Shape, class OpName>
+Shape passShape(const Shape& built, int n, ConvPass pass, const cl::Buffer& first, const cl::Buffer& second,
+                const cl::Buffer& out, const char* op, const OpName& batchName) {
+  Shape s = built;
+  s.n = callBatch(n, built.n, batchName);
+  requirePassBuffers(pass, s, first, second, out, op);
+  return s;
+}
+template <class Shape>
+Shape passShape(const Shape& built, int n, ConvPass pass, const cl::Buffer& first, const cl::Buffer& second,
+                const cl::Buffer& out, const char* op) {
+  return passShape(built, n, pass, first, second, out, op, op);
 }
 
 // A 4D convolution's vector over c channels: the narrowest of 4, 8, 16 lanes that holds them, at

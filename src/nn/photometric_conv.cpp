@@ -32,6 +32,12 @@ std::string options(const cl::Context& ctx, int w, const ConvProgram& c) {
 
 }  // namespace
 
+std::string PhotometricConvShape::describe() const {
+  return "n=" + std::to_string(n) + " b=" + std::to_string(bh) + "x" + std::to_string(bw) + " w=" + std::to_string(w) +
+         " cin=" + std::to_string(cin) + " cout=" + std::to_string(cout) + " planes=" + std::to_string(planes) +
+         (relu ? " relu" : "");
+}
+
 void PhotometricConvShape::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw clps::Error("PhotometricConvShape: " + what);
@@ -81,9 +87,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 }  // namespace
 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "PhotometricConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::Forward, x, weights, y, "PhotometricConv");
   const size_t packed = 9u * s.stackedCin() * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   detail::launchSmall(ctx_, packForward_, packed);
@@ -91,9 +95,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 }
 
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "PhotometricConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardData, dy, weights, dx, "PhotometricConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.stackedCin(), vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   detail::launchSmall(ctx_, packTransposed_, packed);
@@ -102,9 +104,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
 }
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "PhotometricConv");
-  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "PhotometricConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardWeights, x, dy, dweights, "PhotometricConv");
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;

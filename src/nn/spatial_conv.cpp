@@ -41,6 +41,11 @@ std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int 
 
 }  // namespace
 
+std::string SpatialConvShape::describe() const {
+  return "n=" + std::to_string(n) + " b=" + std::to_string(bh) + "x" + std::to_string(bw) + " w=" + std::to_string(w) +
+         " cin=" + std::to_string(cin) + " cout=" + std::to_string(cout) + (relu ? " relu" : "");
+}
+
 void SpatialConvShape::validate() const {
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw clps::Error("SpatialConvShape: " + what);
@@ -98,9 +103,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 }  // namespace
 
 void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "SpatialConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::Forward, x, weights, y, "SpatialConv");
   const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   detail::launchSmall(ctx_, packForward_, packed);
@@ -108,9 +111,7 @@ void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Bu
 }
 
 void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "SpatialConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardData, dy, weights, dx, "SpatialConv");
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   detail::launchSmall(ctx_, packTransposed_, packed);
@@ -118,9 +119,7 @@ void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, 
 }
 
 void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  Shape s = shape_;
-  s.n = detail::callBatch(n, shape_.n, "SpatialConv");
-  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "SpatialConv");
+  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardWeights, x, dy, dweights, "SpatialConv");
   const int units = s.n * unitsPerSample_;
   const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
   const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;

@@ -50,8 +50,12 @@ int forwardColumns(int w) {
   if (w % 4 == 0) return 4;
   return std::min(w, 4);
 }
-// Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
-// (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
+// A pass's shape at the call's batch, its buffers checked.
+TransposedConv2dShape passShape(const TransposedConv2dShape& built, ConvPass pass, const cl::Buffer& first,
+                                const cl::Buffer& second, const cl::Buffer& out, int n) {
+  return detail::passShape(built, n, pass, first, second, out, "transposed conv2d",
+                           [&] { return "transposed conv2d " + built.describe(); });
+}
 
 }  // namespace
 
@@ -62,6 +66,8 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = detail::divUp(shape.cout, fv.width);
+  // Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
+  // (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
   forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (2 * forwardPx_), shape.n));
   forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1); conv2d.transposed_backward_vectors
@@ -96,17 +102,15 @@ size_t TransposedConv2d::backwardItems(int n) const {
 }
 
 void TransposedConv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "transposed conv2d");
+  const Shape s = passShape(shape_, ConvPass::Forward, x, weights, y, n);
+  n = s.n;
   forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
   cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
 }
 
 void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "transposed conv2d");
+  const Shape s = passShape(shape_, ConvPass::BackwardData, dy, weights, dx, n);
+  n = s.n;
   transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
   backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cin, s.cout);
@@ -114,9 +118,8 @@ void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weig
 }
 
 void TransposedConv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, [&] { return "transposed conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "transposed conv2d");
+  const Shape s = passShape(shape_, ConvPass::BackwardWeights, x, dy, dweights, n);
+  n = s.n;
   weightGradient_.run(x, dy, dweights, n);
 }
 

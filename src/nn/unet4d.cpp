@@ -86,11 +86,12 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
     const PhotometricConvShape photometricShape = photometricConvShape(photometricLayer, n, s);
     const SpatialConvShape spatialShape = spatialConvShape(spatialLayer, n, s);
     const size_t outCount = spatialShape.outputCount();
-    if (photometricShape.cin == 1) {  // one input channel (the first pair): the fused forms
+    const PairForm form = pairForm(photometricLayer, s);
+    if (form == PairForm::Fused) {  // one input channel (the first pair): the fused forms
       const FusedConv4dShape shape = fusedConv4dShape(photometricLayer, spatialLayer, n, s);
       p->fused = std::make_unique<FusedConv4d>(ctx, shape);
       if (training) p->fusedBackward = std::make_unique<FirstConv4dBackward>(ctx, shape);
-    } else if (s == 3) {  // one output position: the combined 4D convolution (fewer multiply-adds)
+    } else if (form == PairForm::Combined) {  // one output position: fewer multiply-adds
       p->combined = std::make_unique<CombinedConv4d>(ctx, fusedConv4dShape(photometricLayer, spatialLayer, n, s));
     } else {  // a tile: the two ops share each position's photometric output among its neighbours
       p->photometric = std::make_unique<PhotometricConv>(ctx, photometricShape);
@@ -111,6 +112,11 @@ Front4d::Front4d(cl::Context& ctx, const ModelConfig& config, int batch, int sid
 Front4d::~Front4d() = default;
 
 size_t Front4d::inputCount() const { return inputCount_; }
+Front4d::PairForm Front4d::pairForm(const LayerSpec& photometric, int side) {
+  if (photometric.cin == 1) return PairForm::Fused;
+  return side == 3 ? PairForm::Combined : PairForm::TwoOps;
+}
+
 size_t Front4d::outputCount() const { return pairs_.back()->y.bytes() / sizeof(float); }
 const cl::Buffer& Front4d::output() const { return pairs_.back()->y; }
 cl::Buffer& Front4d::gradOutput() { return pairs_.back()->dy; }

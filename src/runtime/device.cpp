@@ -13,22 +13,21 @@
 namespace clps::cl {
 namespace {
 
-std::string platformString(cl_platform_id p, cl_platform_info what) {
+// A string property of a platform or device (clGetPlatformInfo, clGetDeviceInfo), without its NUL.
+template <class Handle, class Info>
+std::string infoString(cl_int (*get)(Handle, Info, size_t, void*, size_t*), const char* name, Handle h, Info what) {
   size_t n = 0;
-  CLPS_CHECK(clGetPlatformInfo(p, what, 0, nullptr, &n));
+  CLPS_CHECK_ERR(get(h, what, 0, nullptr, &n), name);
   std::string s(n, '\0');
-  CLPS_CHECK(clGetPlatformInfo(p, what, n, s.data(), nullptr));
+  CLPS_CHECK_ERR(get(h, what, n, s.data(), nullptr), name);
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
 }
-
+std::string platformString(cl_platform_id p, cl_platform_info what) {
+  return infoString(clGetPlatformInfo, "clGetPlatformInfo", p, what);
+}
 std::string deviceString(cl_device_id d, cl_device_info what) {
-  size_t n = 0;
-  CLPS_CHECK(clGetDeviceInfo(d, what, 0, nullptr, &n));
-  std::string s(n, '\0');
-  CLPS_CHECK(clGetDeviceInfo(d, what, n, s.data(), nullptr));
-  while (!s.empty() && s.back() == '\0') s.pop_back();
-  return s;
+  return infoString(clGetDeviceInfo, "clGetDeviceInfo", d, what);
 }
 
 template <typename T>

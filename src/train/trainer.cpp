@@ -42,68 +42,71 @@ void appendBounded(std::vector<std::pair<int64_t, double>>& curve, int64_t step,
   }
 }
 
-// Where a run stands: what a checkpoint stores beside the weights and the optimiser state.
-struct RunState {
-  int64_t steps = 0, samples = 0, nextBatch = 0;
-  double elapsedBefore = 0;  // seconds of the run before this process
-  std::vector<std::pair<int64_t, double>> lossCurve;
-  std::vector<ValidationPoint> validation;
-  nlohmann::json initialisedFrom;  // --init: the weights this run started from (kept across resumes)
-  int64_t averageUpdates = 0;      // of the weight average, when the run keeps one
-  bool averageWarmsUp = true;
+// The checkpoint a run resumes from, loaded once: its file and its training state.
+}  // namespace
+struct Trainer::Resumed {
+  nn::ModelFile file;
+  TrainingState state;
 };
+namespace {
 
-// A checkpoint's state, after checking that it continues this run's data stream exactly.
-RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
+// A checkpoint's settings in place of the options' (those `o.resumeOverrides` keeps excepted),
+// after checking that it continues this run's data stream exactly.
+void resumeOptions(TrainerOptions& o, const nn::ModelFile& m, const TrainingState& st) {
   const std::string from = o.resumeFrom.string();
-  if (!m.optimiserState)
-    throw clps::Error("cannot resume from " + from + ": it holds no optimiser state (a model, not a checkpoint)");
-  const auto& st = m.trainingState;
-  RunState r;
-  try {
-    if (st.at("batch").get<int>() != o.batch || st.at("seed").get<uint64_t>() != o.seed)
-      throw clps::Error("cannot resume from " + from + ": it was trained with batch " +
-                        std::to_string(st.at("batch").get<int>()) + " and seed " +
-                        std::to_string(st.at("seed").get<uint64_t>()) +
-                        "; resume with the same values so the data stream continues exactly");
-    // The data source is part of the stream: resuming must keep it.
-    const bool wasCaptured = m.dataRecipe.contains("objects");
-    if (wasCaptured != static_cast<bool>(o.data.captured) ||
-        (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o.data.captured->names()))
-      throw clps::Error("the training data differ from the checkpoint's (" + from + ": " +
-                        (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
-                        "); resume with the same --data");
-    // So is the recipe: the same stream position under another recipe is other data.
-    const nlohmann::json recipe = dataRecipe(o.data);
-    if (m.dataRecipe != recipe)
-      throw clps::Error("cannot resume from " + from + ": it was trained on another data recipe (the file's: " +
-                        m.dataRecipe.dump() + "; this run's: " + recipe.dump() +
-                        "); start a new run from its weights with --init");
-    // The weight average is part of what the run writes: resuming keeps it, and its decay.
-    const double decay = st.contains("weight_average") ? st["weight_average"].at("decay").get<double>() : 0.0;
-    if (decay != o.weightAverageDecay)
-      throw clps::Error("cannot resume from " + from + ": it was trained " +
-                        (decay > 0 ? "with a weight average of decay " + std::to_string(decay) : std::string("without a weight average")) +
-                        ", this run asks for " +
-                        (o.weightAverageDecay > 0 ? "decay " + std::to_string(o.weightAverageDecay) : std::string("none")) +
-                        "; resume with the checkpoint's, or start a new run from its weights with --init");
-    if (decay > 0) {
-      if (!m.averageWeights) throw clps::Error("cannot resume from " + from + ": its weight average is missing (no average/ tensors)");
-      r.averageUpdates = st["weight_average"].at("updates").get<int64_t>();
-      r.averageWarmsUp = st["weight_average"].at("warm_up").get<bool>();
-    }
-    if (st.contains("initialised_from")) r.initialisedFrom = st["initialised_from"];
-    r.steps = st.at("step").get<int64_t>();
-    r.samples = st.at("samples_seen").get<int64_t>();
-    r.nextBatch = st.at("next_batch").get<int64_t>();
-    r.elapsedBefore = st.at("elapsed_seconds").get<double>();
-    for (const auto& v : st.at("validation"))
-      r.validation.push_back({v.at(0).get<int64_t>(), v.at(1).get<int64_t>(), v.at(2).get<double>(), v.at(3).get<double>()});
-    for (const auto& p : st.at("loss_curve")) r.lossCurve.emplace_back(p.at(0).get<int64_t>(), p.at(1).get<double>());
-  } catch (const nlohmann::json::exception& e) {
-    throw clps::Error("cannot resume from " + from + ": bad training state: " + e.what());
+  const ResumeOverrides& keep = o.resumeOverrides;
+  if (!keep.batch) o.batch = st.batch;
+  if (!keep.seed) o.seed = st.seed;
+  if (st.batch != o.batch || st.seed != o.seed)
+    throw clps::Error("cannot resume from " + from + ": it was trained with batch " + std::to_string(st.batch) +
+                      " and seed " + std::to_string(st.seed) +
+                      "; resume with the same values so the data stream continues exactly");
+  if (st.hasSchedule) {
+    if (!keep.lrBase) o.schedule.base = st.schedule.base;
+    if (!keep.lrDecay) o.schedule.decay = st.schedule.decay;
+    if (!keep.lrEvery) o.schedule.everySamples = st.schedule.everySamples;
+    if (!keep.lrDecayFrom && st.hasDecayFrom) o.schedule.decayFromSamples = st.schedule.decayFromSamples;
   }
-  return r;
+  // The settings that decide what the run computes besides the step itself: a resume validates
+  // on the same set, at the same steps, and logs and snapshots as before.
+  if (st.validationSamples) {
+    if (keep.validationSamples && o.validationSamples != *st.validationSamples)
+      throw clps::Error("--validation-samples " + std::to_string(o.validationSamples) + " differs from the checkpoint's " +
+                        std::to_string(*st.validationSamples) + " (" + from + ")");
+    o.validationSamples = *st.validationSamples;
+  }
+  if (st.validateEverySteps) o.validateEverySteps = *st.validateEverySteps;
+  if (st.snapshotEverySteps) o.snapshotEverySteps = *st.snapshotEverySteps;
+  if (st.logEverySteps) o.logEverySteps = *st.logEverySteps;
+  o.plot = o.plot || st.plot;
+  const double decay = st.weightAverage ? st.weightAverage->decay : 0.0;
+  if (!keep.weightAverage) o.weightAverageDecay = decay;
+  // The weight average is part of what the run writes: resuming keeps it, and its decay.
+  if (decay != o.weightAverageDecay)
+    throw clps::Error("cannot resume from " + from + ": it was trained " +
+                      (decay > 0 ? "with a weight average of decay " + std::to_string(decay) : std::string("without a weight average")) +
+                      ", this run asks for " +
+                      (o.weightAverageDecay > 0 ? "decay " + std::to_string(o.weightAverageDecay) : std::string("none")) +
+                      "; resume with the checkpoint's, or start a new run from its weights with --init");
+  if (decay > 0 && !m.averageWeights)
+    throw clps::Error("cannot resume from " + from + ": its weight average is missing (no average/ tensors)");
+}
+
+// That the checkpoint's data are this run's: the source (objects on disk or rendered scenes) and
+// the recipe are part of the stream; the same stream position under another recipe is other data.
+void checkResumedData(const TrainerOptions& o, const nn::ModelFile& m) {
+  const std::string from = o.resumeFrom.string();
+  const bool wasCaptured = m.dataRecipe.contains("objects");
+  if (wasCaptured != static_cast<bool>(o.data.captured) ||
+      (wasCaptured && m.dataRecipe["objects"].get<std::vector<std::string>>() != o.data.captured->names()))
+    throw clps::Error("the training data differ from the checkpoint's (" + from + ": " +
+                      (wasCaptured ? "objects " + m.dataRecipe["objects"].dump() : std::string("rendered scenes")) +
+                      "); resume with the same --data");
+  const nlohmann::json recipe = dataRecipe(o.data);
+  if (m.dataRecipe != recipe)
+    throw clps::Error("cannot resume from " + from + ": it was trained on another data recipe (the file's: " +
+                      m.dataRecipe.dump() + "; this run's: " + recipe.dump() +
+                      "); start a new run from its weights with --init");
 }
 
 // The run's starting point: a checkpoint (--resume), another model's weights (--init: a fresh
@@ -111,22 +114,21 @@ RunState resumedState(const TrainerOptions& o, const nn::ModelFile& m) {
 // `average` when this rank keeps one (rank 0 of a run with a weight average: only it validates
 // and writes files). A new average starts at the starting weights, warming up only from
 // Glorot-uniform ones (a trained model's weights are worth keeping in it at once).
-RunState startingState(cl::Context& ctx, const TrainerOptions& o, bool root, nn::TrainingStep& step,
-                       std::optional<nn::WeightAverage>& average) {
+TrainingState startingState(cl::Context& ctx, const TrainerOptions& o, const Trainer::Resumed* resumed, bool root,
+                            nn::TrainingStep& step, std::optional<nn::WeightAverage>& average) {
   const bool keepsAverage = o.weightAverageDecay > 0 && root;
   const size_t count = step.net().deviceParameterCount();
-  if (!o.resumeFrom.empty()) {
-    const auto m = nn::ModelFile::load(o.resumeFrom, &o.model);
-    RunState r = resumedState(o, m);
+  if (resumed) {
+    const nn::ModelFile& m = resumed->file;
     step.net().setWeights(m.weights);
     step.optimiser().meanSquare().write(step.net().deviceFromDense(*m.optimiserState));
     if (keepsAverage) {
-      average.emplace(ctx, count, o.weightAverageDecay, r.averageWarmsUp);
-      average->restore(step.net().deviceFromDense(*m.averageWeights), r.averageUpdates);
+      average.emplace(ctx, count, o.weightAverageDecay, resumed->state.weightAverage->warmsUp);
+      average->restore(step.net().deviceFromDense(*m.averageWeights), resumed->state.weightAverage->updates);
     }
-    return r;
+    return resumed->state;
   }
-  RunState r;
+  TrainingState r;
   if (!o.initFrom.empty()) {
     const auto m = nn::ModelFile::load(o.initFrom, &o.model);
     step.net().setWeights(m.weights);
@@ -172,42 +174,29 @@ std::ofstream openLog(const std::filesystem::path& csvPath, bool resuming, int64
 // The checkpoint of the run now: the training weights, the optimiser state, the weight average
 // (when the run keeps one) and the training state a resume continues from.
 nn::ModelFile checkpointOf(const TrainerOptions& o, nn::TrainingStep& step, nn::WeightAverage* average,
-                           const RunState& r, int64_t nextBatch, double elapsed) {
+                           TrainingState st, int64_t nextBatch, double elapsed) {
   nn::ModelFile m;
   m.config = o.model;
   m.weights = step.net().weights();
   m.optimiserState = step.net().denseFromDevice(step.optimiser().meanSquare().readAll<float>());
   if (average) m.averageWeights = step.net().denseFromDevice(average->average().readAll<float>());
-  m.step = r.steps;
-  m.samplesSeen = r.samples;
+  m.step = st.step;
+  m.samplesSeen = st.samples;
   m.dataRecipe = dataRecipe(o.data);
-  nlohmann::json val = nlohmann::json::array(), curve = nlohmann::json::array();
-  for (const auto& v : r.validation) val.push_back({v.step, v.samples, v.seconds, v.meanAngularError});
-  for (const auto& p : r.lossCurve) curve.push_back({p.first, p.second});
-  m.trainingState = {{"step", r.steps},
-                     {"samples_seen", r.samples},
-                     {"next_batch", nextBatch},
-                     {"batch", o.batch},
-                     {"ranks", o.communicator ? o.communicator->size() : 1},
-                     {"seed", o.seed},
-                     {"learning_rate", o.schedule.at(r.samples)},
-                     {"schedule",
-                      {{"base", o.schedule.base},
-                       {"decay", o.schedule.decay},
-                       {"every_samples", o.schedule.everySamples},
-                       {"decay_from_samples", o.schedule.decayFromSamples}}},
-                     {"validation_samples", o.validationSamples},
-                     {"validate_every_steps", o.validateEverySteps},
-                     {"snapshot_every_steps", o.snapshotEverySteps},
-                     {"log_every_steps", o.logEverySteps},
-                     {"plot", o.plot},
-                     {"elapsed_seconds", elapsed},
-                     {"validation", val},
-                     {"loss_curve", curve}};
-  if (!r.initialisedFrom.is_null()) m.trainingState["initialised_from"] = r.initialisedFrom;
-  if (average)
-    m.trainingState["weight_average"] = {
-        {"decay", average->decay()}, {"updates", average->updates()}, {"warm_up", average->warmsUp()}};
+  st.nextBatch = nextBatch;
+  st.elapsedSeconds = elapsed;
+  st.batch = o.batch;
+  st.ranks = o.communicator ? o.communicator->size() : 1;
+  st.seed = o.seed;
+  st.schedule = o.schedule;
+  st.validationSamples = o.validationSamples;
+  st.validateEverySteps = o.validateEverySteps;
+  st.snapshotEverySteps = o.snapshotEverySteps;
+  st.logEverySteps = o.logEverySteps;
+  st.plot = o.plot;
+  st.weightAverage.reset();
+  if (average) st.weightAverage = WeightAverageState{average->decay(), average->updates(), average->warmsUp()};
+  m.trainingState = st.toJson();
   return m;
 }
 
@@ -229,10 +218,10 @@ struct LogWindow {
 };
 
 // The progress line on stderr: rate, loss, learning rate, last validation, time, estimate left.
-std::string progressLine(const TrainerOptions& o, const RunState& r, double rate, double meanLoss, double lr,
+std::string progressLine(const TrainerOptions& o, const TrainingState& r, double rate, double meanLoss, double lr,
                          double elapsed, int64_t firstStep) {
   std::ostringstream line;
-  line << "step " << r.steps << " | " << r.samples << " samples | " << std::fixed << std::setprecision(1) << rate
+  line << "step " << r.step << " | " << r.samples << " samples | " << std::fixed << std::setprecision(1) << rate
        << " samples/s | loss " << std::setprecision(5) << meanLoss << " | lr " << std::scientific
        << std::setprecision(2) << lr << std::fixed;
   if (!r.validation.empty())
@@ -240,8 +229,8 @@ std::string progressLine(const TrainerOptions& o, const RunState& r, double rate
          << r.validation.back().step << ")";
   line << " | " << hms(elapsed) << " elapsed";
   double left = -1;
-  const double perStep = (elapsed - r.elapsedBefore) / std::max<int64_t>(1, r.steps - firstStep);
-  if (o.maxSteps > 0) left = (o.maxSteps - r.steps) * perStep;
+  const double perStep = (elapsed - r.elapsedSeconds) / std::max<int64_t>(1, r.step - firstStep);
+  if (o.maxSteps > 0) left = (o.maxSteps - r.step) * perStep;
   if (o.maxSamples > 0) left = std::max(left, (o.maxSamples - r.samples) / double(o.batch) * perStep);
   if (o.maxSeconds > 0) left = left < 0 ? o.maxSeconds - elapsed : std::min(left, o.maxSeconds - elapsed);
   if (left >= 0) line << ", ~" << hms(left) << " left";
@@ -253,7 +242,7 @@ std::string progressLine(const TrainerOptions& o, const RunState& r, double rate
 // the run's state, with the run's loop in until() and each of its parts named below.
 class TrainingRun {
  public:
-  TrainingRun(cl::Context& ctx, const TrainerOptions& o, Communicator& comm)
+  TrainingRun(cl::Context& ctx, const TrainerOptions& o, const Trainer::Resumed* resumed, Communicator& comm)
       : ctx_(ctx),
         o_(o),
         comm_(comm),
@@ -261,7 +250,7 @@ class TrainingRun {
         quiet_(o.quiet || !comm.root()),
         checkpointPath_(outputFolder(o, comm.root()) / "checkpoint.safetensors"),
         step_(ctx, o.model, o.data.sliceSize),
-        r_(startingState(ctx, o, root_, step_, average_)),
+        r_(startingState(ctx, o, resumed, root_, step_, average_)),
         pipeline_(o.data, r_.nextBatch),
         input_(ctx, step_.net().inputCount() * sizeof(float)),
         normals_(ctx, static_cast<size_t>(o.data.sliceSize) * 3 * sizeof(float)),
@@ -269,9 +258,9 @@ class TrainingRun {
     if (root_) {
       validation_.emplace(render::PipelineConfig::withMeshValidation(validationConfig(o.seed, o.data.maps, o.dataThreads), o.data),
                           o.validationSamples);
-      csv_ = openLog(o.outDir / "log.csv", !o.resumeFrom.empty(), r_.steps);
+      csv_ = openLog(o.outDir / "log.csv", !o.resumeFrom.empty(), r_.step);
     }
-    firstStep_ = r_.steps;
+    firstStep_ = r_.step;
     start_ = Clock::now();
   }
 
@@ -301,9 +290,9 @@ class TrainingRun {
       const double loss = stepOfAllRanks(lr);
       if (!std::isfinite(loss))
         throw StoppedTogether("training diverged: the loss is " + std::to_string(loss) + " at step " +
-                              std::to_string(r_.steps + 1));
+                              std::to_string(r_.step + 1));
       if (average_) average_->update(step_.net().deviceWeights());
-      ++r_.steps;
+      ++r_.step;
       r_.samples += o_.batch;
       result.losses.push_back(loss);
       result.lastLoss = loss;
@@ -325,11 +314,11 @@ class TrainingRun {
     return o.outDir;
   }
 
-  double elapsed() const { return r_.elapsedBefore + std::chrono::duration<double>(Clock::now() - start_).count(); }
+  double elapsed() const { return r_.elapsedSeconds + std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   // Steps and samples are the same on every rank; time and signals are agreed on in agreedFlags.
   bool done() const {
-    return (o_.maxSteps > 0 && r_.steps >= o_.maxSteps) || (o_.maxSamples > 0 && r_.samples >= o_.maxSamples);
+    return (o_.maxSteps > 0 && r_.step >= o_.maxSteps) || (o_.maxSamples > 0 && r_.samples >= o_.maxSamples);
   }
 
   // Every rank stops, or checkpoints, at the same step: the flags are OR-ed over the ranks.
@@ -351,8 +340,8 @@ class TrainingRun {
     const double err = validationError();
     bool best = true;
     for (const auto& v : r_.validation) best &= err < v.meanAngularError;
-    r_.validation.push_back({r_.steps, r_.samples, elapsed(), err});
-    if (best && r_.steps > 0) saveModel(o_.outDir / "best.safetensors");
+    r_.validation.push_back({r_.step, r_.samples, elapsed(), err});
+    if (best && r_.step > 0) saveModel(o_.outDir / "best.safetensors");
     return err;
   }
 
@@ -379,7 +368,7 @@ class TrainingRun {
   void saveSnapshot() {
     const auto folder = o_.outDir / "snapshots";
     paths::createFolders(folder);
-    saveModel(folder / ("step-" + std::to_string(r_.steps) + ".safetensors"));
+    saveModel(folder / ("step-" + std::to_string(r_.step) + ".safetensors"));
   }
 
   // Every checkpoint also refreshes model.safetensors (the latest weights, what clps-infer reads)
@@ -395,7 +384,7 @@ class TrainingRun {
   // applied in the same order, must give the same bytes; anything else is a bug to stop at).
   void checkpoint() {
     if (comm_.size() > 1 && !comm_.sameOnAll(weightsHash(step_.net().weights())))
-      throw StoppedTogether("the ranks' weights differ at step " + std::to_string(r_.steps) +
+      throw StoppedTogether("the ranks' weights differ at step " + std::to_string(r_.step) +
                             " (they must stay identical); no checkpoint written");
     if (root_) saveAll();
   }
@@ -442,11 +431,11 @@ class TrainingRun {
   // Some rank's step failed (this one's when `failure` is not empty): rank 0 writes the checkpoint
   // of the last good step, and every rank stops with a message saying which.
   [[noreturn]] void stopAfterFailure(const std::string& failure) {
-    const std::string at = " at step " + std::to_string(r_.steps + 1);
+    const std::string at = " at step " + std::to_string(r_.step + 1);
     std::string saved;
     if (root_) try {
         saveAll();
-        saved = "; checkpoint of step " + std::to_string(r_.steps) + ": " + checkpointPath_.string();
+        saved = "; checkpoint of step " + std::to_string(r_.step) + ": " + checkpointPath_.string();
       } catch (const std::exception& e) {
         saved = std::string("; no new checkpoint (") + e.what() + ")";
       }
@@ -460,14 +449,14 @@ class TrainingRun {
   // a progress line at most every 5 s. Rank 0 only.
   void validateAndLog(double lr) {
     if (!root_) return;
-    if (o_.snapshotEverySteps > 0 && r_.steps % o_.snapshotEverySteps == 0) saveSnapshot();
-    const bool validateNow = o_.validateEverySteps > 0 && r_.steps % o_.validateEverySteps == 0;
+    if (o_.snapshotEverySteps > 0 && r_.step % o_.snapshotEverySteps == 0) saveSnapshot();
+    const bool validateNow = o_.validateEverySteps > 0 && r_.step % o_.validateEverySteps == 0;
     const double valErr = validateNow ? validate() : -1;
-    if (r_.steps % o_.logEverySteps != 0 && !validateNow) return;
+    if (r_.step % o_.logEverySteps != 0 && !validateNow) return;
     const double rate = window_.samples / std::chrono::duration<double>(Clock::now() - window_.start).count();
     const double meanLoss = window_.loss / window_.steps;
-    appendBounded(r_.lossCurve, r_.steps, meanLoss);
-    csv_ << r_.steps << ',' << r_.samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
+    appendBounded(r_.lossCurve, r_.step, meanLoss);
+    csv_ << r_.step << ',' << r_.samples << ',' << std::fixed << std::setprecision(1) << elapsed() << ','
          << std::scientific << std::setprecision(4) << lr << ',' << meanLoss << ',' << std::fixed << std::setprecision(2)
          << rate << ',';
     if (valErr >= 0) csv_ << std::setprecision(3) << valErr;
@@ -482,14 +471,14 @@ class TrainingRun {
   // The end of a run: a last validation (unless interrupted, or just done), the checkpoint, the
   // summary line.
   TrainerResult finish(TrainerResult result) {
-    if (root_ && !result.interrupted && (r_.validation.empty() || r_.validation.back().step != r_.steps)) validate();
+    if (root_ && !result.interrupted && (r_.validation.empty() || r_.validation.back().step != r_.step)) validate();
     checkpoint();
-    result.steps = r_.steps;
+    result.steps = r_.step;
     result.samples = r_.samples;
     result.seconds = elapsed();
     result.validation = r_.validation;
     if (!quiet_)
-      std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r_.steps << " (" << r_.samples
+      std::cerr << (result.interrupted ? "interrupted" : "finished") << " at step " << r_.step << " (" << r_.samples
                 << " samples, " << hms(result.seconds) << "); checkpoint: " << checkpointPath_.string()
                 << (result.interrupted ? " (resume with --resume " + checkpointPath_.string() + ")" : "") << "\n";
     return result;
@@ -502,7 +491,7 @@ class TrainingRun {
   const std::filesystem::path checkpointPath_;
   nn::TrainingStep step_;
   std::optional<nn::WeightAverage> average_;  // rank 0's, when the run keeps one
-  RunState r_;
+  TrainingState r_;
   cl::Buffer trainingWeights_;  // the training weights, kept while the average is validated
   render::BatchPipeline pipeline_;
   std::optional<ValidationSet> validation_;  // rank 0's
@@ -521,6 +510,15 @@ class TrainingRun {
 Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
     : ctx_(ctx), o_(std::move(options)), comm_(o_.communicator ? o_.communicator : &alone_) {
   o_.model.validate();
+  if (!o_.resumeFrom.empty()) {
+    auto m = nn::ModelFile::load(o_.resumeFrom, &o_.model);
+    if (!m.optimiserState)
+      throw clps::Error("cannot resume from " + o_.resumeFrom.string() +
+                        ": it holds no optimiser state (a model, not a checkpoint)");
+    TrainingState st = TrainingState::parse(m.trainingState, o_.resumeFrom.string(), o_.resumeOverrides);
+    resumeOptions(o_, m, st);
+    resumed_ = std::make_shared<const Resumed>(Resumed{std::move(m), std::move(st)});
+  }
   if (o_.batch < 1) throw clps::Error("training: the batch size must be >= 1");
   const int ranks = comm_->size();
   if (o_.batch % ranks != 0)
@@ -542,10 +540,13 @@ Trainer::Trainer(cl::Context& ctx, TrainerOptions options)
   o_.data.maps.w = o_.model.w;
   o_.data.maps.b = o_.model.b;
   o_.data.threads = o_.dataThreads;
+  if (resumed_) checkResumedData(o_, resumed_->file);
 }
 
+int64_t Trainer::startSamples() const { return resumed_ ? resumed_->state.samples : 0; }
+
 TrainerResult Trainer::run(const std::atomic<bool>* stop) {
-  TrainingRun run(ctx_, o_, *comm_);
+  TrainingRun run(ctx_, o_, resumed_.get(), *comm_);
   return run.until(stop);
 }
 

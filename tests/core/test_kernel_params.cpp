@@ -172,6 +172,6 @@ TEST(DeviceLimits, LaunchBeyondTheWorkGroupLimitNamesTheKernelAndTheLimit) {
   cl::DeviceInfo d = testContext().device();
   d.maxWorkGroupSize = 16;
   cl::Context ctx(d);
-  cl::Kernel k = ctx.kernel("activation", "relu_forward");
-  expectErrorContaining([&] { cl::launch(ctx, k, 64, 32); }, {"relu_forward", "outside 1..16", "CL_DEVICE_MAX_WORK_GROUP_SIZE"});
+  cl::Kernel k = ctx.kernel("activation", "relu_backward");
+  expectErrorContaining([&] { cl::launch(ctx, k, 64, 32); }, {"relu_backward", "outside 1..16", "CL_DEVICE_MAX_WORK_GROUP_SIZE"});
 }

@@ -1,7 +1,7 @@
 // Every kernel family compiles without a word from the compiler, with the options the tools build
 // it with: the program of every op clps-infer and clps-eval run (both estimator paths, both
 // heat-map decodings, the shipped model), of clps-train's step (the default model and batch, the
-// weight average, the validation's decoders) and clps-bench's FMA probe and axpy, on this device with its
+// weight average, the validation's decoders) and clps-bench's FMA probe, on this device with its
 // row of the device table (the gpu-class run: the GPU row). Every build's log must be empty; a
 // failure prints the log, whose lines name the kernel file and line. With CLPS_REBUILD_DEVICE set
 // (a device selector, the "oclgrind" label: Oclgrind beside PoCL), the same programs, option for
@@ -80,7 +80,6 @@ TEST(KernelBuildLogs, EveryFamilyCompilesWithAnEmptyLogWithTheToolsOptions) {
     const int batch = 128;  // clps-train's default (TrainerOptions::batch)
     nn::TrainingStep step(ctx, model.config, batch);
     nn::WeightAverage average(ctx, step.net().deviceParameterCount(), 0.999, true);
-    nn::Axpy axpy(ctx, step.net().deviceParameterCount());  // clps-bench ops times it
     for (auto decoding : {nn::HeatmapDecoding::CentreOfMass, nn::HeatmapDecoding::LogParabola})
       nn::HeatmapDecoder decoder(ctx, batch, model.config.w, decoding);
   }

@@ -1,5 +1,5 @@
-// ReLU (kernels/activation.cl) and axpy (kernels/axpy.cl) against their references, in place,
-// counts that are not multiples of the vector width, the kink, finite differences, canaries.
+// ReLU's backward (kernels/activation.cl) against its reference, in place, counts that are not
+// multiples of the vector width, the kink, finite differences, canaries.
 // CLPS_TEST_LABEL_DEVICE
 #include "clps/nn/activation.hpp"
 #include "support/ops.hpp"
@@ -9,21 +9,20 @@ using namespace clps;
 using namespace clps::nn;
 using namespace clps::testing;
 
-TEST(Relu, ForwardAndBackwardMatchReference) {
+TEST(Relu, BackwardMatchesReference) {
   auto& ctx = testContext();
   TestRng rng;
   for (size_t count : {1u, 15u, 16u, 17u, 1000u, 65537u}) {
     SCOPED_TRACE("count " + std::to_string(count));
     auto x = rng.uniformVector(count), dy = rng.uniformVector(count);
     if (count > 2) x[1] = 0.0f;  // the kink itself: gradient 0
+    const auto yRef = ref::reluForward(toDouble(x));
     Relu relu(ctx, count);
-    cl::Buffer dx_ = upload(ctx, x), ddy = upload(ctx, dy);
     CanaryBuffer y(ctx, count), dx(ctx, count);
-    relu.forward(dx_, y.buffer());
+    y.write(toFloat(yRef));
+    cl::Buffer ddy = upload(ctx, dy);
     relu.backward(y.buffer(), ddy, dx.buffer());
     ctx.finish();
-    const auto yRef = ref::reluForward(toDouble(x));
-    EXPECT_TRUE(compareNear("relu forward", y.read(), yRef, kForwardTol));
     EXPECT_TRUE(compareNear("relu backward", dx.read(), ref::reluBackward(yRef, toDouble(dy)), kBackwardTol));
     if (count > 2) {
       EXPECT_EQ(dx.read()[1], 0.0f);
@@ -38,12 +37,10 @@ TEST(Relu, InPlace) {
   TestRng rng;
   const size_t count = 333;
   const auto x = rng.uniformVector(count), dy = rng.uniformVector(count);
-  Relu relu(ctx, count);
-  cl::Buffer buf = upload(ctx, x), grad = upload(ctx, dy);
-  relu.forward(buf, buf);
-  relu.backward(buf, grad, grad);
   const auto yRef = ref::reluForward(toDouble(x));
-  EXPECT_TRUE(compareNear("relu forward in place", buf.readAll<float>(), yRef, kForwardTol));
+  Relu relu(ctx, count);
+  cl::Buffer y = upload(ctx, toFloat(yRef)), grad = upload(ctx, dy);
+  relu.backward(y, grad, grad);
   EXPECT_TRUE(compareNear("relu backward in place", grad.readAll<float>(), ref::reluBackward(yRef, toDouble(dy)), kBackwardTol));
 }
 
@@ -60,21 +57,4 @@ TEST(Relu, ReferenceBackwardMatchesFiniteDifferencesAwayFromTheKink) {
   const auto fd = finiteDifferenceGradient(loss, x, 1e-4);
   EXPECT_TRUE(compareNear("relu reference backward vs finite differences", toFloat(ref::reluBackward(ref::reluForward(x), dy)),
                           fd, {1e-7, 1e-6}));
-}
-
-TEST(Axpy, AddsScaledSource) {
-  auto& ctx = testContext();
-  TestRng rng;
-  for (size_t count : {1u, 31u, 4099u}) {
-    const auto a = rng.uniformVector(count), b = rng.uniformVector(count);
-    CanaryBuffer dst(ctx, count);
-    dst.write(a);
-    cl::Buffer src = upload(ctx, b);
-    Axpy axpy(ctx, count);
-    axpy.run(dst.buffer(), src, 0.5f);
-    std::vector<double> want(count);
-    for (size_t i = 0; i < count; ++i) want[i] = a[i] + 0.5 * b[i];
-    EXPECT_TRUE(compareNear("axpy", dst.read(), want, kForwardTol));
-    EXPECT_TRUE(dst.canaryIntact("axpy dst"));
-  }
 }

@@ -13,18 +13,7 @@
 
 using namespace clps;
 using namespace clps::nn;
-using clps::testing::bitMismatches;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::expectAllNear;
-using clps::testing::finiteDifferenceGradient;
-using clps::testing::toDouble;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::onSimulator;
-using clps::testing::testContext;
-using clps::testing::upload;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
@@ -54,28 +43,13 @@ TEST(Conv2dReference, ZeroPaddingAndReluOnAKnownCase) {
             std::vector<double>(9, 0.0));
 }
 
-namespace {
-
-// Runs the three passes on the device for shape `s` (batch `callN` <= s.n) and compares them with
-// the reference, with a canary after each output.
-void checkDevice(const Conv2dShape& built, int callN, TestRng& rng) {
-  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(built.kernel * built.kernel * built.cin));
-  clps::testing::checkPassesAgainstReferences<Conv2d>(built, callN, ref::conv2dForward, ref::conv2dBackwardData,
-                                                  ref::conv2dBackwardWeights, scale, &rng);
-}
-
-}  // namespace
-
 TEST(Conv2dDevice, OddSizesAndChannelCounts) {
   TestRng rng;
   for (const Conv2dShape& s : {Conv2dShape{1, 7, 5, 3, 17, 3, true}, Conv2dShape{2, 13, 11, 17, 33, 3, false},
                                Conv2dShape{1, 5, 7, 33, 1, 3, false}, Conv2dShape{1, 3, 2, 5, 9, 3, true},
                                Conv2dShape{1, 1, 1, 2, 3, 3, false}, Conv2dShape{2, 3, 29, 4, 20, 3, false},
                                Conv2dShape{1, 5, 7, 40, 12, 3, false}})
-    checkDevice(s, s.n, rng);
+    expectMatchesReferences(conv2dCase(s), s.n, &rng);
 }
 
 TEST(Conv2dDevice, UNetLikeShapes) {
@@ -86,19 +60,19 @@ TEST(Conv2dDevice, UNetLikeShapes) {
                                                {1, 8, 24, 16, 16, 3, false}}
                     : std::vector<Conv2dShape>{{2, 6, 6, 128, 128, 3, true}, {3, 12, 12, 64, 32, 3, true},
                                                {2, 8, 24, 16, 16, 3, false}, {1, 6, 6, 256, 128, 3, false}};
-  for (const Conv2dShape& s : shapes) checkDevice(s, s.n, rng);
+  for (const Conv2dShape& s : shapes) expectMatchesReferences(conv2dCase(s), s.n, &rng);
 }
 
 TEST(Conv2dDevice, OneByOne) {
   TestRng rng;
   for (const Conv2dShape& s : {Conv2dShape{2, 9, 7, 16, 1, 1, false}, Conv2dShape{1, 5, 5, 20, 19, 1, true}})
-    checkDevice(s, s.n, rng);
+    expectMatchesReferences(conv2dCase(s), s.n, &rng);
 }
 
 TEST(Conv2dDevice, SmallerBatchThanBuiltFor) {
   TestRng rng;
-  checkDevice(Conv2dShape{5, 7, 9, 16, 16, 3, false}, 2, rng);
-  checkDevice(Conv2dShape{4, 6, 6, 32, 16, 3, false}, 1, rng);
+  expectMatchesReferences(conv2dCase(Conv2dShape{5, 7, 9, 16, 16, 3, false}), 2, &rng);
+  expectMatchesReferences(conv2dCase(Conv2dShape{4, 6, 6, 32, 16, 3, false}), 1, &rng);
 }
 
 TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
@@ -120,7 +94,7 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(conv.forward(x, w, y, 3), Error);  // more than the batch it was built for
 }
 
-// Issue 17 (training not bit-reproducible): tiles that run past the image width are shifted back
+// Training must be bit-reproducible: tiles that run past the image width are shifted back
 // and overlap, so two work-groups compute and store the same output pixel. Both must store the
 // same bits, whatever the pixel's place in its tile; else the value kept depends on which
 // work-group writes last, which PoCL's thread timing decides. Every pixel is checked against the

@@ -207,7 +207,7 @@ TEST(HeatmapDecoder, ReflectionAtTheBorderKeepsAPeakOnTheBorderCell) {
   EXPECT_NEAR(n[2], 0.0, 1e-12);
 }
 
-// Issue 17, item 5: a flat heat-map (broken weights; every cell equal) decoded to the corner
+// A flat heat-map (broken weights; every cell equal) decoded to the corner
 // cell's normal (-0.707, -0.707, 0) and a NaN one likewise, silently. Now a flat map gives zero
 // ("no answer") and a non-finite one NaN, on the device as in the reference.
 TEST(HeatmapDecoder, FlatAndNonFiniteMapsGiveNoCornerNormal) {

@@ -80,7 +80,7 @@ TEST(ModelConfig, GlorotUniformBoundsAndSpread) {
   EXPECT_NE(wts, glorotUniformInit(c, 8));
 }
 
-// Issue 17, item 9: a crafted configuration (f = 2^28 in a model file) ended in std::vector's
+// A crafted configuration (f = 2^28 in a model file) ended in std::vector's
 // length error; every field is bounded, and so is the parameter count, each named.
 TEST(ModelConfig, AbsurdValuesAreRejectedNamingTheBound) {
   auto expectError = [](ModelConfig c, const std::string& expect) {

@@ -12,31 +12,15 @@
 using namespace clps;
 using clps::nn::PhotometricConv;
 using clps::nn::PhotometricConvShape;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::finiteDifferenceGradient;
-using clps::testing::toDouble;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::testContext;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 namespace {
 
-std::string describe(const PhotometricConvShape& s) {
-  return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
-         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
-         " planes=" + std::to_string(s.planes) + (s.relu ? " relu" : "");
-}
-
 // The three passes at batch `n` of a PhotometricConv built for `built` against the references,
-// with canaries (clps::testing::checkPassesAgainstReferences). Stacked planes sum 9 x planes x
-// cin products: weights of a trained layer's scale keep float's rounding within the tolerances.
+// with canaries (expectMatchesReferences; Glorot-scale weights keep the sums of
+// 9 x planes x cin products within the tolerances).
 void checkAgainstReference(const PhotometricConvShape& built, int n) {
-  SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  clps::testing::checkPassesAgainstReferences<PhotometricConv>(
-      built, n, nn::ref::photometricConvForward, nn::ref::photometricConvBackwardData,
-      nn::ref::photometricConvBackwardWeights, built.planes > 1 ? 0.25f : 1.f);
+  expectMatchesReferences(nn::photometricConvCase(built), n);
 }
 
 }  // namespace
@@ -51,7 +35,7 @@ TEST(PhotometricConv, FirstLayerShapesMatchReference) {
 TEST(PhotometricConv, SixteenChannelShapesMatchReference) {
   checkAgainstReference({1, 3, 3, 7, 16, 16}, 1);
   // The model's w = 48; 24 on the simulator (Oclgrind): still interior and edge blocks.
-  checkAgainstReference({2, 1, 2, clps::testing::modelMapWidth(), 16, 16}, 2);
+  checkAgainstReference({2, 1, 2, modelMapWidth(), 16, 16}, 2);
 }
 
 // Channel counts that are not multiples of any vector width, non-square spatial extents.
@@ -77,7 +61,7 @@ TEST(PhotometricConv, StackedPlanesMatchReference) {
   checkAgainstReference({1, 1, 2, 9, 5, 3, 9, false}, 1);
   checkAgainstReference({1, 2, 1, 5, 3, 17, 2, true}, 1);
   checkAgainstReference({3, 1, 1, 9, 16, 16, 9, true}, 2);
-  checkAgainstReference({1, 1, 1, clps::testing::modelMapWidth(), 16, 16, 9, true}, 1);
+  checkAgainstReference({1, 1, 1, modelMapWidth(), 16, 16, 9, true}, 1);
 }
 
 // The reference backward against central finite differences of L = <conv(x, w), g> in double.

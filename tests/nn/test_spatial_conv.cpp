@@ -12,29 +12,14 @@
 using namespace clps;
 using clps::nn::SpatialConv;
 using clps::nn::SpatialConvShape;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::finiteDifferenceGradient;
-using clps::testing::toDouble;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::modelMapWidth;
-using clps::testing::testContext;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 namespace {
 
-std::string describe(const SpatialConvShape& s) {
-  return "n=" + std::to_string(s.n) + " b=" + std::to_string(s.bh) + "x" + std::to_string(s.bw) +
-         " w=" + std::to_string(s.w) + " cin=" + std::to_string(s.cin) + " cout=" + std::to_string(s.cout) +
-         (s.relu ? " relu" : "");
-}
-
 void checkAgainstReference(const SpatialConvShape& built, int n) {
-  SCOPED_TRACE(describe(built) + " called with n=" + std::to_string(n));
-  const auto yRef = clps::testing::checkPassesAgainstReferences<SpatialConv>(
-      built, n, nn::ref::spatialConvForward, nn::ref::spatialConvBackwardData, nn::ref::spatialConvBackwardWeights);
+  const auto check = expectMatchesReferences(nn::spatialConvCase(built), n);
   if (built.relu) {  // the reference really clamps (else the forward check proves nothing about ReLU)
+    const auto& yRef = check.output("forward").reference;
     size_t zeros = 0;
     for (double v : yRef) zeros += v == 0.0;
     EXPECT_GT(zeros, yRef.size() / 4);
@@ -51,7 +36,7 @@ TEST(SpatialConv, ModelShapesMatchReference) {
   checkAgainstReference({1, 3, 3, modelMapWidth(), 16, 16, true}, 1);
 }
 
-// Non-square spatial extents (the fully-convolutional tiles of issue 6) and odd channel counts.
+// Non-square spatial extents (inference's fully-convolutional tiles) and odd channel counts.
 TEST(SpatialConv, NonSquareAndOddChannelsMatchReference) {
   checkAgainstReference({1, 4, 6, 7, 3, 5, false}, 1);
   checkAgainstReference({2, 6, 4, 9, 5, 3, true}, 2);

@@ -12,18 +12,7 @@
 
 using namespace clps;
 using namespace clps::nn;
-using clps::testing::bitMismatches;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::dot;
-using clps::testing::expectAllNear;
-using clps::testing::finiteDifferenceGradient;
-using clps::testing::toDouble;
-using clps::testing::kBackwardTol;
-using clps::testing::kForwardTol;
-using clps::testing::testContext;
-using clps::testing::upload;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 namespace {
 
@@ -103,20 +92,6 @@ TEST(TransposedConv2dReference, BackwardMatchesFiniteDifferences) {
               1e-7, 1e-7, "d/dw");
 }
 
-namespace {
-
-void checkDevice(const TransposedConv2dShape& built, int callN, TestRng& rng) {
-  SCOPED_TRACE(built.describe() + " called with n=" + std::to_string(callN));
-  // Weights at the scale of a Glorot initialisation (1/sqrt(fan-in)), as in the network: float32
-  // sums of fan-in unit-sized terms would otherwise exceed the absolute tolerance by rounding alone.
-  const float scale = 1.f / std::sqrt(float(9 * built.cin));
-  clps::testing::checkPassesAgainstReferences<TransposedConv2d>(
-      built, callN, ref::transposedConv2dForward, ref::transposedConv2dBackwardData,
-      ref::transposedConv2dBackwardWeights, scale, &rng);
-}
-
-}  // namespace
-
 TEST(TransposedConv2dDevice, OddSizesAndChannelCounts) {
   TestRng rng;
   for (const TransposedConv2dShape& s :
@@ -124,24 +99,24 @@ TEST(TransposedConv2dDevice, OddSizesAndChannelCounts) {
         TransposedConv2dShape{1, 1, 1, 2, 1, false}, TransposedConv2dShape{2, 4, 7, 33, 3, true},
         TransposedConv2dShape{1, 2, 13, 9, 8, false}, TransposedConv2dShape{1, 2, 29, 5, 20, false},
         TransposedConv2dShape{1, 4, 5, 37, 10, false}})
-    checkDevice(s, s.n, rng);
+    expectMatchesReferences(transposedConv2dCase(s), s.n, &rng);
 }
 
 TEST(TransposedConv2dDevice, UNetLikeShapes) {
   TestRng rng;
   // On the simulator (Oclgrind) the same tilings at fewer channels and images.
   const std::vector<TransposedConv2dShape> shapes =
-      clps::testing::onSimulator()
+      onSimulator()
           ? std::vector<TransposedConv2dShape>{{1, 6, 6, 64, 32, true}, {1, 12, 12, 32, 16, true},
                                                {1, 12, 12, 16, 16, true}}
           : std::vector<TransposedConv2dShape>{{2, 6, 6, 128, 64, true}, {2, 12, 12, 64, 32, true},
                                                {1, 24, 24, 32, 16, true}};
-  for (const TransposedConv2dShape& s : shapes) checkDevice(s, s.n, rng);
+  for (const TransposedConv2dShape& s : shapes) expectMatchesReferences(transposedConv2dCase(s), s.n, &rng);
 }
 
 TEST(TransposedConv2dDevice, SmallerBatchThanBuiltFor) {
   TestRng rng;
-  checkDevice(TransposedConv2dShape{4, 5, 6, 16, 16, false}, 3, rng);
+  expectMatchesReferences(transposedConv2dCase(TransposedConv2dShape{4, 5, 6, 16, 16, false}), 3, &rng);
 }
 
 TEST(TransposedConv2dDevice, BadShapesAndBuffersAreClearErrors) {
@@ -156,7 +131,7 @@ TEST(TransposedConv2dDevice, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(conv.backwardData(small, w, x), Error);
 }
 
-// Issue 17: as Conv2dDevice.EveryPixelGetsTheSameBitsWhateverItsTile, for backwardData, whose
+// As Conv2dDevice.EveryPixelGetsTheSameBitsWhateverItsTile, for backwardData, whose
 // column tiles overlap likewise: every pixel's sum in the kernel's own order (per row ky, per
 // output channel, taps kx = 0, 1, 2; the tap past the right edge reads column 2j with a zero
 // weight), replayed with std::fma, bitwise.

@@ -12,11 +12,7 @@
 
 using namespace clps;
 using namespace clps::ps;
-using clps::testing::CanaryBuffer;
-using clps::testing::compareNear;
-using clps::testing::kForwardTol;
-using clps::testing::testContext;
-using clps::testing::TestRng;
+using namespace clps::testing;
 
 namespace {
 

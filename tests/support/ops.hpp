@@ -1,5 +1,6 @@
-// Helpers shared by the op tests (tests/nn/test_*.cpp): float/double conversion, device upload,
-// central finite differences in double for checking the reference backward passes, and
+// Helpers shared by the op tests (tests/nn/test_*.cpp): the passes against their references
+// (expectMatchesReferences), float/double conversion, device upload, central finite differences
+// in double for checking the reference backward passes, and
 // bit-for-bit checks against a replayed accumulation order (test_conv2d, test_transposed_conv2d).
 #pragma once
 
@@ -11,6 +12,7 @@
 #include <random>
 #include <vector>
 
+#include "clps/nn/op_cases.hpp"
 #include "clps/runtime/context.hpp"
 #include "support/harness.hpp"
 
@@ -33,7 +35,7 @@ inline cl::Buffer upload(cl::Context& ctx, const std::vector<float>& v) {
 }
 
 // Outputs that must equal, bit for bit, a reference replaying the kernel's own accumulation order
-// (issue 17: overlapping tiles must store the same bits): ADD_FAILUREs for the first few elements
+// (overlapping tiles must store the same bits): ADD_FAILUREs for the first few elements
 // i where got[i] != want(i), and the number of them.
 inline size_t bitMismatches(const std::vector<float>& got, const std::function<float(size_t)>& want) {
   size_t mismatches = 0;
@@ -92,46 +94,22 @@ inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64
   return v;
 }
 
-// The three passes of an op (include/clps/nn/op.hpp) built for `built`, called at batch n <= built.n,
-// on random inputs (weights uniform in [-weightScale, weightScale]) against its references
-// forward(s, x, w), backwardData(s, dy, w), backwardWeights(s, x, dy) at the call's shape s: the
-// passes within kForwardTol / kBackwardTol, no write past any output (canaries), the inputs
-// untouched. Outputs start as CanaryBuffer's sentinel: a pass that accumulates instead of
-// overwriting, or skips an element, fails. Draws from `rng` when given, else from a TestRng of the
-// test's name. Returns the reference forward output, for checks particular to the op.
-template <class Op, class Shape, class Forward, class BackwardData, class BackwardWeights>
-std::vector<double> checkPassesAgainstReferences(const Shape& built, int n, Forward forward,
-                                                 BackwardData backwardData, BackwardWeights backwardWeights,
-                                                 float weightScale = 1.f, TestRng* rng = nullptr) {
-  auto& ctx = testContext();
+// Every pass of an op case (clps/nn/op_cases.hpp) at batch n against its references, by the
+// one checker clps-bench uses too (nn::checkOpCase: outputs within kForwardTol / kBackwardTol,
+// canaries after every buffer, outputs starting as a sentinel, inputs untouched), each finding a
+// test failure. Draws from `rng` when given, else from a TestRng of the test's name. Returns the
+// check, whose outputs hold the references, for checks particular to the op.
+inline nn::OpCheck expectMatchesReferences(const nn::OpCase& op, int n, TestRng* rng = nullptr) {
+  SCOPED_TRACE(op.family + " " + op.describe + " called with n=" + std::to_string(n));
   TestRng ownRng;
   TestRng& random = rng ? *rng : ownRng;
-  Op op(ctx, built);
-  Shape s = built;
-  s.n = n;
-  const auto x = random.uniformVector(s.inputCount());
-  const auto w = random.uniformVector(s.weightCount(), -weightScale, weightScale);
-  const auto dy = random.uniformVector(s.outputCount());
-  CanaryBuffer bx(ctx, s.inputCount()), bw(ctx, s.weightCount()), bdy(ctx, s.outputCount());
-  bx.write(x);
-  bw.write(w);
-  bdy.write(dy);
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
-  op.forward(bx, bw, by.buffer(), n);
-  op.backwardData(bdy, bw, bdx.buffer(), n);
-  op.backwardWeights(bx, bdy, bdw.buffer(), n);
-  ctx.finish();
-  const auto yRef = forward(s, toDouble(x), toDouble(w));
-  EXPECT_TRUE(compareNear("forward", by.read(), yRef, kForwardTol));
-  EXPECT_TRUE(compareNear("backwardData", bdx.read(), backwardData(s, toDouble(dy), toDouble(w)), kBackwardTol));
-  EXPECT_TRUE(compareNear("backwardWeights", bdw.read(), backwardWeights(s, toDouble(x), toDouble(dy)), kBackwardTol));
-  EXPECT_TRUE(by.canaryIntact("forward y"));
-  EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
-  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
-  EXPECT_TRUE(bx.canaryIntact("x"));  // inputs are read-only
-  EXPECT_TRUE(bdy.canaryIntact("dy"));
-  EXPECT_EQ(bx.read(), x);
-  return yRef;
+  const nn::OpCheck check = nn::checkOpCase(testContext(), op, n, random.engine()());
+  for (const auto& o : check.outputs) {
+    EXPECT_EQ(o.mismatches, 0u) << check.what << " " << o.pass << " " << o.output << ": " << o.firstMismatches;
+    EXPECT_TRUE(o.canaryIntact) << check.what << " " << o.pass << " " << o.output << ": written past its end";
+  }
+  EXPECT_TRUE(check.inputsChanged.empty()) << check.failures();
+  return check;
 }
 
 }  // namespace clps::testing

@@ -1,4 +1,4 @@
-// Issue 17: bad input, bad output paths and bad options against clps-infer, clps-eval and
+// Bad input, bad output paths and bad options against clps-infer, clps-eval and
 // clps-render, each a clear error with exit 2 (or a correct result), nothing half-written or
 // stale. The objects are real files: a rendered DiLiGenT-layout sphere (clps-render scene) and the
 // generic-layout Lambertian sphere of tests/support. Every case would have failed before the fix.
@@ -55,9 +55,9 @@ size_t filesIn(const fs::path& d) {
 
 }  // namespace
 
-// Items 1 and 2: a truncated Normal_gt.mat (half of an uncompressed one) and a valid one that is
+// A truncated Normal_gt.mat (half of an uncompressed one) and a valid one that is
 // zero everywhere were scored (39.58 deg from uninitialised memory; "0.00 deg (0 pixels)").
-TEST(BadInputs17, TruncatedOrAllZeroGroundTruthIsRefused) {
+TEST(BadInputs, TruncatedOrAllZeroGroundTruthIsRefused) {
   const fs::path tmp = tempDir("mat");
   const fs::path cut = renderedSphere(tmp / "cut");
   fs::resize_file(cut / "Normal_gt.mat", fs::file_size(cut / "Normal_gt.mat") / 2);
@@ -92,9 +92,9 @@ TEST(BadInputs17, TruncatedOrAllZeroGroundTruthIsRefused) {
   fs::remove_all(tmp);
 }
 
-// Item 3: -m robust with coplanar lights gave every normal zero, exit 0 (lstsq refused).
-// Item 4: a denormal intensity (1e-40) made 1/L overflow: every normal zero, exit 0.
-TEST(BadInputs17, CoplanarLightsAndDenormalIntensitiesAreRefused) {
+// -m robust with coplanar lights gave every normal zero, exit 0 (lstsq refused).
+// A denormal intensity (1e-40) made 1/L overflow: every normal zero, exit 0.
+TEST(BadInputs, CoplanarLightsAndDenormalIntensitiesAreRefused) {
   const fs::path tmp = tempDir("lights");
   const fs::path flat = clps::testing::writeLambertianSphere(tmp / "flat");
   {
@@ -115,10 +115,10 @@ TEST(BadInputs17, CoplanarLightsAndDenormalIntensitiesAreRefused) {
   fs::remove_all(tmp);
 }
 
-// Item 6: a FIFO as light_directions.txt or Normal_gt.mat hung forever; filenames.txt linked to
-// /dev/zero read until memory ran out. Item 15: a folder as light_directions.txt said "no
+// A FIFO as light_directions.txt or Normal_gt.mat hung forever; filenames.txt linked to
+// /dev/zero read until memory ran out. A folder as light_directions.txt said "no
 // entries", a folder or zero-byte Normal_gt.mat "no variable Normal_gt".
-TEST(BadInputs17, NonRegularFilesAreNamedForWhatTheyAre) {
+TEST(BadInputs, NonRegularFilesAreNamedForWhatTheyAre) {
   const fs::path tmp = tempDir("fifo");
   struct Case {
     std::string name, file, expect;
@@ -147,8 +147,8 @@ TEST(BadInputs17, NonRegularFilesAreNamedForWhatTheyAre) {
   fs::remove_all(tmp);
 }
 
-// Item 7: output and path problems ended as "internal error: filesystem error", exit 1.
-TEST(BadInputs17, PathProblemsAreBadInputNamingThePath) {
+// Output and path problems ended as "internal error: filesystem error", exit 1.
+TEST(BadInputs, PathProblemsAreBadInputNamingThePath) {
   const fs::path tmp = tempDir("paths");
   const fs::path in = renderedSphere(tmp / "in");
   std::ofstream(tmp / "file") << "x";
@@ -178,9 +178,9 @@ TEST(BadInputs17, PathProblemsAreBadInputNamingThePath) {
   fs::remove_all(tmp);
 }
 
-// Item 8: a folder name that is not UTF-8 made the JSON dump throw after four outputs were
+// A folder name that is not UTF-8 made the JSON dump throw after four outputs were
 // written (no stats.json, exit 1); clps-eval wrote eval.csv and died before eval.json.
-TEST(BadInputs17, NamesThatAreNotUtf8AreWrittenSafely) {
+TEST(BadInputs, NamesThatAreNotUtf8AreWrittenSafely) {
   const fs::path tmp = tempDir("utf8");
   const std::string name = "obj\xff\xfe";
   const fs::path in = renderedSphere(tmp / "root" / name);
@@ -196,11 +196,11 @@ TEST(BadInputs17, NamesThatAreNotUtf8AreWrittenSafely) {
   fs::remove_all(tmp);
 }
 
-// Item 9 (clps-render): --size 200000 ended in std::bad_alloc.
-// Item 12: --min-intensity above --max-intensity and --cap -10 were accepted.
-// Item 13: range errors exited 105 with "Value 0 not in range 0.000000 to 1797693..."; "eight"
-// was "not in range". Item 14: --error-max nan passed and failed after three outputs.
-TEST(BadInputs17, OptionValuesOutOfRangeExitTwoNamingTheOption) {
+// clps-render: --size 200000 ended in std::bad_alloc.
+// --min-intensity above --max-intensity and --cap -10 were accepted.
+// Range errors exited 105 with "Value 0 not in range 0.000000 to 1797693..."; "eight"
+// was "not in range". --error-max nan passed and failed after three outputs.
+TEST(BadInputs, OptionValuesOutOfRangeExitTwoNamingTheOption) {
   const fs::path tmp = tempDir("options");
   const fs::path in = renderedSphere(tmp / "in");
   const std::string o = " -o " + (tmp / "out").string();
@@ -221,9 +221,9 @@ TEST(BadInputs17, OptionValuesOutOfRangeExitTwoNamingTheOption) {
   fs::remove_all(tmp);
 }
 
-// Item 16: a rerun into the same folder left the earlier run's error.png and stats.json beside
+// A rerun into the same folder left the earlier run's error.png and stats.json beside
 // the new normals (after --no-gt).
-TEST(BadInputs17, ARerunLeavesNoStaleOutputs) {
+TEST(BadInputs, ARerunLeavesNoStaleOutputs) {
   const fs::path tmp = tempDir("stale");
   const fs::path in = renderedSphere(tmp / "in"), out = tmp / "out";
   ASSERT_EQ(runTool("clps-infer", in.string() + " -o " + out.string()).exitCode, 0);
@@ -238,8 +238,8 @@ TEST(BadInputs17, ARerunLeavesNoStaleOutputs) {
   fs::remove_all(tmp);
 }
 
-// Item 18: eval.csv did not quote object names: a folder named `ob,j "quoted"` shifted the columns.
-TEST(BadInputs17, EvalCsvQuotesObjectNames) {
+// eval.csv did not quote object names: a folder named `ob,j "quoted"` shifted the columns.
+TEST(BadInputs, EvalCsvQuotesObjectNames) {
   const fs::path tmp = tempDir("csv");
   renderedSphere(tmp / "root" / "ob,j \"quoted\"");
   const auto r = runTool("clps-eval", (tmp / "root").string() + " -o " + (tmp / "out").string());
@@ -249,9 +249,9 @@ TEST(BadInputs17, EvalCsvQuotesObjectNames) {
   fs::remove_all(tmp);
 }
 
-// Item 17: SIGTERM during a write left a hidden .tmp-<pid>-...-normal.npy. The temporary is
+// SIGTERM during a write left a hidden .tmp-<pid>-...-normal.npy. The temporary is
 // removed on SIGINT and SIGTERM: a tool writing a large output is stopped while it writes.
-TEST(BadInputs17, SigtermDuringAWriteLeavesNoTemporaryFile) {
+TEST(BadInputs, SigtermDuringAWriteLeavesNoTemporaryFile) {
   const fs::path tmp = tempDir("signal");
   // 1000 x 1000 generic-layout object, 3 lights: the outputs take a while to write.
   fs::create_directories(tmp / "big");

@@ -1,5 +1,5 @@
 // clps-infer as a user runs it: a synthetic Lambertian sphere in the generic layout (16-bit PGM
-// images written here), DiLiGenT's ball when present, and the bad inputs of issue 4 (exit 2, the
+// images written here), DiLiGenT's ball when present, and bad inputs (exit 2, the
 // file and line named, nothing written to the output folder).
 #include <gtest/gtest.h>
 #include <unistd.h>

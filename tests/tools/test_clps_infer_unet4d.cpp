@@ -285,9 +285,9 @@ void fillTensors(nlohmann::json& header, std::string& data, const std::string& p
 
 }  // namespace
 
-// Issue 17, item 5: a model file with a valid header but NaN, zero or corrupted weights gave
-// every normal (-0.707, -0.707, 0), exit 0. Item 6/15: --model a FIFO hung, a folder was
-// "truncated safetensors file: 0 bytes". Item 9: a configuration with f = 2^28 ended in
+// A model file with a valid header but NaN, zero or corrupted weights gave
+// every normal (-0.707, -0.707, 0), exit 0. --model a FIFO hung, a folder was
+// "truncated safetensors file: 0 bytes". A configuration with f = 2^28 ended in
 // std::vector's length error.
 TEST(ClpsInferUNet4d, BrokenWeightsAndAbsurdConfigurationsAreRefused) {
   const fs::path model = smallModelDir() / "model.safetensors";
@@ -326,8 +326,8 @@ TEST(ClpsInferUNet4d, BrokenWeightsAndAbsurdConfigurationsAreRefused) {
   fs::remove_all(tmp);
 }
 
-// Item 9: a checkpoint whose training_state.batch is a string ended as an internal error.
-// Item 10: clps-train -o into a folder holding a run silently replaced it.
+// A checkpoint whose training_state.batch is a string ended as an internal error.
+// clps-train -o into a folder holding a run silently replaced it.
 TEST(ClpsTrain, RefusesAFolderHoldingARunAndCheckpointFieldsOfTheWrongType) {
   const fs::path tmp = clps::testing::freshTempDir("train-guard");
   const fs::path run = smallModelDir();
@@ -462,8 +462,8 @@ TEST(ClpsTrain, ARecipeFileChangesTheTrainingDataAndItsResumeKeepsIt) {
   fs::remove_all(tmp);
 }
 
-// Issue 17, item 12: nonsense training values were accepted (--lr -1 failed later as "training diverged",
-// --lr-decay -1 flipped the rate's sign); item 13 for clps-train's options. All fail while parsing,
+// Nonsense training values were accepted (--lr -1 failed later as "training diverged",
+// --lr-decay -1 flipped the rate's sign), and clps-train's other options likewise. All fail while parsing,
 // before any device work.
 TEST(ClpsTrain, NonsenseTrainingValuesExitTwoNamingTheOption) {
   const fs::path out = clps::testing::freshTempDir("train-options", false);

@@ -42,7 +42,7 @@ TEST(ClpsInfo, NoPlatformSaysHowToInstallPocl) {
   EXPECT_NE(r.output.find("pocl-opencl-icd"), std::string::npos) << r.output;
 }
 
-// Issue 17, item 15: an unwritable POCL_CACHE_DIR made PoCL fail to start, reported as "no OpenCL
+// An unwritable POCL_CACHE_DIR made PoCL fail to start, reported as "no OpenCL
 // platform found ... install PoCL" although PoCL is installed.
 TEST(ClpsInfo, UnwritablePoclCacheDirIsNamed) {
   auto r = runTool("clps-info", "", "POCL_CACHE_DIR=/proc/clps-no-such-cache ");
@@ -93,14 +93,16 @@ TEST(ClpsBench, Conv4dTimesTheModelsLayersAfterCheckingThem) {
   auto r = runTool("clps-bench", "conv4d --batch 1 --tile 7 --seconds 0.01 --peak-seconds 0.05 --only conv2_obs");
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const auto j = nlohmann::json::parse(r.out);
-  expectEveryRecordChecked(j["kernels"], 4);
+  expectEveryRecordChecked(j["records"], 4);
   std::vector<std::string> names;
-  for (const auto& k : j["kernels"]) names.push_back(k["name"]);
+  for (const auto& k : j["records"]) names.push_back(k["name"]);
   EXPECT_EQ(names, (std::vector<std::string>{"n1.conv2_obs.forward", "n1.conv2_obs.backward_data",
                                              "n1.conv2_obs.backward_weights", "tile.conv2_obs.forward"}));
   // The tile's forward is checked at its shape (5 x 5 after the first pair) on its first output row.
-  EXPECT_EQ(j["kernels"][3]["shape"]["bh"], 5);
-  EXPECT_EQ(j["kernels"][3]["reference_check"]["output_rows"], 1);
+  const auto& tile = j["records"][3];
+  EXPECT_EQ(tile["shape"]["bh"], 5);
+  // One output row of the 5 (a photometric convolution keeps the rows).
+  EXPECT_EQ(tile["reference_check"]["output_elements"].get<size_t>(), 5 * tile["reference_check"]["elements"].get<size_t>());
 }
 
 TEST(ClpsBench, NeedsASubcommand) {

@@ -14,6 +14,7 @@
 #include "clps/train/trainer.hpp"
 #include "clps/train/validation.hpp"
 #include "clps/util/paths.hpp"
+#include "support/errors.hpp"
 #include "support/harness.hpp"
 #include "support/meshes.hpp"
 #include "support/ops.hpp"
@@ -126,6 +127,44 @@ TEST(Trainer, ResumingContinuesExactlyLikeAnUninterruptedRun) {
   };
   EXPECT_EQ(stepColumn(a.path / "log.csv"), "1 2 3 4 5 ");
   EXPECT_EQ(stepColumn(a.path / "log.csv"), stepColumn(c.path / "log.csv"));
+}
+
+// A library caller resuming with the default options gets the checkpoint's settings back (the
+// schedule, validation set and intervals, plot), except those it replaces; batch and seed it
+// states, and another is refused.
+TEST(Trainer, AResumeContinuesWithTheCheckpointsSettings) {
+  TempDir dir("resume-settings");
+  auto first = smallOptions(dir.path);
+  first.maxSteps = 1;
+  first.schedule = {2e-4, 0.5, 4, 8};
+  first.validationSamples = 4;
+  first.validateEverySteps = 3;
+  first.logEverySteps = 2;
+  first.plot = true;
+  train::Trainer(clps::testing::testContext(), first).run();
+
+  auto resumed = smallOptions(dir.path);
+  resumed.maxSteps = 2;
+  resumed.resumeFrom = dir.path / "checkpoint.safetensors";
+  resumed.resumeOverrides.logEvery = true;  // the caller's 1 replaces the checkpoint's 2
+  const train::Trainer trainer(clps::testing::testContext(), resumed);
+  const auto& o = trainer.options();
+  EXPECT_EQ(o.schedule.base, 2e-4);
+  EXPECT_EQ(o.schedule.decay, 0.5);
+  EXPECT_EQ(o.schedule.everySamples, 4);
+  EXPECT_EQ(o.schedule.decayFromSamples, 8);
+  EXPECT_EQ(o.validationSamples, 4);
+  EXPECT_EQ(o.validateEverySteps, 3);
+  EXPECT_EQ(o.logEverySteps, 1);
+  EXPECT_TRUE(o.plot);
+  EXPECT_EQ(trainer.startSamples(), 4);
+
+  auto otherSeed = resumed;
+  otherSeed.seed = 12;
+  clps::testing::expectErrorContaining([&] { train::Trainer(clps::testing::testContext(), otherSeed); },
+                                       {"checkpoint.safetensors", "batch 4 and seed 11"});
+  otherSeed.resumeOverrides.seed = false;  // left to the checkpoint
+  EXPECT_EQ(train::Trainer(clps::testing::testContext(), otherSeed).options().seed, 11u);
 }
 
 TEST(Trainer, AStopRequestWritesACheckpointAndTheLatestModel) {
@@ -315,7 +354,7 @@ TEST(Trainer, AWeightAverageIsWhatTheRunValidatesAndWritesAndItResumesExactly) {
 
 namespace {
 
-// Busy threads beside the training for as long as this lives (the load that exposed issue 17's race).
+// Busy threads beside the training for as long as this lives (the load that exposed a race between overlapping tiles).
 class Load {
  public:
   explicit Load(int threads) {
@@ -338,7 +377,7 @@ class Load {
 }  // namespace
 
 // The same seed gives the same training bits (docs/training.md), also with the machine loaded:
-// issue 17 found runs of w 16, f 4, levels 2, batch 8 parting after a few hundred steps under
+// runs of w 16, f 4, levels 2, batch 8 once parted after a few hundred steps under
 // load. The cause was in the U-Net's convolutions (kernels/conv2d.cl, transposed_conv2d.cl):
 // overlapping tiles stored the same pixel from two work-groups with different accumulation
 // orders, and PoCL's thread timing chose the survivor (tests/nn's *WhateverItsTile tests check

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "clps/nn/op.hpp"
@@ -36,6 +37,7 @@ struct FusedConv4dShape {
     return 4.0 * (photometric().inputCount() + spatial().outputCount() + photometric().weightCount() +
                   spatial().weightCount());
   }
+  std::string describe() const;  // "n=64 b=5x5 w=48 1->16->16 relu"
   void validate() const;  // throws clps::Error naming the bad field
 };
 

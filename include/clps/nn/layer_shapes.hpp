@@ -4,9 +4,12 @@
 // Each throws clps::Error when the layer is of another kind.
 #pragma once
 
+#include <vector>
+
 #include "clps/nn/conv2d.hpp"
 #include "clps/nn/conv4d_fused.hpp"
 #include "clps/nn/model_config.hpp"
+#include "clps/nn/op_case.hpp"
 #include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"
 #include "clps/nn/transposed_conv2d.hpp"
@@ -23,5 +26,13 @@ PhotometricConvShape photometricConvShape(const LayerSpec& layer, int n, int sid
 SpatialConvShape spatialConvShape(const LayerSpec& layer, int n, int side = 0);
 // One (conv{k}_obs, conv{k}_spatial) pair as the fused op runs it (clps/nn/conv4d_fused.hpp).
 FusedConv4dShape fusedConv4dShape(const LayerSpec& photometric, const LayerSpec& spatial, int n, int side = 0);
+
+// A layer as its op's case (clps/nn/op_cases.hpp) at that shape: what the op tests' checker and
+// clps-bench check and time, for a layer of any kind.
+OpCase layerCase(const LayerSpec& layer, int n, int side = 0);
+// A separable 4D pair in the form the network runs it (Front4d::pairForm): the fused forward
+// (and, in training, the first pair's backward), the combined form (forward and, in training,
+// backward), or none for a pair that runs as its two ops (their layerCase).
+std::vector<OpCase> fusedPairCases(const LayerSpec& photometric, const LayerSpec& spatial, int n, int side, bool training);
 
 }  // namespace clps::nn

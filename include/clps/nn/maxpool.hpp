@@ -16,7 +16,6 @@ class MaxPool2x2 {
  public:
   // `in` is the forward input's shape. Throws clps::Error when H or W is below 2.
   MaxPool2x2(cl::Context& ctx, ImageShape in);
-  const ImageShape& inShape() const { return in_; }
   const ImageShape& outShape() const { return out_; }
 
   // y = maxpool(x). Enqueued on ctx.queue(); returns without waiting.

@@ -11,15 +11,16 @@
 // - The batch of a call: the last argument `n`, kBuiltBatch (the default) for the batch the op
 //   was built for, else 1..that batch; buffers must hold at least that batch and may be larger.
 // - The shape descriptor (a struct <Op>Shape) gives the element counts (inputCount, outputCount,
-//   weightCount), the FLOP and compulsory bytes of one pass, validate(); the scalar double
-//   references are in namespace ref, declared in the op's header and defined in src/nn/<op>_ref.cpp.
+//   weightCount), the FLOP and compulsory bytes of one pass, describe(), validate(); the scalar
+//   double references are in namespace ref, declared in the op's header and defined in
+//   src/nn/<op>_ref.cpp; the op's case (clps/nn/op_cases.hpp) is what tests and benchmarks use.
 #pragma once
 
 namespace clps::nn {
 
 // How closely an op's float passes must match its double references, element-wise
-// |got - ref| <= atol + rtol |ref|: what the op tests (tests/support/ops.hpp) and clps-bench's
-// checks before timing (bench/harness.hpp, checkAgainstReference) require.
+// |got - ref| <= atol + rtol |ref|: what the one checker of the op tests and of clps-bench's
+// checks before timing (clps/nn/op_case.hpp, checkOpCase) requires.
 struct Tolerance {
   double atol, rtol;
 };

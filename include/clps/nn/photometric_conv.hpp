@@ -10,6 +10,7 @@
 //   x  [n][bh][bw][P][w][w][cin],  weights [3][3][P * cin][cout]  (channel p * cin + ci)
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "clps/nn/op.hpp"
@@ -34,9 +35,10 @@ struct PhotometricConvShape {
   size_t weightCount() const { return 9u * stackedCin() * cout; }
   // Multiply-adds x 2 of one pass (forward, backwardData and backwardWeights all do the same
   // count; taps on the zero padding are counted).
-  double flops() const { return 2.0 * maps() * w * w * 9 * stackedCin() * cout; }
+  double flops(ConvPass = ConvPass::Forward) const { return 2.0 * maps() * w * w * 9 * stackedCin() * cout; }
   // Compulsory traffic of one pass: input, output and weights once each (same for every pass).
-  double bytes() const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  double bytes(ConvPass = ConvPass::Forward) const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  std::string describe() const;  // "n=64 b=5x5 w=48 cin=1 cout=16 planes=1 relu"
   void validate() const;  // throws clps::Error naming the bad field
 };
 

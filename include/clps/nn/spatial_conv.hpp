@@ -10,6 +10,7 @@
 // backward itself).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "clps/nn/photometric_conv.hpp"
@@ -34,9 +35,10 @@ struct SpatialConvShape {
   size_t outputCount() const { return static_cast<size_t>(n) * oh() * ow() * cells() * cout; }
   size_t weightCount() const { return 9u * cin * cout; }
   // Multiply-adds x 2 of one pass (the same count for forward, backwardData, backwardWeights).
-  double flops() const { return 2.0 * n * oh() * ow() * cells() * 9 * cin * cout; }
+  double flops(ConvPass = ConvPass::Forward) const { return 2.0 * n * oh() * ow() * cells() * 9 * cin * cout; }
   // Compulsory traffic of one pass: input, output and weights once each.
-  double bytes() const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  double bytes(ConvPass = ConvPass::Forward) const { return 4.0 * (inputCount() + outputCount() + weightCount()); }
+  std::string describe() const;  // "n=64 b=5x5 w=48 cin=16 cout=16 relu"
   void validate() const;  // throws clps::Error naming the bad field
 };
 

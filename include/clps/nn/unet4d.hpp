@@ -75,6 +75,12 @@ class Front4d {
   Front4d(const Front4d&) = delete;
   Front4d& operator=(const Front4d&) = delete;
 
+  // The form a pair runs in at neighbourhood side `side` (its photometric layer conv{k}_obs): the
+  // first pair fused (FusedConv4d, FirstConv4dBackward), a later one at one output position
+  // combined (CombinedConv4d), the others as their two ops.
+  enum class PairForm { Fused, Combined, TwoOps };
+  static PairForm pairForm(const LayerSpec& photometric, int side);
+
   size_t inputCount() const;   // batch * side * side * w * w
   size_t outputCount() const;  // batch * (side-b+1)^2 * w * w * f
   void forward(const cl::Buffer& x, StepTimer* timer = nullptr);
@@ -144,7 +150,6 @@ class UNet4d {
   // (for a Front4d built on these weights).
   LayerParams params(const std::string& layerName) const;
   LayerParamsOf layerParams() const;
-  cl::Buffer layerWeights(const std::string& layerName) const { return params(layerName).weights; }
 
   // Forward activation by layer name (the layer's output after its ReLU), for tests and debugging;
   // throws for conv{k}_obs of the pairs that run as one op (with side = b: every pair's but the

@@ -92,7 +92,7 @@ struct ObservationMapParams {
   size_t local = 64;
 };
 
-// Element-wise and data-movement kernels: activation, axpy, pool, concat, rmsprop, heat-map
+// Element-wise and data-movement kernels: activation, pool, concat, rmsprop, heat-map
 // target and gradient; and the loss reduction's work-group (LOSS_WG floats of local memory).
 struct ElementwiseParams {
   size_t local = 64;

@@ -16,19 +16,23 @@
 // checkpoint resumes with any number of ranks that divides its batch.
 // Resuming from a checkpoint continues exactly: the same schedule position, the same data stream
 // (the pipeline restarts at the next batch) and the same optimiser state, so the next loss equals
-// that of an uninterrupted run; a checkpoint of another data recipe is refused. Starting from
+// that of an uninterrupted run; a checkpoint of another data recipe is refused. The checkpoint's
+// settings (TrainingState, checkpoint.hpp: schedule, validation set, intervals, plot, weight
+// average) replace the options' unless TrainerOptions::resumeOverrides says otherwise. Starting from
 // another model's weights (initFrom) begins a new run: step 0, a fresh optimiser state and data
 // stream; the file's name, step and samples are recorded as "initialised_from".
 #pragma once
 
 #include <atomic>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "clps/nn/model_config.hpp"
 #include "clps/render/pipeline.hpp"
 #include "clps/runtime/context.hpp"
+#include "clps/train/checkpoint.hpp"
 #include "clps/train/communicator.hpp"
 #include "clps/train/schedule.hpp"
 
@@ -57,6 +61,7 @@ struct TrainerOptions {
   std::filesystem::path outDir;
   std::filesystem::path resumeFrom;  // a checkpoint; empty = start fresh
   std::filesystem::path initFrom;    // without resumeFrom: start from this model's weights (fine-tuning)
+  ResumeOverrides resumeOverrides;   // with resumeFrom: the options that replace the checkpoint's
   bool plot = false;
   bool quiet = false;                // no progress lines (tests)
   render::PipelineConfig data;       // seed, batch and maps are set from the fields above
@@ -65,11 +70,6 @@ struct TrainerOptions {
   // rank r the r-th slice), the sums over ranks update every rank's copy of the weights; rank 0
   // validates and writes the outputs. `batch` stays the global batch.
   Communicator* communicator = nullptr;
-};
-
-struct ValidationPoint {
-  int64_t step, samples;
-  double seconds, meanAngularError;
 };
 
 struct TrainerResult {
@@ -86,12 +86,19 @@ class Trainer {
   // Trains until a stop condition or until *stop becomes true (SIGINT/SIGTERM in clps-train),
   // then writes a checkpoint and model.safetensors.
   TrainerResult run(const std::atomic<bool>* stop = nullptr);
+  // The options the run trains with: the caller's, with a resume's checkpoint settings.
+  const TrainerOptions& options() const { return o_; }
+  // The samples seen before this run (a resume's), where the schedule starts.
+  int64_t startSamples() const;
+
+  struct Resumed;  // the checkpoint's file and state (src/train/trainer.cpp)
 
  private:
   cl::Context& ctx_;
   TrainerOptions o_;
   SingleProcess alone_;
   Communicator* comm_;
+  std::shared_ptr<const Resumed> resumed_;
 };
 
 // Draws the loss (log scale) and validation-error curves into a PNG, written atomically.
