@@ -76,19 +76,20 @@ std::string trimmed(std::string s) {
 }
 
 // The compiler numbers the lines of the one source it was given (common.clh, then the family;
-// "input.cl:62:12: warning: ..."; #line directives are not honoured everywhere: Oclgrind 21.10
-// ignores them). Each diagnostic's "<name>:<line>:<column>:" becomes the file and line it is in.
+// "input.cl:62:12: warning: ..." or, from PoCL's own compile, "warning: /cache/tempfile.cl:62:12:
+// ..."; #line directives are not honoured everywhere: Oclgrind 21.10 ignores them). Each
+// diagnostic's "<name>:<line>:<column>:" becomes the file and line it is in.
 std::string withSourceLines(const std::string& log, int commonLines, const std::string& file) {
-  static const std::regex location(R"((^|\n)[^\s:]+:(\d+):(\d+):)");
+  static const std::regex location(R"((^|\n)((?:fatal error|error|warning|note|remark): )?[^\s:]+:(\d+):(\d+):)");
   std::string out;
   size_t last = 0;
   for (auto it = std::sregex_iterator(log.begin(), log.end(), location); it != std::sregex_iterator(); ++it) {
     const std::smatch& m = *it;
-    const int line = std::stoi(m[2].str());
-    out += log.substr(last, static_cast<size_t>(m.position(0)) - last) + m[1].str();
+    const int line = std::stoi(m[3].str());
+    out += log.substr(last, static_cast<size_t>(m.position(0)) - last) + m[1].str() + m[2].str();
     out += line <= commonLines ? "kernels/common.clh:" + std::to_string(line)
                                : file + ":" + std::to_string(line - commonLines);
-    out += ":" + m[3].str() + ":";
+    out += ":" + m[4].str() + ":";
     last = static_cast<size_t>(m.position(0) + m.length(0));
   }
   return out + log.substr(last);
