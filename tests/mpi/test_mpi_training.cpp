@@ -184,16 +184,22 @@ TEST(MpiTraining, ABatchTheRanksDoNotDivideIsAClearErrorAndWritesNothing) {
     EXPECT_NE(std::string(e.what()).find("--batch 3 is not divisible by the 2 ranks"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(dir.path));
-  // A checkpoint of batch 3 (clps-train takes the batch from the checkpoint) cannot be resumed by
-  // 2 ranks; the error names the file. Refused before the file is read, so none is needed.
-  o.resumeFrom = dir.path / "checkpoint.safetensors";
+  // A checkpoint of batch 3 (one process wrote it; a resume takes the batch from it) cannot be
+  // resumed by 2 ranks: the error names the file, and the run's folder is left as it was.
+  gWorld->barrier();  // both ranks have looked before rank 0 writes there
+  alone(o);
+  const fs::path checkpoint = dir.path / "checkpoint.safetensors";
+  const auto before = fs::last_write_time(checkpoint);
+  o.resumeFrom = checkpoint;
+  o.maxSteps = 2;
   try {
     train::Trainer(clps::testing::testContext(), o);
     ADD_FAILURE() << "no error";
   } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(o.resumeFrom.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(checkpoint.string()), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("its batch 3 is not divisible"), std::string::npos) << e.what();
   }
+  EXPECT_EQ(fs::last_write_time(checkpoint), before);
 }
 
 int main(int argc, char** argv) {
