@@ -9,10 +9,10 @@
 # Extra arguments go to the unet4d run (e.g. --k-test 4, --device 0).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/bootstrap.sh
-# Only what this script runs (the library and three tools); the tests, benchmarks and fuzz targets
-# are scripts/test.sh's.
-scripts/build.sh clps-info clps-render clps-infer
+scripts/bootstrap.sh --demo
+# Only what this script runs (the library and three tools): the tests, benchmarks, MPI and their
+# packages are scripts/test.sh's, which configures them back on.
+scripts/build.sh -DCLPS_BUILD_TESTS=OFF -DCLPS_BUILD_BENCH=OFF -DCLPS_MPI=OFF clps-info clps-render clps-infer
 out=demo
 echo "== clps-info =="
 build/clps-info

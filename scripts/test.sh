@@ -23,7 +23,8 @@ scripts/bootstrap.sh --test
 phase() { echo "== $1 ($(( $(date +%s) - start )) s so far) =="; }
 
 phase "build (Release, -Werror)"
-scripts/build.sh -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
+# The three switches undo a scripts/demo.sh configuration of build/ (it leaves them off).
+scripts/build.sh -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCLPS_BUILD_TESTS=ON -DCLPS_BUILD_BENCH=ON -DCLPS_MPI=ON
 phase "tests (all but the Oclgrind pass)"
 (cd build && ctest --output-on-failure -j"$jobs" -LE oclgrind)
 
