@@ -1,7 +1,8 @@
 // Reading and writing captures (include/clps/ps/dataset_io.hpp) with real files in a temporary
 // folder: a Lambertian sphere computed analytically, written in the DiLiGenT layout and recovered
 // by least squares; the formats (8/16-bit PNG, 16-bit TIFF, float EXR, grey); the generic layout;
-// and every bad input a reader refuses (missing, truncated, malformed, inconsistent), each naming the file and, for text files, the line.
+// and every bad input a reader refuses (missing, truncated, malformed, inconsistent), each naming
+// the file and, for text files, the line.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
