@@ -15,20 +15,22 @@ namespace ref {
 std::vector<double> firstConv4dPhotometricWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
                                                          const std::vector<double>& dy,
                                                          const std::vector<double>& spatialWeights) {
-  return photometricConvBackwardWeights(s.photometric(), x, spatialConvBackwardData(s.spatial(), dy, spatialWeights));
+  return conv(ConvPass::BackwardWeights, s.photometric(), x,
+              conv(ConvPass::BackwardData, s.spatial(), dy, spatialWeights));
 }
 
 std::vector<double> firstConv4dSpatialWeightGradient(const FusedConv4dShape& s, const std::vector<double>& x,
                                                      const std::vector<double>& dy,
                                                      const std::vector<double>& photometricWeights) {
-  return spatialConvBackwardWeights(s.spatial(), photometricConvForward(s.photometric(), x, photometricWeights), dy);
+  return conv(ConvPass::BackwardWeights, s.spatial(), conv(ConvPass::Forward, s.photometric(), x, photometricWeights),
+              dy);
 }
 
 std::vector<double> fusedConv4dForward(const FusedConv4dShape& s, const std::vector<double>& x,
                                        const std::vector<double>& photometricWeights,
                                        const std::vector<double>& spatialWeights) {
-  return spatialConvForward(s.spatial(), photometricConvForward(s.photometric(), x, photometricWeights),
-                            spatialWeights);
+  return conv(ConvPass::Forward, s.spatial(), conv(ConvPass::Forward, s.photometric(), x, photometricWeights),
+              spatialWeights);
 }
 }  // namespace ref
 

@@ -55,14 +55,10 @@ std::string optionsOf(const Op& op, ConvPass pass) {
   }
 }
 
-template <class Shape>
-using Reference = std::vector<double> (*)(const Shape&, const std::vector<double>&, const std::vector<double>&);
-
 // An op of the op convention (op.hpp): x, w, dy in; forward(x, w) -> y, backwardData(dy, w) -> dx,
-// backwardWeights(x, dy) -> dw.
+// backwardWeights(x, dy) -> dw; its reference ref::conv(pass, shape, ...).
 template <class Op, class Shape>
-OpCase threePasses(std::string family, const Shape& s, float weightScale, nlohmann::json shape, Reference<Shape> forward,
-                   Reference<Shape> backwardData, Reference<Shape> backwardWeights) {
+OpCase threePasses(std::string family, const Shape& s, float weightScale, nlohmann::json shape) {
   s.validate();
   OpCase c;
   c.family = std::move(family);
@@ -72,14 +68,19 @@ OpCase threePasses(std::string family, const Shape& s, float weightScale, nlohma
   c.n = s.n;
   c.inputs = {batched("x", s.inputCount()), weights("w", s.weightCount(), weightScaleOf(weightScale, s.weightCount(), s.cout)),
               batched("dy", s.outputCount())};
-  auto pass = [&](ConvPass p, std::vector<std::string> reads, OpTensor out, Reference<Shape> ref) {
-    return OpPass{convPassName(p), std::move(reads), {std::move(out)}, {},
-                  p == ConvPass::Forward ? kForwardTol : kBackwardTol, s.flops(p), s.bytes(p),
-                  [s, ref](const In& in, int n) { return Tensors{ref(atBatch(s, n), *in[0], *in[1])}; }};
+  auto pass = [&](ConvPass p, std::vector<std::string> reads, OpTensor out) {
+    return OpPass{convPassName(p),
+                  std::move(reads),
+                  {std::move(out)},
+                  {},
+                  p == ConvPass::Forward ? kForwardTol : kBackwardTol,
+                  s.flops(p),
+                  s.bytes(p),
+                  [s, p](const In& in, int n) { return Tensors{ref::conv(p, atBatch(s, n), *in[0], *in[1])}; }};
   };
-  c.passes = {pass(ConvPass::Forward, {"x", "w"}, batched("y", s.outputCount()), forward),
-              pass(ConvPass::BackwardData, {"dy", "w"}, batched("dx", s.inputCount()), backwardData),
-              pass(ConvPass::BackwardWeights, {"x", "dy"}, weights("dw", s.weightCount(), 1), backwardWeights)};
+  c.passes = {pass(ConvPass::Forward, {"x", "w"}, batched("y", s.outputCount())),
+              pass(ConvPass::BackwardData, {"dy", "w"}, batched("dx", s.inputCount())),
+              pass(ConvPass::BackwardWeights, {"x", "dy"}, weights("dw", s.weightCount(), 1))};
   c.build = [s](cl::Context& ctx) {
     auto op = std::make_shared<Op>(ctx, s);
     return std::vector<PassRunner>{
@@ -121,25 +122,21 @@ std::vector<OpTensor> pairInputs(const FusedConv4dShape& s, float weightScale, b
 
 OpCase conv2dCase(const Conv2dShape& s, float weightScale) {
   return threePasses<Conv2d>(s.kernel == 3 ? "conv2d_3x3" : "conv2d_1x1", s, weightScale,
-                             {{"n", s.n}, {"h", s.h}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout}, {"relu", s.relu}},
-                             ref::conv2dForward, ref::conv2dBackwardData, ref::conv2dBackwardWeights);
+                             {{"n", s.n}, {"h", s.h}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout}, {"relu", s.relu}});
 }
 
 OpCase transposedConv2dCase(const TransposedConv2dShape& s, float weightScale) {
   return threePasses<TransposedConv2d>(
       "tconv2d_3x3_s2", s, weightScale,
-      {{"n", s.n}, {"h", s.h}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout}, {"relu", s.relu}},
-      ref::transposedConv2dForward, ref::transposedConv2dBackwardData, ref::transposedConv2dBackwardWeights);
+      {{"n", s.n}, {"h", s.h}, {"w", s.w}, {"cin", s.cin}, {"cout", s.cout}, {"relu", s.relu}});
 }
 
 OpCase photometricConvCase(const PhotometricConvShape& s, float weightScale) {
-  return threePasses<PhotometricConv>("photometric_conv", s, weightScale, shapeJson(s), ref::photometricConvForward,
-                                      ref::photometricConvBackwardData, ref::photometricConvBackwardWeights);
+  return threePasses<PhotometricConv>("photometric_conv", s, weightScale, shapeJson(s));
 }
 
 OpCase spatialConvCase(const SpatialConvShape& s, float weightScale) {
-  return threePasses<SpatialConv>("spatial_conv", s, weightScale, shapeJson(s), ref::spatialConvForward,
-                                  ref::spatialConvBackwardData, ref::spatialConvBackwardWeights);
+  return threePasses<SpatialConv>("spatial_conv", s, weightScale, shapeJson(s));
 }
 
 OpCase fusedConv4dCase(const FusedConv4dShape& s, bool firstBackward, float weightScale) {
@@ -218,11 +215,11 @@ OpCase combinedConv4dCase(const FusedConv4dShape& s, bool backward, float weight
                         s.bytes(),
                         [s](const In& in, int n) {
                           const auto sn = atBatch(s, n);
-                          const auto dz = ref::spatialConvBackwardData(sn.spatial(), *in[1], *in[3]);
-                          const auto z = ref::photometricConvForward(sn.photometric(), *in[0], *in[2]);
-                          return Tensors{ref::photometricConvBackwardData(sn.photometric(), dz, *in[2]),
-                                         ref::photometricConvBackwardWeights(sn.photometric(), *in[0], dz),
-                                         ref::spatialConvBackwardWeights(sn.spatial(), z, *in[1])};
+                          const auto dz = ref::conv(ConvPass::BackwardData, sn.spatial(), *in[1], *in[3]);
+                          const auto z = ref::conv(ConvPass::Forward, sn.photometric(), *in[0], *in[2]);
+                          return Tensors{ref::conv(ConvPass::BackwardData, sn.photometric(), dz, *in[2]),
+                                         ref::conv(ConvPass::BackwardWeights, sn.photometric(), *in[0], dz),
+                                         ref::conv(ConvPass::BackwardWeights, sn.spatial(), z, *in[1])};
                         }});
   }
   c.build = [s, backward](cl::Context& ctx) {
@@ -240,9 +237,18 @@ OpCase combinedConv4dCase(const FusedConv4dShape& s, bool backward, float weight
 }
 
 namespace {
+// The forward references a tile's check cuts to its first output row.
+template <class Shape>
+HostTensor forwardReference(const Shape& s, const In& in) {
+  return ref::conv(ConvPass::Forward, s, *in[0], *in[1]);
+}
+HostTensor forwardReference(const FusedConv4dShape& s, const In& in) {
+  return ref::fusedConv4dForward(s, *in[0], *in[1], *in[2]);
+}
+
 // `c` (forward first) as its forward alone, the reference on the first output row: the cut shape
 // of `rows` input rows at batch 1.
-template <class Forward, class Shape>
+template <class Shape>
 OpCase firstRowOnly(OpCase c, const Shape& s, int rows, size_t weightInputs) {
   if (s.n != 1) throw clps::Error(c.family + ": a tile's check is at batch 1");
   c = firstPasses(std::move(c), 1);
@@ -254,33 +260,22 @@ OpCase firstRowOnly(OpCase c, const Shape& s, int rows, size_t weightInputs) {
     const HostTensor prefix(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(x.size() / s.bh * cut.bh));
     In cutIn(in);
     cutIn[0] = &prefix;
-    return Tensors{Forward{}(cut, cutIn)};
+    return Tensors{forwardReference(cut, cutIn)};
   };
   return c;
 }
-struct PhotometricForward {
-  HostTensor operator()(const PhotometricConvShape& s, const In& in) const {
-    return ref::photometricConvForward(s, *in[0], *in[1]);
-  }
-};
-struct SpatialForward {
-  HostTensor operator()(const SpatialConvShape& s, const In& in) const { return ref::spatialConvForward(s, *in[0], *in[1]); }
-};
-struct FusedForward {
-  HostTensor operator()(const FusedConv4dShape& s, const In& in) const {
-    return ref::fusedConv4dForward(s, *in[0], *in[1], *in[2]);
-  }
-};
 }  // namespace
 
 // A photometric convolution keeps the spatial rows; a spatial one (and a pair) is a 3 x 3 'valid'
 // convolution over them.
 OpCase tileForwardCase(const PhotometricConvShape& s) {
-  return firstRowOnly<PhotometricForward>(photometricConvCase(s), s, 1, 1);
+  return firstRowOnly(photometricConvCase(s), s, 1, 1);
 }
-OpCase tileForwardCase(const SpatialConvShape& s) { return firstRowOnly<SpatialForward>(spatialConvCase(s), s, 3, 1); }
+OpCase tileForwardCase(const SpatialConvShape& s) {
+  return firstRowOnly(spatialConvCase(s), s, 3, 1);
+}
 OpCase tileForwardCase(const FusedConv4dShape& s) {
-  return firstRowOnly<FusedForward>(fusedConv4dCase(s, false), s, 3, 2);
+  return firstRowOnly(fusedConv4dCase(s, false), s, 3, 2);
 }
 
 OpCase maxPoolCase(const ImageShape& in) {

@@ -20,26 +20,18 @@ TEST(Conv2dReference, BackwardMatchesFiniteDifferences) {
   for (int kernel : {3, 1}) {
     SCOPED_TRACE("kernel " + std::to_string(kernel));
     const Conv2dShape s{2, 4, 3, 3, 2, kernel, false};
-    const auto x = toDouble(rng.uniformVector(s.inputCount()));
-    const auto w = toDouble(rng.uniformVector(s.weightCount()));
-    const auto g = toDouble(rng.uniformVector(s.outputCount()));
-    expectAllNear(ref::conv2dBackwardData(s, g, w),
-                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, v, w); }, x, g, 1e-5),
-                1e-7, 1e-7, "d/dx");
-    expectAllNear(ref::conv2dBackwardWeights(s, x, g),
-                finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::conv2dForward(s, x, v); }, w, g, 1e-5),
-                1e-7, 1e-7, "d/dw");
+    expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-5, 1e-7, 1e-7);
   }
 }
 
 TEST(Conv2dReference, ZeroPaddingAndReluOnAKnownCase) {
   // 1 x 3 x 3 x 1 image of ones, all-ones 3x3 kernel: each output counts its in-image neighbours.
   const Conv2dShape s{1, 3, 3, 1, 1, 3, false};
-  const auto y = ref::conv2dForward(s, std::vector<double>(9, 1.0), std::vector<double>(9, 1.0));
+  const auto y = ref::conv(ConvPass::Forward, s, std::vector<double>(9, 1.0), std::vector<double>(9, 1.0));
   EXPECT_EQ(y, (std::vector<double>{4, 6, 4, 6, 9, 6, 4, 6, 4}));
   Conv2dShape r = s;
   r.relu = true;
-  EXPECT_EQ(ref::conv2dForward(r, std::vector<double>(9, 1.0), std::vector<double>(9, -1.0)),
+  EXPECT_EQ(ref::conv(ConvPass::Forward, r, std::vector<double>(9, 1.0), std::vector<double>(9, -1.0)),
             std::vector<double>(9, 0.0));
 }
 
@@ -167,7 +159,8 @@ TEST(Conv2dDevice, TwoInputsGiveTheConvolutionOfTheirConcatenation) {
     Conv2d(ctx, joined).forward(upload(ctx, x), upload(ctx, w), yJoined);
     const auto got = y.read(), oneInput = yJoined.readAll<float>();
     EXPECT_EQ(bitMismatches(got, [&](size_t i) { return oneInput[i]; }), 0u);
-    EXPECT_TRUE(compareNear("two-input forward", got, ref::conv2dForward(joined, toDouble(x), toDouble(w)), kForwardTol));
+    EXPECT_TRUE(compareNear("two-input forward", got, ref::conv(ConvPass::Forward, joined, toDouble(x), toDouble(w)),
+                            kForwardTol));
   }
 }
 

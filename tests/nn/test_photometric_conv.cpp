@@ -68,15 +68,7 @@ TEST(PhotometricConv, StackedPlanesMatchReference) {
 TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const PhotometricConvShape s{1, 1, 2, 4, 2, 3};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
-  const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-4, 1e-8, 0);
 }
 
 // The same with stacked input planes, and with the ReLU (the backward passes take d loss / d
@@ -84,21 +76,12 @@ TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
 TEST(PhotometricConvReference, StackedPlanesBackwardMatchesFiniteDifferences) {
   TestRng rng;
   PhotometricConvShape s{2, 1, 1, 4, 2, 3, 3, false};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
-  const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient(
-      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient(
-      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  const ConvOperands o = randomConvOperands(s, rng);
+  expectBackwardMatchesFiniteDifferences(s, o, 1e-4, 1e-8, 0);
   // The ReLU clamps the forward output and only that.
-  const auto linear = nn::ref::photometricConvForward(s, x, w);
+  const auto linear = nn::ref::conv(nn::ConvPass::Forward, s, o.x, o.w);
   s.relu = true;
-  const auto clamped = nn::ref::photometricConvForward(s, x, w);
+  const auto clamped = nn::ref::conv(nn::ConvPass::Forward, s, o.x, o.w);
   size_t negatives = 0;
   for (size_t i = 0; i < linear.size(); ++i) {
     EXPECT_EQ(clamped[i], linear[i] < 0 ? 0.0 : linear[i]) << "y[" << i << "]";

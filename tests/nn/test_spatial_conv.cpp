@@ -64,15 +64,7 @@ TEST(SpatialConv, SmallerBatchThanBuilt) {
 TEST(SpatialConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const SpatialConvShape s{2, 4, 5, 2, 2, 3, false};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::spatialConvBackwardData(s, g, w);
-  const auto dw = nn::ref::spatialConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::spatialConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::spatialConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-4, 1e-8, 0);
 }
 
 TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {

@@ -56,7 +56,7 @@ TEST(TransposedConv2dReference, IsTheAdjointOfTensorFlowsStride2SameConv) {
       for (int ci = 0; ci < s.cin; ++ci)
         for (int co = 0; co < s.cout; ++co)
           kk[(t * s.cout + co) * s.cin + ci] = w[(t * s.cin + ci) * s.cout + co];
-    const double lhs = dot(ref::transposedConv2dForward(s, x, w), y);
+    const double lhs = dot(ref::conv(ConvPass::Forward, s, x, w), y);
     const double rhs = dot(x, tfConvStride2Same(s.n, 2 * s.h, 2 * s.w, s.cout, s.cin, y, kk));
     EXPECT_NEAR(lhs, rhs, 1e-10 * (1 + std::abs(rhs)));
   }
@@ -68,11 +68,11 @@ TEST(TransposedConv2dReference, KnownIndexMap) {
   std::vector<double> x(4, 0.0), w(9);
   for (int t = 0; t < 9; ++t) w[t] = 10 * (t / 3) + t % 3 + 1;
   x[0] = 1;  // (i, j) = (0, 0): lands at rows 0..2, columns 0..2
-  auto y = ref::transposedConv2dForward(s, x, w);
+  auto y = ref::conv(ConvPass::Forward, s, x, w);
   for (int oy = 0; oy < 4; ++oy)
     for (int ox = 0; ox < 4; ++ox) EXPECT_EQ(y[oy * 4 + ox], oy < 3 && ox < 3 ? w[oy * 3 + ox] : 0.0);
   x[0] = 0, x[3] = 1;  // (1, 1): rows/columns 2..4, of which 4 is cropped
-  y = ref::transposedConv2dForward(s, x, w);
+  y = ref::conv(ConvPass::Forward, s, x, w);
   for (int oy = 0; oy < 4; ++oy)
     for (int ox = 0; ox < 4; ++ox)
       EXPECT_EQ(y[oy * 4 + ox], oy >= 2 && ox >= 2 ? w[(oy - 2) * 3 + (ox - 2)] : 0.0);
@@ -81,15 +81,7 @@ TEST(TransposedConv2dReference, KnownIndexMap) {
 TEST(TransposedConv2dReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const TransposedConv2dShape s{2, 3, 2, 3, 2, false};
-  const auto x = toDouble(rng.uniformVector(s.inputCount()));
-  const auto w = toDouble(rng.uniformVector(s.weightCount()));
-  const auto g = toDouble(rng.uniformVector(s.outputCount()));
-  expectAllNear(ref::transposedConv2dBackwardData(s, g, w),
-              finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, v, w); }, x, g, 1e-5),
-              1e-7, 1e-7, "d/dx");
-  expectAllNear(ref::transposedConv2dBackwardWeights(s, x, g),
-              finiteDifferenceGradient([&](const std::vector<double>& v) { return ref::transposedConv2dForward(s, x, v); }, w, g, 1e-5),
-              1e-7, 1e-7, "d/dw");
+  expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-5, 1e-7, 1e-7);
 }
 
 TEST(TransposedConv2dDevice, OddSizesAndChannelCounts) {

@@ -85,6 +85,36 @@ inline void expectAllNear(const std::vector<double>& a, const std::vector<double
   for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], atol + rtol * std::abs(b[i])) << what << " at " << i;
 }
 
+// Random operands of a convolution reference (ref::conv, clps/nn/op.hpp): x, the weights w and
+// an output gradient g, uniform in [-1, 1], drawn in that order.
+struct ConvOperands {
+  std::vector<double> x, w, g;
+};
+template <class Shape>
+ConvOperands randomConvOperands(const Shape& s, TestRng& rng) {
+  ConvOperands o;
+  o.x = toDouble(rng.uniformVector(s.inputCount()));
+  o.w = toDouble(rng.uniformVector(s.weightCount()));
+  o.g = toDouble(rng.uniformVector(s.outputCount()));
+  return o;
+}
+
+// A convolution reference's two backward passes against central differences (step h) of
+// L = <forward(x, w), g> in double, each element within atol + rtol |difference| (expectAllNear).
+template <class Shape>
+void expectBackwardMatchesFiniteDifferences(const Shape& s, const ConvOperands& o, double h, double atol, double rtol) {
+  using nn::ConvPass;
+  const auto forward = [&](const std::vector<double>& x, const std::vector<double>& w) {
+    return nn::ref::conv(ConvPass::Forward, s, x, w);
+  };
+  expectAllNear(nn::ref::conv(ConvPass::BackwardData, s, o.g, o.w),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return forward(v, o.w); }, o.x, o.g, h),
+                atol, rtol, "d/dx");
+  expectAllNear(nn::ref::conv(ConvPass::BackwardWeights, s, o.x, o.g),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return forward(o.x, v); }, o.w, o.g, h),
+                atol, rtol, "d/dw");
+}
+
 // Distinct values: a shuffled grid of `n` values spaced `step` apart, never 0. Inputs to max-pool
 // and ReLU finite-difference checks, so that no perturbation of size < step/2 crosses a tie or a kink.
 inline std::vector<double> distinctValues(size_t n, double step, std::mt19937_64& rng) {

@@ -121,14 +121,10 @@ class Conv2d {
   detail::ConvForwardTiling forwardTiling_, backwardTiling_;
 };
 
-// Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.
+// Scalar reference of the passes (src/nn/conv2d_ref.cpp; clps/nn/op.hpp says the operands).
 namespace ref {
-std::vector<double> conv2dForward(const Conv2dShape& s, const std::vector<double>& x,
-                                  const std::vector<double>& weights);
-std::vector<double> conv2dBackwardData(const Conv2dShape& s, const std::vector<double>& dy,
-                                       const std::vector<double>& weights);
-std::vector<double> conv2dBackwardWeights(const Conv2dShape& s, const std::vector<double>& x,
-                                          const std::vector<double>& dy);
+std::vector<double> conv(ConvPass pass, const Conv2dShape& s, const std::vector<double>& a,
+                         const std::vector<double>& b);
 }  // namespace ref
 
 }  // namespace clps::nn

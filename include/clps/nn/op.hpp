@@ -33,4 +33,9 @@ constexpr int kBuiltBatch = 0;
 enum class ConvPass { Forward, BackwardData, BackwardWeights };
 const char* convPassName(ConvPass pass);  // "forward", "backward_data", "backward_weights"
 
+// Each convolution's scalar reference is one function of the pass, ref::conv(pass, shape, a, b)
+// (double accumulation, sizes as in the shape, one overload per shape beside its op), whose
+// operands are those of the op's pass: Forward (x, weights) -> y, BackwardData (dy, weights)
+// -> dx, BackwardWeights (x, dy) -> dweights.
+
 }  // namespace clps::nn

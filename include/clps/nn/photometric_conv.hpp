@@ -67,14 +67,10 @@ class PhotometricConv {
   int maxSlabs_ = 1;
 };
 
-// Scalar references (double accumulation), for tests and benchmarks.
+// Scalar reference of the passes (src/nn/photometric_conv_ref.cpp; operands: clps/nn/op.hpp).
 namespace ref {
-std::vector<double> photometricConvForward(const PhotometricConvShape& s, const std::vector<double>& x,
-                                           const std::vector<double>& weights);
-std::vector<double> photometricConvBackwardData(const PhotometricConvShape& s, const std::vector<double>& dy,
-                                                const std::vector<double>& weights);
-std::vector<double> photometricConvBackwardWeights(const PhotometricConvShape& s, const std::vector<double>& x,
-                                                   const std::vector<double>& dy);
+std::vector<double> conv(ConvPass pass, const PhotometricConvShape& s, const std::vector<double>& a,
+                         const std::vector<double>& b);
 }  // namespace ref
 
 }  // namespace clps::nn

@@ -66,15 +66,11 @@ class SpatialConv {
   cl::Buffer packedForward_, packedBackward_, partial_;
 };
 
+// Scalar reference of the passes, relu as in the shape (src/nn/spatial_conv_ref.cpp; operands:
+// clps/nn/op.hpp).
 namespace ref {
-// y = [relu](conv(x, weights)) (relu as in the shape).
-std::vector<double> spatialConvForward(const SpatialConvShape& s, const std::vector<double>& x,
-                                       const std::vector<double>& weights);
-// Gradients given dy w.r.t. the pre-ReLU output.
-std::vector<double> spatialConvBackwardData(const SpatialConvShape& s, const std::vector<double>& dy,
-                                            const std::vector<double>& weights);
-std::vector<double> spatialConvBackwardWeights(const SpatialConvShape& s, const std::vector<double>& x,
-                                               const std::vector<double>& dy);
+std::vector<double> conv(ConvPass pass, const SpatialConvShape& s, const std::vector<double>& a,
+                         const std::vector<double>& b);
 }  // namespace ref
 
 }  // namespace clps::nn

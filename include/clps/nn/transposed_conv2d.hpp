@@ -71,13 +71,10 @@ class TransposedConv2d {
   int forwardPx_, forwardNb_, forwardTiles_, backwardPx_, backwardNb_, backwardBv_, backwardTiles_;
 };
 
+// Scalar reference of the passes (src/nn/transposed_conv2d_ref.cpp; operands: clps/nn/op.hpp).
 namespace ref {
-std::vector<double> transposedConv2dForward(const TransposedConv2dShape& s, const std::vector<double>& x,
-                                            const std::vector<double>& weights);
-std::vector<double> transposedConv2dBackwardData(const TransposedConv2dShape& s, const std::vector<double>& dy,
-                                                 const std::vector<double>& weights);
-std::vector<double> transposedConv2dBackwardWeights(const TransposedConv2dShape& s, const std::vector<double>& x,
-                                                    const std::vector<double>& dy);
+std::vector<double> conv(ConvPass pass, const TransposedConv2dShape& s, const std::vector<double>& a,
+                         const std::vector<double>& b);
 }  // namespace ref
 
 }  // namespace clps::nn
