@@ -88,19 +88,20 @@ TEST(DeviceTable, EveryRowsWorkGroupsAndLocalMemoryFitItsLimits) {
 TEST(DeviceTable, CpuRowTakesTheNativeVectorWidth) {
   cl::DeviceInfo d = realDevice();
   d.deviceClass = cl::DeviceClass::Cpu;
-  d.nativeVectorWidthFloat = 8;
-  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 8);
   // Entries sized by the register file: AVX2's 16 registers hold fewer 16-lane accumulators.
-  EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 1);
-  EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 4);
-  EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 2);
-  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.step3Accumulators, 10);
-  d.nativeVectorWidthFloat = 16;
-  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 16);
-  EXPECT_EQ(cl::kernelParamsFor(d).photometric.gradChannelGroup, 2);
-  EXPECT_EQ(cl::kernelParamsFor(d).spatial.wideRowAccumulators, 16);
-  EXPECT_EQ(cl::kernelParamsFor(d).spatial.columnsPerItem, 6);
-  EXPECT_EQ(cl::kernelParamsFor(d).conv2d.step3Accumulators, 16);
+  struct Row {
+    int width, maxVector, gradChannelGroup, wideRowAccumulators, columnsPerItem, step3Accumulators;
+  };
+  for (const Row& row : {Row{8, 8, 1, 4, 2, 10}, Row{16, 16, 2, 16, 6, 16}}) {
+    SCOPED_TRACE("native vector width " + std::to_string(row.width));
+    d.nativeVectorWidthFloat = row.width;
+    const auto p = cl::kernelParamsFor(d);
+    EXPECT_EQ(p.conv2d.maxVector, row.maxVector);
+    EXPECT_EQ(p.photometric.gradChannelGroup, row.gradChannelGroup);
+    EXPECT_EQ(p.spatial.wideRowAccumulators, row.wideRowAccumulators);
+    EXPECT_EQ(p.spatial.columnsPerItem, row.columnsPerItem);
+    EXPECT_EQ(p.conv2d.step3Accumulators, row.step3Accumulators);
+  }
   d.nativeVectorWidthFloat = 1;  // Oclgrind reports 1: the AVX2 path
   EXPECT_EQ(cl::kernelParamsFor(d).conv2d.maxVector, 8);
   d.deviceClass = cl::DeviceClass::NvidiaGpu;

@@ -71,6 +71,14 @@ void expectSameWeights(const fs::path& a, const fs::path& b, const nn::ModelConf
                                    clps::testing::kBackwardTol));
 }
 
+// Once every rank is there: the checkpoint rank 0 wrote in `dir` is of step `step`.
+void expectCheckpointOfStep(const fs::path& dir, const nn::ModelConfig& model, int step) {
+  gWorld->barrier();
+  if (gWorld->root()) {
+    EXPECT_EQ(nn::ModelFile::load(dir / "checkpoint.safetensors", &model).step, step);
+  }
+}
+
 }  // namespace
 
 TEST(MpiTraining, TwoRanksMatchOneProcessAtTheSameGlobalBatch) {
@@ -105,23 +113,20 @@ TEST(MpiTraining, CheckpointsResumeFromTwoRanksWithOneAndFromOneWithTwo) {
   reference.maxSteps = 4;
   const auto full = alone(reference);
 
-  // 2 ranks for 2 steps, then 1 process to step 4.
-  auto first = options(a.path, gWorld);
-  first.maxSteps = 2;
-  train2(first);
-  auto then1 = options(a.path, nullptr);
-  then1.maxSteps = 4;
-  then1.resumeFrom = a.path / "checkpoint.safetensors";
-  const auto r21 = alone(then1);
-
-  // 1 process for 2 steps, then 2 ranks to step 4.
-  auto firstAlone = options(b.path, nullptr);
-  firstAlone.maxSteps = 2;
-  alone(firstAlone);
-  auto then2 = options(b.path, gWorld);
-  then2.maxSteps = 4;
-  then2.resumeFrom = b.path / "checkpoint.safetensors";
-  const auto r12 = train2(then2);
+  // 2 steps with `first` (gWorld: both ranks; nullptr: 1 process), then resumed from that
+  // checkpoint to step 4 with `then`.
+  auto stopAndResume = [&](const fs::path& dir, train::Communicator* first, train::Communicator* then) {
+    auto run = [](const train::TrainerOptions& o) { return o.communicator ? train2(o) : alone(o); };
+    auto o = options(dir, first);
+    o.maxSteps = 2;
+    run(o);
+    o = options(dir, then);
+    o.maxSteps = 4;
+    o.resumeFrom = dir / "checkpoint.safetensors";
+    return run(o);
+  };
+  const auto r21 = stopAndResume(a.path, gWorld, nullptr);
+  const auto r12 = stopAndResume(b.path, nullptr, gWorld);
   EXPECT_EQ(r12.steps, 4);
   if (!gWorld->root()) return;
   const std::vector<double> last2(full.losses.begin() + 2, full.losses.end());
@@ -139,10 +144,7 @@ TEST(MpiTraining, AStopRequestOnOneRankStopsBothWithACheckpoint) {
   const auto r = train::Trainer(clps::testing::testContext(), o).run(&stop);
   EXPECT_TRUE(r.interrupted);
   EXPECT_EQ(r.steps, 0);
-  gWorld->barrier();
-  if (gWorld->root()) {
-    EXPECT_EQ(nn::ModelFile::load(dir.path / "checkpoint.safetensors", &o.model).step, 0);
-  }
+  expectCheckpointOfStep(dir.path, o.model, 0);
 }
 
 TEST(MpiTraining, AFailingRankStopsEveryRankAfterTheLastGoodStep) {
@@ -166,10 +168,7 @@ TEST(MpiTraining, AFailingRankStopsEveryRankAfterTheLastGoodStep) {
       EXPECT_NE(what.find("checkpoint of step 0"), std::string::npos) << what;
     }
   }
-  gWorld->barrier();
-  if (gWorld->root()) {
-    EXPECT_EQ(nn::ModelFile::load(dir.path / "checkpoint.safetensors", &o.model).step, 0);
-  }
+  expectCheckpointOfStep(dir.path, o.model, 0);
 }
 
 TEST(MpiTraining, ABatchTheRanksDoNotDivideIsAClearErrorAndWritesNothing) {
