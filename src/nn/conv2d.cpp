@@ -227,9 +227,7 @@ detail::ConvWeightGradient::Map weightGradMap(const Conv2dShape& s) {
 }  // namespace
 
 Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
-    : ctx_(ctx),
-      shape_((shape.validate(), shape)),
-      weightGradient_(ctx, weightGradMap(shape), shape.n) {
+    : ConvOp(ctx, (shape.validate(), shape)), weightGradient_(ctx, weightGradMap(shape), shape.n) {
   forwardTiling_ = forwardTiling(ctx, shape, shape.cout);
   backwardTiling_ = forwardTiling(ctx, shape, shape.cin);
   const auto& fwd = forwardTiling_;
@@ -247,14 +245,41 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
 }
 
-void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": forward takes two inputs");
+std::string Conv2d::options(ConvPass pass) const {
+  return pass == ConvPass::Forward        ? forwardOptions_
+         : pass == ConvPass::BackwardData ? backwardDataOptions_
+                                          : weightGradient_.options();
+}
+
+void Conv2d::run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) {
+  if (shape_.firstInputChannels > 0)
+    throw Error(
+        "conv2d " + shape_.describe() +
+        (pass == ConvPass::Forward ? ": forward takes two inputs" : ": a two-input convolution has no backward pass"));
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "conv2d");
-  forward_.setArgs(x, x, weights, y, n, s.h, s.w, s.cin, s.cout);  // the kernel reads no second input
-  const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
-  cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
+  detail::requirePassBuffers(pass, s, a, b, out, "conv2d");
+  switch (pass) {
+    case ConvPass::Forward: {                                      // a = x, b = weights
+      forward_.setArgs(a, a, b, out, n, s.h, s.w, s.cin, s.cout);  // the kernel reads no second input
+      const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
+      cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
+      return;
+    }
+    case ConvPass::BackwardData: {  // a = dy, b = weights
+      const int taps = s.kernel * s.kernel;
+      transform_.setArgs(b, transposedWeights_, taps, s.cin, s.cout, 1);
+      cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
+      // The forward kernel with the roles of the channel counts swapped.
+      backwardData_.setArgs(a, a, transposedWeights_, out, n, s.h, s.w, s.cout, s.cin);
+      const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
+      cl::launch(ctx_, backwardData_, cl::roundUp(items, backwardLocal_), backwardLocal_);
+      return;
+    }
+    case ConvPass::BackwardWeights:  // a = x, b = dy
+      weightGradient_.run(a, b, out, n);
+      return;
+  }
 }
 
 void Conv2d::forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffer& weights, cl::Buffer& y, int n) {
@@ -270,28 +295,6 @@ void Conv2d::forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffe
   forward_.setArgs(x1, x2, weights, y, n, s.h, s.w, s.firstInputChannels, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
-}
-
-void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": a two-input convolution has no backward pass");
-  Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "conv2d");
-  const int taps = s.kernel * s.kernel;
-  transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
-  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
-  // The forward kernel with the roles of the channel counts swapped.
-  backwardData_.setArgs(dy, dy, transposedWeights_, dx, n, s.h, s.w, s.cout, s.cin);
-  const size_t items = forwardItems(backwardTiling_, s.cin, n, s.h, s.w);
-  cl::launch(ctx_, backwardData_, cl::roundUp(items, backwardLocal_), backwardLocal_);
-}
-
-void Conv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  if (shape_.firstInputChannels > 0) throw Error("conv2d " + shape_.describe() + ": a two-input convolution has no backward pass");
-  Shape s = shape_;
-  s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
-  detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "conv2d");
-  weightGradient_.run(x, dy, dweights, n);
 }
 
 }  // namespace clps::nn

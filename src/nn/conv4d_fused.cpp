@@ -44,7 +44,7 @@ void FusedConv4dShape::validate() const {
   spatial().validate();
 }
 
-FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+FusedConv4d::FusedConv4d(cl::Context& ctx, const Shape& shape) : OpOn(ctx, shape) {
   shape_.validate();
   const auto& s = shape_;
   const std::string fu = d("FU_W", s.w) + d("FU_BH", s.bh) + d("FU_BW", s.bw) + d("FU_CIN", s.cin) + d("FU_F", s.f) +
@@ -103,7 +103,7 @@ void FusedConv4d::forward(const cl::Buffer& x, const cl::Buffer& photometricWeig
              cl::NDRange(ublocks, t.rowsPerGroup, 1));
 }
 
-FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+FirstConv4dBackward::FirstConv4dBackward(cl::Context& ctx, const Shape& shape) : OpOn(ctx, shape) {
   shape_.validate();
   const auto& s = shape_;
   if (s.cin != 1)
@@ -147,7 +147,7 @@ void FirstConv4dBackward::backward(const cl::Buffer& x, const cl::Buffer& dy, co
   detail::launchSmall(ctx_, photometricContract_, s.photometric().weightCount());
 }
 
-CombinedConv4d::CombinedConv4d(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+CombinedConv4d::CombinedConv4d(cl::Context& ctx, const Shape& shape) : OpOn(ctx, shape) {
   shape_.validate();
   const auto& s = shape_;
   if (s.bh != 3 || s.bw != 3)

@@ -38,23 +38,6 @@ Shape atBatch(Shape s, int n) {
   return s;
 }
 
-// The kernels' build options of a pass, for the ops that say them.
-template <class Op, class = void>
-struct SaysOptions : std::false_type {};
-template <class Op>
-struct SaysOptions<Op, std::void_t<decltype(std::declval<const Op&>().forwardOptions())>> : std::true_type {};
-template <class Op>
-std::string optionsOf(const Op& op, ConvPass pass) {
-  if constexpr (SaysOptions<Op>::value) {
-    return pass == ConvPass::Forward        ? op.forwardOptions()
-           : pass == ConvPass::BackwardData ? op.backwardDataOptions()
-                                            : op.backwardWeightsOptions();
-  } else {
-    (void)op, (void)pass;
-    return "";
-  }
-}
-
 // An op of the op convention (op.hpp): x, w, dy in; forward(x, w) -> y, backwardData(dy, w) -> dx,
 // backwardWeights(x, dy) -> dw; its reference ref::conv(pass, shape, ...).
 template <class Op, class Shape>
@@ -82,14 +65,14 @@ OpCase threePasses(std::string family, const Shape& s, float weightScale, nlohma
               pass(ConvPass::BackwardData, {"dy", "w"}, batched("dx", s.inputCount())),
               pass(ConvPass::BackwardWeights, {"x", "dy"}, weights("dw", s.weightCount(), 1))};
   c.build = [s](cl::Context& ctx) {
-    auto op = std::make_shared<Op>(ctx, s);
-    return std::vector<PassRunner>{
-        {[op](const Buffers& in, const Outputs& out, int n) { op->forward(*in[0], *in[1], *out[0], n); },
-         optionsOf(*op, ConvPass::Forward)},
-        {[op](const Buffers& in, const Outputs& out, int n) { op->backwardData(*in[0], *in[1], *out[0], n); },
-         optionsOf(*op, ConvPass::BackwardData)},
-        {[op](const Buffers& in, const Outputs& out, int n) { op->backwardWeights(*in[0], *in[1], *out[0], n); },
-         optionsOf(*op, ConvPass::BackwardWeights)}};
+    std::shared_ptr<ConvOp<Shape>> op = std::make_shared<Op>(ctx, s);
+    std::vector<PassRunner> runners;
+    for (ConvPass p : {ConvPass::Forward, ConvPass::BackwardData, ConvPass::BackwardWeights}) {
+      runners.push_back(
+          {[op, p](const Buffers& in, const Outputs& out, int n) { op->run(p, *in[0], *in[1], *out[0], n); },
+           op->options(p)});
+    }
+    return runners;
   };
   return c;
 }

@@ -22,7 +22,7 @@ struct ConvProgram {
   bool relu = false;
 };
 
-std::string options(const cl::Context& ctx, int w, const ConvProgram& c) {
+std::string kernelOptions(const cl::Context& ctx, int w, const ConvProgram& c) {
   const auto& t = tiles(ctx);
   auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
   return d("PC_W", w) + d("PC_CIN", c.cin) + d("PC_COUT", c.cout) + d("PC_VEC", c.vec) + d("PC_R", t.cellsPerItem) +
@@ -51,14 +51,15 @@ void PhotometricConvShape::validate() const {
        "tensor too large for 32-bit row indexing");
 }
 
-PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ConvOp(ctx, shape) {
   shape_.validate();
   const int stacked = shape_.stackedCin();
   vecForward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cout);
   // backwardData's vectors span one output plane's channels (a vector across two planes is stored lane by lane).
   vecBackward_ = detail::conv4dVectorWidth(ctx.params().photometric.maxVector, shape_.cin);
-  const std::string fwd = options(ctx, shape_.w, {stacked, shape_.cout, vecForward_, shape_.planes, 1, shape_.relu});
-  const std::string bwd = options(ctx, shape_.w, {shape_.cout, stacked, vecBackward_, 1, shape_.planes, false});
+  const std::string fwd =
+      kernelOptions(ctx, shape_.w, {stacked, shape_.cout, vecForward_, shape_.planes, 1, shape_.relu});
+  const std::string bwd = kernelOptions(ctx, shape_.w, {shape_.cout, stacked, vecBackward_, 1, shape_.planes, false});
   packForward_ = ctx.kernel("photometric_conv", "photometric_pack_forward", fwd);
   convForward_ = ctx.kernel("photometric_conv", "photometric_conv", fwd);
   gradPartial_ = ctx.kernel("photometric_conv", "photometric_grad_weights_partial", fwd);
@@ -86,36 +87,38 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 }
 }  // namespace
 
-void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::Forward, x, weights, y, "PhotometricConv");
-  const size_t packed = 9u * s.stackedCin() * detail::paddedChannels(s.cout, vecForward_);
-  packForward_.setArgs(weights, packedForward_);
-  detail::launchSmall(ctx_, packForward_, packed);
-  launchConv(ctx_, convForward_, x, packedForward_, y, s.w, static_cast<int>(s.maps() * s.w), s.cout, vecForward_);
-}
-
-void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardData, dy, weights, dx, "PhotometricConv");
-  const size_t packed = 9u * s.cout * detail::paddedChannels(s.stackedCin(), vecBackward_);
-  packTransposed_.setArgs(weights, packedBackward_);
-  detail::launchSmall(ctx_, packTransposed_, packed);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.w, static_cast<int>(s.maps() * s.w), s.stackedCin(),
-             vecBackward_);
-}
-
-void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardWeights, x, dy, dweights, "PhotometricConv");
+void PhotometricConv::run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) {
+  const Shape s = detail::passShape(shape_, n, pass, a, b, out, "PhotometricConv");
   const int rows = static_cast<int>(s.maps() * s.w);
-  // Slabs of whole row blocks, at most maxSlabs_ of them.
-  int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;
-  const int rowBlock = tiles(ctx_).gradRowBlock;
-  rowsPerSlab = (rowsPerSlab + rowBlock - 1) / rowBlock * rowBlock;
-  const int slabs = (rows + rowsPerSlab - 1) / rowsPerSlab;
-  const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
-  gradPartial_.setArgs(x, dy, partial_, rows, rowsPerSlab, slabs);
-  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
-  gradReduce_.setArgs(partial_, dweights, slabs);
-  detail::launchSmall(ctx_, gradReduce_, s.weightCount());
+  switch (pass) {
+    case ConvPass::Forward: {  // a = x, b = weights
+      const size_t packed = 9u * s.stackedCin() * detail::paddedChannels(s.cout, vecForward_);
+      packForward_.setArgs(b, packedForward_);
+      detail::launchSmall(ctx_, packForward_, packed);
+      launchConv(ctx_, convForward_, a, packedForward_, out, s.w, rows, s.cout, vecForward_);
+      return;
+    }
+    case ConvPass::BackwardData: {  // a = dy, b = weights
+      const size_t packed = 9u * s.cout * detail::paddedChannels(s.stackedCin(), vecBackward_);
+      packTransposed_.setArgs(b, packedBackward_);
+      detail::launchSmall(ctx_, packTransposed_, packed);
+      launchConv(ctx_, convBackward_, a, packedBackward_, out, s.w, rows, s.stackedCin(), vecBackward_);
+      return;
+    }
+    case ConvPass::BackwardWeights: {  // a = x, b = dy
+      // Slabs of whole row blocks, at most maxSlabs_ of them.
+      int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;
+      const int rowBlock = tiles(ctx_).gradRowBlock;
+      rowsPerSlab = (rowsPerSlab + rowBlock - 1) / rowBlock * rowBlock;
+      const int slabs = (rows + rowsPerSlab - 1) / rowsPerSlab;
+      const size_t cblocks = (s.cout + vecForward_ - 1) / vecForward_;
+      gradPartial_.setArgs(a, b, partial_, rows, rowsPerSlab, slabs);
+      cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, cblocks), cl::NDRange(1, 1));
+      gradReduce_.setArgs(partial_, out, slabs);
+      detail::launchSmall(ctx_, gradReduce_, s.weightCount());
+      return;
+    }
+  }
 }
 
 }  // namespace clps::nn

@@ -28,7 +28,8 @@ ItemTile itemTileFor(const cl::SpatialParams& t, int ow, size_t cells) {
   return {columns, static_cast<int>(std::min<size_t>(r, cells))};
 }
 
-std::string options(const cl::Context& ctx, int w, int ih, int iw, int pad, int cin, int cout, int vec, bool relu) {
+std::string kernelOptions(const cl::Context& ctx, int w, int ih, int iw, int pad, int cin, int cout, int vec,
+                          bool relu) {
   const auto& t = tiles(ctx);
   auto d = [](const char* name, int v) { return std::string(" -D") + name + "=" + std::to_string(v); };
   const int ow = iw - 2 + 2 * pad;
@@ -58,13 +59,13 @@ void SpatialConvShape::validate() const {
   need(static_cast<double>(n) * bh * bw < 2147483647.0, "tensor too large for 32-bit position indexing");
 }
 
-SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ctx_(ctx), shape_(shape) {
+SpatialConv::SpatialConv(cl::Context& ctx, const Shape& shape) : ConvOp(ctx, shape) {
   shape_.validate();
   vecForward_ = detail::conv4dVectorWidth(ctx.params().spatial.maxVector, shape_.cout);
   vecBackward_ = detail::conv4dVectorWidth(ctx.params().spatial.maxVector, shape_.cin);
   const auto& s = shape_;
-  const std::string fwd = options(ctx, s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
-  const std::string bwd = options(ctx, s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
+  const std::string fwd = kernelOptions(ctx, s.w, s.bh, s.bw, 0, s.cin, s.cout, vecForward_, s.relu);
+  const std::string bwd = kernelOptions(ctx, s.w, s.oh(), s.ow(), 2, s.cout, s.cin, vecBackward_, false);
   packForward_ = ctx.kernel("spatial_conv", "spatial_pack_forward", fwd);
   convForward_ = ctx.kernel("spatial_conv", "spatial_conv", fwd);
   gradPartial_ = ctx.kernel("spatial_conv", "spatial_grad_weights_partial", fwd);
@@ -102,32 +103,35 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 }
 }  // namespace
 
-void SpatialConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::Forward, x, weights, y, "SpatialConv");
-  const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
-  packForward_.setArgs(weights, packedForward_);
-  detail::launchSmall(ctx_, packForward_, packed);
-  launchConv(ctx_, convForward_, x, packedForward_, y, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
-}
-
-void SpatialConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardData, dy, weights, dx, "SpatialConv");
-  const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
-  packTransposed_.setArgs(weights, packedBackward_);
-  detail::launchSmall(ctx_, packTransposed_, packed);
-  launchConv(ctx_, convBackward_, dy, packedBackward_, dx, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
-}
-
-void SpatialConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  const Shape s = detail::passShape(shape_, n, ConvPass::BackwardWeights, x, dy, dweights, "SpatialConv");
-  const int units = s.n * unitsPerSample_;
-  const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
-  const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;
-  const size_t inputBlocks = (s.cin + vecBackward_ - 1) / vecBackward_;  // SC_GV lanes each
-  gradPartial_.setArgs(x, dy, partial_, units, unitsPerSlab, slabs);
-  cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
-  gradReduce_.setArgs(partial_, dweights, slabs);
-  detail::launchSmall(ctx_, gradReduce_, s.weightCount());
+void SpatialConv::run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) {
+  const Shape s = detail::passShape(shape_, n, pass, a, b, out, "SpatialConv");
+  switch (pass) {
+    case ConvPass::Forward: {  // a = x, b = weights
+      const size_t packed = 9u * s.cin * detail::paddedChannels(s.cout, vecForward_);
+      packForward_.setArgs(b, packedForward_);
+      detail::launchSmall(ctx_, packForward_, packed);
+      launchConv(ctx_, convForward_, a, packedForward_, out, s.cells(), s.oh(), s.ow(), s.n, s.cout, vecForward_);
+      return;
+    }
+    case ConvPass::BackwardData: {  // a = dy, b = weights
+      const size_t packed = 9u * s.cout * detail::paddedChannels(s.cin, vecBackward_);
+      packTransposed_.setArgs(b, packedBackward_);
+      detail::launchSmall(ctx_, packTransposed_, packed);
+      launchConv(ctx_, convBackward_, a, packedBackward_, out, s.cells(), s.bh, s.bw, s.n, s.cin, vecBackward_);
+      return;
+    }
+    case ConvPass::BackwardWeights: {  // a = x, b = dy
+      const int units = s.n * unitsPerSample_;
+      const int unitsPerSlab = (units + maxSlabs_ - 1) / maxSlabs_;
+      const int slabs = (units + unitsPerSlab - 1) / unitsPerSlab;
+      const size_t inputBlocks = (s.cin + vecBackward_ - 1) / vecBackward_;  // SC_GV lanes each
+      gradPartial_.setArgs(a, b, partial_, units, unitsPerSlab, slabs);
+      cl::launch(ctx_, gradPartial_, cl::NDRange(slabs, inputBlocks), cl::NDRange(1, 1));
+      gradReduce_.setArgs(partial_, out, slabs);
+      detail::launchSmall(ctx_, gradReduce_, s.weightCount());
+      return;
+    }
+  }
 }
 
 }  // namespace clps::nn

@@ -36,7 +36,7 @@ detail::ConvWeightGradient::Map weightGradMap(const TransposedConv2dShape& s) {
   return {s.h, s.w, s.cin, 2 * s.h, 2 * s.w, s.cout, s.h, s.w, 3, 0, 0, 2, 1};
 }
 
-std::string options(const detail::ChannelVector& v, int px, int nb, bool relu, int channelsIn, int bv = 1) {
+std::string kernelOptions(const detail::ChannelVector& v, int px, int nb, bool relu, int channelsIn, int bv = 1) {
   std::ostringstream o;
   o << "-DTCONV_IN_C=" << channelsIn << " -DTCONV_VEC=" << v.width << " -DTCONV_CO_PARTIAL=" << v.partial << " -DTCONV_PX=" << px
     << " -DTCONV_NB=" << nb << " -DTCONV_RELU=" << (relu ? 1 : 0) << " -DTCONV_BV=" << bv;
@@ -60,16 +60,14 @@ TransposedConv2dShape passShape(const TransposedConv2dShape& built, ConvPass pas
 }  // namespace
 
 TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
-    : ctx_(ctx),
-      shape_((shape.validate(), shape)),
-      weightGradient_(ctx, weightGradMap(shape), shape.n) {
+    : ConvOp(ctx, (shape.validate(), shape)), weightGradient_(ctx, weightGradMap(shape), shape.n) {
   const auto fv = detail::channelVector(ctx, shape.cout);
   forwardPx_ = forwardColumns(shape.w);
   forwardTiles_ = detail::divUp(shape.cout, fv.width);
   // Images per forward work-item: as many as 2 * px * nb <= conv2d.transposed_accumulators allows
   // (the accumulators of one output row; each weight vector loaded then feeds px * nb pixels).
   forwardNb_ = std::max(1, std::min(ctx.params().conv2d.transposedAccumulators / (2 * forwardPx_), shape.n));
-  forwardOptions_ = options(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
+  forwardOptions_ = kernelOptions(fv, forwardPx_, forwardNb_, shape.relu, shape.cin);
   // backwardData: pixels two apart (one apart when W = 1); conv2d.transposed_backward_vectors
   // channel vectors per work-item where Cin holds them (each dOut value loaded then feeds that
   // many FMAs), conv2d.transposed_backward_accumulators over pixels x images x vectors.
@@ -81,7 +79,7 @@ TransposedConv2d::TransposedConv2d(cl::Context& ctx, const Shape& shape)
   backwardPx_ = std::max(1, std::min(shape.w / step, budget / backwardBv_));
   backwardNb_ = std::max(1, std::min(budget / (backwardPx_ * backwardBv_), shape.n));
   backwardTiles_ = detail::divUp(shape.cin, backwardBv_ * bv.width);
-  backwardDataOptions_ = options(bv, backwardPx_, backwardNb_, false, shape.cout, backwardBv_);
+  backwardDataOptions_ = kernelOptions(bv, backwardPx_, backwardNb_, false, shape.cout, backwardBv_);
   forward_ = ctx.kernel("transposed_conv2d", "tconv2d_forward", forwardOptions_);
   backwardData_ = ctx.kernel("transposed_conv2d", "tconv2d_backward_data", backwardDataOptions_);
   transform_ = ctx.kernel("conv2d", "conv2d_weight_transform");
@@ -101,26 +99,30 @@ size_t TransposedConv2d::backwardItems(int n) const {
          detail::divUp(n, backwardNb_);
 }
 
-void TransposedConv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
-  const Shape s = passShape(shape_, ConvPass::Forward, x, weights, y, n);
-  n = s.n;
-  forward_.setArgs(x, weights, y, n, s.h, s.w, s.cin, s.cout);
-  cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
+std::string TransposedConv2d::options(ConvPass pass) const {
+  return pass == ConvPass::Forward        ? forwardOptions_
+         : pass == ConvPass::BackwardData ? backwardDataOptions_
+                                          : weightGradient_.options();
 }
 
-void TransposedConv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
-  const Shape s = passShape(shape_, ConvPass::BackwardData, dy, weights, dx, n);
+void TransposedConv2d::run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) {
+  const Shape s = passShape(shape_, pass, a, b, out, n);
   n = s.n;
-  transform_.setArgs(weights, transposedWeights_, 9, s.cin, s.cout, 0);
-  cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
-  backwardData_.setArgs(dy, transposedWeights_, dx, n, s.h, s.w, s.cin, s.cout);
-  cl::launch(ctx_, backwardData_, cl::roundUp(backwardItems(n), backwardLocal_), backwardLocal_);
-}
-
-void TransposedConv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
-  const Shape s = passShape(shape_, ConvPass::BackwardWeights, x, dy, dweights, n);
-  n = s.n;
-  weightGradient_.run(x, dy, dweights, n);
+  switch (pass) {
+    case ConvPass::Forward:  // a = x, b = weights
+      forward_.setArgs(a, b, out, n, s.h, s.w, s.cin, s.cout);
+      cl::launch(ctx_, forward_, cl::roundUp(forwardItems(n), forwardLocal_), forwardLocal_);
+      return;
+    case ConvPass::BackwardData:  // a = dy, b = weights
+      transform_.setArgs(b, transposedWeights_, 9, s.cin, s.cout, 0);
+      cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);
+      backwardData_.setArgs(a, transposedWeights_, out, n, s.h, s.w, s.cin, s.cout);
+      cl::launch(ctx_, backwardData_, cl::roundUp(backwardItems(n), backwardLocal_), backwardLocal_);
+      return;
+    case ConvPass::BackwardWeights:  // a = x, b = dy
+      weightGradient_.run(a, b, out, n);
+      return;
+  }
 }
 
 }  // namespace clps::nn

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "clps/nn/op.hpp"
+#include "clps/nn/op_base.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -88,31 +89,20 @@ class ConvWeightGradient {
 
 // A convolution of one shape, built once (the op convention of clps/nn/op.hpp); its scratch
 // buffers hold the transformed weights of backwardData and the partial sums of backwardWeights.
-class Conv2d {
+// The passes (ConvOp, clps/nn/op_base.hpp): y [n][h][w][cout] = [relu](conv(x [n][h][w][cin],
+// weights [k][k][cin][cout])); dx [n][h][w][cin] from dy [n][h][w][cout]; dweights [k][k][cin][cout].
+class Conv2d : public ConvOp<Conv2dShape> {
  public:
-  using Shape = Conv2dShape;
   Conv2d(cl::Context& ctx, const Shape& shape);
 
-  const Shape& shape() const { return shape_; }
-
-  // y [n][h][w][cout] = [relu](conv(x [n][h][w][cin], weights [k][k][cin][cout]))
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
-  // The same with the input in two parts (shape.firstInputChannels > 0): y = [relu](conv(x1 ++ x2)),
+  using ConvOp::forward;
+  // The forward with the input in two parts (shape.firstInputChannels > 0): y = [relu](conv(x1 ++ x2)),
   // x1 [n][h][w][firstInputChannels], x2 [n][h][w][cin - firstInputChannels].
   void forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
-  // dx [n][h][w][cin] from dy [n][h][w][cout]
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
-  // dweights [k][k][cin][cout] from x and dy
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
-
-  // The -D options each kernel was built with (for benchmark records and docs).
-  const std::string& forwardOptions() const { return forwardOptions_; }
-  const std::string& backwardDataOptions() const { return backwardDataOptions_; }
-  const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+  std::string options(ConvPass pass) const override;
 
  private:
-  cl::Context& ctx_;
-  Shape shape_;
+  void run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) override;
   size_t forwardLocal_, backwardLocal_, transformLocal_;
   cl::Kernel forward_, backwardData_, transform_;
   std::string forwardOptions_, backwardDataOptions_;

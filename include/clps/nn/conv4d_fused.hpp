@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "clps/nn/op.hpp"
+#include "clps/nn/op_base.hpp"
 #include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/spatial_conv.hpp"
 #include "clps/runtime/context.hpp"
@@ -41,11 +42,9 @@ struct FusedConv4dShape {
   void validate() const;  // throws clps::Error naming the bad field
 };
 
-class FusedConv4d {
+class FusedConv4d : public OpOn<FusedConv4dShape> {
  public:
-  using Shape = FusedConv4dShape;
   FusedConv4d(cl::Context& ctx, const Shape& shape);
-  const Shape& shape() const { return shape_; }
   // y = [relu](spatial(photometric(x, photometricWeights), spatialWeights)); enqueued without waiting,
   // any batch n from 1 up to the constructed one. With cin = 1 (the network's first pair) the two
   // convolutions run as one 4D convolution with the 81 x cout combined weights (81 multiply-adds
@@ -58,8 +57,6 @@ class FusedConv4d {
   double flops() const;
 
  private:
-  cl::Context& ctx_;
-  Shape shape_;
   int vec_ = 16, columnsPerItem_ = 3;
   cl::Kernel packPhotometric_, packSpatial_, combine_, fused_;
   cl::Buffer packedPhotometric_, packedSpatial_, combined_;
@@ -71,11 +68,9 @@ class FusedConv4d {
 // weights (kernels/conv4d_fused.cl), so the intermediate z and its gradient dz are neither kept
 // nor computed. Shapes as FusedConv4dShape with cin = 1. Enqueued without waiting; any batch n
 // from 1 up to the constructed one; dy is the gradient w.r.t. the spatial pre-ReLU output.
-class FirstConv4dBackward {
+class FirstConv4dBackward : public OpOn<FusedConv4dShape> {
  public:
-  using Shape = FusedConv4dShape;
   FirstConv4dBackward(cl::Context& ctx, const Shape& shape);
-  const Shape& shape() const { return shape_; }
   // photometricGradWeights [3][3][1][f], spatialGradWeights [3][3][f][cout] (overwritten).
   void backward(const cl::Buffer& x, const cl::Buffer& dy, const cl::Buffer& photometricWeights,
                 const cl::Buffer& spatialWeights, cl::Buffer& photometricGradWeights, cl::Buffer& spatialGradWeights,
@@ -88,8 +83,6 @@ class FirstConv4dBackward {
   double bytes() const { return shape_.bytes(); }
 
  private:
-  cl::Context& ctx_;
-  Shape shape_;
   int coutVec_ = 16;
   cl::Kernel correlate_, reduce_, spatialContract_, photometricContract_;
   cl::Buffer partial_, correlations_;
@@ -104,11 +97,9 @@ class FirstConv4dBackward {
 // cin = f = cout), and z and dz are neither stored nor computed. On a tile (bh > 3) the two
 // ops share each position's photometric output among 9 neighbours and need 4.5x fewer, so
 // Front4d runs this only at one output position.
-class CombinedConv4d {
+class CombinedConv4d : public OpOn<FusedConv4dShape> {
  public:
-  using Shape = FusedConv4dShape;
   CombinedConv4d(cl::Context& ctx, const Shape& shape);  // throws unless bh = bw = 3
-  const Shape& shape() const { return shape_; }
   // y = [relu](spatial(photometric(x))); enqueued, any batch n up to the constructed one.
   void forward(const cl::Buffer& x, const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights,
                cl::Buffer& y, int n = kBuiltBatch);
@@ -122,8 +113,6 @@ class CombinedConv4d {
 
  private:
   void combine(const cl::Buffer& photometricWeights, const cl::Buffer& spatialWeights);
-  cl::Context& ctx_;
-  Shape shape_;
   std::unique_ptr<PhotometricConv> conv_;  // planes = 9, cin -> cout, the pair's ReLU
   cl::Kernel combine_, photometricContract_, spatialContract_;
   cl::Buffer combined_, combinedGrad_;  // wc and dwc, [3][3][9 cin][cout]

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "clps/nn/op.hpp"
+#include "clps/nn/op_base.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -42,25 +43,14 @@ struct PhotometricConvShape {
   void validate() const;  // throws clps::Error naming the bad field
 };
 
-class PhotometricConv {
+// The passes: ConvOp (clps/nn/op_base.hpp).
+class PhotometricConv : public ConvOp<PhotometricConvShape> {
  public:
-  using Shape = PhotometricConvShape;
   // Builds the kernels (forward, backwardData, backwardWeights) and the scratch buffers.
   PhotometricConv(cl::Context& ctx, const Shape& shape);
 
-  const Shape& shape() const { return shape_; }
-
-  // The passes of the op convention (clps/nn/op.hpp): enqueued, outputs overwritten, batch `n`.
-  // y = conv(x, weights).
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
-  // dx = gradient w.r.t. x given dy (layout of y).
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
-  // dweights = gradient w.r.t. the weights given the forward input x and dy.
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
-
  private:
-  cl::Context& ctx_;
-  Shape shape_;
+  void run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) override;
   int vecForward_ = 16, vecBackward_ = 16;  // output-channel vector widths of the two convolutions
   cl::Kernel packForward_, convForward_, packTransposed_, convBackward_, gradPartial_, gradReduce_;
   cl::Buffer packedForward_, packedBackward_, partial_;

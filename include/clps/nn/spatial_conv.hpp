@@ -13,8 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "clps/nn/photometric_conv.hpp"
 #include "clps/nn/op.hpp"
+#include "clps/nn/op_base.hpp"
+#include "clps/nn/photometric_conv.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -42,24 +43,13 @@ struct SpatialConvShape {
   void validate() const;  // throws clps::Error naming the bad field
 };
 
-class SpatialConv {
+// The passes: ConvOp (clps/nn/op_base.hpp).
+class SpatialConv : public ConvOp<SpatialConvShape> {
  public:
-  using Shape = SpatialConvShape;
   SpatialConv(cl::Context& ctx, const Shape& shape);
 
-  const Shape& shape() const { return shape_; }
-
-  // The passes of the op convention (clps/nn/op.hpp): enqueued, outputs overwritten, batch `n`.
-  // y = [relu](conv(x, weights)).
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
-  // dx = gradient w.r.t. x given dy, the gradient w.r.t. the pre-ReLU output.
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
-  // dweights = gradient w.r.t. the weights given the forward input x and the pre-ReLU dy.
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
-
  private:
-  cl::Context& ctx_;
-  Shape shape_;
+  void run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) override;
   int vecForward_ = 16, vecBackward_ = 16;
   int unitsPerSample_ = 1, maxSlabs_ = 1;
   cl::Kernel packForward_, convForward_, packTransposed_, convBackward_, gradPartial_, gradReduce_;

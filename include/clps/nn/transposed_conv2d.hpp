@@ -40,29 +40,17 @@ struct TransposedConv2dShape {
 };
 
 // Built once per shape (the op convention of clps/nn/op.hpp).
-class TransposedConv2d {
+// The passes (ConvOp, clps/nn/op_base.hpp): y [n][2h][2w][cout] from x [n][h][w][cin] and weights
+// [3][3][cin][cout]; dx [n][h][w][cin] from dy [n][2h][2w][cout]; dweights [3][3][cin][cout].
+class TransposedConv2d : public ConvOp<TransposedConv2dShape> {
  public:
-  using Shape = TransposedConv2dShape;
   TransposedConv2d(cl::Context& ctx, const Shape& shape);
-
-  const Shape& shape() const { return shape_; }
-
-  // y [n][2h][2w][cout] from x [n][h][w][cin] and weights [3][3][cin][cout]
-  void forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n = kBuiltBatch);
-  // dx [n][h][w][cin] from dy [n][2h][2w][cout]
-  void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
-  // dweights [3][3][cin][cout] from x and dy
-  void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
-
-  const std::string& forwardOptions() const { return forwardOptions_; }
-  const std::string& backwardDataOptions() const { return backwardDataOptions_; }
-  const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+  std::string options(ConvPass pass) const override;
 
  private:
+  void run(ConvPass pass, const cl::Buffer& a, const cl::Buffer& b, cl::Buffer& out, int n) override;
   size_t forwardItems(int n) const;
   size_t backwardItems(int n) const;
-  cl::Context& ctx_;
-  Shape shape_;
   size_t forwardLocal_, backwardLocal_, transformLocal_;
   cl::Kernel forward_, backwardData_, transform_;
   std::string forwardOptions_, backwardDataOptions_;
