@@ -10,8 +10,7 @@
 #include "support/ops.hpp"
 
 using namespace clps;
-using clps::nn::PhotometricConv;
-using clps::nn::PhotometricConvShape;
+using namespace clps::nn;
 using namespace clps::testing;
 
 namespace {
@@ -95,17 +94,6 @@ TEST(PhotometricConv, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(PhotometricConv(ctx, {0, 1, 1, 8, 1, 16}), clps::Error);
   EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 0, 16}), clps::Error);
   EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 16, 16, 0}), clps::Error);
-  const PhotometricConvShape s{2, 1, 1, 8, 1, 16};
-  PhotometricConv conv(ctx, s);
-  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
-  cl::Buffer small(ctx, 16);
-  EXPECT_THROW(conv.forward(x, w, y, 3), clps::Error);      // batch larger than built
-  EXPECT_THROW(conv.forward(x, w, small), clps::Error);     // output too small
-  EXPECT_THROW(conv.backwardWeights(x, y, small), clps::Error);
-  try {
-    conv.forward(small, w, y);
-    FAIL() << "a too small input was accepted";
-  } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("buffer x"), std::string::npos) << e.what();
-  }
+  PhotometricConv conv(ctx, {2, 1, 1, 8, 1, 16});
+  expectPassBufferErrors(ctx, conv);
 }

@@ -10,8 +10,7 @@
 #include "support/ops.hpp"
 
 using namespace clps;
-using clps::nn::SpatialConv;
-using clps::nn::SpatialConvShape;
+using namespace clps::nn;
 using namespace clps::testing;
 
 namespace {
@@ -71,17 +70,6 @@ TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {
   auto& ctx = testContext();
   EXPECT_THROW(SpatialConv(ctx, {1, 2, 5, 8, 16, 16, false}), clps::Error);  // 'valid' 3x3 needs >= 3
   EXPECT_THROW(SpatialConv(ctx, {1, 5, 5, 8, 16, 0, false}), clps::Error);
-  const SpatialConvShape s{2, 3, 3, 8, 16, 16, true};
-  SpatialConv conv(ctx, s);
-  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
-  cl::Buffer small(ctx, 16);
-  EXPECT_THROW(conv.forward(x, w, y, 3), clps::Error);
-  EXPECT_THROW(conv.forward(x, w, small), clps::Error);
-  EXPECT_THROW(conv.backwardData(y, w, small), clps::Error);
-  try {
-    conv.backwardWeights(x, y, small);
-    FAIL() << "a too small weight gradient was accepted";
-  } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("dweights"), std::string::npos) << e.what();
-  }
+  SpatialConv conv(ctx, {2, 3, 3, 8, 16, 16, true});
+  expectPassBufferErrors(ctx, conv);
 }

@@ -14,6 +14,7 @@
 
 #include "clps/nn/op_cases.hpp"
 #include "clps/runtime/context.hpp"
+#include "support/errors.hpp"
 #include "support/harness.hpp"
 
 namespace clps::testing {
@@ -113,6 +114,21 @@ void expectBackwardMatchesFiniteDifferences(const Shape& s, const ConvOperands& 
   expectAllNear(nn::ref::conv(ConvPass::BackwardWeights, s, o.x, o.g),
                 finiteDifferenceGradient([&](const std::vector<double>& v) { return forward(o.x, v); }, o.w, o.g, h),
                 atol, rtol, "d/dw");
+}
+
+// A convolution's passes refuse a batch above the built one and buffers too small, naming the
+// buffer: forward's output and input ("buffer x"), the data gradient, the weight gradient
+// ("dweights").
+template <class Shape>
+void expectPassBufferErrors(cl::Context& ctx, nn::ConvOp<Shape>& op) {
+  const Shape& s = op.shape();
+  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
+  cl::Buffer small(ctx, 16);
+  EXPECT_THROW(op.forward(x, w, y, s.n + 1), clps::Error);  // batch larger than built
+  EXPECT_THROW(op.forward(x, w, small), clps::Error);       // output too small
+  EXPECT_THROW(op.backwardData(y, w, small), clps::Error);
+  expectErrorContaining([&] { op.forward(small, w, y); }, {"buffer x"});
+  expectErrorContaining([&] { op.backwardWeights(x, y, small); }, {"dweights"});
 }
 
 // Distinct values: a shuffled grid of `n` values spaced `step` apart, never 0. Inputs to max-pool

@@ -56,8 +56,7 @@ TEST(ClpsTrainMpi, ABatchTheRanksDoNotDivideIsExitTwoAndWritesNothing) {
 #ifndef CLPS_MPIEXEC
   GTEST_SKIP() << "built without MPI";
 #else
-  const fs::path out = clps::testing::freshTempDir("train-mpi-batch", false);
-  fs::remove_all(out);
+  const fs::path out = clps::testing::freshTempDir("train-mpi-batch", false);  // removed, not created
   auto r = runCommand(mpirun2("-o " + out.string() + " --steps 2 --batch 3 --w 16 --f 4"));
   EXPECT_EQ(r.exitCode, 2) << r.output;
   EXPECT_NE(r.output.find("--batch 3 is not divisible by the 2 ranks"), std::string::npos) << r.output;
@@ -72,8 +71,7 @@ TEST(ClpsTrainMpi, ARankWhoseOptionsDoNotParseEndsEveryRank) {
 #ifndef CLPS_MPIEXEC
   GTEST_SKIP() << "built without MPI";
 #else
-  const fs::path out = clps::testing::freshTempDir("train-mpi-parse", false);
-  fs::remove_all(out);
+  const fs::path out = clps::testing::freshTempDir("train-mpi-parse", false);  // removed, not created
   const std::string tool = toolPath("clps-train"), args = " -o " + out.string() + " --steps 2" + kSmall;
   const auto r = runCommand("timeout 120 " + std::string(CLPS_MPIEXEC) + " --allow-run-as-root --oversubscribe -np 1 " + tool +
                             args + " : -np 1 " + tool + args + " --init " + (out.parent_path() / "no-such-model").string());

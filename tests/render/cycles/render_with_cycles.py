@@ -67,41 +67,41 @@ def read_ply(path):
                 elements[-1][2].append((w[2], None, PLY_TYPES[w[1]]))
     if fmt not in ("ascii", "binary_little_endian"):
         raise ValueError(path + ": PLY format " + str(fmt) + " not read here")
-    records = {}
+    # A property is a scalar or a counted list; the two formats differ only in how they read one.
     if fmt == "ascii":
         tokens = data[end:].split()
         pos = 0
-        for name, count, props in elements:
-            rows = []
-            for _ in range(count):
-                row = {}
-                for pname, count_type, value_type in props:
-                    if count_type is None:
-                        row[pname] = float(tokens[pos])
-                        pos += 1
-                    else:
-                        k = int(tokens[pos])
-                        row[pname] = [int(t) for t in tokens[pos + 1:pos + 1 + k]]
-                        pos += 1 + k
-                rows.append(row)
-            records[name] = rows
+
+        def scalar(value_type):
+            nonlocal pos
+            pos += 1
+            return float(tokens[pos - 1])
+
+        def values(count_type, value_type):
+            nonlocal pos
+            k = int(tokens[pos])
+            pos += 1 + k
+            return [int(t) for t in tokens[pos - k:pos]]
     else:
         off = end
-        for name, count, props in elements:
-            rows = []
-            for _ in range(count):
-                row = {}
-                for pname, count_type, value_type in props:
-                    if count_type is None:
-                        (row[pname],) = struct.unpack_from("<" + value_type, data, off)
-                        off += struct.calcsize(value_type)
-                    else:
-                        (k,) = struct.unpack_from("<" + count_type, data, off)
-                        off += struct.calcsize(count_type)
-                        row[pname] = list(struct.unpack_from("<%d%s" % (k, value_type), data, off))
-                        off += k * struct.calcsize(value_type)
-                rows.append(row)
-            records[name] = rows
+
+        def scalar(value_type):
+            nonlocal off
+            (v,) = struct.unpack_from("<" + value_type, data, off)
+            off += struct.calcsize(value_type)
+            return v
+
+        def values(count_type, value_type):
+            nonlocal off
+            (k,) = struct.unpack_from("<" + count_type, data, off)
+            off += struct.calcsize(count_type)
+            v = list(struct.unpack_from("<%d%s" % (k, value_type), data, off))
+            off += k * struct.calcsize(value_type)
+            return v
+    records = {}
+    for name, count, props in elements:
+        records[name] = [{pname: scalar(value_type) if count_type is None else values(count_type, value_type)
+                          for pname, count_type, value_type in props} for _ in range(count)]
     verts = records.get("vertex", [])
     positions = [(v["x"], v["y"], v["z"]) for v in verts]
     normals = None
