@@ -28,8 +28,7 @@ struct Options {
 };
 
 int run(const Options& o) {
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx);
   std::cerr << "FMA peak " << peak.deviceFmaGflops << " GFLOP/s\n";
@@ -62,25 +61,26 @@ int run(const Options& o) {
                           {"flop_counting", "nominal: 2*N*H*W*K*K*Cin*Cout per pass (zero-padding taps included)"}};
   if (worst3x3 < 1e9) extra["min_fraction_of_fma_peak_3x3"] = worst3x3;
   if (worstCpuTime < 1e9) extra["min_cpu_time_fraction_of_fma_peak_3x3"] = worstCpuTime;
-  std::cout << kernelBenchJson("conv2d", choice.device, bench, peak, extra).dump(2) << std::endl;
-  return 0;
+  return printResult(kernelBenchJson("conv2d", choice.device, bench, peak, extra));
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--batch", o.batches, "batch sizes (default 64; e.g. --batch 64 256)");
+  sub.add_option("--seconds", o.seconds, "time per measurement")->check(CLI::PositiveNumber);
+  sub.add_option("--filter", o.filter, "only layers whose name contains this (e.g. bott)");
+  sub.add_flag("!--no-cpu-time", o.cpuTime, "skip the CPU-time fraction of peak");
+  sub.add_option("--f", o.f, "base channel count of the model");
+  sub.add_option("--w", o.w, "observation-map size of the model");
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(conv2d, "conv2d",
-                   "U-Net 2D convolutions, transposed convolutions and the final 1x1: forward, backward data, "
-                   "backward weights",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--batch", o->batches, "batch sizes (default 64; e.g. --batch 64 256)");
-                     sub.add_option("--seconds", o->seconds, "time per measurement")->check(CLI::PositiveNumber);
-                     sub.add_option("--filter", o->filter, "only layers whose name contains this (e.g. bott)");
-                     sub.add_flag("!--no-cpu-time", o->cpuTime, "skip the CPU-time fraction of peak");
-                     sub.add_option("--f", o->f, "base channel count of the model");
-                     sub.add_option("--w", o->w, "observation-map size of the model");
-                     return [o] { return run(*o); };
-                   });
+CLPS_BENCH_COMMAND(
+    conv2d,
+    commandOf<Options>("conv2d",
+                       "U-Net 2D convolutions, transposed convolutions and the final 1x1: forward, backward data, "
+                       "backward weights",
+                       addOptions, run));
 
 }  // namespace clps::bench

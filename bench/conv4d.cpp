@@ -31,8 +31,7 @@ struct Options {
 };
 
 int run(const Options& o) {
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx, o.peakSeconds);
   std::cerr << "FMA peak: " << peak.deviceFmaGflops << " GFLOP/s\n";
@@ -73,29 +72,30 @@ int run(const Options& o) {
         record(nn::tileForwardCase(nn::fusedConv4dShape(photometric, spatial, 1, side)),
                "tile.conv" + std::to_string(k + 1) + "_fused", true);
     }
-  std::cout << kernelBenchJson("conv4d", choice.device, bench, peak, {{"model", config.describe()}}).dump(2) << std::endl;
-  return 0;
+  return printResult(kernelBenchJson("conv4d", choice.device, bench, peak, {{"model", config.describe()}}));
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--batch", o.batches, "batch sizes (default 64 256)");
+  sub.add_option("--w", o.w, "observation-map width")->check(CLI::PositiveNumber);
+  sub.add_option("--b", o.b, "spatial patch size")->check(CLI::Range(5, 64));
+  sub.add_option("--f", o.f, "channels")->check(CLI::PositiveNumber);
+  sub.add_option("--tile", o.tile, "spatial extent of the fully-convolutional tile (0: skip)")
+      ->check(CLI::Range(0, 1024));
+  sub.add_option("--seconds", o.seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
+  sub.add_option("--only", o.only, "only the layers whose name contains this (e.g. n64.conv2_obs)");
+  sub.add_option("--peak-seconds", o.peakSeconds, "time per peak probe")->check(CLI::PositiveNumber);
+  sub.add_flag("!--no-backward", o.backward, "forward passes only");
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(conv4d, "conv4d",
-                   "photometric and spatial convolutions of the 4D part (fwd, bwd data, bwd weights) at the model's "
-                   "shapes, and the fully-convolutional tile forward",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--batch", o->batches, "batch sizes (default 64 256)");
-                     sub.add_option("--w", o->w, "observation-map width")->check(CLI::PositiveNumber);
-                     sub.add_option("--b", o->b, "spatial patch size")->check(CLI::Range(5, 64));
-                     sub.add_option("--f", o->f, "channels")->check(CLI::PositiveNumber);
-                     sub.add_option("--tile", o->tile, "spatial extent of the fully-convolutional tile (0: skip)")
-                         ->check(CLI::Range(0, 1024));
-                     sub.add_option("--seconds", o->seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
-                     sub.add_option("--only", o->only, "only the layers whose name contains this (e.g. n64.conv2_obs)");
-                     sub.add_option("--peak-seconds", o->peakSeconds, "time per peak probe")->check(CLI::PositiveNumber);
-                     sub.add_flag("!--no-backward", o->backward, "forward passes only");
-                     return [o] { return run(*o); };
-                   });
+CLPS_BENCH_COMMAND(
+    conv4d, commandOf<Options>(
+                "conv4d",
+                "photometric and spatial convolutions of the 4D part (fwd, bwd data, bwd weights) at the model's "
+                "shapes, and the fully-convolutional tile forward",
+                addOptions, run));
 
 }  // namespace clps::bench

@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
-#include <numeric>
 #include <iostream>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include "clps/runtime/error.hpp"
@@ -78,6 +79,23 @@ double flopPerCpuSecond(const std::function<void()>& fn, double flop, int rounds
 double fmaPeakPerCpuSecond(cl::Context& ctx, double seconds) {
   FmaProbe probe(ctx);
   return flopPerCpuSecond([&] { probe.run(); }, probe.flop(), 3, seconds / 3);
+}
+
+cl::DeviceChoice chooseDevice(const std::string& selector) {
+  auto choice = cl::selectDevice(selector);
+  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  return choice;
+}
+
+int printResult(const nlohmann::json& result) {
+  std::cout << result.dump(2) << std::endl;
+  return 0;
+}
+
+double loadAverage1min() {
+  double load[3] = {0, 0, 0};
+  getloadavg(load, 3);
+  return load[0];
 }
 
 nlohmann::json Peak::toJson() const {

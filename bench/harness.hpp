@@ -4,9 +4,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -26,6 +26,18 @@ struct Registrar {
   explicit Registrar(Command c) { commands().push_back(std::move(c)); }
 };
 #define CLPS_BENCH_COMMAND(id, ...) static ::clps::bench::Registrar clps_bench_registrar_##id{::clps::bench::Command{__VA_ARGS__}}
+
+// A subcommand whose options fill an `Options` struct: addOptions declares them on `sub`, and
+// run gets them after parsing.
+template <class Options>
+Command commandOf(std::string name, std::string description, void (*addOptions)(CLI::App&, Options&),
+                  int (*run)(const Options&)) {
+  return {std::move(name), std::move(description), [addOptions, run](CLI::App& sub) -> std::function<int()> {
+            auto o = std::make_shared<Options>();
+            addOptions(sub, *o);
+            return [o, run] { return run(*o); };
+          }};
+}
 
 // Timing statistics over repetitions, in seconds.
 struct Timing {
@@ -84,6 +96,14 @@ struct KernelRecord {
 };
 
 nlohmann::json deviceJson(const cl::DeviceInfo& d);
+
+// The device `selector` names (cl::selectDevice, as every tool chooses), said on stderr:
+// "device: [index] label (reason)".
+cl::DeviceChoice chooseDevice(const std::string& selector);
+// A benchmark's result on stdout (indented JSON; human notes go to stderr); returns the exit status 0.
+int printResult(const nlohmann::json& result);
+// The load average over the last minute (how busy the machine was beside a measurement).
+double loadAverage1min();
 
 // The kernel benchmarks' one way of checking and timing an op (conv2d, conv4d, ops): every pass
 // of an op case (clps/nn/op_cases.hpp) is first checked against its reference by the op tests'

@@ -34,8 +34,7 @@ double peakRssMiB() {
 }
 
 int runInfer(const InferOptions& o) {
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   const auto t0 = std::chrono::steady_clock::now();
   const ps::PhotometricData data = ps::loadFolder(o.folder);
@@ -133,25 +132,24 @@ int runInfer(const InferOptions& o) {
                    {"tile", o.tile},
                    {"runs", runs},
                    {"peak_rss_mib", peakRssMiB()}};
-  std::cout << j.dump(2) << std::endl;
-  return 0;
+  return printResult(j);
+}
+
+void addOptions(CLI::App& sub, InferOptions& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--object", o.folder, "DiLiGenT-layout folder")->check(CLI::ExistingDirectory);
+  sub.add_option("--k-test", o.rotations, "rotation counts to time");
+  sub.add_option("--tile", o.tile, "fully-convolutional tile side");
+  sub.add_option("--per-patch-pixels", o.perPatchPixels, "pixels for the per-patch rate");
+  sub.add_flag("!--no-per-patch", o.perPatch, "skip the per-patch measurement");
+  sub.add_flag("--profile", o.profile, "add a profiled run per K_test: seconds per stage and per U-Net layer");
+  sub.add_option("--w", o.config.w, "observation-map size");
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole object, and peak memory",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<InferOptions>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--object", o->folder, "DiLiGenT-layout folder")->check(CLI::ExistingDirectory);
-                     sub.add_option("--k-test", o->rotations, "rotation counts to time");
-                     sub.add_option("--tile", o->tile, "fully-convolutional tile side");
-                     sub.add_option("--per-patch-pixels", o->perPatchPixels, "pixels for the per-patch rate");
-                     sub.add_flag("!--no-per-patch", o->perPatch, "skip the per-patch measurement");
-                     sub.add_flag("--profile", o->profile,
-                                  "add a profiled run per K_test: seconds per stage and per U-Net layer");
-                     sub.add_option("--w", o->config.w, "observation-map size");
-                     return [o] { return runInfer(*o); };
-                   });
+CLPS_BENCH_COMMAND(infer, commandOf<InferOptions>("infer",
+                                                  "pixels/s of network inference over a whole object, and peak memory",
+                                                  addOptions, runInfer));
 
 }  // namespace clps::bench

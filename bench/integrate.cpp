@@ -67,19 +67,21 @@ int runIntegrate(const Options& o) {
   for (size_t p = 0; p < z[0].size(); ++p)
     if (!std::isnan(z[0][p])) se += std::pow(z[0][p] - z[1][p], 2), ++n;
   j["rms_difference_px"] = std::sqrt(se / n);  // both have zero mean per component
-  std::cout << j.dump(2) << std::endl;
-  return 0;
+  return printResult(j);
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  sub.add_option("--object", o.object, "object folder with Normal_gt.mat and mask.png (default: catPNG)");
+  sub.add_option("--seconds", o.seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(integrate, "integrate",
-                   "normal integration time of a DiLiGenT-size object (catPNG's ground truth), Poisson and bilateral (JSON)",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     sub.add_option("--object", o->object, "object folder with Normal_gt.mat and mask.png (default: catPNG)");
-                     sub.add_option("--seconds", o->seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
-                     return [o] { return runIntegrate(*o); };
-                   });
+CLPS_BENCH_COMMAND(
+    integrate,
+    commandOf<Options>(
+        "integrate",
+        "normal integration time of a DiLiGenT-size object (catPNG's ground truth), Poisson and bilateral (JSON)",
+        addOptions, runIntegrate));
 
 }  // namespace clps::bench

@@ -53,62 +53,64 @@ nlohmann::json indirectNoise(const render::MeshScene& scene, const render::PathT
   return out;
 }
 
+int run(const Options& o) {
+  std::vector<std::filesystem::path> sources(o.meshes.begin(), o.meshes.end());
+  const auto library = render::MeshLibrary::load(sources);
+  render::MeshSceneSampling sampling;
+  sampling.gridSize = o.grid;
+  sampling.tracing.bounces = o.bounces;
+  sampling.tracing.pathsPerPixel = o.paths;
+  nlohmann::json out, scenes = nlohmann::json::array();
+  out["benchmark"] = "mesh-scenes";
+  out["meshes"] = library.names;
+  double seconds = 0, cpu = 0, rays = 0, lights = 0;
+  for (int i = 0; i < o.scenes; ++i) {
+    const double cpu0 = processCpuSeconds();
+    const auto pooled = render::renderPooledScene(library, sampling, o.minLights, o.maxLights, 2,
+                                                  render::hashSeed(o.seed, static_cast<uint64_t>(i)));
+    const double c = processCpuSeconds() - cpu0;
+    size_t covered = 0;
+    for (auto m : pooled.render.mask) covered += m;
+    nlohmann::json scene{{"seconds", pooled.seconds},  {"cpu_seconds", c},
+                         {"rays", pooled.render.rays}, {"lights", pooled.lights.size()},
+                         {"covered_pixels", covered},  {"candidates", pooled.candidates.size()}};
+    if (o.noisePaths > 0) {
+      render::Rng rng(render::hashSeed(o.seed + static_cast<uint64_t>(i), 0x6e01));
+      scene["indirect_noise"] = indirectNoise(render::sampleMeshScene(rng, library, sampling), sampling.tracing,
+                                              o.noisePaths, o.filterRadius);
+    }
+    scenes.push_back(scene);
+    seconds += pooled.seconds, cpu += c, rays += static_cast<double>(pooled.render.rays);
+    lights += static_cast<double>(pooled.lights.size());
+  }
+  out["grid"] = o.grid;
+  out["bounces"] = o.bounces;
+  out["paths_per_pixel"] = o.paths;
+  out["scenes"] = scenes;
+  out["scenes_per_s"] = o.scenes / seconds;
+  out["scenes_per_cpu_s"] = o.scenes / cpu;
+  out["rays_per_s"] = rays / seconds;
+  out["mean_lights"] = lights / o.scenes;
+  return printResult(out);
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  sub.add_option("--meshes", o.meshes, "mesh files or folders of them")->required();
+  sub.add_option("--scenes", o.scenes, "scenes to render (default 4)");
+  sub.add_option("--grid", o.grid, "scene side in pixels (default 64)");
+  sub.add_option("--min-lights", o.minLights, "lights per scene, at least (default 1000)");
+  sub.add_option("--max-lights", o.maxLights, "lights per scene, at most (default 1300)");
+  sub.add_option("--bounces", o.bounces, "indirect vertices per path (default 2)");
+  sub.add_option("--paths", o.paths, "paths per pixel (default 2)");
+  sub.add_option("--seed", o.seed, "first scene's seed (default 1)");
+  sub.add_option("--noise", o.noisePaths, "also the indirect light's noise against this many paths (0: no)");
+  sub.add_option("--filter-radius", o.filterRadius, "the indirect filter's radius --noise compares (default 2)");
+}
+
 }  // namespace
 
-CLPS_BENCH_COMMAND(mesh_scenes, "mesh-scenes", "scenes/s and rays/s of path-traced mesh scenes (one thread)",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     sub.add_option("--meshes", o->meshes, "mesh files or folders of them")->required();
-                     sub.add_option("--scenes", o->scenes, "scenes to render (default 4)");
-                     sub.add_option("--grid", o->grid, "scene side in pixels (default 64)");
-                     sub.add_option("--min-lights", o->minLights, "lights per scene, at least (default 1000)");
-                     sub.add_option("--max-lights", o->maxLights, "lights per scene, at most (default 1300)");
-                     sub.add_option("--bounces", o->bounces, "indirect vertices per path (default 2)");
-                     sub.add_option("--paths", o->paths, "paths per pixel (default 2)");
-                     sub.add_option("--seed", o->seed, "first scene's seed (default 1)");
-                     sub.add_option("--noise", o->noisePaths, "also the indirect light's noise against this many paths (0: no)");
-                     sub.add_option("--filter-radius", o->filterRadius, "the indirect filter's radius --noise compares (default 2)");
-                     return [o] {
-                       std::vector<std::filesystem::path> sources(o->meshes.begin(), o->meshes.end());
-                       const auto library = render::MeshLibrary::load(sources);
-                       render::MeshSceneSampling sampling;
-                       sampling.gridSize = o->grid;
-                       sampling.tracing.bounces = o->bounces;
-                       sampling.tracing.pathsPerPixel = o->paths;
-                       nlohmann::json out, scenes = nlohmann::json::array();
-                       out["benchmark"] = "mesh-scenes";
-                       out["meshes"] = library.names;
-                       double seconds = 0, cpu = 0, rays = 0, lights = 0;
-                       for (int i = 0; i < o->scenes; ++i) {
-                         const double cpu0 = processCpuSeconds();
-                         const auto pooled = render::renderPooledScene(library, sampling, o->minLights, o->maxLights, 2,
-                                                                       render::hashSeed(o->seed, static_cast<uint64_t>(i)));
-                         const double c = processCpuSeconds() - cpu0;
-                         size_t covered = 0;
-                         for (auto m : pooled.render.mask) covered += m;
-                         nlohmann::json scene{{"seconds", pooled.seconds}, {"cpu_seconds", c}, {"rays", pooled.render.rays},
-                                              {"lights", pooled.lights.size()}, {"covered_pixels", covered},
-                                              {"candidates", pooled.candidates.size()}};
-                         if (o->noisePaths > 0) {
-                           render::Rng rng(render::hashSeed(o->seed + static_cast<uint64_t>(i), 0x6e01));
-                           scene["indirect_noise"] = indirectNoise(render::sampleMeshScene(rng, library, sampling),
-                                                                   sampling.tracing, o->noisePaths, o->filterRadius);
-                         }
-                         scenes.push_back(scene);
-                         seconds += pooled.seconds, cpu += c, rays += static_cast<double>(pooled.render.rays);
-                         lights += static_cast<double>(pooled.lights.size());
-                       }
-                       out["grid"] = o->grid;
-                       out["bounces"] = o->bounces;
-                       out["paths_per_pixel"] = o->paths;
-                       out["scenes"] = scenes;
-                       out["scenes_per_s"] = o->scenes / seconds;
-                       out["scenes_per_cpu_s"] = o->scenes / cpu;
-                       out["rays_per_s"] = rays / seconds;
-                       out["mean_lights"] = lights / o->scenes;
-                       std::cout << out.dump(2) << std::endl;
-                       return 0;
-                     };
-                   });
+CLPS_BENCH_COMMAND(mesh_scenes,
+                   commandOf<Options>("mesh-scenes", "scenes/s and rays/s of path-traced mesh scenes (one thread)",
+                                      addOptions, run));
 
 }  // namespace clps::bench

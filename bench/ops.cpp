@@ -5,6 +5,8 @@
 // against the device triad bandwidth measured in the same run.
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "clps/cli/app.hpp"
 #include "clps/nn/model_config.hpp"
@@ -30,29 +32,33 @@ void batch(OpBench& bench, int n) {
   bench.run(nn::heatmapDecodeCase(n, w), "heatmap_");
 }
 
+struct Options {
+  std::string device;
+  double seconds = 0.5;
+  std::vector<int> batches{64, 256};
+};
+
+int run(const Options& o) {
+  auto choice = chooseDevice(o.device);
+  cl::Context ctx(choice.device);
+  const Peak peak = measurePeak(ctx, o.seconds);
+  OpBench bench(ctx, peak, o.seconds, false, 5);
+  for (int n : o.batches) batch(bench, n);
+  bench.run(nn::rmspropCase(nn::ModelConfig{}.parameterCount()), "rmsprop_");
+  return printResult(kernelBenchJson("ops", choice.device, bench, peak));
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--seconds", o.seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
+  sub.add_option("--batch", o.batches, "batch sizes (default 64 256)")->check(CLI::PositiveNumber);
+}
+
 }  // namespace
 
-CLPS_BENCH_COMMAND(ops, "ops",
-                   "memory-bound network ops (pool, concat, ReLU backward, heat-map loss/decode, RMSprop), checked, GB/s",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto device = std::make_shared<std::string>();
-                     auto seconds = std::make_shared<double>(0.5);
-                     auto batches = std::make_shared<std::vector<int>>(std::vector<int>{64, 256});
-                     cli::addDeviceOption(sub, *device);
-                     sub.add_option("--seconds", *seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
-                     sub.add_option("--batch", *batches, "batch sizes (default 64 256)")->check(CLI::PositiveNumber);
-                     return [=] {
-                       auto choice = cl::selectDevice(*device);
-                       std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " ("
-                                 << choice.reason << ")\n";
-                       cl::Context ctx(choice.device);
-                       const Peak peak = measurePeak(ctx, *seconds);
-                       OpBench bench(ctx, peak, *seconds, false, 5);
-                       for (int n : *batches) batch(bench, n);
-                       bench.run(nn::rmspropCase(nn::ModelConfig{}.parameterCount()), "rmsprop_");
-                       std::cout << kernelBenchJson("ops", choice.device, bench, peak).dump(2) << std::endl;
-                       return 0;
-                     };
-                   });
+CLPS_BENCH_COMMAND(ops, commandOf<Options>("ops",
+                                           "memory-bound network ops (pool, concat, ReLU backward, heat-map "
+                                           "loss/decode, RMSprop), checked, GB/s",
+                                           addOptions, run));
 
 }  // namespace clps::bench

@@ -84,24 +84,33 @@ Peak measurePeak(cl::Context& ctx, double secondsPerProbe) {
   return p;
 }
 
-CLPS_BENCH_COMMAND(peak, "peak", "FMA peak of the device (OpenCL) and the host (native loop), device bandwidth",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto device = std::make_shared<std::string>();
-                     auto seconds = std::make_shared<double>(1.0);
-                     cli::addDeviceOption(sub, *device);
-                     sub.add_option("--seconds", *seconds, "time per probe")->check(CLI::PositiveNumber);
-                     return [=] {
-                       auto choice = cl::selectDevice(*device);
-                       std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " ("
-                                 << choice.reason << ")\n";
-                       cl::Context ctx(choice.device);
-                       const Peak p = measurePeak(ctx, *seconds);
-                       nlohmann::json j = p.toJson();
-                       j["device"] = deviceJson(choice.device);
-                       j["benchmark"] = "peak";
-                       std::cout << j.dump(2) << std::endl;
-                       return 0;
-                     };
-                   });
+namespace {
+
+struct PeakOptions {
+  std::string device;
+  double seconds = 1.0;
+};
+
+int runPeak(const PeakOptions& o) {
+  auto choice = chooseDevice(o.device);
+  cl::Context ctx(choice.device);
+  const Peak p = measurePeak(ctx, o.seconds);
+  nlohmann::json j = p.toJson();
+  j["device"] = deviceJson(choice.device);
+  j["benchmark"] = "peak";
+  return printResult(j);
+}
+
+void addPeakOptions(CLI::App& sub, PeakOptions& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--seconds", o.seconds, "time per probe")->check(CLI::PositiveNumber);
+}
+
+}  // namespace
+
+CLPS_BENCH_COMMAND(peak, commandOf<PeakOptions>("peak",
+                                                "FMA peak of the device (OpenCL) and the host (native loop), device "
+                                                "bandwidth",
+                                                addPeakOptions, runPeak));
 
 }  // namespace clps::bench

@@ -50,8 +50,6 @@ nlohmann::json measure(const Options& o, int threads, std::shared_ptr<const rend
   } while (elapsed < o.seconds);
   const double samples = static_cast<double>(batches) * o.batch;
   const double cpu = processCpuSeconds() - cpu0;
-  double load[3] = {0, 0, 0};
-  getloadavg(load, 3);
   return {{"scenes", meshes ? "mesh" : "height-field"},
           {"mesh_share", config.meshShare},
           {"threads", threads},
@@ -61,42 +59,44 @@ nlohmann::json measure(const Options& o, int threads, std::shared_ptr<const rend
           {"samples_per_s", samples / elapsed},
           {"cpu_seconds", cpu},
           {"samples_per_cpu_s", samples / cpu},
-          {"load_average_1min", load[0]},
+          {"load_average_1min", loadAverage1min()},
           {"mb_per_s", samples * config.maps.patchFloats() * 4 / elapsed / 1e6}};
+}
+
+int run(const Options& o) {
+  nlohmann::json out;
+  out["benchmark"] = "pipeline";
+  out["w"] = o.w;
+  out["b"] = o.b;
+  out["batch"] = o.batch;
+  out["hardware_threads"] = std::thread::hardware_concurrency();
+  std::shared_ptr<const render::MeshLibrary> meshes;
+  if (!o.meshes.empty())
+    meshes = std::make_shared<const render::MeshLibrary>(
+        render::MeshLibrary::load(std::vector<std::filesystem::path>(o.meshes.begin(), o.meshes.end())));
+  for (int t : o.threads) {
+    out["runs"].push_back(measure(o, t, nullptr));
+    if (meshes) out["runs"].push_back(measure(o, t, meshes));
+  }
+  return printResult(out);
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  sub.add_option("--threads", o.threads, "worker thread counts to measure (default 1 2)");
+  sub.add_option("--seconds", o.seconds, "measuring time per thread count (default 10)");
+  sub.add_option("--batch", o.batch, "batch size (default 32)");
+  sub.add_option("--w", o.w, "observation map side (default 48)");
+  sub.add_option("--b", o.b, "spatial patch side (default 5)");
+  sub.add_option("--seed", o.seed, "stream seed (default 1)");
+  sub.add_option("--meshes", o.meshes, "also measure with mesh scenes from these files or folders");
+  sub.add_option("--mesh-share", o.meshShare, "share of mesh scenes in that run (default 0.5)");
+  sub.add_option("--mesh-samples-per-scene", o.meshSamplesPerScene, "samples cut from each mesh scene (default 1000)");
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(pipeline, "pipeline", "samples/s of the rendered training-data pipeline (host threads)",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     sub.add_option("--threads", o->threads, "worker thread counts to measure (default 1 2)");
-                     sub.add_option("--seconds", o->seconds, "measuring time per thread count (default 10)");
-                     sub.add_option("--batch", o->batch, "batch size (default 32)");
-                     sub.add_option("--w", o->w, "observation map side (default 48)");
-                     sub.add_option("--b", o->b, "spatial patch side (default 5)");
-                     sub.add_option("--seed", o->seed, "stream seed (default 1)");
-                     sub.add_option("--meshes", o->meshes, "also measure with mesh scenes from these files or folders");
-                     sub.add_option("--mesh-share", o->meshShare, "share of mesh scenes in that run (default 0.5)");
-                     sub.add_option("--mesh-samples-per-scene", o->meshSamplesPerScene, "samples cut from each mesh scene (default 1000)");
-                     return [o] {
-                       nlohmann::json out;
-                       out["benchmark"] = "pipeline";
-                       out["w"] = o->w;
-                       out["b"] = o->b;
-                       out["batch"] = o->batch;
-                       out["hardware_threads"] = std::thread::hardware_concurrency();
-                       std::shared_ptr<const render::MeshLibrary> meshes;
-                       if (!o->meshes.empty())
-                         meshes = std::make_shared<const render::MeshLibrary>(
-                             render::MeshLibrary::load(std::vector<std::filesystem::path>(o->meshes.begin(), o->meshes.end())));
-                       for (int t : o->threads) {
-                         out["runs"].push_back(measure(*o, t, nullptr));
-                         if (meshes) out["runs"].push_back(measure(*o, t, meshes));
-                       }
-                       std::cout << out.dump(2) << std::endl;
-                       return 0;
-                     };
-                   });
+CLPS_BENCH_COMMAND(pipeline,
+                   commandOf<Options>("pipeline", "samples/s of the rendered training-data pipeline (host threads)",
+                                      addOptions, run));
 
 }  // namespace clps::bench

@@ -34,8 +34,7 @@ struct Options {
 
 int runPs(const Options& o) {
   const fs::path object = o.object.empty() ? defaultObject() : fs::path(o.object);
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx, 0.3);
 
@@ -109,21 +108,23 @@ int runPs(const Options& o) {
                            {"pixel_lights_per_s", rate}};
     std::cerr << "host reference: " << rate / 1e6 << " M pixel-lights/s\n";
   }
-  std::cout << j.dump(2) << std::endl;
-  return 0;
+  return printResult(j);
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--object", o.object, "object folder (default: $CLPS_DILIGENT_DIR/ballPNG)");
+  sub.add_option("--batch", o.batch, "patches per kernel call")->check(CLI::PositiveNumber);
+  sub.add_option("--tile", o.tile, "dense tile side")->check(CLI::PositiveNumber);
+  sub.add_option("--seconds", o.seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(ps, "ps", "DiLiGenT object: load time, least squares, observation-map construction rate (device and host)",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--object", o->object, "object folder (default: $CLPS_DILIGENT_DIR/ballPNG)");
-                     sub.add_option("--batch", o->batch, "patches per kernel call")->check(CLI::PositiveNumber);
-                     sub.add_option("--tile", o->tile, "dense tile side")->check(CLI::PositiveNumber);
-                     sub.add_option("--seconds", o->seconds, "minimum time per measurement")->check(CLI::PositiveNumber);
-                     return [o] { return runPs(*o); };
-                   });
+CLPS_BENCH_COMMAND(
+    ps,
+    commandOf<Options>("ps",
+                       "DiLiGenT object: load time, least squares, observation-map construction rate (device and host)",
+                       addOptions, runPs));
 
 }  // namespace clps::bench

@@ -21,8 +21,7 @@ struct TrainStepOptions {
 };
 
 int runTrainStep(const TrainStepOptions& o) {
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   const Peak peak = measurePeak(ctx, 0.5);
 
@@ -67,22 +66,22 @@ int runTrainStep(const TrainStepOptions& o) {
     j["profile_one_step"] = breakdown;
     step.net().setProfiling(false);
   }
-  std::cout << j.dump(2) << std::endl;
-  return 0;
+  return printResult(j);
+}
+
+void addOptions(CLI::App& sub, TrainStepOptions& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--batch", o.batch, "batch size")->check(CLI::PositiveNumber);
+  sub.add_option("--seconds", o.seconds, "minimum time per measurement");
+  sub.add_option("--w", o.config.w, "observation-map size");
+  sub.add_option("--f", o.config.f, "base channel count");
+  sub.add_flag("--profile", o.profile, "add a per-op breakdown of one step");
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(train_step, "train-step", "samples/s of a whole training step and of the forward pass",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<TrainStepOptions>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--batch", o->batch, "batch size")->check(CLI::PositiveNumber);
-                     sub.add_option("--seconds", o->seconds, "minimum time per measurement");
-                     sub.add_option("--w", o->config.w, "observation-map size");
-                     sub.add_option("--f", o->config.f, "base channel count");
-                     sub.add_flag("--profile", o->profile, "add a per-op breakdown of one step");
-                     return [o] { return runTrainStep(*o); };
-                   });
+CLPS_BENCH_COMMAND(train_step, commandOf<TrainStepOptions>("train-step",
+                                                           "samples/s of a whole training step and of the forward pass",
+                                                           addOptions, runTrainStep));
 
 }  // namespace clps::bench

@@ -30,8 +30,7 @@ struct Kind {
 };
 
 int run(const Options& o) {
-  auto choice = cl::selectDevice(o.device);
-  std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
+  auto choice = chooseDevice(o.device);
   cl::Context ctx(choice.device);
   nn::ModelConfig model;
   model.w = o.w;
@@ -77,28 +76,26 @@ int run(const Options& o) {
     out["runs"].push_back({{"scenes", k.name}, {"samples", k.samples}, {"seconds", k.seconds},
                            {"samples_per_s", k.samples / k.seconds}, {"cpu_seconds", k.cpu}});
   out["mesh_over_height_field"] = (kinds[1].samples / kinds[1].seconds) / (kinds[0].samples / kinds[0].seconds);
-  double load[3] = {0, 0, 0};
-  getloadavg(load, 3);
-  out["load_average_1min"] = load[0];
-  std::cout << out.dump(2) << std::endl;
-  return 0;
+  out["load_average_1min"] = loadAverage1min();
+  return printResult(out);
+}
+
+void addOptions(CLI::App& sub, Options& o) {
+  sub.add_option("--meshes", o.meshes, "mesh files or folders of them")->required();
+  sub.add_option("--mesh-share", o.meshShare, "share of mesh scenes (default 0.5)");
+  sub.add_option("--batch", o.batch, "batch size (default 128)");
+  sub.add_option("--steps", o.steps, "steps per round (default 20)");
+  sub.add_option("--rounds", o.rounds, "rounds of each kind (default 3)");
+  sub.add_option("--data-threads", o.threads, "pipeline threads (default 2, as clps-train)");
+  sub.add_option("--w", o.w, "observation-map size (default 32, the shipped model's)");
+  clps::cli::addDeviceOption(sub, o.device);
 }
 
 }  // namespace
 
-CLPS_BENCH_COMMAND(training_data, "training-data",
-                   "training samples/s with height-field scenes and with mesh scenes, side by side",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<Options>();
-                     sub.add_option("--meshes", o->meshes, "mesh files or folders of them")->required();
-                     sub.add_option("--mesh-share", o->meshShare, "share of mesh scenes (default 0.5)");
-                     sub.add_option("--batch", o->batch, "batch size (default 128)");
-                     sub.add_option("--steps", o->steps, "steps per round (default 20)");
-                     sub.add_option("--rounds", o->rounds, "rounds of each kind (default 3)");
-                     sub.add_option("--data-threads", o->threads, "pipeline threads (default 2, as clps-train)");
-                     sub.add_option("--w", o->w, "observation-map size (default 32, the shipped model's)");
-                     clps::cli::addDeviceOption(sub, o->device);
-                     return [o] { return run(*o); };
-                   });
+CLPS_BENCH_COMMAND(training_data,
+                   commandOf<Options>("training-data",
+                                      "training samples/s with height-field scenes and with mesh scenes, side by side",
+                                      addOptions, run));
 
 }  // namespace clps::bench

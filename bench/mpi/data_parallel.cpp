@@ -112,24 +112,26 @@ int runDataParallel(const DataParallelOptions& o) {
                      {"steps", steps},
                      {"step_ms", perStep * 1e3},
                      {"samples_per_s", o.batch / perStep}};
-    std::cout << j.dump(2) << std::endl;
+    printResult(j);
   }
   return 0;
 }
 
+void addOptions(CLI::App& sub, DataParallelOptions& o) {
+  cli::addDeviceOption(sub, o.device);
+  sub.add_option("--batch", o.batch, "global batch size (divisible by the ranks)")->check(CLI::PositiveNumber);
+  sub.add_option("--seconds", o.seconds, "about how long the timed steps run");
+  sub.add_option("--sum-reps", o.sumReps, "repetitions of each sum timed")->check(CLI::PositiveNumber);
+  sub.add_option("--w", o.config.w, "observation-map size");
+  sub.add_option("--f", o.config.f, "base channel count");
+}
+
 }  // namespace
 
-CLPS_BENCH_COMMAND(data_parallel, "data-parallel",
-                   "under mpirun: gradient-sum time per step and samples/s of data-parallel training steps",
-                   [](CLI::App& sub) -> std::function<int()> {
-                     auto o = std::make_shared<DataParallelOptions>();
-                     cli::addDeviceOption(sub, o->device);
-                     sub.add_option("--batch", o->batch, "global batch size (divisible by the ranks)")->check(CLI::PositiveNumber);
-                     sub.add_option("--seconds", o->seconds, "about how long the timed steps run");
-                     sub.add_option("--sum-reps", o->sumReps, "repetitions of each sum timed")->check(CLI::PositiveNumber);
-                     sub.add_option("--w", o->config.w, "observation-map size");
-                     sub.add_option("--f", o->config.f, "base channel count");
-                     return [o] { return runDataParallel(*o); };
-                   });
+CLPS_BENCH_COMMAND(data_parallel,
+                   commandOf<DataParallelOptions>(
+                       "data-parallel",
+                       "under mpirun: gradient-sum time per step and samples/s of data-parallel training steps",
+                       addOptions, runDataParallel));
 
 }  // namespace clps::bench
