@@ -433,17 +433,17 @@ __kernel void conv2d_weight_grad_row(__global const float* restrict a, __global 
 }
 
 // out[i] = sum_{s < splits} partial[s * count + i], i < count (overwrites out).
-// Launch: 1-D, global >= ceil(count / 16) (guarded); work-item = 16 consecutive elements.
+// Launch: 1-D, global >= ceil(count / 16) (guarded); work-item = 16 consecutive elements
+// (clps_owned16).
 __kernel void conv2d_reduce_splits(__global const float* restrict partial, __global float* restrict out,
                                    const int count, const int splits) {
-  const int i0 = (int)get_global_id(0) * 16;
-  if (i0 >= count) return;
-  if (i0 + 16 <= count) {
+  const int i0 = (int)get_global_id(0) * 16, owned = clps_owned16(i0 / 16, count);
+  if (owned == 16) {
     float16 s = vload16(0, partial + i0);
     for (int k = 1; k < splits; ++k) s += vload16(0, partial + (size_t)k * count + i0);
     vstore16(s, 0, out + i0);
   } else {
-    for (int i = i0; i < count; ++i) {
+    for (int i = i0; i < i0 + owned; ++i) {
       float s = partial[i];
       for (int k = 1; k < splits; ++k) s += partial[(size_t)k * count + i];
       out[i] = s;

@@ -124,7 +124,7 @@ CLPS_DEFINE_CHANNEL_IO(fu, FU_VEC, 0)
 // Stores the FU_R output cells u0.. of channel block cb at yp (cell u0, block cb): [relu], cells
 // past the row's end and channels past FU_COUT skipped.
 inline void fu_store_outputs(floatV acc[FU_R], __global float* restrict yp, const int u0, const int cb) {
-  const int valid = (FU_COUT % FU_VEC == 0 || cb < FU_NCB - 1) ? FU_VEC : FU_COUT - (FU_NCB - 1) * FU_VEC;
+  const int valid = clps_block_lanes(cb, FU_VEC, FU_COUT);
 #pragma unroll
   for (int r = 0; r < FU_R; ++r) {
     if (FU_W % FU_R != 0 && u0 + r >= FU_W) continue;

@@ -81,7 +81,6 @@
 #define PC_NCB (PC_COUTP / PC_VEC)                   // output-channel blocks
 #define PC_UBLOCKS CLPS_DIV_UP(PC_W, PC_R)            // cell blocks per map row
 #define PC_NCG CLPS_DIV_UP(PC_CIN, PC_CG)             // input-channel groups (weight gradient)
-#define PC_TAIL (PC_COUT - (PC_NCB - 1) * PC_VEC)     // channels in the last output block
 #define PC_XCP (PC_CIN / PC_XPLANES)                  // channels per input plane
 #define PC_YCP (PC_COUT / PC_YPLANES)                 // channels per output plane
 #define PC_XPLANE (PC_W * PC_W * PC_XCP)              // floats per input plane
@@ -162,7 +161,7 @@ __kernel void photometric_conv(__global const float* restrict x, __global const 
 #pragma unroll
   for (int r = 0; r < PC_R; ++r) acc[r] = fmax(acc[r], (floatV)(0.0f));
 #endif
-  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
+  const int valid = clps_block_lanes(cb, PC_VEC, PC_COUT);
 #if PC_YPLANES == 1 || PC_YCP % PC_VEC == 0  // the block lies in one plane
   {
     const int c0 = cb * PC_VEC;
@@ -226,7 +225,7 @@ __kernel void photometric_grad_weights_partial(__global const float* restrict x,
   const int s = get_global_id(0), cb = get_global_id(1);
   if (s >= slabs || cb >= PC_NCB) return;
   const int rowBegin = s * rowsPerSlab, rowEnd = min(rows, rowBegin + rowsPerSlab);
-  const int valid = (PC_COUT % PC_VEC == 0 || cb < PC_NCB - 1) ? PC_VEC : PC_TAIL;
+  const int valid = clps_block_lanes(cb, PC_VEC, PC_COUT);
   __global float* part = partial + (size_t)s * 9 * PC_CIN * PC_COUTP + cb * PC_VEC;
   for (int rb = rowBegin; rb < rowEnd; rb += PC_RB) {
     const int rbEnd = min(rb + PC_RB, rowEnd);

@@ -10,22 +10,21 @@
 // params, grads and ms are [count] floats; ms is the optimiser state, kept on the device.
 //
 // Launch geometry: 1-D, one work-item per 16 consecutive elements (global ceil(count/16) rounded
-// up to the local size, guarded); the last work-item handles a partial tail with scalar code.
+// up to the local size, guarded); the last work-item handles a partial tail with scalar code
+// (common.clh's clps_owned16).
 // Macros: none.
 
 __kernel void rmsprop_update(__global float* params, __global const float* grads, __global float* ms,
                              const float lr, const float rho, const float epsilon, const int count) {
-  const int i = (int)get_global_id(0);
-  const int base = i * 16;
-  if (base >= count) return;
+  const int i = (int)get_global_id(0), owned = clps_owned16(i, count);
   const float oneMinusRho = 1.0f - rho;
-  if (base + 16 <= count) {
+  if (owned == 16) {
     const float16 g = vload16(i, grads);
     const float16 m = rho * vload16(i, ms) + oneMinusRho * (g * g);
     vstore16(m, i, ms);
     vstore16(vload16(i, params) - lr * g / (sqrt(m) + epsilon), i, params);
   } else {
-    for (int j = base; j < count; ++j) {
+    for (int j = 16 * i; j < 16 * i + owned; ++j) {
       const float g = grads[j];
       const float m = rho * ms[j] + oneMinusRho * (g * g);
       ms[j] = m;

@@ -89,7 +89,6 @@
 #define SC_NCB (SC_COUTP / SC_VEC)
 #define SC_CBLOCKS CLPS_DIV_UP(SC_CELLS, SC_R)
 #define SC_NJB CLPS_DIV_UP(SC_OW, SC_PJ)
-#define SC_TAIL (SC_COUT - (SC_NCB - 1) * SC_VEC)
 
 // SC_VEC output channels at p, of which only `valid` exist: sc_load_lanes, sc_store_lanes.
 CLPS_DEFINE_CHANNEL_IO(sc, SC_VEC, 0)
@@ -156,7 +155,7 @@ __kernel void spatial_conv(__global const float* restrict x, __global const floa
       }
     }
   }
-  const int valid = (SC_COUT % SC_VEC == 0 || cb < SC_NCB - 1) ? SC_VEC : SC_TAIL;
+  const int valid = clps_block_lanes(cb, SC_VEC, SC_COUT);
 #pragma unroll
   for (int jr = 0; jr < SC_PJ; ++jr) {
     if (j0 + jr < jOwned) continue;
@@ -201,7 +200,7 @@ __kernel void spatial_grad_weights_partial(__global const float* restrict x, __g
   if (s >= slabs || gi >= SC_NGI) return;
   const int unitBegin = s * unitsPerSlab, unitEnd = min(units, unitBegin + unitsPerSlab);
   const int ci0 = gi * SC_GV;
-  const int valid = (SC_CIN % SC_GV == 0 || gi < SC_NGI - 1) ? SC_GV : SC_CIN - ci0;
+  const int valid = clps_block_lanes(gi, SC_GV, SC_CIN);
   const int blocksPerSample = CLPS_DIV_UP(SC_CELLS, SC_CB);
   __global float* part = partial + (size_t)s * 9 * SC_COUT * SC_CINP + ci0;
   for (int unit = unitBegin; unit < unitEnd; ++unit) {
