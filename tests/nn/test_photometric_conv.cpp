@@ -10,8 +10,7 @@
 #include "support/ops.hpp"
 
 using namespace clps;
-using clps::nn::PhotometricConv;
-using clps::nn::PhotometricConvShape;
+using namespace clps::nn;
 using namespace clps::testing;
 
 namespace {
@@ -68,15 +67,7 @@ TEST(PhotometricConv, StackedPlanesMatchReference) {
 TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const PhotometricConvShape s{1, 1, 2, 4, 2, 3};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
-  const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-4, 1e-8, 0);
 }
 
 // The same with stacked input planes, and with the ReLU (the backward passes take d loss / d
@@ -84,21 +75,12 @@ TEST(PhotometricConvReference, BackwardMatchesFiniteDifferences) {
 TEST(PhotometricConvReference, StackedPlanesBackwardMatchesFiniteDifferences) {
   TestRng rng;
   PhotometricConvShape s{2, 1, 1, 4, 2, 3, 3, false};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::photometricConvBackwardData(s, g, w);
-  const auto dw = nn::ref::photometricConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient(
-      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient(
-      [&](const std::vector<double>& v) { return nn::ref::photometricConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  const ConvOperands o = randomConvOperands(s, rng);
+  expectBackwardMatchesFiniteDifferences(s, o, 1e-4, 1e-8, 0);
   // The ReLU clamps the forward output and only that.
-  const auto linear = nn::ref::photometricConvForward(s, x, w);
+  const auto linear = nn::ref::conv(nn::ConvPass::Forward, s, o.x, o.w);
   s.relu = true;
-  const auto clamped = nn::ref::photometricConvForward(s, x, w);
+  const auto clamped = nn::ref::conv(nn::ConvPass::Forward, s, o.x, o.w);
   size_t negatives = 0;
   for (size_t i = 0; i < linear.size(); ++i) {
     EXPECT_EQ(clamped[i], linear[i] < 0 ? 0.0 : linear[i]) << "y[" << i << "]";
@@ -112,17 +94,6 @@ TEST(PhotometricConv, BadShapesAndBuffersAreClearErrors) {
   EXPECT_THROW(PhotometricConv(ctx, {0, 1, 1, 8, 1, 16}), clps::Error);
   EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 0, 16}), clps::Error);
   EXPECT_THROW(PhotometricConv(ctx, {1, 1, 1, 8, 16, 16, 0}), clps::Error);
-  const PhotometricConvShape s{2, 1, 1, 8, 1, 16};
-  PhotometricConv conv(ctx, s);
-  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
-  cl::Buffer small(ctx, 16);
-  EXPECT_THROW(conv.forward(x, w, y, 3), clps::Error);      // batch larger than built
-  EXPECT_THROW(conv.forward(x, w, small), clps::Error);     // output too small
-  EXPECT_THROW(conv.backwardWeights(x, y, small), clps::Error);
-  try {
-    conv.forward(small, w, y);
-    FAIL() << "a too small input was accepted";
-  } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("buffer x"), std::string::npos) << e.what();
-  }
+  PhotometricConv conv(ctx, {2, 1, 1, 8, 1, 16});
+  expectPassBufferErrors(ctx, conv);
 }

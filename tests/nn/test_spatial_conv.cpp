@@ -10,8 +10,7 @@
 #include "support/ops.hpp"
 
 using namespace clps;
-using clps::nn::SpatialConv;
-using clps::nn::SpatialConvShape;
+using namespace clps::nn;
 using namespace clps::testing;
 
 namespace {
@@ -64,32 +63,13 @@ TEST(SpatialConv, SmallerBatchThanBuilt) {
 TEST(SpatialConvReference, BackwardMatchesFiniteDifferences) {
   TestRng rng;
   const SpatialConvShape s{2, 4, 5, 2, 2, 3, false};
-  const std::vector<double> x = toDouble(rng.uniformVector(s.inputCount()));
-  const std::vector<double> w = toDouble(rng.uniformVector(s.weightCount()));
-  const std::vector<double> g = toDouble(rng.uniformVector(s.outputCount()));
-  const auto dx = nn::ref::spatialConvBackwardData(s, g, w);
-  const auto dw = nn::ref::spatialConvBackwardWeights(s, x, g);
-  const auto dxFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::spatialConvForward(s, v, w); }, x, g, 1e-4);
-  const auto dwFd = finiteDifferenceGradient([&](const std::vector<double>& v) { return nn::ref::spatialConvForward(s, x, v); }, w, g, 1e-4);
-  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(dx[i], dxFd[i], 1e-8) << "dx[" << i << "]";
-  for (size_t i = 0; i < w.size(); ++i) EXPECT_NEAR(dw[i], dwFd[i], 1e-8) << "dw[" << i << "]";
+  expectBackwardMatchesFiniteDifferences(s, randomConvOperands(s, rng), 1e-4, 1e-8, 0);
 }
 
 TEST(SpatialConv, BadShapesAndBuffersAreClearErrors) {
   auto& ctx = testContext();
   EXPECT_THROW(SpatialConv(ctx, {1, 2, 5, 8, 16, 16, false}), clps::Error);  // 'valid' 3x3 needs >= 3
   EXPECT_THROW(SpatialConv(ctx, {1, 5, 5, 8, 16, 0, false}), clps::Error);
-  const SpatialConvShape s{2, 3, 3, 8, 16, 16, true};
-  SpatialConv conv(ctx, s);
-  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
-  cl::Buffer small(ctx, 16);
-  EXPECT_THROW(conv.forward(x, w, y, 3), clps::Error);
-  EXPECT_THROW(conv.forward(x, w, small), clps::Error);
-  EXPECT_THROW(conv.backwardData(y, w, small), clps::Error);
-  try {
-    conv.backwardWeights(x, y, small);
-    FAIL() << "a too small weight gradient was accepted";
-  } catch (const clps::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("dweights"), std::string::npos) << e.what();
-  }
+  SpatialConv conv(ctx, {2, 3, 3, 8, 16, 16, true});
+  expectPassBufferErrors(ctx, conv);
 }

@@ -14,6 +14,7 @@
 
 #include "clps/nn/op_cases.hpp"
 #include "clps/runtime/context.hpp"
+#include "support/errors.hpp"
 #include "support/harness.hpp"
 
 namespace clps::testing {
@@ -83,6 +84,51 @@ inline void expectAllNear(const std::vector<double>& a, const std::vector<double
                           const char* what) {
   ASSERT_EQ(a.size(), b.size()) << what;
   for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], atol + rtol * std::abs(b[i])) << what << " at " << i;
+}
+
+// Random operands of a convolution reference (ref::conv, clps/nn/op.hpp): x, the weights w and
+// an output gradient g, uniform in [-1, 1], drawn in that order.
+struct ConvOperands {
+  std::vector<double> x, w, g;
+};
+template <class Shape>
+ConvOperands randomConvOperands(const Shape& s, TestRng& rng) {
+  ConvOperands o;
+  o.x = toDouble(rng.uniformVector(s.inputCount()));
+  o.w = toDouble(rng.uniformVector(s.weightCount()));
+  o.g = toDouble(rng.uniformVector(s.outputCount()));
+  return o;
+}
+
+// A convolution reference's two backward passes against central differences (step h) of
+// L = <forward(x, w), g> in double, each element within atol + rtol |difference| (expectAllNear).
+template <class Shape>
+void expectBackwardMatchesFiniteDifferences(const Shape& s, const ConvOperands& o, double h, double atol, double rtol) {
+  using nn::ConvPass;
+  const auto forward = [&](const std::vector<double>& x, const std::vector<double>& w) {
+    return nn::ref::conv(ConvPass::Forward, s, x, w);
+  };
+  expectAllNear(nn::ref::conv(ConvPass::BackwardData, s, o.g, o.w),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return forward(v, o.w); }, o.x, o.g, h),
+                atol, rtol, "d/dx");
+  expectAllNear(nn::ref::conv(ConvPass::BackwardWeights, s, o.x, o.g),
+                finiteDifferenceGradient([&](const std::vector<double>& v) { return forward(o.x, v); }, o.w, o.g, h),
+                atol, rtol, "d/dw");
+}
+
+// A convolution's passes refuse a batch above the built one and buffers too small, naming the
+// buffer: forward's output and input ("buffer x"), the data gradient, the weight gradient
+// ("dweights").
+template <class Shape>
+void expectPassBufferErrors(cl::Context& ctx, nn::ConvOp<Shape>& op) {
+  const Shape& s = op.shape();
+  cl::Buffer x(ctx, s.inputCount() * 4), w(ctx, s.weightCount() * 4), y(ctx, s.outputCount() * 4);
+  cl::Buffer small(ctx, 16);
+  EXPECT_THROW(op.forward(x, w, y, s.n + 1), clps::Error);  // batch larger than built
+  EXPECT_THROW(op.forward(x, w, small), clps::Error);       // output too small
+  EXPECT_THROW(op.backwardData(y, w, small), clps::Error);
+  expectErrorContaining([&] { op.forward(small, w, y); }, {"buffer x"});
+  expectErrorContaining([&] { op.backwardWeights(x, y, small); }, {"dweights"});
 }
 
 // Distinct values: a shuffled grid of `n` values spaced `step` apart, never 0. Inputs to max-pool
