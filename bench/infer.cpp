@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <iostream>
+#include <memory>
 
 #include "clps/cli/app.hpp"
 #include "clps/infer/unet4d_estimator.hpp"
@@ -24,6 +25,7 @@ struct InferOptions {
   bool perPatch = true;
   bool profile = false;
   int perPatchPixels = 2048;  // per-patch runs on a subset of the mask (it is slow): the rate is what counts
+  std::vector<std::string> conv{"auto"};
   nn::ModelConfig config;
 };
 
@@ -36,7 +38,6 @@ double peakRssMiB() {
 int runInfer(const InferOptions& o) {
   auto choice = cl::selectDevice(o.device);
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
-  cl::Context ctx(choice.device);
   const auto t0 = std::chrono::steady_clock::now();
   const ps::PhotometricData data = ps::loadFolder(o.folder);
   const double loadSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -45,7 +46,10 @@ int runInfer(const InferOptions& o) {
   model.weights = nn::glorotUniformInit(o.config, 1);
   const size_t pixels = data.maskedPixels();
 
-  const Peak peak = measurePeak(ctx, 0.5);
+  const Peak peak = [&] {
+    cl::Context probe(choice.device);
+    return measurePeak(probe, 0.5);
+  }();
   const double flopPerPixelRotation = 2 * o.config.macsPerPixelFullyConvolutional();
   auto stagesJson = [](const std::vector<nn::StepTimer::StepTime>& times, double total) {
     nlohmann::json list = nlohmann::json::array();
@@ -53,9 +57,15 @@ int runInfer(const InferOptions& o) {
       list.push_back({{"stage", t.name}, {"seconds", t.seconds}, {"fraction", t.seconds / total}});
     return list;
   };
+  nlohmann::json runs = nlohmann::json::array();
+  double warmupSeconds = 0;
+  // One context per --conv algorithm, one after the other; the per-patch rate with the last.
+  std::unique_ptr<cl::Context> ctxHolder;
+  for (const std::string& conv : o.conv) {
+  ctxHolder = std::make_unique<cl::Context>(choice.device, cl::convAlgorithmOverrides(conv));
+  cl::Context& ctx = *ctxHolder;
   // Warm-up on the masked pixels of an 8 x 8 box at the first one (one to four tiles): the context
   // then holds every program the timed runs use, so their rates exclude the one-off builds.
-  double warmupSeconds = 0;
   {
     ps::PhotometricData first = data;
     const size_t start = static_cast<size_t>(
@@ -69,9 +79,8 @@ int runInfer(const InferOptions& o) {
     fc.tile = o.tile;
     infer::EstimateTiming t;
     infer::UNet4dEstimator(ctx, model, fc).estimate(first, {}, &t);
-    warmupSeconds = t.seconds;
+    warmupSeconds += t.seconds;
   }
-  nlohmann::json runs = nlohmann::json::array();
   for (int k : o.rotations) {
     infer::UNet4dOptions fc;
     fc.rotations = k;
@@ -80,6 +89,7 @@ int runInfer(const InferOptions& o) {
     infer::UNet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
     const double gflops = flopPerPixelRotation * pixels * k / t.seconds * 1e-9;
     nlohmann::json run{{"path", "fully_convolutional"},
+                       {"conv", conv},
                        {"k_test", k},
                        {"seconds", t.seconds},
                        {"rotation_seconds", t.rotationSeconds},
@@ -91,7 +101,7 @@ int runInfer(const InferOptions& o) {
                        {"gflops", gflops},
                        {"fraction_of_fma_peak", gflops / peak.deviceFmaGflops},
                        {"peak_rss_mib_so_far", peakRssMiB()}};
-    std::cerr << "fully-convolutional K=" << k << ": " << t.seconds << " s\n";
+    std::cerr << "fully-convolutional K=" << k << " --conv " << conv << ": " << t.seconds << " s\n";
     if (o.profile) {  // a second run: profiling waits between stages, so it is timed apart
       fc.profileStages = true;
       infer::EstimateTiming p;
@@ -102,6 +112,8 @@ int runInfer(const InferOptions& o) {
     }
     runs.push_back(run);
   }
+  }
+  cl::Context& ctx = *ctxHolder;
   if (o.perPatch) {
     // A subset of the mask (every n-th masked pixel) keeps this affordable; rate = pixels / time.
     ps::PhotometricData subset = data;
@@ -131,6 +143,8 @@ int runInfer(const InferOptions& o) {
                    {"load_seconds", loadSeconds},
                    {"config", o.config.toJson()},
                    {"tile", o.tile},
+                   {"flop_counting", "the direct algorithm's multiply-adds: with Winograd the fraction of the "
+                                     "FMA peak may exceed 1"},
                    {"runs", runs},
                    {"peak_rss_mib", peakRssMiB()}};
   std::cout << j.dump(2) << std::endl;
@@ -151,6 +165,9 @@ CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole o
                      sub.add_flag("--profile", o->profile,
                                   "add a profiled run per K_test: seconds per stage and per U-Net layer");
                      sub.add_option("--w", o->config.w, "observation-map size");
+                     sub.add_option("--conv", o->conv,
+                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto")
+                         ->check(CLI::IsMember({"direct", "winograd", "auto"}));
                      return [o] { return runInfer(*o); };
                    });
 

@@ -17,15 +17,21 @@ struct TrainStepOptions {
   int batch = 128;
   double seconds = 5;
   bool profile = false;
+  std::vector<std::string> conv{"auto"};
   nn::ModelConfig config;
 };
 
 int runTrainStep(const TrainStepOptions& o) {
   auto choice = cl::selectDevice(o.device);
   std::cerr << "device: [" << choice.device.index << "] " << choice.device.label() << " (" << choice.reason << ")\n";
-  cl::Context ctx(choice.device);
-  const Peak peak = measurePeak(ctx, 0.5);
-
+  const Peak peak = [&] {
+    cl::Context probe(choice.device);
+    return measurePeak(probe, 0.5);
+  }();
+  // One context per --conv algorithm, run one after the other in this process.
+  nlohmann::json runs = nlohmann::json::array();
+  for (const std::string& conv : o.conv) {
+  cl::Context ctx(choice.device, cl::convAlgorithmOverrides(conv));
   nn::TrainingStep step(ctx, o.config, o.batch);
   step.net().setWeights(nn::glorotUniformInit(o.config, 1));
   std::mt19937 rng(3);
@@ -41,11 +47,7 @@ int runTrainStep(const TrainStepOptions& o) {
   const Timing train = timeIt([&] { step.run(dInput, dNormals, 1e-3f); ctx.finish(); }, 3, o.seconds);
   const Timing fwd = timeIt([&] { step.net().forward(dInput); ctx.finish(); }, 3, o.seconds);
   const double macs = o.config.macsPerSample();
-  nlohmann::json j{{"benchmark", "train-step"},
-                   {"device", deviceJson(choice.device)},
-                   {"peak", peak.toJson()},
-                   {"config", o.config.toJson()},
-                   {"batch", o.batch},
+  nlohmann::json j{{"conv", conv},
                    {"train_samples_per_s", o.batch / train.median},
                    {"train_step_ms_median", train.median * 1e3},
                    {"train_reps", train.reps},
@@ -67,7 +69,21 @@ int runTrainStep(const TrainStepOptions& o) {
     j["profile_one_step"] = breakdown;
     step.net().setProfiling(false);
   }
-  std::cout << j.dump(2) << std::endl;
+  std::cerr << "--conv " << conv << ": " << j["train_samples_per_s"].get<double>() << " samples/s\n";
+  runs.push_back(j);
+  }
+  nlohmann::json out{{"benchmark", "train-step"},
+                     {"device", deviceJson(choice.device)},
+                     {"peak", peak.toJson()},
+                     {"config", o.config.toJson()},
+                     {"batch", o.batch},
+                     {"flop_counting", "the direct algorithm's multiply-adds (3x the forward's): with Winograd "
+                                       "the fraction of the FMA peak may exceed 1"},
+                     {"runs", runs}};
+  if (runs.size() > 1)
+    out["train_samples_per_s_ratio_to_first"] = runs.back()["train_samples_per_s"].get<double>() /
+                                                runs.front()["train_samples_per_s"].get<double>();
+  std::cout << out.dump(2) << std::endl;
   return 0;
 }
 
@@ -82,6 +98,10 @@ CLPS_BENCH_COMMAND(train_step, "train-step", "samples/s of a whole training step
                      sub.add_option("--w", o->config.w, "observation-map size");
                      sub.add_option("--f", o->config.f, "base channel count");
                      sub.add_flag("--profile", o->profile, "add a per-op breakdown of one step");
+                     sub.add_option("--conv", o->conv,
+                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto "
+                                    "(e.g. --conv direct winograd; ratio last / first)")
+                         ->check(CLI::IsMember({"direct", "winograd", "auto"}));
                      return [o] { return runTrainStep(*o); };
                    });
 

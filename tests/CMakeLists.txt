@@ -45,7 +45,12 @@ set(CLPS_OCLGRIND_SKIP_test_info_and_bench "ClpsBench.PeakPrintsJsonWithBothRate
 # they start the tools as new processes and run the same ops.
 set(CLPS_GPU_CLASS_AREAS core nn ps render train infer)
 set(CLPS_GPU_CLASS_ON_OCLGRIND test_conv2d test_transposed_conv2d test_photometric_conv test_spatial_conv
-    test_conv4d_fused test_observation_map_device test_kernel_params)
+    test_conv4d_fused test_observation_map_device test_kernel_params test_winograd)
+
+# Tests of the direct convolution kernels (their tolerances and accumulation orders): run with
+# the Winograd passes off; tests/nn/test_winograd.cpp covers those (docs/winograd.md).
+set(CLPS_DIRECT_CONV_TESTS test_photometric_conv test_conv4d_fused)
+set(CLPS_DIRECT_CONV_PARAMS "CLPS_KERNEL_PARAMS=winograd.forward_tile=0 winograd.backward_data_tile=0")
 
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
@@ -64,7 +69,11 @@ foreach(area core nn ps render train infer tools)
     if(uses_device)
       set(label device)
     endif()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label};${area}" TIMEOUT 900)
+    set(direct_env "")
+    if(name IN_LIST CLPS_DIRECT_CONV_TESTS)
+      set(direct_env ENVIRONMENT "${CLPS_DIRECT_CONV_PARAMS}")
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${direct_env} LABELS "${label};${area}" TIMEOUT 900)
     # "oclgrind": every device test executable once more, whole, on the Oclgrind simulator with
     # its race and API checks (scripts/oclgrind-run.sh; any report fails it). Not part of "device".
     if(uses_device AND NOT "${CLPS_OCLGRIND_SKIP_${name}}" STREQUAL "*")
@@ -79,6 +88,9 @@ foreach(area core nn ps render train infer tools)
         set(cost 100)
       endif()
       set_tests_properties(oclgrind:${name} PROPERTIES LABELS oclgrind TIMEOUT 900 COST ${cost})
+      if(name IN_LIST CLPS_DIRECT_CONV_TESTS)
+        set_tests_properties(oclgrind:${name} PROPERTIES ENVIRONMENT "${CLPS_DIRECT_CONV_PARAMS}")
+      endif()
       if(name IN_LIST CLPS_GPU_CLASS_ON_OCLGRIND)
         add_test(NAME oclgrind-gpu-class:${name}
                  COMMAND ${PROJECT_SOURCE_DIR}/scripts/oclgrind-run.sh $<TARGET_FILE:${name}> ${filter})

@@ -165,6 +165,7 @@ int main(int argc, char** argv) {
                  "sub-folder per method when --method has several (default: none, table only)");
   cli::addMethodOptions(app, method, &methodNames);
   cli::addDeviceOption(app, method.device);
+  cli::addConvOption(app);
   app.add_flag("--bear-all", bearAll, "bear*: keep all images (default: drop the first 20)");
   app.add_flag("--harvest-flip", harvestFlip, "harvest*: negate the ground truth's n_y (default: as stored)");
   app.add_option("--eval-stride", stride, "score only pixels whose row and column are multiples of this")

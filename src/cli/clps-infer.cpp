@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
       ->required();
   cli::addMethodOptions(app, method);
   cli::addDeviceOption(app, method.device);
+  cli::addConvOption(app);
   app.add_option("--drop-first", load.dropFirst, "drop the first N images (DiLiGenT bear: 20)")->check(cli::integerAtLeast(0));
   app.add_option("--drop", load.dropImages, "drop these images (1-based positions, comma-separated)")->delimiter(',');
   app.add_flag("--flip-gt-y", load.flipNormalsY, "negate the ground truth's y component (vertical axis)");

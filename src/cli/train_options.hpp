@@ -123,6 +123,7 @@ struct TrainTool {
                  "removed first");
     app.add_flag("--plot", o.plot, "write curves.png (--resume: also when the checkpoint's run did)");
     addDeviceOption(app, device);
+    addConvOption(app);
     for (CLI::Option* opt : app.get_options()) opt->capture_default_str();  // --help shows the defaults
   }
 

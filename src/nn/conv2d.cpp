@@ -245,6 +245,25 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
   forwardLocal_ = detail::convLocalSize(ctx, forwardItems(fwd, shape.cout, shape.n, shape.h, shape.w));
   backwardLocal_ = detail::convLocalSize(ctx, forwardItems(bwd, shape.cin, shape.n, shape.h, shape.w));
   transformLocal_ = detail::convLocalSize(ctx, shape.weightCount());
+  if (shape.kernel == 3) {
+    detail::WinogradShape ws{shape.n, shape.h, shape.w, shape.cin, 0, shape.cout, 0, shape.relu, false};
+    if ((ws.tile = detail::winogradTileFor(ctx, false, shape.cin, shape.cout, shape.h, shape.w)) > 0) {
+      if (shape.firstInputChannels > 0) ws.cinSecond = shape.cin - shape.firstInputChannels;
+      winogradForward_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
+      forwardOptions_ = winogradForward_->options();
+    }
+    if (shape.firstInputChannels == 0 && (ws.tile = detail::winogradTileFor(ctx, true, shape.cout, shape.cin, shape.h, shape.w)) > 0) {
+      ws.cin = shape.cout, ws.cout = shape.cin, ws.relu = false, ws.flipped = true;
+      winogradBackwardData_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
+      backwardDataOptions_ = winogradBackwardData_->options();
+    }
+  }
+}
+
+int Conv2d::winogradTile(ConvPass pass) const {
+  const auto* w = pass == ConvPass::Forward ? winogradForward_.get()
+                  : pass == ConvPass::BackwardData ? winogradBackwardData_.get() : nullptr;
+  return w ? w->tile() : 0;
 }
 
 void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
@@ -252,6 +271,7 @@ void Conv2d::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer&
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::Forward, s, x, weights, y, "conv2d");
+  if (winogradForward_) return winogradForward_->run(x, x, weights, y, n);
   forward_.setArgs(x, x, weights, y, n, s.h, s.w, s.cin, s.cout);  // the kernel reads no second input
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
@@ -267,6 +287,7 @@ void Conv2d::forward(const cl::Buffer& x1, const cl::Buffer& x2, const cl::Buffe
   detail::requireBytes(x2, pixels * (s.cin - s.firstInputChannels) * sizeof(float), what, "x2");
   detail::requireBytes(weights, s.weightCount() * sizeof(float), what, "weights");
   detail::requireBytes(y, s.outputCount() * sizeof(float), what, "y");
+  if (winogradForward_) return winogradForward_->run(x1, x2, weights, y, n);
   forward_.setArgs(x1, x2, weights, y, n, s.h, s.w, s.firstInputChannels, s.cout);
   const size_t items = forwardItems(forwardTiling_, s.cout, n, s.h, s.w);
   cl::launch(ctx_, forward_, cl::roundUp(items, forwardLocal_), forwardLocal_);
@@ -277,6 +298,7 @@ void Conv2d::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::B
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::BackwardData, s, dy, weights, dx, "conv2d");
+  if (winogradBackwardData_) return winogradBackwardData_->run(dy, dy, weights, dx, n);
   const int taps = s.kernel * s.kernel;
   transform_.setArgs(weights, transposedWeights_, taps, s.cin, s.cout, 1);
   cl::launch(ctx_, transform_, cl::roundUp(s.weightCount(), transformLocal_), transformLocal_);

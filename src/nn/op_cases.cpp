@@ -125,6 +125,13 @@ OpCase conv2dCase(const Conv2dShape& s, float weightScale) {
                              ref::conv2dForward, ref::conv2dBackwardData, ref::conv2dBackwardWeights);
 }
 
+OpCase winogradConv2dCase(const Conv2dShape& s, int tile, float weightScale) {
+  OpCase c = conv2dCase(s, weightScale);
+  c.family = "conv2d_3x3_winograd_f" + std::to_string(tile);
+  for (OpPass& p : c.passes) p.tol = detail::winogradTolerance(p.tol, tile);
+  return c;
+}
+
 OpCase transposedConv2dCase(const TransposedConv2dShape& s, float weightScale) {
   return threePasses<TransposedConv2d>(
       "tconv2d_3x3_s2", s, weightScale,

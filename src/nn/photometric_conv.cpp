@@ -71,6 +71,23 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   const int rows = static_cast<int>(shape_.maps() * shape_.w);
   maxSlabs_ = std::min(tiles(ctx).maxSlabs, rows);
   partial_ = cl::Buffer(ctx, static_cast<size_t>(maxSlabs_) * padForward * sizeof(float));
+  // Winograd where the device table chooses it: the maps are images of the convolution, the
+  // stacked planes its input channels (forward) or output channels (backwardData).
+  const int maps = static_cast<int>(shape_.maps());
+  detail::WinogradShape ws{maps, shape_.w, shape_.w, stacked, 0, shape_.cout, 0, shape_.relu, false};
+  ws.inputPlanes = shape_.planes;
+  if ((ws.tile = detail::winogradTileFor(ctx, false, stacked, shape_.cout, shape_.w, shape_.w)) > 0)
+    winogradForward_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
+  ws.cin = shape_.cout, ws.cout = stacked, ws.relu = false, ws.flipped = true;
+  ws.inputPlanes = 1, ws.outputPlanes = shape_.planes;
+  if ((ws.tile = detail::winogradTileFor(ctx, true, shape_.cout, stacked, shape_.w, shape_.w)) > 0)
+    winogradBackwardData_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
+}
+
+int PhotometricConv::winogradTile(ConvPass pass) const {
+  const auto* w = pass == ConvPass::Forward ? winogradForward_.get()
+                  : pass == ConvPass::BackwardData ? winogradBackwardData_.get() : nullptr;
+  return w ? w->tile() : 0;
 }
 
 namespace {
@@ -88,6 +105,7 @@ void launchConv(cl::Context& ctx, cl::Kernel& conv, const cl::Buffer& in, const 
 
 void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl::Buffer& y, int n) {
   const Shape s = detail::passShape(shape_, n, ConvPass::Forward, x, weights, y, "PhotometricConv");
+  if (winogradForward_) return winogradForward_->run(x, x, weights, y, static_cast<int>(s.maps()));
   const size_t packed = 9u * s.stackedCin() * detail::paddedChannels(s.cout, vecForward_);
   packForward_.setArgs(weights, packedForward_);
   detail::launchSmall(ctx_, packForward_, packed);
@@ -96,6 +114,7 @@ void PhotometricConv::forward(const cl::Buffer& x, const cl::Buffer& weights, cl
 
 void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n) {
   const Shape s = detail::passShape(shape_, n, ConvPass::BackwardData, dy, weights, dx, "PhotometricConv");
+  if (winogradBackwardData_) return winogradBackwardData_->run(dy, dy, weights, dx, static_cast<int>(s.maps()));
   const size_t packed = 9u * s.cout * detail::paddedChannels(s.stackedCin(), vecBackward_);
   packTransposed_.setArgs(weights, packedBackward_);
   detail::launchSmall(ctx_, packTransposed_, packed);

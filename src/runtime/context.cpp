@@ -101,9 +101,12 @@ std::vector<ProgramBuild> programBuilds() {
   return builds();
 }
 
-Context::Context(const DeviceInfo& device)
+Context::Context(const DeviceInfo& device) : Context(device, std::string()) {}
+
+Context::Context(const DeviceInfo& device, const std::string& paramOverrides)
     : device_(applyForcedClass(device, std::getenv("CLPS_DEVICE_CLASS"))),
-      params_(kernelParamsFor(device_, std::getenv("CLPS_KERNEL_PARAMS") ? std::getenv("CLPS_KERNEL_PARAMS") : "")) {
+      params_(kernelParamsFor(device_, std::string(std::getenv("CLPS_KERNEL_PARAMS") ? std::getenv("CLPS_KERNEL_PARAMS") : "") +
+                                           " " + paramOverrides)) {
   cl_int err = CL_SUCCESS;
   const cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(device_.platform),
                                          0};

@@ -9,6 +9,10 @@
 namespace clps::cl {
 namespace {
 
+// The largest Winograd output tile of --conv winograd: F(4x4, 3x3), F(2x2, 3x3) on the maps
+// narrower than the row's winograd.f4_min_side.
+constexpr int kWinogradTile = 4;
+
 // PoCL's CPU device runs a work-group's items as a loop on one core and pays a scheduling cost
 // per group (groups as large as possible while leaving 64 to balance the cores); its vectors are
 // the SIMD registers (the native width: 16 lanes with AVX-512, 8 with AVX2, where 16-lane vectors
@@ -45,6 +49,22 @@ KernelParams cpuParams() {
   // (clps-bench conv4d --tile 24, w = 32). AVX-512 keeps 6 x 2.
   p.spatial.columnsPerItem = 0;
   p.spatial.wideRowAccumulators = 0;
+  // Winograd (clps-bench winograd --w 32 --batch 128, AVX-512 Zen 4 PoCL, by CPU time; the
+  // 2026-12-25 measurements page): F(4x4) 1.1-1.4x the direct kernel on the 16- and 32-wide maps
+  // of 32 and more channels, F(2x2) 1.0-1.7x on the 8-wide ones; on the 4-wide bottleneck both
+  // lost (F(4x4) 0.3-0.4x: its transformed filter, 2.4 MB, streams from L3 for every work-group)
+  // and so did the 32-wide 16 -> 16 forward. Work-groups of 16 items, 24 tiles, 12 accumulators
+  // per GEMM unit, over two output-channel vectors where Cout holds two (6 tiles x 2: 1.37-1.47x
+  // against 12 x 1's 1.07-1.22x on enc1_conv2's forward, two rounds).
+  p.winograd.forwardTile = 4;
+  p.winograd.backwardDataTile = 4;
+  p.winograd.minChannels = 16;
+  p.winograd.minSide = 8;
+  p.winograd.f4MinSide = 16;
+  p.winograd.tilesPerGroup = 24;
+  p.winograd.gemmTiles = 12;
+  p.winograd.gemmVectors = 2;
+  p.winograd.local = 16;
   p.observationMap.local = 16;
   return p;
 }
@@ -140,6 +160,16 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("fused.max_columns_per_item", p.fused.maxColumnsPerItem);
   f("fused.rows_per_group", p.fused.rowsPerGroup);
   f("fused.first_rows_per_group", p.fused.firstRowsPerGroup);
+  f("winograd.forward_tile", p.winograd.forwardTile);
+  f("winograd.backward_data_tile", p.winograd.backwardDataTile);
+  f("winograd.min_channels", p.winograd.minChannels);
+  f("winograd.min_side", p.winograd.minSide);
+  f("winograd.f4_min_side", p.winograd.f4MinSide);
+  f("winograd.tiles_per_group", p.winograd.tilesPerGroup);
+  f("winograd.gemm_tiles", p.winograd.gemmTiles);
+  f("winograd.gemm_vectors", p.winograd.gemmVectors);
+  f("winograd.local", p.winograd.local);
+  f("winograd.local_bytes", p.winograd.localBytes);
   f("observation_map.local", p.observationMap.local);
   f("elementwise.local", p.elementwise.local);
   f("elementwise.loss_reduce_group", p.elementwise.lossReduceGroup);
@@ -181,6 +211,12 @@ void checkEntry(const std::string& name, long long v) {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (sizedByNativeWidth(name)) {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
+  } else if (name == "winograd.forward_tile" || name == "winograd.backward_data_tile") {
+    if (!(v == 0 || v == 2 || v == 4)) fail("must be 0 (the direct kernel), 2 or 4");
+  } else if (name == "winograd.gemm_vectors") {
+    if (v != 1 && v != 2) fail("must be 1 or 2");
+  } else if (name == "winograd.local_bytes") {
+    if (v < 0 || v > (1ll << 30)) fail("must be 0 (the device's) to 2^30 bytes");
   } else if (name == "conv2d.min_groups") {
     if (v < 0) fail("must be >= 0");
   } else if (name == "conv2d.grad_chunk_bytes" || name == "conv2d.grad_partials_bytes") {
@@ -228,6 +264,17 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
     if (field == 0) field = native >= 16 ? wide : narrow;
   });
   return p;
+}
+
+std::string convAlgorithmOverrides(const std::string& algorithm) {
+  if (algorithm == "auto") return {};
+  if (algorithm == "direct") return "winograd.forward_tile=0 winograd.backward_data_tile=0";
+  if (algorithm == "winograd") {
+    const std::string tile = std::to_string(kWinogradTile);
+    return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile +
+           " winograd.min_channels=1 winograd.min_side=1";
+  }
+  throw clps::Error("--conv " + algorithm + ": one of direct, winograd, auto");
 }
 
 std::vector<std::pair<std::string, long long>> describeParams(const KernelParams& params) {

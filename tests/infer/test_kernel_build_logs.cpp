@@ -13,6 +13,7 @@
 
 #include "clps/infer/unet4d_estimator.hpp"
 #include "clps/nn/activation.hpp"
+#include "clps/nn/conv2d.hpp"
 #include "clps/nn/heatmap.hpp"
 #include "clps/nn/training_step.hpp"
 #include "clps/nn/weight_average.hpp"
@@ -83,6 +84,9 @@ TEST(KernelBuildLogs, EveryFamilyCompilesWithAnEmptyLogWithTheToolsOptions) {
     for (auto decoding : {nn::HeatmapDecoding::CentreOfMass, nn::HeatmapDecoding::LogParabola})
       nn::HeatmapDecoder decoder(ctx, batch, model.config.w, decoding);
   }
+  // What --conv winograd adds where the row runs the direct kernels (the GPU row): a U-Net shape's.
+  cl::Context winograd(ctx.device(), cl::convAlgorithmOverrides("winograd"));
+  nn::Conv2d(winograd, nn::Conv2dShape{2, 16, 16, 32, 32, 3, true});
   // clps-bench's FMA probe (bench/harness.cpp: the CPU's native width, else 16) and its other kernels.
   ctx.program("peak", "-DPEAK_VEC=" + std::to_string(ctx.device().deviceClass == cl::DeviceClass::Cpu
                                                           ? ctx.device().nativeFloatLanes() : 16));

@@ -101,7 +101,8 @@ TEST(Conv2dDevice, BadShapesAndBuffersAreClearErrors) {
 // kernel's own accumulation order (taps kx = 0, 1, 2 per input channel, per row ky; a tap past
 // the image edge reads the pixel itself with a zero weight) replayed with std::fma: bitwise.
 TEST(Conv2dDevice, EveryPixelGetsTheSameBitsWhateverItsTile) {
-  auto& ctx = testContext();
+  // The direct kernel's accumulation order (Winograd's is another: tests/nn/test_winograd.cpp).
+  cl::Context ctx(testContext().device(), cl::convAlgorithmOverrides("direct"));
   TestRng rng;
   for (const Conv2dShape s : {Conv2dShape{4, 8, 8, 8, 8, 3, false}, Conv2dShape{3, 8, 8, 4, 8, 3, false},
                               Conv2dShape{2, 11, 13, 16, 16, 3, false}, Conv2dShape{2, 7, 10, 8, 32, 3, false}}) {

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "clps/runtime/error.hpp"
+#include "clps/runtime/kernel_params.hpp"
 
 namespace clps::cli {
 
@@ -101,6 +102,22 @@ inline CLI::Option* addDeviceOption(CLI::App& app, std::string& selector) {
   return app.add_option("-d,--device", selector,
                         "OpenCL device: index from clps-info or a substring of \"platform / device\" "
                         "(default: $CLPS_DEVICE, else the first GPU, else the first device)");
+}
+
+// Adds --conv direct|winograd|auto, the algorithm of the 3x3 convolutions (docs/winograd.md): on
+// parsing it appends cl::convAlgorithmOverrides(choice) to CLPS_KERNEL_PARAMS, which every context
+// the tool opens afterwards applies.
+inline CLI::Option* addConvOption(CLI::App& app) {
+  return app
+      .add_option_function<std::string>(
+          "--conv",
+          [](const std::string& choice) {
+            const char* now = std::getenv("CLPS_KERNEL_PARAMS");
+            const std::string joined = std::string(now ? now : "") + " " + cl::convAlgorithmOverrides(choice);
+            setenv("CLPS_KERNEL_PARAMS", joined.c_str(), 1);
+          },
+          "3x3 convolutions: direct, winograd, or auto (the device table's choice per layer and pass; default)")
+      ->check(CLI::IsMember({"direct", "winograd", "auto"}));
 }
 
 // Parses argv into `app` and runs `body`, mapping exceptions to the exit statuses above.

@@ -9,10 +9,12 @@
 //   separately). Backward passes overwrite their outputs.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "clps/nn/op.hpp"
+#include "clps/nn/winograd.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -88,6 +90,8 @@ class ConvWeightGradient {
 
 // A convolution of one shape, built once (the op convention of clps/nn/op.hpp); its scratch
 // buffers hold the transformed weights of backwardData and the partial sums of backwardWeights.
+// A 3x3 forward or backwardData pass runs Winograd's F(m x m, 3 x 3) (clps/nn/winograd.hpp) where
+// the device table's winograd.* entries choose it, else the direct kernel.
 class Conv2d {
  public:
   using Shape = Conv2dShape;
@@ -109,6 +113,8 @@ class Conv2d {
   const std::string& forwardOptions() const { return forwardOptions_; }
   const std::string& backwardDataOptions() const { return backwardDataOptions_; }
   const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+  // The Winograd output tile m of a pass, 0 where it runs the direct kernel.
+  int winogradTile(ConvPass pass) const;
 
  private:
   cl::Context& ctx_;
@@ -119,6 +125,7 @@ class Conv2d {
   cl::Buffer transposedWeights_;  // [k][k][cout][cin], flipped
   detail::ConvWeightGradient weightGradient_;
   detail::ConvForwardTiling forwardTiling_, backwardTiling_;
+  std::unique_ptr<detail::WinogradConv3x3> winogradForward_, winogradBackwardData_;  // null: direct
 };
 
 // Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.

@@ -19,6 +19,9 @@ namespace clps::nn {
 
 // The three passes of the op convention (op.hpp): forward, backward_data, backward_weights.
 OpCase conv2dCase(const Conv2dShape& s, float weightScale = 0);
+// conv2dCase on a context whose winograd.* entries run F(tile x tile, 3 x 3) (the bench's and the
+// tests' forcing): its Winograd passes' tolerances detail::winogradTolerance of the direct ones.
+OpCase winogradConv2dCase(const Conv2dShape& s, int tile, float weightScale = 0);
 OpCase transposedConv2dCase(const TransposedConv2dShape& s, float weightScale = 0);
 OpCase photometricConvCase(const PhotometricConvShape& s, float weightScale = 0);
 OpCase spatialConvCase(const SpatialConvShape& s, float weightScale = 0);

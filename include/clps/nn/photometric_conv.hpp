@@ -10,10 +10,12 @@
 //   x  [n][bh][bw][P][w][w][cin],  weights [3][3][P * cin][cout]  (channel p * cin + ci)
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "clps/nn/op.hpp"
+#include "clps/nn/winograd.hpp"
 #include "clps/runtime/context.hpp"
 
 namespace clps::nn {
@@ -57,6 +59,9 @@ class PhotometricConv {
   void backwardData(const cl::Buffer& dy, const cl::Buffer& weights, cl::Buffer& dx, int n = kBuiltBatch);
   // dweights = gradient w.r.t. the weights given the forward input x and dy.
   void backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n = kBuiltBatch);
+  // The Winograd output tile of a pass (forward, backwardData: the device table's winograd.*
+  // entries, as for Conv2d), 0 where it runs the direct kernel.
+  int winogradTile(ConvPass pass) const;
 
  private:
   cl::Context& ctx_;
@@ -65,6 +70,7 @@ class PhotometricConv {
   cl::Kernel packForward_, convForward_, packTransposed_, convBackward_, gradPartial_, gradReduce_;
   cl::Buffer packedForward_, packedBackward_, partial_;
   int maxSlabs_ = 1;
+  std::unique_ptr<detail::WinogradConv3x3> winogradForward_, winogradBackwardData_;  // null: direct
 };
 
 // Scalar references (double accumulation), for tests and benchmarks.

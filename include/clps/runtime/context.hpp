@@ -33,6 +33,9 @@ std::vector<ProgramBuild> programBuilds();
 class Context {
  public:
   explicit Context(const DeviceInfo& device);
+  // The same with `paramOverrides` ("family.name=value ...") applied after CLPS_KERNEL_PARAMS: two
+  // contexts of one process running two configurations side by side (clps-bench --conv both).
+  Context(const DeviceInfo& device, const std::string& paramOverrides);
   // Selects a device with the documented precedence (see device.hpp) and opens it.
   static std::unique_ptr<Context> open(const std::string& cliSelector = {});
 

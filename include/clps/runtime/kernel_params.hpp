@@ -87,6 +87,22 @@ struct FusedParams {
   size_t firstRowsPerGroup = 8;    // conv4d_first_forward
 };
 
+// kernels/winograd.cl (Conv2d's 3x3 'same' passes by Winograd's F(m x m, 3 x 3), docs/winograd.md):
+// which algorithm each pass runs, then the kernel's tiles. `clps-* --conv direct|winograd|auto`
+// overrides the first three (cli/app.hpp).
+struct WinogradParams {
+  int forwardTile = 0;       // Conv2d forward: 0 = the direct kernel (conv2d.cl), else the largest m, 2 or 4
+  int backwardDataTile = 0;  // Conv2d backwardData, the same
+  int minChannels = 1;       // convolutions with min(cin, cout) below this run the direct kernel
+  int minSide = 1;           // ... and those on maps narrower than this (min(h, w))
+  int f4MinSide = 1;         // F(4x4, 3x3) on maps at least this wide, F(2x2, 3x3) on narrower ones
+  int tilesPerGroup = 16;    // WG_TB at most (fewer where its V and M exceed the local memory)
+  int gemmTiles = 8;         // vector accumulators per GEMM unit: WG_TG = gemm_tiles / WG_NCV tiles
+  int gemmVectors = 1;       // WG_NCV: output-channel vectors per GEMM unit (1 or 2, 1 where Cout holds one)
+  size_t local = 16;         // work-group size
+  size_t localBytes = 0;     // local memory per group at most; 0: the device's
+};
+
 // kernels/observation_map.cl (ps::DeviceObservationMaps).
 struct ObservationMapParams {
   size_t local = 64;
@@ -106,6 +122,7 @@ struct KernelParams {
   PhotometricParams photometric;
   SpatialParams spatial;
   FusedParams fused;
+  WinogradParams winograd;
   ObservationMapParams observationMap;
   ElementwiseParams elementwise;
 };
@@ -136,6 +153,11 @@ DeviceClass parseDeviceClass(const std::string& name);
 // device), with `overrides` ("family.name=value ...", CLPS_KERNEL_PARAMS's syntax) applied.
 // Throws clps::Error naming the entry for an unknown name or a value out of range.
 KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overrides = {});
+
+// The entries that select the 3x3 convolutions' algorithm (--conv): "direct" (every pass the
+// direct kernels), "winograd" (every 3x3 'same' forward and backwardData pass Winograd's, at the
+// CPU row's tile), "auto" (none: the device table's choice). Throws clps::Error for another name.
+std::string convAlgorithmOverrides(const std::string& algorithm);
 
 // Every overridable entry's "family.name" and value, in table order (clps-info, tests).
 std::vector<std::pair<std::string, long long>> describeParams(const KernelParams& p);
