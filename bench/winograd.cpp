@@ -39,7 +39,7 @@ struct WinogradOptions {
 
 std::string forcing(int tile) {
   const std::string t = std::to_string(tile);
-  return "winograd.forward_tile=" + t + " winograd.backward_data_tile=" + t +
+  return "winograd.forward_tile=" + t + " winograd.backward_data_tile=" + t + " winograd.backward_weights_tile=" + t +
          " winograd.min_channels=1 winograd.min_side=1 winograd.f4_min_side=1";
 }
 
@@ -64,16 +64,20 @@ int runWinograd(const WinogradOptions& o) {
     if (!o.filter.empty() && layer.name.find(o.filter) == std::string::npos) continue;
     if (!seen.insert({layer.cin, layer.cout, layer.outSize, layer.relu}).second) continue;
     const nn::Conv2dShape s = nn::conv2dShape(layer, o.batch);
-    for (nn::ConvPass pass : {nn::ConvPass::Forward, nn::ConvPass::BackwardData}) {
-      const bool fwd = pass == nn::ConvPass::Forward;
+    for (nn::ConvPass pass : {nn::ConvPass::Forward, nn::ConvPass::BackwardData, nn::ConvPass::BackwardWeights}) {
+      const bool fwd = pass == nn::ConvPass::Forward, weightsPass = pass == nn::ConvPass::BackwardWeights;
       double cpuSeconds = 0;  // of the last timeOn, per call: the least disturbed by other processes
       auto timeOn = [&](cl::Context& ctx) {
         nn::Conv2d op(ctx, s);
-        const size_t in = fwd ? s.inputCount() : s.outputCount(), out = fwd ? s.outputCount() : s.inputCount();
-        cl::Buffer a(ctx, in * sizeof(float)), w(ctx, s.weightCount() * sizeof(float)), b(ctx, out * sizeof(float));
+        const size_t in = fwd || weightsPass ? s.inputCount() : s.outputCount();
+        const size_t second = weightsPass ? s.outputCount() : s.weightCount();
+        const size_t out = fwd ? s.outputCount() : weightsPass ? s.weightCount() : s.inputCount();
+        cl::Buffer a(ctx, in * sizeof(float)), w(ctx, second * sizeof(float)), b(ctx, out * sizeof(float));
         a.write(randomFloats(in, rng));
-        w.write(randomFloats(s.weightCount(), rng, 0.2f));
-        auto run = [&] { fwd ? op.forward(a, w, b) : op.backwardData(a, w, b); };
+        w.write(randomFloats(second, rng, weightsPass ? 1.f : 0.2f));
+        auto run = [&] {
+          fwd ? op.forward(a, w, b) : weightsPass ? op.backwardWeights(a, w, b) : op.backwardData(a, w, b);
+        };
         const Timing t = timeIt([&] { run(), ctx.finish(); }, 3, o.seconds);
         cpuSeconds = 1.0 / flopPerCpuSecond([&] { run(), ctx.finish(); }, 1.0, 3, o.seconds / 3);
         return t;
@@ -138,7 +142,7 @@ int runWinograd(const WinogradOptions& o) {
 }  // namespace
 
 CLPS_BENCH_COMMAND(winograd, "winograd",
-                   "U-Net 3x3 convolutions, forward and backward data: direct against Winograd F(2x2) and F(4x4)",
+                   "U-Net 3x3 convolutions, forward, backward data and backward weights: direct against Winograd F(2x2) and F(4x4)",
                    [](CLI::App& sub) -> std::function<int()> {
                      auto o = std::make_shared<WinogradOptions>();
                      cli::addDeviceOption(sub, o->device);

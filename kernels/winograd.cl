@@ -264,3 +264,220 @@ __kernel void winograd_conv3x3(__global const float* x1, __global const float* x
     }
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The weight gradient by Winograd. The forward y_t = A^T [U . V_t] A is linear in U, so
+//   dU[p][ci][co] = sum_t V[p][t][ci] Z[p][t][co],   Z_t = A dy_t A^T (a x a from the m x m dy tile,
+//   zero outside the image),   dw = G^T dU G  per (ci, co).
+// winograd_weight_grad: a work-group is one split of the tiles (splitTiles consecutive ones),
+// walked in chunks of WG_TB: per chunk the input transform (as the forward's) into V and dy's
+// transform into Z, both in local memory, then the P GEMMs' reduction over the chunk's tiles, a
+// unit (p, WG_CB input channels, WG_NCV output-channel vectors) adding its WG_CB x WG_NCV vector
+// accumulators into partial[split][p][WG_CINP][WG_COUTP] (zeroed by the first chunk: the split
+// owns that slice). winograd_weight_grad_reduce sums the splits and applies G^T . G.
+//   x [N][H][W][WG_CIN] (WG_XPLANES > 1: stacked maps, as the forward), dy [N][H][W][WG_COUT]
+//   WG_CINP  WG_CIN rounded up to WG_CB (V's padding channels are zero)
+//   WG_CB    input channels per GEMM unit
+#ifdef WG_CB
+#define WG_ZS (WG_TB * WG_COUTP + 16)
+#define WG_VWS (WG_TB * WG_CINP + 16)
+
+#if WG_M == 2
+// A (4 x 2) applied to a column of 2 dy values: 4 transformed values.
+#define WG_DY_1D(s, o) \
+  {                    \
+    o[0] = s[0];       \
+    o[1] = s[0] + s[1]; \
+    o[2] = s[0] - s[1]; \
+    o[3] = -s[1];      \
+  }
+#else
+// A (6 x 4): the rows of A^T's columns.
+#define WG_DY_1D(s, o)                                        \
+  {                                                           \
+    const OVT e1 = s[0] + s[2], o1 = s[1] + s[3];             \
+    const OVT e2 = s[0] + 4.0f * s[2], o2 = 2.0f * s[1] + 8.0f * s[3]; \
+    o[0] = s[0];                                              \
+    o[1] = e1 + o1;                                           \
+    o[2] = e1 - o1;                                           \
+    o[3] = e2 + o2;                                           \
+    o[4] = e2 - o2;                                           \
+    o[5] = s[3];                                              \
+  }
+#endif
+
+__kernel void winograd_weight_grad(__global const float* x, __global const float* dy, __global float* partial,
+                                   const int n, const int h, const int w, const int splitTiles) {
+  __local float V[WG_P * WG_VWS] __attribute__((aligned(64)));  // [p][t][ci]
+  __local float Z[WG_P * WG_ZS] __attribute__((aligned(64)));   // [p][t][co]
+  const int lid = get_local_id(0), lsz = get_local_size(0);
+  const int tilesW = CLPS_DIV_UP(w, WG_M), tilesH = CLPS_DIV_UP(h, WG_M);
+  const int tileCount = n * tilesH * tilesW;
+  const int split = get_group_id(0);
+  const int splitBegin = split * splitTiles, splitEnd = min(tileCount, splitBegin + splitTiles);
+  __global float* part = partial + (size_t)split * WG_P * WG_CINP * WG_COUTP;
+  // splitEnd is the same for the whole group: the barriers stay in uniform control flow. The host
+  // leaves no split empty (each zeroes its slice of partial in its first chunk).
+  for (int chunk = splitBegin; chunk < splitEnd; chunk += WG_TB) {
+    barrier(CLK_LOCAL_MEM_FENCE);  // the previous chunk's GEMMs are done with V and Z
+    // 1a. Input transform (the forward's), tiles past the split zero.
+    const int civ = WG_CIN / WG_IVEC;
+    for (int u = lid; u < WG_TB * civ; u += lsz) {
+      const int t = u / civ, ci = (u % civ) * WG_IVEC;
+      const int tile = chunk + t;
+      const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
+      const int y0 = (r / tilesW) * WG_M - 1, xs = (r % tilesW) * WG_M - 1;
+#if WG_XPLANES > 1
+      const int plane = ci / WG_C1;
+      __global const float* src = x + (size_t)(img * WG_XPLANES + plane) * h * w * WG_C1 + (ci - plane * WG_C1);
+      const int stride = WG_C1;
+#else
+      __global const float* src = x + ci + (size_t)img * h * w * WG_CIN;
+      const int stride = WG_CIN;
+#endif
+      __local float* dst = V + t * WG_CINP + ci;
+      #pragma unroll
+      for (int j = 0; j < WG_A; ++j) {
+        IVT d[WG_A];
+        const int xx = xs + j;
+        #pragma unroll
+        for (int i = 0; i < WG_A; ++i) {
+          const int yy = y0 + i;
+          const bool inside = tile < splitEnd && yy >= 0 && yy < h && xx >= 0 && xx < w;
+          d[i] = inside ? WG_LD(IVT, __global, src + (size_t)(yy * w + xx) * stride) : (IVT)(0.0f);
+        }
+        WG_IN_1D(IVT, d)
+        #pragma unroll
+        for (int i = 0; i < WG_A; ++i) WG_ST(IVT, __local, dst + (i * WG_A + j) * WG_VWS, d[i]);
+      }
+      #pragma unroll
+      for (int i = 0; i < WG_A; ++i) {
+        IVT d[WG_A];
+        #pragma unroll
+        for (int j = 0; j < WG_A; ++j) d[j] = WG_LD(IVT, __local, dst + (i * WG_A + j) * WG_VWS);
+        WG_IN_1D(IVT, d)
+        #pragma unroll
+        for (int j = 0; j < WG_A; ++j) WG_ST(IVT, __local, dst + (i * WG_A + j) * WG_VWS, d[j]);
+      }
+    }
+#if WG_CINP > WG_CIN
+    for (int u = lid; u < WG_P * WG_TB * (WG_CINP - WG_CIN); u += lsz) {
+      const int c = u % (WG_CINP - WG_CIN), t = (u / (WG_CINP - WG_CIN)) % WG_TB, p = u / ((WG_CINP - WG_CIN) * WG_TB);
+      V[p * WG_VWS + t * WG_CINP + WG_CIN + c] = 0.0f;
+    }
+#endif
+    // 1b. dy's transform Z = A dy A^T, vectors over output channels; tiles past the split and
+    // pixels past the image zero.
+    const int cov = WG_COUT / WG_OVEC;
+    for (int u = lid; u < WG_TB * cov; u += lsz) {
+      const int t = u / cov, co = (u % cov) * WG_OVEC;
+      const int tile = chunk + t;
+      const int img = tile / (tilesH * tilesW), r = tile % (tilesH * tilesW);
+      const int oy = (r / tilesW) * WG_M, ox = (r % tilesW) * WG_M;
+      __global const float* src = dy + (size_t)img * h * w * WG_COUT + co;
+      __local float* dst = Z + t * WG_COUTP + co;
+      // Columns first (A along y): column j's m values give a, kept in Z's rows i, column j < m.
+      #pragma unroll
+      for (int j = 0; j < WG_M; ++j) {
+        OVT s[WG_M], o[WG_A];
+        const int xx = ox + j;
+        #pragma unroll
+        for (int i = 0; i < WG_M; ++i) {
+          const int yy = oy + i;
+          const bool inside = tile < splitEnd && yy < h && xx < w;
+          s[i] = inside ? WG_LD(OVT, __global, src + (size_t)(yy * w + xx) * WG_COUT) : (OVT)(0.0f);
+        }
+        WG_DY_1D(s, o)
+        #pragma unroll
+        for (int i = 0; i < WG_A; ++i) WG_ST(OVT, __local, dst + (i * WG_A + j) * WG_ZS, o[i]);
+      }
+      // Rows (A along x): row i's m values give its a.
+      #pragma unroll
+      for (int i = 0; i < WG_A; ++i) {
+        OVT s[WG_M], o[WG_A];
+        #pragma unroll
+        for (int j = 0; j < WG_M; ++j) s[j] = WG_LD(OVT, __local, dst + (i * WG_A + j) * WG_ZS);
+        WG_DY_1D(s, o)
+        #pragma unroll
+        for (int j = 0; j < WG_A; ++j) WG_ST(OVT, __local, dst + (i * WG_A + j) * WG_ZS, o[j]);
+      }
+    }
+#if WG_COUTP > WG_COUT
+    for (int u = lid; u < WG_P * WG_TB * (WG_COUTP - WG_COUT); u += lsz) {
+      const int c = u % (WG_COUTP - WG_COUT), t = (u / (WG_COUTP - WG_COUT)) % WG_TB,
+                p = u / ((WG_COUTP - WG_COUT) * WG_TB);
+      Z[p * WG_ZS + t * WG_COUTP + WG_COUT + c] = 0.0f;
+    }
+#endif
+    barrier(CLK_LOCAL_MEM_FENCE);
+
+    // 2. dU[p] += V[p]^T Z[p] over the chunk's tiles: a unit is (p, WG_CB input channels,
+    // WG_NCV output-channel vectors); Z loaded as vectors, V broadcast.
+    const int cib = WG_CINP / WG_CB, cob = WG_COUTP / (WG_VEC * WG_NCV);
+    const bool first = chunk == splitBegin;
+    for (int u = lid; u < WG_P * cib * cob; u += lsz) {
+      const int co = (u % cob) * (WG_VEC * WG_NCV), ci = ((u / cob) % cib) * WG_CB, p = u / (cob * cib);
+      __global float* dst = part + ((size_t)p * WG_CINP + ci) * WG_COUTP + co;
+      GVT acc[WG_CB][WG_NCV];
+      #pragma unroll
+      for (int i = 0; i < WG_CB; ++i)
+        #pragma unroll
+        for (int k = 0; k < WG_NCV; ++k)
+          acc[i][k] = first ? (GVT)(0.0f) : WG_LD(GVT, __global, dst + i * WG_COUTP + k * WG_VEC);
+      __local const float* v = V + p * WG_VWS + ci;
+      __local const float* z = Z + p * WG_ZS + co;
+      for (int t = 0; t < WG_TB; ++t) {
+        GVT zv[WG_NCV];
+        #pragma unroll
+        for (int k = 0; k < WG_NCV; ++k) zv[k] = WG_LD(GVT, __local, z + t * WG_COUTP + k * WG_VEC);
+        #pragma unroll
+        for (int i = 0; i < WG_CB; ++i) {
+          const float a = v[t * WG_CINP + i];
+          #pragma unroll
+          for (int k = 0; k < WG_NCV; ++k) acc[i][k] = fma((GVT)(a), zv[k], acc[i][k]);
+        }
+      }
+      #pragma unroll
+      for (int i = 0; i < WG_CB; ++i)
+        #pragma unroll
+        for (int k = 0; k < WG_NCV; ++k) WG_ST(GVT, __global, dst + i * WG_COUTP + k * WG_VEC, acc[i][k]);
+    }
+  }
+}
+
+// dw[ky][kx][ci][co] = (G^T (sum_s partial[s]) G)[ky][kx], one work-item per (ci, co); overwrites dw.
+__kernel void winograd_weight_grad_reduce(__global const float* partial, __global float* dw, const int splits) {
+  const int id = get_global_id(0);
+  if (id >= WG_CIN * WG_COUT) return;
+  const int ci = id / WG_COUT, co = id % WG_COUT;
+  float d[WG_A][WG_A];
+  #pragma unroll
+  for (int i = 0; i < WG_A; ++i)
+    #pragma unroll
+    for (int j = 0; j < WG_A; ++j) {
+      __global const float* p = partial + ((size_t)(i * WG_A + j) * WG_CINP + ci) * WG_COUTP + co;
+      float s = 0.0f;
+      for (int k = 0; k < splits; ++k) s += p[(size_t)k * WG_P * WG_CINP * WG_COUTP];
+      d[i][j] = s;
+    }
+  float t[3][WG_A];  // G^T d
+  #pragma unroll
+  for (int ky = 0; ky < 3; ++ky)
+    #pragma unroll
+    for (int j = 0; j < WG_A; ++j) {
+      float s = 0.0f;
+      #pragma unroll
+      for (int i = 0; i < WG_A; ++i) s += kWinogradG[i][ky] * d[i][j];
+      t[ky][j] = s;
+    }
+  #pragma unroll
+  for (int ky = 0; ky < 3; ++ky)
+    #pragma unroll
+    for (int kx = 0; kx < 3; ++kx) {
+      float s = 0.0f;
+      #pragma unroll
+      for (int j = 0; j < WG_A; ++j) s += t[ky][j] * kWinogradG[j][kx];
+      dw[((ky * 3 + kx) * WG_CIN + ci) * WG_COUT + co] = s;
+    }
+}
+#endif

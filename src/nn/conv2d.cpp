@@ -257,12 +257,18 @@ Conv2d::Conv2d(cl::Context& ctx, const Shape& shape)
       winogradBackwardData_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
       backwardDataOptions_ = winogradBackwardData_->options();
     }
+    if (shape.firstInputChannels == 0 &&
+        (ws.tile = detail::winogradWeightTileFor(ctx, shape.cin, shape.cout, shape.h, shape.w)) > 0) {
+      ws.cin = shape.cin, ws.cout = shape.cout, ws.relu = false, ws.flipped = false;
+      winogradWeights_ = std::make_unique<detail::WinogradWeightGrad>(ctx, ws);
+    }
   }
 }
 
 int Conv2d::winogradTile(ConvPass pass) const {
   const auto* w = pass == ConvPass::Forward ? winogradForward_.get()
                   : pass == ConvPass::BackwardData ? winogradBackwardData_.get() : nullptr;
+  if (pass == ConvPass::BackwardWeights) return winogradWeights_ ? winogradWeights_->tile() : 0;
   return w ? w->tile() : 0;
 }
 
@@ -313,6 +319,7 @@ void Conv2d::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buff
   Shape s = shape_;
   s.n = n = detail::callBatch(n, shape_.n, [&] { return "conv2d " + shape_.describe(); });
   detail::requirePassBuffers(ConvPass::BackwardWeights, s, x, dy, dweights, "conv2d");
+  if (winogradWeights_) return winogradWeights_->run(x, dy, dweights, n);
   weightGradient_.run(x, dy, dweights, n);
 }
 

@@ -128,7 +128,9 @@ OpCase conv2dCase(const Conv2dShape& s, float weightScale) {
 OpCase winogradConv2dCase(const Conv2dShape& s, int tile, float weightScale) {
   OpCase c = conv2dCase(s, weightScale);
   c.family = "conv2d_3x3_winograd_f" + std::to_string(tile);
-  for (OpPass& p : c.passes) p.tol = detail::winogradTolerance(p.tol, tile);
+  for (OpPass& p : c.passes)
+    p.tol = p.name == convPassName(ConvPass::BackwardWeights) ? detail::winogradWeightTolerance(p.tol, tile)
+                                                              : detail::winogradTolerance(p.tol, tile);
   return c;
 }
 

@@ -82,11 +82,15 @@ PhotometricConv::PhotometricConv(cl::Context& ctx, const Shape& shape) : ctx_(ct
   ws.inputPlanes = 1, ws.outputPlanes = shape_.planes;
   if ((ws.tile = detail::winogradTileFor(ctx, true, shape_.cout, stacked, shape_.w, shape_.w)) > 0)
     winogradBackwardData_ = std::make_unique<detail::WinogradConv3x3>(ctx, ws);
+  ws.cin = stacked, ws.cout = shape_.cout, ws.flipped = false, ws.inputPlanes = shape_.planes, ws.outputPlanes = 1;
+  if ((ws.tile = detail::winogradWeightTileFor(ctx, stacked, shape_.cout, shape_.w, shape_.w)) > 0)
+    winogradWeights_ = std::make_unique<detail::WinogradWeightGrad>(ctx, ws);
 }
 
 int PhotometricConv::winogradTile(ConvPass pass) const {
   const auto* w = pass == ConvPass::Forward ? winogradForward_.get()
                   : pass == ConvPass::BackwardData ? winogradBackwardData_.get() : nullptr;
+  if (pass == ConvPass::BackwardWeights) return winogradWeights_ ? winogradWeights_->tile() : 0;
   return w ? w->tile() : 0;
 }
 
@@ -124,6 +128,7 @@ void PhotometricConv::backwardData(const cl::Buffer& dy, const cl::Buffer& weigh
 
 void PhotometricConv::backwardWeights(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dweights, int n) {
   const Shape s = detail::passShape(shape_, n, ConvPass::BackwardWeights, x, dy, dweights, "PhotometricConv");
+  if (winogradWeights_) return winogradWeights_->run(x, dy, dweights, static_cast<int>(s.maps()));
   const int rows = static_cast<int>(s.maps() * s.w);
   // Slabs of whole row blocks, at most maxSlabs_ of them.
   int rowsPerSlab = (rows + maxSlabs_ - 1) / maxSlabs_;

@@ -24,6 +24,18 @@ Tolerance winogradTolerance(Tolerance direct, int tile) {
   return {direct.atol * growth, direct.rtol * growth};
 }
 
+Tolerance winogradWeightTolerance(Tolerance direct, int tile) {
+  const double growth = tile == 2 ? 2.0 * 2.0 * 2.0 : 10.0 * 15.0 * (5.0 / 3.0);
+  return {direct.atol * growth, direct.rtol * growth};
+}
+
+int winogradWeightTileFor(const cl::Context& ctx, int cin, int cout, int h, int w) {
+  const auto& p = ctx.params().winograd;
+  const int tile = p.backwardWeightsTile, side = std::min(h, w);
+  if (tile == 0 || std::min(cin, cout) < p.minChannels || side < p.minSide) return 0;
+  return side >= p.f4MinSide ? tile : 2;
+}
+
 int winogradTileFor(const cl::Context& ctx, bool backwardData, int cin, int cout, int h, int w) {
   const auto& p = ctx.params().winograd;
   const int tile = backwardData ? p.backwardDataTile : p.forwardTile, side = std::min(h, w);
@@ -75,6 +87,52 @@ void WinogradConv3x3::run(const cl::Buffer& x1, const cl::Buffer& x2, const cl::
   conv_.setArgs(x1, x2, transformed_, y, n, s.h, s.w);
   const size_t tiles = size_t(n) * divUp(s.h, s.tile) * divUp(s.w, s.tile);
   cl::launch(ctx_, conv_, divUp(tiles, tilesPerGroup_) * local_, local_);
+}
+
+WinogradWeightGrad::WinogradWeightGrad(cl::Context& ctx, const WinogradShape& s) : ctx_(ctx), shape_(s) {
+  if (s.tile != 2 && s.tile != 4) throw Error("winograd: the output tile must be 2 or 4");
+  if (s.cinSecond > 0 || s.outputPlanes != 1 || s.flipped || s.cin % s.inputPlanes != 0)
+    throw Error("winograd weight gradient: one input, one output plane, forward weights");
+  const auto& p = ctx.params().winograd;
+  const int a = s.tile + 2, positions = a * a;
+  const ChannelVector v = channelVector(ctx, s.cout);
+  const int ncv = s.cout > v.width ? std::max(1, p.gemmVectors) : 1;
+  const int coutPadded = int(cl::roundUp(size_t(s.cout), size_t(v.width * ncv)));
+  const int cb = std::max(1, std::min(p.gradChannels, s.cin));
+  const int cinPadded = int(cl::roundUp(size_t(s.cin), size_t(cb)));
+  const size_t perTile = size_t(positions) * (cinPadded + coutPadded) * sizeof(float);
+  const size_t padding = size_t(positions) * 2 * 16 * sizeof(float);
+  const size_t budget = p.localBytes > 0 ? std::min<size_t>(p.localBytes, ctx.device().localMemBytes)
+                                         : size_t(ctx.device().localMemBytes);
+  const size_t tiles = size_t(s.maxBatch) * divUp(s.h, s.tile) * divUp(s.w, s.tile);
+  tilesPerGroup_ = std::min<size_t>({size_t(p.gradTilesPerGroup), budget > padding ? (budget - padding) / perTile : 0, tiles});
+  if (tilesPerGroup_ < 1) throw Error("winograd: one tile's transforms do not fit the local memory");
+  maxSplits_ = std::max(1, p.gradSplits);
+  local_ = std::min<size_t>(p.local, ctx.device().maxWorkGroupSize);
+  const int c1 = s.cin / s.inputPlanes;
+  std::ostringstream o;
+  o << "-DWG_M=" << s.tile << " -DWG_C1=" << c1 << " -DWG_C2=0 -DWG_COUT=" << s.cout << " -DWG_COUTP=" << coutPadded
+    << " -DWG_IVEC=" << dividingWidth(v.width, c1) << " -DWG_OVEC=" << dividingWidth(v.width, s.cout)
+    << " -DWG_VEC=" << v.width << " -DWG_NCV=" << ncv << " -DWG_TB=" << tilesPerGroup_ << " -DWG_TG=1 -DWG_RELU=0"
+    << " -DWG_XPLANES=" << s.inputPlanes << " -DWG_YPLANES=1 -DWG_CB=" << cb << " -DWG_CINP=" << cinPadded;
+  options_ = o.str();
+  grad_ = ctx.kernel("winograd", "winograd_weight_grad", options_);
+  reduce_ = ctx.kernel("winograd", "winograd_weight_grad_reduce", options_);
+  partial_ = cl::Buffer(ctx, size_t(maxSplits_) * positions * cinPadded * coutPadded * sizeof(float));
+}
+
+void WinogradWeightGrad::run(const cl::Buffer& x, const cl::Buffer& dy, cl::Buffer& dw, int n) {
+  const WinogradShape& s = shape_;
+  const size_t tiles = size_t(n) * divUp(s.h, s.tile) * divUp(s.w, s.tile);
+  // No split empty: at most maxSplits_ of whole chunks each.
+  const size_t chunks = divUp(tiles, tilesPerGroup_);
+  const size_t splitChunks = divUp(chunks, size_t(maxSplits_));
+  const int splitTiles = int(splitChunks * tilesPerGroup_), splits = int(divUp(tiles, size_t(splitTiles)));
+  grad_.setArgs(x, dy, partial_, n, s.h, s.w, splitTiles);
+  cl::launch(ctx_, grad_, size_t(splits) * local_, local_);
+  reduce_.setArgs(partial_, dw, splits);
+  const size_t items = size_t(s.cin) * s.cout, local = convLocalSize(ctx_, items);
+  cl::launch(ctx_, reduce_, cl::roundUp(items, local), local);
 }
 
 }  // namespace clps::nn::detail

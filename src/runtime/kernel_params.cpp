@@ -162,6 +162,7 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("fused.first_rows_per_group", p.fused.firstRowsPerGroup);
   f("winograd.forward_tile", p.winograd.forwardTile);
   f("winograd.backward_data_tile", p.winograd.backwardDataTile);
+  f("winograd.backward_weights_tile", p.winograd.backwardWeightsTile);
   f("winograd.min_channels", p.winograd.minChannels);
   f("winograd.min_side", p.winograd.minSide);
   f("winograd.f4_min_side", p.winograd.f4MinSide);
@@ -170,6 +171,9 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("winograd.gemm_vectors", p.winograd.gemmVectors);
   f("winograd.local", p.winograd.local);
   f("winograd.local_bytes", p.winograd.localBytes);
+  f("winograd.grad_tiles_per_group", p.winograd.gradTilesPerGroup);
+  f("winograd.grad_channels", p.winograd.gradChannels);
+  f("winograd.grad_splits", p.winograd.gradSplits);
   f("observation_map.local", p.observationMap.local);
   f("elementwise.local", p.elementwise.local);
   f("elementwise.loss_reduce_group", p.elementwise.lossReduceGroup);
@@ -211,7 +215,8 @@ void checkEntry(const std::string& name, long long v) {
     if (!isPowerOfTwo(v) || v > 1024) fail("must be a power of two up to 1024");
   } else if (sizedByNativeWidth(name)) {
     if (v < 0 || v > 4096) fail("must be 0 (by the native width) to 4096");
-  } else if (name == "winograd.forward_tile" || name == "winograd.backward_data_tile") {
+  } else if (name == "winograd.forward_tile" || name == "winograd.backward_data_tile" ||
+             name == "winograd.backward_weights_tile") {
     if (!(v == 0 || v == 2 || v == 4)) fail("must be 0 (the direct kernel), 2 or 4");
   } else if (name == "winograd.gemm_vectors") {
     if (v != 1 && v != 2) fail("must be 1 or 2");
@@ -268,11 +273,12 @@ KernelParams kernelParamsFor(const DeviceInfo& device, const std::string& overri
 
 std::string convAlgorithmOverrides(const std::string& algorithm) {
   if (algorithm == "auto") return {};
-  if (algorithm == "direct") return "winograd.forward_tile=0 winograd.backward_data_tile=0";
+  if (algorithm == "direct")
+    return "winograd.forward_tile=0 winograd.backward_data_tile=0 winograd.backward_weights_tile=0";
   if (algorithm == "winograd") {
     const std::string tile = std::to_string(kWinogradTile);
     return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile +
-           " winograd.min_channels=1 winograd.min_side=1";
+           " winograd.backward_weights_tile=" + tile + " winograd.min_channels=1 winograd.min_side=1";
   }
   throw clps::Error("--conv " + algorithm + ": one of direct, winograd, auto");
 }

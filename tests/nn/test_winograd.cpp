@@ -4,7 +4,11 @@
 // canaries after every output.
 //
 // Tolerance: detail::winogradTolerance, the direct kernels' scaled by the transforms' error
-// growth (9 for m = 2, 190 for m = 4; clps/nn/winograd.hpp). The test prints the measured errors.
+// growth (9 for m = 2, 190 for m = 4; clps/nn/winograd.hpp); the weight gradient's
+// detail::winogradWeightTolerance, the direct backward tolerance times ||B^T|| ||A|| ||G^T|| (8 for
+// m = 2, 250 for m = 4). The references are the direct ops' double references, whose backward
+// passes tests/nn/test_conv2d.cpp and test_photometric_conv.cpp check against central finite
+// differences. The test prints the measured errors.
 // CLPS_TEST_LABEL_DEVICE
 #include <cmath>
 #include <vector>
@@ -30,6 +34,7 @@ Tolerance scaled(Tolerance t, int tile) { return detail::winogradTolerance(t, ti
 
 std::string forcing(int tile) {
   return "winograd.forward_tile=" + std::to_string(tile) + " winograd.backward_data_tile=" + std::to_string(tile) +
+         " winograd.backward_weights_tile=" + std::to_string(tile) +
          " winograd.min_channels=1 winograd.min_side=1 winograd.f4_min_side=1";
 }
 
@@ -44,6 +49,7 @@ void checkShape(cl::Context& ctx, const Conv2dShape& s, int tile, TestRng& rng) 
   Conv2d op(ctx, s);
   ASSERT_EQ(op.winogradTile(ConvPass::Forward), tile);
   ASSERT_EQ(op.winogradTile(ConvPass::BackwardData), tile);
+  ASSERT_EQ(op.winogradTile(ConvPass::BackwardWeights), tile);
   const float scale = 1.f / std::sqrt(float(9 * s.cin));
   const auto x = rng.uniformVector(s.inputCount());
   const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
@@ -52,19 +58,24 @@ void checkShape(cl::Context& ctx, const Conv2dShape& s, int tile, TestRng& rng) 
   bx.write(x);
   bw.write(w);
   bdy.write(dy);
-  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount());
+  CanaryBuffer by(ctx, s.outputCount()), bdx(ctx, s.inputCount()), bdw(ctx, s.weightCount());
+  bdw.write(std::vector<float>(s.weightCount(), 1e30f));  // a pass that accumulates instead of overwriting fails
   op.forward(bx, bw, by.buffer());
   op.backwardData(bdy, bw, bdx.buffer());
+  op.backwardWeights(bx, bdy, bdw.buffer());
   ctx.finish();
   const auto yRef = ref::conv2dForward(s, toDouble(x), toDouble(w));
   const auto dxRef = ref::conv2dBackwardData(s, toDouble(dy), toDouble(w));
-  const auto y = by.read(), dx = bdx.read();
+  const auto dwRef = ref::conv2dBackwardWeights(s, toDouble(x), toDouble(dy));
+  const auto y = by.read(), dx = bdx.read(), dw = bdw.read();
   std::cout << s.describe() << " m=" << tile << ": max |error| forward " << maxAbsError(y, yRef) << ", backwardData "
-            << maxAbsError(dx, dxRef) << "\n";
+            << maxAbsError(dx, dxRef) << ", backwardWeights " << maxAbsError(dw, dwRef) << "\n";
   EXPECT_TRUE(compareNear("forward", y, yRef, scaled(kForwardTol, tile)));
   EXPECT_TRUE(compareNear("backwardData", dx, dxRef, scaled(kBackwardTol, tile)));
+  EXPECT_TRUE(compareNear("backwardWeights", dw, dwRef, detail::winogradWeightTolerance(kBackwardTol, tile)));
   EXPECT_TRUE(by.canaryIntact("forward y"));
   EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
+  EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
   EXPECT_TRUE(bx.canaryIntact("x"));
   EXPECT_TRUE(bdy.canaryIntact("dy"));
 }
@@ -149,6 +160,7 @@ TEST(WinogradDevice, PhotometricConvolutionWithStackedPlanes) {
       PhotometricConv op(ctx, s);
       ASSERT_EQ(op.winogradTile(ConvPass::Forward), tile);
       ASSERT_EQ(op.winogradTile(ConvPass::BackwardData), tile);
+      ASSERT_EQ(op.winogradTile(ConvPass::BackwardWeights), tile);
       const float scale = 1.f / std::sqrt(float(9 * s.stackedCin()));
       const auto x = rng.uniformVector(s.inputCount()), dy = rng.uniformVector(s.outputCount());
       const auto w = rng.uniformVector(s.weightCount(), -scale, scale);
@@ -162,6 +174,14 @@ TEST(WinogradDevice, PhotometricConvolutionWithStackedPlanes) {
                               scaled(kBackwardTol, tile)));
       EXPECT_TRUE(by.canaryIntact("forward y"));
       EXPECT_TRUE(bdx.canaryIntact("backwardData dx"));
+      CanaryBuffer bdw(ctx, s.weightCount());
+      bdw.write(std::vector<float>(s.weightCount(), 1e30f));
+      op.backwardWeights(upload(ctx, x), upload(ctx, dy), bdw.buffer());
+      const auto dw = bdw.read();
+      const auto dwRef = ref::photometricConvBackwardWeights(s, toDouble(x), toDouble(dy));
+      std::cout << "photometric m=" << tile << ": max |error| backwardWeights " << maxAbsError(dw, dwRef) << "\n";
+      EXPECT_TRUE(compareNear("backwardWeights", dw, dwRef, detail::winogradWeightTolerance(kBackwardTol, tile)));
+      EXPECT_TRUE(bdw.canaryIntact("backwardWeights dw"));
     }
   }
 }

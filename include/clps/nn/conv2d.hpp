@@ -112,7 +112,9 @@ class Conv2d {
   // The -D options each kernel was built with (for benchmark records and docs).
   const std::string& forwardOptions() const { return forwardOptions_; }
   const std::string& backwardDataOptions() const { return backwardDataOptions_; }
-  const std::string& backwardWeightsOptions() const { return weightGradient_.options(); }
+  const std::string& backwardWeightsOptions() const {
+    return winogradWeights_ ? winogradWeights_->options() : weightGradient_.options();
+  }
   // The Winograd output tile m of a pass, 0 where it runs the direct kernel.
   int winogradTile(ConvPass pass) const;
 
@@ -126,6 +128,7 @@ class Conv2d {
   detail::ConvWeightGradient weightGradient_;
   detail::ConvForwardTiling forwardTiling_, backwardTiling_;
   std::unique_ptr<detail::WinogradConv3x3> winogradForward_, winogradBackwardData_;  // null: direct
+  std::unique_ptr<detail::WinogradWeightGrad> winogradWeights_;                      // null: direct
 };
 
 // Scalar references, double accumulation (src/nn/conv2d_ref.cpp). Sizes as in the shape.

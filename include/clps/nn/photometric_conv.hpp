@@ -71,6 +71,7 @@ class PhotometricConv {
   cl::Buffer packedForward_, packedBackward_, partial_;
   int maxSlabs_ = 1;
   std::unique_ptr<detail::WinogradConv3x3> winogradForward_, winogradBackwardData_;  // null: direct
+  std::unique_ptr<detail::WinogradWeightGrad> winogradWeights_;                      // null: direct
 };
 
 // Scalar references (double accumulation), for tests and benchmarks.

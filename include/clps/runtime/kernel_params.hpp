@@ -93,6 +93,7 @@ struct FusedParams {
 struct WinogradParams {
   int forwardTile = 0;       // Conv2d forward: 0 = the direct kernel (conv2d.cl), else the largest m, 2 or 4
   int backwardDataTile = 0;  // Conv2d backwardData, the same
+  int backwardWeightsTile = 0;  // the weight gradient, the same
   int minChannels = 1;       // convolutions with min(cin, cout) below this run the direct kernel
   int minSide = 1;           // ... and those on maps narrower than this (min(h, w))
   int f4MinSide = 1;         // F(4x4, 3x3) on maps at least this wide, F(2x2, 3x3) on narrower ones
@@ -101,6 +102,11 @@ struct WinogradParams {
   int gemmVectors = 1;       // WG_NCV: output-channel vectors per GEMM unit (1 or 2, 1 where Cout holds one)
   size_t local = 16;         // work-group size
   size_t localBytes = 0;     // local memory per group at most; 0: the device's
+  // The weight gradient (winograd_weight_grad): tiles per chunk at most, input channels per GEMM
+  // unit (WG_CB), splits of the tiles at most (partial sums reduced after).
+  int gradTilesPerGroup = 16;
+  int gradChannels = 8;
+  int gradSplits = 8;
 };
 
 // kernels/observation_map.cl (ps::DeviceObservationMaps).
