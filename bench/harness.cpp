@@ -172,4 +172,30 @@ nlohmann::json kernelBenchJson(const std::string& benchmark, const cl::DeviceInf
   return j;
 }
 
+std::string benchConvOverrides(const std::string& conv) {
+  std::string overrides;
+  size_t start = 0;
+  for (bool first = true;; first = false) {
+    const size_t comma = conv.find(',', start);
+    const std::string part = conv.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    overrides += (first ? cl::convAlgorithmOverrides(part) : part) + " ";
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return overrides;
+}
+
+CLI::Validator benchConvValidator() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        try {
+          (void)benchConvOverrides(v);
+          return {};
+        } catch (const std::exception& e) {
+          return e.what();
+        }
+      },
+      "direct|winograd|auto[,family.name=value...]");
+}
+
 }  // namespace clps::bench

@@ -85,6 +85,13 @@ struct KernelRecord {
 
 nlohmann::json deviceJson(const cl::DeviceInfo& d);
 
+// --conv of train-step and infer: "direct", "winograd" or "auto", optionally followed by kernel
+// parameters applied after it, comma-separated ("auto,winograd.backward_weights_tile=4": one
+// table entry against the row in the same run). The context's overrides; throws clps::Error.
+std::string benchConvOverrides(const std::string& conv);
+// The option's check.
+CLI::Validator benchConvValidator();
+
 // The kernel benchmarks' one way of checking and timing an op (conv2d, conv4d, ops): every pass
 // of an op case (clps/nn/op_cases.hpp) is first checked against its reference by the op tests'
 // checker (nn::checkOpCase, canaries included) at batch 1 (at the built batch for an op without

@@ -62,7 +62,7 @@ int runInfer(const InferOptions& o) {
   // One context per --conv algorithm, one after the other; the per-patch rate with the last.
   std::unique_ptr<cl::Context> ctxHolder;
   for (const std::string& conv : o.conv) {
-  ctxHolder = std::make_unique<cl::Context>(choice.device, cl::convAlgorithmOverrides(conv));
+  ctxHolder = std::make_unique<cl::Context>(choice.device, benchConvOverrides(conv));
   cl::Context& ctx = *ctxHolder;
   // Warm-up on the masked pixels of an 8 x 8 box at the first one (one to four tiles): the context
   // then holds every program the timed runs use, so their rates exclude the one-off builds.
@@ -166,8 +166,9 @@ CLPS_BENCH_COMMAND(infer, "infer", "pixels/s of network inference over a whole o
                                   "add a profiled run per K_test: seconds per stage and per U-Net layer");
                      sub.add_option("--w", o->config.w, "observation-map size");
                      sub.add_option("--conv", o->conv,
-                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto")
-                         ->check(CLI::IsMember({"direct", "winograd", "auto"}));
+                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto, each optionally with "
+                                    "kernel parameters after commas (auto,winograd.backward_weights_tile=4)")
+                         ->check(benchConvValidator());
                      return [o] { return runInfer(*o); };
                    });
 

@@ -31,7 +31,7 @@ int runTrainStep(const TrainStepOptions& o) {
   // One context per --conv algorithm, run one after the other in this process.
   nlohmann::json runs = nlohmann::json::array();
   for (const std::string& conv : o.conv) {
-  cl::Context ctx(choice.device, cl::convAlgorithmOverrides(conv));
+  cl::Context ctx(choice.device, benchConvOverrides(conv));
   nn::TrainingStep step(ctx, o.config, o.batch);
   step.net().setWeights(nn::glorotUniformInit(o.config, 1));
   std::mt19937 rng(3);
@@ -44,8 +44,13 @@ int runTrainStep(const TrainStepOptions& o) {
   dInput.write(input);
   dNormals.write(normals);
 
+  // CPU seconds per call beside the wall-clock medians (the warm-up call included): on a shared
+  // machine the process's CPU time is what its neighbours disturb least.
+  const double cpu0 = processCpuSeconds();
   const Timing train = timeIt([&] { step.run(dInput, dNormals, 1e-3f); ctx.finish(); }, 3, o.seconds);
+  const double cpu1 = processCpuSeconds();
   const Timing fwd = timeIt([&] { step.net().forward(dInput); ctx.finish(); }, 3, o.seconds);
+  const double cpu2 = processCpuSeconds();
   const double macs = o.config.macsPerSample();
   nlohmann::json j{{"conv", conv},
                    {"train_samples_per_s", o.batch / train.median},
@@ -53,6 +58,8 @@ int runTrainStep(const TrainStepOptions& o) {
                    {"train_reps", train.reps},
                    {"forward_samples_per_s", o.batch / fwd.median},
                    {"forward_ms_median", fwd.median * 1e3},
+                   {"train_cpu_ms_per_step", (cpu1 - cpu0) / (train.reps + 1) * 1e3},
+                   {"forward_cpu_ms_per_call", (cpu2 - cpu1) / (fwd.reps + 1) * 1e3},
                    // a training step is about 3x the forward multiply-accumulates
                    {"train_gflops", 3 * 2 * macs * o.batch / train.median * 1e-9},
                    {"forward_gflops", 2 * macs * o.batch / fwd.median * 1e-9}};
@@ -99,9 +106,10 @@ CLPS_BENCH_COMMAND(train_step, "train-step", "samples/s of a whole training step
                      sub.add_option("--f", o->config.f, "base channel count");
                      sub.add_flag("--profile", o->profile, "add a per-op breakdown of one step");
                      sub.add_option("--conv", o->conv,
-                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto "
+                                    "3x3 convolution algorithms to time in turn: direct, winograd, auto, each optionally with "
+                                    "kernel parameters after commas (auto,winograd.backward_weights_tile=4) "
                                     "(e.g. --conv direct winograd; ratio last / first)")
-                         ->check(CLI::IsMember({"direct", "winograd", "auto"}));
+                         ->check(benchConvValidator());
                      return [o] { return runTrainStep(*o); };
                    });
 

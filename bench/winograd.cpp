@@ -40,7 +40,7 @@ struct WinogradOptions {
 std::string forcing(int tile) {
   const std::string t = std::to_string(tile);
   return "winograd.forward_tile=" + t + " winograd.backward_data_tile=" + t + " winograd.backward_weights_tile=" + t +
-         " winograd.min_channels=1 winograd.min_side=1 winograd.f4_min_side=1";
+         " winograd.min_channels=1 winograd.min_side=1 winograd.weights_min_side=1 winograd.f4_min_side=1";
 }
 
 int runWinograd(const WinogradOptions& o) {

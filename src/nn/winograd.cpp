@@ -32,7 +32,7 @@ Tolerance winogradWeightTolerance(Tolerance direct, int tile) {
 int winogradWeightTileFor(const cl::Context& ctx, int cin, int cout, int h, int w) {
   const auto& p = ctx.params().winograd;
   const int tile = p.backwardWeightsTile, side = std::min(h, w);
-  if (tile == 0 || std::min(cin, cout) < p.minChannels || side < p.minSide) return 0;
+  if (tile == 0 || std::min(cin, cout) < p.minChannels || side < std::max(p.minSide, p.weightsMinSide)) return 0;
   return side >= p.f4MinSide ? tile : 2;
 }
 

@@ -163,6 +163,7 @@ void forEachEntry(KernelParams& p, F&& f) {
   f("winograd.forward_tile", p.winograd.forwardTile);
   f("winograd.backward_data_tile", p.winograd.backwardDataTile);
   f("winograd.backward_weights_tile", p.winograd.backwardWeightsTile);
+  f("winograd.weights_min_side", p.winograd.weightsMinSide);
   f("winograd.min_channels", p.winograd.minChannels);
   f("winograd.min_side", p.winograd.minSide);
   f("winograd.f4_min_side", p.winograd.f4MinSide);
@@ -278,7 +279,7 @@ std::string convAlgorithmOverrides(const std::string& algorithm) {
   if (algorithm == "winograd") {
     const std::string tile = std::to_string(kWinogradTile);
     return "winograd.forward_tile=" + tile + " winograd.backward_data_tile=" + tile +
-           " winograd.backward_weights_tile=" + tile + " winograd.min_channels=1 winograd.min_side=1";
+           " winograd.backward_weights_tile=" + tile + " winograd.min_channels=1 winograd.min_side=1 winograd.weights_min_side=1";
   }
   throw clps::Error("--conv " + algorithm + ": one of direct, winograd, auto");
 }

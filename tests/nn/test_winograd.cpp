@@ -35,7 +35,7 @@ Tolerance scaled(Tolerance t, int tile) { return detail::winogradTolerance(t, ti
 std::string forcing(int tile) {
   return "winograd.forward_tile=" + std::to_string(tile) + " winograd.backward_data_tile=" + std::to_string(tile) +
          " winograd.backward_weights_tile=" + std::to_string(tile) +
-         " winograd.min_channels=1 winograd.min_side=1 winograd.f4_min_side=1";
+         " winograd.min_channels=1 winograd.min_side=1 winograd.weights_min_side=1 winograd.f4_min_side=1";
 }
 
 double maxAbsError(const std::vector<float>& got, const std::vector<double>& ref) {

@@ -94,6 +94,7 @@ struct WinogradParams {
   int forwardTile = 0;       // Conv2d forward: 0 = the direct kernel (conv2d.cl), else the largest m, 2 or 4
   int backwardDataTile = 0;  // Conv2d backwardData, the same
   int backwardWeightsTile = 0;  // the weight gradient, the same
+  int weightsMinSide = 1;       // ... on maps at least this wide (min(h, w)) only
   int minChannels = 1;       // convolutions with min(cin, cout) below this run the direct kernel
   int minSide = 1;           // ... and those on maps narrower than this (min(h, w))
   int f4MinSide = 1;         // F(4x4, 3x3) on maps at least this wide, F(2x2, 3x3) on narrower ones
