@@ -86,7 +86,9 @@ int runInfer(const InferOptions& o) {
     fc.rotations = k;
     fc.tile = o.tile;
     infer::EstimateTiming t;
+    const double cpu0 = processCpuSeconds();
     infer::UNet4dEstimator(ctx, model, fc).estimate(data, {}, &t);
+    const double cpuSeconds = processCpuSeconds() - cpu0;  // the least disturbed by the neighbours
     const double gflops = flopPerPixelRotation * pixels * k / t.seconds * 1e-9;
     nlohmann::json run{{"path", "fully_convolutional"},
                        {"conv", conv},
@@ -95,6 +97,8 @@ int runInfer(const InferOptions& o) {
                        {"rotation_seconds", t.rotationSeconds},
                        {"pixels", pixels},
                        {"pixels_per_s", pixels / t.seconds},
+                       {"cpu_seconds", cpuSeconds},
+                       {"pixels_per_cpu_s", pixels / cpuSeconds},
                        {"network_pixels_evaluated", t.networkPixels},
                        {"front_pixels_evaluated", t.frontPixels},
                        {"flop_per_pixel_rotation", flopPerPixelRotation},
