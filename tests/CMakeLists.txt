@@ -50,7 +50,8 @@ set(CLPS_GPU_CLASS_ON_OCLGRIND test_conv2d test_transposed_conv2d test_photometr
 # Tests of the direct convolution kernels (their tolerances and accumulation orders): run with
 # the Winograd passes off; tests/nn/test_winograd.cpp covers those (docs/winograd.md).
 set(CLPS_DIRECT_CONV_TESTS test_photometric_conv test_conv4d_fused)
-set(CLPS_DIRECT_CONV_PARAMS "CLPS_KERNEL_PARAMS=winograd.forward_tile=0 winograd.backward_data_tile=0")
+set(CLPS_DIRECT_CONV_PARAMS 
+    "CLPS_KERNEL_PARAMS=winograd.forward_tile=0 winograd.backward_data_tile=0 winograd.backward_weights_tile=0")
 
 foreach(area core nn ps render train infer tools)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)

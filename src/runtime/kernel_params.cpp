@@ -55,9 +55,15 @@ KernelParams cpuParams() {
   // lost (F(4x4) 0.3-0.4x: its transformed filter, 2.4 MB, streams from L3 for every work-group)
   // and so did the 32-wide 16 -> 16 forward. Work-groups of 16 items, 24 tiles, 12 accumulators
   // per GEMM unit, over two output-channel vectors where Cout holds two (6 tiles x 2: 1.37-1.47x
-  // against 12 x 1's 1.07-1.22x on enc1_conv2's forward, two rounds).
-  p.winograd.forwardTile = 4;
-  p.winograd.backwardDataTile = 4;
+  // against 12 x 1's 1.07-1.22x on enc1_conv2's forward, two rounds). Off by default: with
+  // forward_tile = backward_data_tile = 4 and the entries below, the whole training step ran
+  // 0.74-1.54x the direct kernels' samples/s (geometric mean 1.13 over 8 side-by-side rounds) and
+  // ballPNG inference 0.89-1.16x: no measurable gain on this shared machine, so the shipped
+  // configuration stays direct (the measurements page; --conv winograd, or these two entries at 4,
+  // turn it on). The weight gradient by Winograd (backward_weights_tile) ran 0.5-1.1x per layer.
+  p.winograd.forwardTile = 0;
+  p.winograd.backwardDataTile = 0;
+  p.winograd.backwardWeightsTile = 0;
   p.winograd.minChannels = 16;
   p.winograd.minSide = 8;
   p.winograd.f4MinSide = 16;
