@@ -185,3 +185,18 @@ TEST(WinogradDevice, PhotometricConvolutionWithStackedPlanes) {
     }
   }
 }
+
+TEST(WinogradDevice, TheOpCaseChecksEveryPassWithCanaries) {
+  // winogradConv2dCase through the op checker (sentinel outputs, canaries, inputs unchanged),
+  // as clps-bench winograd checks before timing; the call batch below the built one too.
+  TestRng rng;
+  const Conv2dShape s = onSimulator() ? Conv2dShape{2, 5, 6, 16, 9, 3, true} : Conv2dShape{3, 13, 11, 17, 33, 3, true};
+  for (int tile : {2, 4}) {
+    cl::Context ctx(testContext().device(), forcing(tile));
+    const OpCase c = winogradConv2dCase(s, tile);
+    for (int n : {s.n, 1}) {
+      const OpCheck check = checkOpCase(ctx, c, n, rng.engine()());
+      EXPECT_TRUE(check.passed()) << "m=" << tile << " n=" << n << ": " << check.failures();
+    }
+  }
+}
