@@ -80,16 +80,17 @@ std::string trimmed(std::string s) {
 // ..."; #line directives are not honoured everywhere: Oclgrind 21.10 ignores them). Each
 // diagnostic's "<name>:<line>:<column>:" becomes the file and line it is in.
 std::string withSourceLines(const std::string& log, int commonLines, const std::string& file) {
-  static const std::regex location(R"((^|\n)((?:fatal error|error|warning|note|remark): )?[^\s:]+:(\d+):(\d+):)");
+  // Group 1, the line start and any severity before the location, is kept as it is.
+  static const std::regex location(R"(((?:^|\n)(?:(?:fatal error|error|warning|note|remark): )?)[^\s:]+:(\d+):(\d+):)");
   std::string out;
   size_t last = 0;
   for (auto it = std::sregex_iterator(log.begin(), log.end(), location); it != std::sregex_iterator(); ++it) {
     const std::smatch& m = *it;
-    const int line = std::stoi(m[3].str());
-    out += log.substr(last, static_cast<size_t>(m.position(0)) - last) + m[1].str() + m[2].str();
+    const int line = std::stoi(m[2].str());
+    out += log.substr(last, static_cast<size_t>(m.position(0)) - last) + m[1].str();
     out += line <= commonLines ? "kernels/common.clh:" + std::to_string(line)
                                : file + ":" + std::to_string(line - commonLines);
-    out += ":" + m[4].str() + ":";
+    out += ":" + m[3].str() + ":";
     last = static_cast<size_t>(m.position(0) + m.length(0));
   }
   return out + log.substr(last);
